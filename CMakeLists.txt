@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.22)
+project(zenea VERSION 0.1.0 DESCRIPTION "Velodyne HDL-64E simulation and map building" LANGUAGES C CXX)
+
+# A default only when the user chose none: never overrides an explicit choice.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+
+option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
+option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ZENEA_BUILD_TESTS "Build the test suite" ON)
+option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(ZENEA_FUZZ "Build only the sensor model and the libFuzzer targets (needs clang)" OFF)
+
+include(ZeneaWarnings)
+if(ZENEA_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(GNUInstallDirs)
+set(ZENEA_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/zenea)
+set(ZENEA_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/zenea)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
+
+add_subdirectory(sensor_model)
+
+if(ZENEA_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(assimp REQUIRED)
+find_package(ZeneaOpenCV REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(scenes)
+add_subdirectory(sim)
+add_subdirectory(mapping)
+add_subdirectory(tools)
+
+if(ZENEA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(CMakePackageConfigHelpers)
+install(EXPORT zeneaTargets NAMESPACE zenea:: DESTINATION ${ZENEA_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/zeneaConfig.cmake.in ${PROJECT_BINARY_DIR}/zeneaConfig.cmake
+                              INSTALL_DESTINATION ${ZENEA_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/zeneaConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/zeneaConfig.cmake ${PROJECT_BINARY_DIR}/zeneaConfigVersion.cmake
+              cmake/FindZeneaOpenCV.cmake
+        DESTINATION ${ZENEA_INSTALL_CMAKEDIR})

@@ -1,0 +1,24 @@
+# zenea_target_defaults(target): warnings for every project target, -Werror when ZENEA_WERROR.
+function(zenea_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                           -Wno-sign-conversion -Wnon-virtual-dtor)
+  if(ZENEA_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# zenea_add_library(name folder SOURCES ...): the library target of one source folder, with its
+# namespaced alias zenea::<name>, headers installed under include/zenea/<folder>/.
+function(zenea_add_library name folder)
+  cmake_parse_arguments(ARG "" "" "SOURCES;HEADERS" ${ARGN})
+  add_library(zenea_${name} ${ARG_SOURCES})
+  add_library(zenea::${name} ALIAS zenea_${name})
+  set_target_properties(zenea_${name} PROPERTIES EXPORT_NAME ${name} OUTPUT_NAME zenea_${name})
+  target_include_directories(zenea_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                  $<INSTALL_INTERFACE:${ZENEA_INSTALL_INCLUDEDIR}>)
+  target_compile_features(zenea_${name} PUBLIC cxx_std_20)
+  zenea_target_defaults(zenea_${name})
+  install(TARGETS zenea_${name} EXPORT zeneaTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(FILES ${ARG_HEADERS} DESTINATION ${ZENEA_INSTALL_INCLUDEDIR}/${folder})
+endfunction()

@@ -1,0 +1,127 @@
+#include "sensor_model/trajectory.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "sensor_model/atomic_file.hpp"
+#include "sensor_model/errors.hpp"
+
+namespace zenea::sensor {
+
+Trajectory::Trajectory(std::vector<StampedPose> poses) {
+  poses_.reserve(poses.size());
+  for (const auto& pose : poses) append(pose);
+}
+
+void Trajectory::append(const StampedPose& pose) {
+  if (!poses_.empty() && !(pose.stamp_s > poses_.back().stamp_s)) {
+    throw ConfigError("trajectory: stamps must increase (" + std::to_string(pose.stamp_s) +
+                      " after " + std::to_string(poses_.back().stamp_s) + ")");
+  }
+  poses_.push_back(pose);
+}
+
+Eigen::Isometry3d Trajectory::interpolate(double stamp_s) const {
+  if (poses_.empty()) throw ConfigError("trajectory: interpolate on an empty trajectory");
+  if (stamp_s <= poses_.front().stamp_s) return poses_.front().T_world_sensor;
+  if (stamp_s >= poses_.back().stamp_s) return poses_.back().T_world_sensor;
+  const auto after =
+      std::upper_bound(poses_.begin(), poses_.end(), stamp_s,
+                       [](double stamp, const StampedPose& pose) { return stamp < pose.stamp_s; });
+  const auto& b = *after;
+  const auto& a = *(after - 1);
+  const double s = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
+  const Eigen::Quaterniond qa(a.T_world_sensor.rotation());
+  const Eigen::Quaterniond qb(b.T_world_sensor.rotation());
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = qa.slerp(s, qb).toRotationMatrix();
+  T.translation() = (1.0 - s) * a.T_world_sensor.translation() + s * b.T_world_sensor.translation();
+  return T;
+}
+
+void write_kitti_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
+  write_file_atomically(path, [&](std::ostream& out) {
+    out << std::setprecision(12);
+    for (const auto& pose : trajectory.poses()) {
+      const Eigen::Matrix4d M = pose.T_world_sensor.matrix();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) out << M(r, c) << ((r == 2 && c == 3) ? '\n' : ' ');
+    }
+  });
+}
+
+void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
+  write_file_atomically(path, [&](std::ostream& out) {
+    out << std::setprecision(15);
+    for (const auto& pose : trajectory.poses()) {
+      const Eigen::Vector3d t = pose.T_world_sensor.translation();
+      const Eigen::Quaterniond q(pose.T_world_sensor.rotation());
+      out << pose.stamp_s << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' '
+          << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    }
+  });
+}
+
+namespace {
+
+std::vector<std::vector<double>> read_number_rows(const std::filesystem::path& path,
+                                                  std::size_t columns) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": cannot open trajectory file");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  for (std::size_t line_number = 1; std::getline(in, line); ++line_number) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::vector<double> row;
+    double value = 0.0;
+    while (fields >> value) row.push_back(value);
+    if (!fields.eof() || row.size() != columns) {
+      throw InputError(path.string() + ":" + std::to_string(line_number) + ": expected " +
+                       std::to_string(columns) + " numbers");
+    }
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(path.string() + ": no poses");
+  return rows;
+}
+
+}  // namespace
+
+Trajectory read_kitti_poses(const std::filesystem::path& path,
+                            const std::vector<double>& stamps_s) {
+  const auto rows = read_number_rows(path, 12);
+  if (!stamps_s.empty() && stamps_s.size() != rows.size()) {
+    throw InputError(path.string() + ": " + std::to_string(rows.size()) + " poses but " +
+                     std::to_string(stamps_s.size()) + " timestamps");
+  }
+  Trajectory trajectory;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) M(r, c) = rows[i][static_cast<std::size_t>(r * 4 + c)];
+    StampedPose pose;
+    pose.stamp_s = stamps_s.empty() ? 0.1 * static_cast<double>(i) : stamps_s[i];
+    pose.T_world_sensor.matrix() = M;
+    trajectory.append(pose);
+  }
+  return trajectory;
+}
+
+Trajectory read_tum_poses(const std::filesystem::path& path) {
+  Trajectory trajectory;
+  for (const auto& row : read_number_rows(path, 8)) {
+    StampedPose pose;
+    pose.stamp_s = row[0];
+    pose.T_world_sensor.translation() = Eigen::Vector3d(row[1], row[2], row[3]);
+    pose.T_world_sensor.linear() =
+        Eigen::Quaterniond(row[7], row[4], row[5], row[6]).normalized().toRotationMatrix();
+    trajectory.append(pose);
+  }
+  return trajectory;
+}
+
+}  // namespace zenea::sensor

@@ -1,0 +1,5 @@
+# zenea::sim: see ../shared/design/architecture.md (the dependency wall) for what it may use.
+file(GLOB sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+file(GLOB sim_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+zenea_add_library(sim sim SOURCES ${sim_sources} HEADERS ${sim_headers})
+target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen PRIVATE embree TBB::tbb PkgConfig::BULLET nlohmann_json::nlohmann_json)

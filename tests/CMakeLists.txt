@@ -1,0 +1,38 @@
+# Test suites mirror the source tree: tests/<module>/<unit>_test.cpp -> zenea_<module>_tests.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(ZENEA_SHARED_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/data
+    CACHE PATH "Real test data that is not ours (calibrations, captures, KITTI scans)")
+
+function(zenea_add_test_suite module)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target zenea_${module}_tests)
+  add_executable(${target} ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${target} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
+  target_compile_definitions(${target} PRIVATE
+    ZENEA_SHARED_DATA_DIR="${ZENEA_SHARED_DATA_DIR}"
+    ZENEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    ZENEA_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    ZENEA_CLI="$<TARGET_FILE:zenea>")
+  add_dependencies(${target} zenea)
+  zenea_target_defaults(${target})
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 900 LABELS ${module})
+endfunction()
+
+zenea_add_test_suite(sensor_model zenea::sensor)
+zenea_add_test_suite(scenes zenea::scenes)
+zenea_add_test_suite(sim zenea::sim zenea::scenes embree)
+zenea_add_test_suite(mapping zenea::mapping ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
+zenea_add_test_suite(tools zenea::sensor)
+zenea_add_test_suite(scenario zenea::sensor zenea::mapping nlohmann_json::nlohmann_json)
+
+add_subdirectory(consumer)
+if(ZENEA_BUILD_BENCHMARKS)
+  add_subdirectory(benchmark)
+endif()

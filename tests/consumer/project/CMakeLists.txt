@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.22)
+project(zenea_consumer LANGUAGES C CXX)
+find_package(zenea REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE zenea::sensor zenea::mapping)

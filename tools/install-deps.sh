@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs: only those missing, non-interactive, idempotent.
+set -euo pipefail
+
+packages=(
+  cmake g++ make pkg-config clang clang-format
+  libeigen3-dev libpcap-dev libyaml-cpp-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
+  libembree-dev libtbb-dev libbullet-dev libassimp-dev
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
+  libopencv-features2d-dev libopencv-calib3d-dev libopencv-flann-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libclang-rt-14-dev
+  tshark
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed" ||
+    missing+=("$package")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}"
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Sets up, builds and runs the whole test suite: the normal build, the same suite under
+# ASan+UBSan, and a short run of every libFuzzer target. `--quick` runs the normal build only.
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+jobs=${ZENEA_JOBS:-2}
+quick=false
+[ "${1:-}" = "--quick" ] && quick=true
+werror=OFF
+[ "${CI:-}" = "true" ] && werror=ON
+
+"$root/tools/install-deps.sh"
+
+configure_and_build() {
+  local dir=$1
+  shift
+  cmake -S "$root" -B "$dir" -DZENEA_WERROR=$werror "$@" >"$dir.configure.log" 2>&1 ||
+    { cat "$dir.configure.log"; exit 1; }
+  cmake --build "$dir" -j "$jobs"
+}
+
+echo "== build and test (RelWithDebInfo)"
+configure_and_build "$root/build"
+ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
+$quick && exit 0
+
+echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
+configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DZENEA_SANITIZE=ON \
+  -DZENEA_BUILD_BENCHMARKS=OFF
+ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
+
+echo "== fuzz targets (libFuzzer, ${ZENEA_FUZZ_SECONDS:-20} s each)"
+CXX=clang++ CC=clang configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+for corpus in "$root"/tests/fuzz/corpus/*/; do
+  name=$(basename "$corpus")
+  work=$(mktemp -d)
+  cp "$corpus"/* "$work"/
+  "$root/build-fuzz/tests/fuzz/$name" -max_total_time="${ZENEA_FUZZ_SECONDS:-20}" -print_final_stats=1 \
+    "$work" 2>&1 | tail -n 3
+  rm -rf "$work"
+done
+echo "fuzz: all targets ran without a crash"
