@@ -1,0 +1,185 @@
+#include "mapping/evaluation_metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <string>
+
+#include "sensor_model/errors.hpp"
+
+namespace zenea::mapping {
+
+Summary summarize(std::vector<double> values) {
+  Summary summary;
+  summary.count = values.size();
+  if (values.empty()) return summary;
+  std::sort(values.begin(), values.end());
+  const double n = static_cast<double>(values.size());
+  summary.mean = std::accumulate(values.begin(), values.end(), 0.0) / n;
+  summary.rmse = std::sqrt(std::accumulate(values.begin(), values.end(), 0.0,
+                                           [](double s, double v) { return s + v * v; }) /
+                           n);
+  const std::size_t mid = values.size() / 2;
+  summary.median = values.size() % 2 == 1 ? values[mid] : 0.5 * (values[mid - 1] + values[mid]);
+  const auto rank = static_cast<std::size_t>(std::ceil(0.95 * n));  // nearest-rank percentile
+  summary.p95 = values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+  summary.max = values.back();
+  return summary;
+}
+
+PlaneError plane_error(const Eigen::Vector3d& normal_estimated, double height_estimated_m,
+                       const Eigen::Vector3d& normal_true, double height_true_m) {
+  const double cosine = std::abs(normal_estimated.normalized().dot(normal_true.normalized()));
+  PlaneError error;
+  error.normal_angle_deg = std::acos(std::min(1.0, cosine)) * 180.0 / std::numbers::pi;
+  error.height_error_m = height_estimated_m - height_true_m;
+  return error;
+}
+
+double BinaryScores::precision() const {
+  const auto predicted = true_positives + false_positives;
+  return predicted == 0 ? 0.0
+                        : static_cast<double>(true_positives) / static_cast<double>(predicted);
+}
+
+double BinaryScores::recall() const {
+  const auto actual = true_positives + false_negatives;
+  return actual == 0 ? 0.0 : static_cast<double>(true_positives) / static_cast<double>(actual);
+}
+
+double BinaryScores::f1() const {
+  const double p = precision();
+  const double r = recall();
+  return p + r == 0.0 ? 0.0 : 2.0 * p * r / (p + r);
+}
+
+double BinaryScores::iou() const {
+  const auto united = true_positives + false_positives + false_negatives;
+  return united == 0 ? 0.0 : static_cast<double>(true_positives) / static_cast<double>(united);
+}
+
+BinaryScores& BinaryScores::operator+=(const BinaryScores& other) {
+  true_positives += other.true_positives;
+  false_positives += other.false_positives;
+  false_negatives += other.false_negatives;
+  true_negatives += other.true_negatives;
+  return *this;
+}
+
+BinaryScores compare_labels(const std::vector<std::uint8_t>& estimated,
+                            const std::vector<std::uint8_t>& truth) {
+  if (estimated.size() != truth.size()) {
+    throw InputError("labels: " + std::to_string(estimated.size()) + " estimated against " +
+                     std::to_string(truth.size()) + " true labels");
+  }
+  BinaryScores scores;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const bool e = estimated[i] != 0;
+    const bool t = truth[i] != 0;
+    if (e && t) ++scores.true_positives;
+    if (e && !t) ++scores.false_positives;
+    if (!e && t) ++scores.false_negatives;
+    if (!e && !t) ++scores.true_negatives;
+  }
+  return scores;
+}
+
+namespace {
+
+double rotation_angle_deg(const Eigen::Matrix3d& R) {
+  return Eigen::AngleAxisd(R).angle() * 180.0 / std::numbers::pi;
+}
+
+std::vector<double> default_segment_lengths(double path_length_m) {
+  std::vector<double> lengths;
+  for (double length = 100.0; length <= 800.0; length += 100.0) {
+    if (length <= path_length_m) lengths.push_back(length);
+  }
+  if (lengths.empty()) {
+    for (int tenth = 1; tenth <= 5; ++tenth) lengths.push_back(path_length_m * 0.1 * tenth);
+  }
+  return lengths;
+}
+
+}  // namespace
+
+TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
+                                   const sensor::Trajectory& truth,
+                                   std::vector<double> segment_lengths_m) {
+  if (estimated.size() < 2 || truth.size() < 2) {
+    throw InputError("trajectory evaluation needs at least 2 poses in each trajectory (estimated " +
+                     std::to_string(estimated.size()) + ", truth " + std::to_string(truth.size()) +
+                     ")");
+  }
+  const double begin_s = truth.poses().front().stamp_s;
+  const double end_s = truth.poses().back().stamp_s;
+  constexpr double kStampTolerance_s = 1e-6;
+  std::vector<Eigen::Isometry3d> est;
+  std::vector<Eigen::Isometry3d> gt;
+  for (const auto& pose : estimated.poses()) {
+    if (pose.stamp_s < begin_s - kStampTolerance_s || pose.stamp_s > end_s + kStampTolerance_s) {
+      throw InputError("estimated pose at " + std::to_string(pose.stamp_s) +
+                       " s lies outside the ground truth's span [" + std::to_string(begin_s) +
+                       ", " + std::to_string(end_s) +
+                       "] s: the trajectories' timestamps do not overlap");
+    }
+    est.push_back(pose.T_world_sensor);
+    gt.push_back(truth.interpolate(pose.stamp_s));
+  }
+
+  TrajectoryErrors errors;
+  const Eigen::Isometry3d T_truth_estimate = gt.front() * est.front().inverse();
+  std::vector<double> unaligned;
+  std::vector<double> rpe_t;
+  std::vector<double> rpe_r;
+  double travelled = 0.0;
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    if (i > 0) travelled += (gt[i].translation() - gt[i - 1].translation()).norm();
+    errors.distance_travelled_m.push_back(travelled);
+    unaligned.push_back((est[i].translation() - gt[i].translation()).norm());
+    errors.error_first_pose_m.push_back(
+        ((T_truth_estimate * est[i]).translation() - gt[i].translation()).norm());
+    if (i > 0) {
+      const Eigen::Isometry3d step_error =
+          (est[i - 1].inverse() * est[i]).inverse() * (gt[i - 1].inverse() * gt[i]);
+      rpe_t.push_back(step_error.translation().norm());
+      rpe_r.push_back(rotation_angle_deg(step_error.rotation()));
+    }
+  }
+  errors.path_length_m = travelled;
+  errors.ate_unaligned_m = summarize(unaligned);
+  errors.ate_first_pose_m = summarize(errors.error_first_pose_m);
+  errors.rpe_translation_m = summarize(rpe_t);
+  errors.rpe_rotation_deg = summarize(rpe_r);
+
+  // KITTI devkit drift: for every start pose and segment length, the relative pose error over the
+  // first pose at least that far along the true path, per metre of the segment.
+  if (segment_lengths_m.empty()) segment_lengths_m = default_segment_lengths(travelled);
+  errors.segment_lengths_m = segment_lengths_m;
+  double sum_t = 0.0;
+  double sum_r = 0.0;
+  std::size_t segments = 0;
+  const auto& distance = errors.distance_travelled_m;
+  for (std::size_t first = 0; first < est.size(); ++first) {
+    for (double length : segment_lengths_m) {
+      if (length <= 0.0) continue;
+      const auto last_it = std::lower_bound(distance.begin() + static_cast<std::ptrdiff_t>(first),
+                                            distance.end(), distance[first] + length);
+      if (last_it == distance.end()) continue;
+      const auto last = static_cast<std::size_t>(last_it - distance.begin());
+      const Eigen::Isometry3d error =
+          (est[first].inverse() * est[last]).inverse() * (gt[first].inverse() * gt[last]);
+      sum_t += error.translation().norm() / length;
+      sum_r += rotation_angle_deg(error.rotation()) / length;
+      ++segments;
+    }
+  }
+  if (segments > 0) {
+    errors.drift_translation_percent = 100.0 * sum_t / static_cast<double>(segments);
+    errors.drift_rotation_deg_per_100m = 100.0 * sum_r / static_cast<double>(segments);
+  }
+  return errors;
+}
+
+}  // namespace zenea::mapping
