@@ -1,0 +1,60 @@
+#pragma once
+// The exact inverse of the decoder, for the simulator. For laser L at encoder angle rot, the ROS
+// decoder (point_conversion.hpp) maps the decoded distance d = raw*resolution + dist_correction
+// to a point P(d) that is piecewise linear in d: the two-point correction is linear in |xx| and
+// |yy|, each the absolute value of a linear function of d, so P(d) has at most two kinks and
+// three straight pieces. The simulator casts rays along exactly these pieces, and converts a hit
+// back to the raw distance whose decoding lands on it. Frame: ROS sensor frame (x forward,
+// y left, z up), metres. Computed in double from the float corrections and tables the decoder
+// uses, so the locus is the decoder's (up to the decoder's own float rounding).
+
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+
+#include "sensor_model/calibration.hpp"
+
+namespace zenea::sensor {
+
+struct BeamSegment {
+  Eigen::Vector3d start_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d end_m = Eigen::Vector3d::Zero();
+  double start_distance_m = 0.0;  // decoded distance d at start_m
+  double end_distance_m = 0.0;    // decoded distance d at end_m
+};
+
+struct BeamLocus {
+  std::array<BeamSegment, 3> segments{};
+  std::size_t count = 0;                               // pieces in use, ordered by distance
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();  // P without correction at d = 0
+};
+
+/// The decoder's locus for decoded distances in [min_distance_m, max_distance_m] (ordered,
+/// min < max). Throws ConfigError for a laser not in the calibration or bad distances.
+BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
+                     double min_distance_m, double max_distance_m);
+
+/// The decoder's point for a (real-valued) decoded distance d (double precision).
+Eigen::Vector3d decoded_point(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
+                              double decoded_distance_m);
+
+/// The beam origin P_nocorrection(0) for laser/rotation (ranges are measured from it).
+Eigen::Vector3d beam_origin(const Calibration& calibration, int laser, std::uint16_t rotation_raw);
+
+/// Nearest raw distance whose decoded distance is `decoded_distance_m`; nullopt outside
+/// raw 1..65535.
+std::optional<std::uint16_t> raw_distance_for_distance(const Calibration& calibration, int laser,
+                                                       double decoded_distance_m);
+
+/// Exact decoded distance d at which |P(d) - origin| == range_m (solved per linear piece);
+/// nullopt if no d in the encodable window (raw 1..65535) reaches that range.
+std::optional<double> decoded_distance_for_range(const Calibration& calibration, int laser,
+                                                 std::uint16_t rotation_raw, double range_m);
+
+/// The raw distance whose decoding lies at `range_m` from the beam origin (nearest quantum).
+std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibration, int laser,
+                                                    std::uint16_t rotation_raw, double range_m);
+
+}  // namespace zenea::sensor
