@@ -115,15 +115,17 @@ class StatusCycleReader {
   std::size_t sequences_decoded() const { return sequences_decoded_; }
 
  private:
-  void feed_rolling(std::size_t index, std::uint8_t type, std::uint8_t value);
+  void end_of_cycle();
   void lose_sync();
 
   int position_ = -1;  // position in the 16-packet cycle of the NEXT packet, -1 = no sync
   std::array<int, 6> time_fields_{-1, -1, -1, -1, -1, -1};
   std::optional<std::uint8_t> gps_status_, temperature_c_, firmware_version_;
-  // Rolling bytes of the sequence being collected; -1 = before the first UNIT# marker.
+  std::array<std::uint8_t, kStatusRollingBytes> cycle_bytes_{};
+  // Rolling bytes of the sequence being collected since its UNIT# cycle; not collecting
+  // (waiting for the marker) while `collecting_` is false.
   std::vector<std::uint8_t> rolling_;
-  std::ptrdiff_t rolling_count_ = -1;
+  bool collecting_ = false;
   std::optional<StatusUnitInfo> unit_info_;
   std::size_t sync_losses_ = 0;
   std::size_t sequences_decoded_ = 0;

@@ -1,0 +1,191 @@
+#include "sensor_model/beam_geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "sensor_model/errors.hpp"
+#include "sensor_model/point_conversion.hpp"
+
+namespace zenea::sensor {
+namespace {
+
+// The decoder's quantities for one laser and encoder angle, promoted from the float values the
+// decoder computes (rawdata.cc) to double.
+struct BeamModel {
+  double s = 0, c = 0;    // sin/cos of (encoder angle - rot_correction), as the decoder's floats
+  double cv = 1, sv = 0;  // cos/sin of vert_correction
+  double vo = 0, ho = 0;  // vertical / horizontal offsets
+  double d0 = 0, dx = 0, dy = 0;
+  bool two_pt = false;
+  double resolution = 0.002;
+
+  // Velodyne-native x, y, z of the decoded point at distance d (rawdata.cc, in double).
+  Eigen::Vector3d native(double d) const {
+    double dcx = 0, dcy = 0;
+    if (two_pt) {
+      const double xy = d * cv - vo * sv;
+      const double xx = std::fabs(xy * s - ho * c);
+      const double yy = std::fabs(xy * c + ho * s);
+      dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
+      dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
+    }
+    const double x = ((d + dcx) * cv - vo * sv) * s - ho * c;
+    const double y = ((d + dcy) * cv - vo * sv) * c + ho * s;
+    const double z = (d + dcy) * sv + vo * cv;
+    return {x, y, z};
+  }
+  // ROS frame: X = y, Y = -x, Z = z.
+  Eigen::Vector3d ros(double d) const {
+    const Eigen::Vector3d p = native(d);
+    return {p.y(), -p.x(), p.z()};
+  }
+  Eigen::Vector3d origin() const {
+    const double x = -vo * sv * s - ho * c;
+    const double y = -vo * sv * c + ho * s;
+    return {y, -x, vo * cv};
+  }
+  // Distances where |xx| or |yy| of the two-point correction changes sign: the kinks.
+  std::array<double, 2> kinks() const {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::array<double, 2> k{nan, nan};
+    if (!two_pt) return k;
+    if (cv * s != 0) k[0] = (vo * sv * s + ho * c) / (cv * s);
+    if (cv * c != 0) k[1] = (vo * sv * c - ho * s) / (cv * c);
+    return k;
+  }
+  double min_encodable() const { return 1 * resolution + d0; }
+  double max_encodable() const { return 65535 * resolution + d0; }
+};
+
+const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
+  for (const LaserCalibration& l : calibration.lasers) {
+    if (l.laser_id == laser) return l;
+  }
+  throw ConfigError("beam geometry: laser " + std::to_string(laser) + " not in calibration '" +
+                    calibration.source + "'");
+}
+
+BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
+  if (rotation_raw >= kRotationUnitsPerTurn) {
+    throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
+                      " out of range 0..35999");
+  }
+  const LaserCorrectionF f = make_laser_correction(find_laser(calibration, laser));
+  const RotationTables& tables = RotationTables::instance();
+  const float cos_rot = tables.cos_rot[rotation_raw] * f.cos_rot_correction +
+                        tables.sin_rot[rotation_raw] * f.sin_rot_correction;
+  const float sin_rot = tables.sin_rot[rotation_raw] * f.cos_rot_correction -
+                        tables.cos_rot[rotation_raw] * f.sin_rot_correction;
+  BeamModel m;
+  m.s = sin_rot;
+  m.c = cos_rot;
+  m.cv = f.cos_vert_correction;
+  m.sv = f.sin_vert_correction;
+  m.vo = f.vert_offset_correction;
+  m.ho = f.horiz_offset_correction;
+  m.d0 = f.dist_correction;
+  m.dx = f.dist_correction_x;
+  m.dy = f.dist_correction_y;
+  m.two_pt = f.two_pt_correction_available;
+  m.resolution = static_cast<float>(calibration.distance_resolution_m);
+  return m;
+}
+
+BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
+  BeamLocus locus;
+  locus.origin_m = m.origin();
+  std::array<double, 2> kinks = m.kinks();
+  if (kinks[1] < kinks[0]) std::swap(kinks[0], kinks[1]);  // NaN kinks are skipped below
+  std::array<double, 4> cuts{};
+  std::size_t n = 0;
+  cuts[n++] = min_d;
+  for (double k : kinks) {
+    if (std::isfinite(k) && k > min_d && k < max_d) cuts[n++] = k;
+  }
+  cuts[n++] = max_d;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    if (!(cuts[i + 1] > cuts[i])) continue;  // coinciding kinks
+    BeamSegment& segment = locus.segments[locus.count++];
+    segment.start_distance_m = cuts[i];
+    segment.end_distance_m = cuts[i + 1];
+    segment.start_m = m.ros(cuts[i]);
+    segment.end_m = m.ros(cuts[i + 1]);
+  }
+  return locus;
+}
+
+}  // namespace
+
+BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
+                     double min_distance_m, double max_distance_m) {
+  if (!(std::isfinite(min_distance_m) && std::isfinite(max_distance_m) &&
+        min_distance_m < max_distance_m)) {
+    throw ConfigError("beam geometry: distance window [" + std::to_string(min_distance_m) + ", " +
+                      std::to_string(max_distance_m) + "] must be finite and ordered");
+  }
+  return locus_of(make_model(calibration, laser, rotation_raw), min_distance_m, max_distance_m);
+}
+
+Eigen::Vector3d decoded_point(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
+                              double decoded_distance_m) {
+  return make_model(calibration, laser, rotation_raw).ros(decoded_distance_m);
+}
+
+Eigen::Vector3d beam_origin(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
+  return make_model(calibration, laser, rotation_raw).origin();
+}
+
+std::optional<std::uint16_t> raw_distance_for_distance(const Calibration& calibration, int laser,
+                                                       double decoded_distance_m) {
+  const LaserCalibration& l = find_laser(calibration, laser);
+  // The decoder's distance is float(raw) * float(resolution) + float(dist_correction).
+  const double resolution = static_cast<float>(calibration.distance_resolution_m);
+  const double offset = static_cast<float>(l.dist_correction_m);
+  const double raw = std::round((decoded_distance_m - offset) / resolution);
+  if (!(raw >= 1.0 && raw <= 65535.0)) return std::nullopt;
+  return static_cast<std::uint16_t>(raw);
+}
+
+std::optional<double> decoded_distance_for_range(const Calibration& calibration, int laser,
+                                                 std::uint16_t rotation_raw, double range_m) {
+  if (!(range_m >= 0.0) || !std::isfinite(range_m)) return std::nullopt;
+  const BeamModel m = make_model(calibration, laser, rotation_raw);
+  const BeamLocus locus = locus_of(m, m.min_encodable(), m.max_encodable());
+  // On a straight piece P(t) = A + t v (t = d - d_start): |A - O + t v|^2 = r^2 is a
+  // quadratic in t; its smallest root inside the piece is the answer.
+  for (std::size_t i = 0; i < locus.count; ++i) {
+    const BeamSegment& seg = locus.segments[i];
+    const double length = seg.end_distance_m - seg.start_distance_m;
+    const Eigen::Vector3d v = (seg.end_m - seg.start_m) / length;
+    const Eigen::Vector3d a = seg.start_m - locus.origin_m;
+    const double qa = v.squaredNorm();
+    const double qb = 2.0 * a.dot(v);
+    const double qc = a.squaredNorm() - range_m * range_m;
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc < 0.0) continue;
+    const double sq = std::sqrt(disc);
+    // Numerically stable pair of roots.
+    const double q = -0.5 * (qb + std::copysign(sq, qb));
+    std::array<double, 2> roots{q / qa, q != 0.0 ? qc / q : -qb / (2.0 * qa)};
+    std::sort(roots.begin(), roots.end());
+    const double tolerance = 1e-12 * std::max(1.0, length);
+    for (double t : roots) {
+      if (t >= -tolerance && t <= length + tolerance) {
+        return seg.start_distance_m + std::clamp(t, 0.0, length);
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibration, int laser,
+                                                    std::uint16_t rotation_raw, double range_m) {
+  const std::optional<double> d =
+      decoded_distance_for_range(calibration, laser, rotation_raw, range_m);
+  if (!d) return std::nullopt;
+  return raw_distance_for_distance(calibration, laser, *d);
+}
+
+}  // namespace zenea::sensor
