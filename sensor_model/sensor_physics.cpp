@@ -1,0 +1,98 @@
+#include "sensor_model/sensor_physics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "sensor_model/errors.hpp"
+
+namespace zenea::sensor {
+
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& range) {
+  if (!ok) throw ConfigError(field + ": must be " + range);
+}
+
+}  // namespace
+
+void RangeNoiseConfig::validate() const {
+  require(sigma_m >= 0.0 && sigma_m <= 1.0, "noise.sigma_m", "in [0, 1] m");
+  require(std::abs(bias_m) <= 1.0, "noise.bias_m", "in [-1, 1] m");
+}
+
+void IntensityModelConfig::validate() const {
+  require(threshold_reflectivity > 0.0 && threshold_reflectivity <= 1.0,
+          "intensity.threshold_reflectivity", "in (0, 1]");
+  require(threshold_range_m >= 1.0 && threshold_range_m <= 1000.0, "intensity.threshold_range_m",
+          "in [1, 1000] m");
+  require(visibility_km >= 0.05 && visibility_km <= 1000.0, "intensity.visibility_km",
+          "in [0.05, 1000] km");
+  require(retroreflective_gain >= 1.0 && retroreflective_gain <= 1000.0,
+          "intensity.retroreflective_gain", "in [1, 1000]");
+  require(retroreflective_lobe_rad > 0.0 && retroreflective_lobe_rad <= 1.6,
+          "intensity.retroreflective_lobe_rad", "in (0, 1.6] rad");
+  require(full_scale_reflectivity > 0.0 && full_scale_reflectivity <= 100.0,
+          "intensity.full_scale_reflectivity", "in (0, 100]");
+  require(dropout_probability >= 0.0 && dropout_probability <= 1.0, "intensity.dropout_probability",
+          "in [0, 1]");
+  for (std::size_t i = 0; i < laser_gain.size(); ++i)
+    require(laser_gain[i] > 0.0 && laser_gain[i] <= 10.0,
+            "intensity.laser_gain[" + std::to_string(i) + "]", "in (0, 10]");
+}
+
+double atmospheric_extinction_per_m(double visibility_km) {
+  const double q = visibility_km > 50.0  ? 1.6
+                   : visibility_km > 6.0 ? 1.3
+                                         : 0.585 * std::cbrt(visibility_km);
+  const double alpha_per_km = 3.912 / visibility_km * std::pow(905.0 / 550.0, -q);
+  return alpha_per_km * 1.0e-3;
+}
+
+SensorPhysics::SensorPhysics(IntensityModelConfig intensity, RangeNoiseConfig noise,
+                             std::size_t lasers)
+    : intensity_(std::move(intensity)), noise_(noise) {
+  intensity_.validate();
+  noise_.validate();
+  if (!intensity_.laser_gain.empty() && intensity_.laser_gain.size() != lasers)
+    throw ConfigError("intensity.laser_gain: " + std::to_string(intensity_.laser_gain.size()) +
+                      " values for " + std::to_string(lasers) + " lasers");
+  gain_ = intensity_.laser_gain.empty() ? std::vector<double>(lasers, 1.0) : intensity_.laser_gain;
+  extinction_per_m_ = atmospheric_extinction_per_m(intensity_.visibility_km);
+  const double r = intensity_.threshold_range_m;
+  threshold_power_ =
+      intensity_.threshold_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) / (r * r);
+}
+
+EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, double incidence_rad,
+                                double range_m, int laser) const {
+  const double cos_incidence = std::max(0.0, std::cos(incidence_rad));
+  double response = cos_incidence;  // Lambert
+  if (retroreflective) {
+    const double x = incidence_rad / intensity_.retroreflective_lobe_rad;
+    response += intensity_.retroreflective_gain * std::exp(-x * x);
+  }
+  EchoPhysics echo;
+  echo.apparent_reflectivity = reflectivity * response * gain_[static_cast<std::size_t>(laser)];
+  const double r = std::max(range_m, 1.0e-3);
+  echo.relative_power = echo.apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) /
+                        (r * r) / threshold_power_;
+  return echo;
+}
+
+double SensorPhysics::calibrated_intensity(const EchoPhysics& echo) const {
+  return 255.0 * std::min(1.0, echo.apparent_reflectivity / intensity_.full_scale_reflectivity);
+}
+
+std::uint8_t SensorPhysics::raw_intensity_for(const LaserCorrectionF& c, std::uint16_t distance_raw,
+                                              double calibrated_intensity) {
+  // Inverse of the ROS correction (point_conversion.cpp, format reference section 2.5), in the
+  // same float arithmetic: I = raw + slope * |focal_offset - 256 (1 - raw_d / 65535)^2|.
+  const float focal_offset = 256 * (1 - c.focal_distance / 13100) * (1 - c.focal_distance / 13100);
+  const float t = 1 - static_cast<float>(distance_raw) / 65535;
+  const float correction = c.focal_slope * std::fabs(focal_offset - 256 * (t * t));
+  const double raw = std::round(calibrated_intensity - static_cast<double>(correction));
+  return static_cast<std::uint8_t>(std::clamp(raw, 0.0, 255.0));
+}
+
+}  // namespace zenea::sensor

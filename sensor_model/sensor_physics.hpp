@@ -1,0 +1,96 @@
+#pragma once
+// The HDL-64E's physical measurement models, used by the simulator: range noise, received power
+// at 905 nm (reflectivity, incidence angle, range, atmosphere, per-laser gain), the detection
+// threshold, random dropouts, and the choice of the raw intensity byte so that the ROS driver's
+// focal intensity correction (point_conversion.hpp) yields the modelled calibrated intensity.
+// Model, figures and sources: docs/simulator.md, section "Sensor physics".
+
+#include <cstdint>
+#include <vector>
+
+#include "sensor_model/point_conversion.hpp"
+
+namespace zenea::sensor {
+
+struct RangeNoiseConfig {
+  // Gaussian range error. sigma = 5/3 cm puts 99.73 % of the errors within +-5 cm (3 sigma),
+  // the seed paper's accuracy figure; the S2 datasheet states "< 2 cm (1 sigma)" at 25 m.
+  double sigma_m = 0.05 / 3.0;
+  double bias_m = 0.0;
+  void validate() const;  // sigma_m in [0, 1], |bias_m| <= 1
+};
+
+struct IntensityModelConfig {
+  // Detection threshold, fixed by the datasheet's ranges: "50 m for pavement (0.10
+  // reflectivity), 120 m for cars and foliage (0.80)" (HDL-64E S2 datasheet). A Lambertian
+  // target of threshold_reflectivity at normal incidence is just detected at threshold_range_m.
+  double threshold_reflectivity = 0.10;
+  double threshold_range_m = 50.0;
+  // Clear-air extinction from the meteorological visibility, Kruse model at 905 nm
+  // (Kim, McArthur, Korevaar 2001): 23 km ("clear") -> 0.089 /km, i.e. 0.39 dB/km one way.
+  double visibility_km = 23.0;
+  // Retroreflective sheeting: a lobe around the incidence direction, peak gain relative to a
+  // white Lambertian target of the same albedo, Gaussian half width in incidence angle.
+  double retroreflective_gain = 30.0;
+  double retroreflective_lobe_rad = 0.52;  // ~30 deg: sheeting entrance-angle range
+  // Calibrated intensity 255 at this apparent reflectivity (rho * cos(incidence) * gain).
+  double full_scale_reflectivity = 1.0;
+  // Random loss of a detectable return (no echo for reasons not modelled: speckle, crosstalk).
+  double dropout_probability = 0.0;
+  // Per-laser transmit/receive gain (empty = all 1); real units differ by laser, which is why
+  // intensities need per-beam calibration (Levinson & Thrun, RSS 2010).
+  std::vector<double> laser_gain;
+
+  void validate() const;  // ConfigError naming the field and its range
+};
+
+/// Clear-air extinction coefficient at 905 nm in 1/m from the visibility (Kruse:
+/// alpha = 3.912 / V * (lambda / 550 nm)^-q, q = 1.6 for V > 50 km, 1.3 for 6..50 km,
+/// 0.585 V^(1/3) below).
+double atmospheric_extinction_per_m(double visibility_km);
+
+/// What the physics says about one echo.
+struct EchoPhysics {
+  double apparent_reflectivity = 0.0;  // rho * (cos(i) [+ retro lobe]) * laser gain
+  double relative_power = 0.0;         // received power / detection threshold power
+  bool detected() const { return relative_power >= 1.0; }
+};
+
+class SensorPhysics {
+ public:
+  SensorPhysics(IntensityModelConfig intensity, RangeNoiseConfig noise, std::size_t lasers = 64);
+
+  /// Received power of a surface of diffuse 905 nm `reflectivity` seen at `incidence_rad`
+  /// (angle between the beam and the surface normal) from `range_m`, relative to the
+  /// detection threshold: P ~ gain * rho_app * exp(-2 alpha r) / r^2 (lidar equation for an
+  /// extended Lambertian target; the receiver sees the target fill the beam).
+  EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad, double range_m,
+                   int laser) const;
+
+  /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
+  /// 255 * min(1, rho_app / full_scale_reflectivity).
+  double calibrated_intensity(const EchoPhysics& echo) const;
+
+  /// The raw intensity byte whose ROS focal correction at `distance_raw` gives
+  /// `calibrated_intensity` (clamped to 0..255 where the correction alone overshoots).
+  static std::uint8_t raw_intensity_for(const LaserCorrectionF& correction,
+                                        std::uint16_t distance_raw, double calibrated_intensity);
+
+  /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
+  double noisy_distance(double distance_m, double standard_normal) const {
+    return distance_m + noise_.bias_m + noise_.sigma_m * standard_normal;
+  }
+  bool dropped(double uniform01) const { return uniform01 < intensity_.dropout_probability; }
+
+  const IntensityModelConfig& intensity_config() const { return intensity_; }
+  const RangeNoiseConfig& noise_config() const { return noise_; }
+
+ private:
+  IntensityModelConfig intensity_;
+  RangeNoiseConfig noise_;
+  double extinction_per_m_ = 0.0;
+  double threshold_power_ = 0.0;  // rho_th * exp(-2 alpha r_th) / r_th^2
+  std::vector<double> gain_;
+};
+
+}  // namespace zenea::sensor

@@ -1,0 +1,69 @@
+#pragma once
+// A scenes::Scene in Embree 3: meshes used by one instance are flattened into the top-level
+// scene (fastest traversal), meshes used by several instances become a child scene placed by
+// RTC_GEOMETRY_TYPE_INSTANCE geometries. Hits are mapped back to instance, object, triangle and
+// material. Vertices are stored as float in the frame of the scene (world, metres).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "scenes/scene.hpp"
+
+struct RTCSceneTy;  // Embree's opaque scene (RTCScene); this header does not need rtcore.h
+
+namespace zenea::sim {
+
+inline constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
+
+struct SurfaceHit {
+  float distance_m = std::numeric_limits<float>::infinity();  // along the normalised ray
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();           // unit geometric normal, scene frame
+  std::uint32_t instance = kNoIndex;                          // index into Scene::instances
+  std::uint32_t object = kNoIndex;                            // Scene::instances[instance].object
+  std::uint32_t triangle = kNoIndex;                          // index into the mesh's triangles
+  std::uint32_t material = kNoIndex;                          // index into Scene::materials
+  bool hit() const { return instance != kNoIndex; }
+};
+
+class EmbreeScene {
+ public:
+  /// Validates and commits `scene`; throws InputError naming the mesh, instance, vertex or
+  /// triangle on NaN/infinite vertices, out-of-range indices, a material table that does not
+  /// match the triangles, or a scene without any triangle.
+  explicit EmbreeScene(const scenes::Scene& scene);
+  EmbreeScene(const EmbreeScene&) = delete;
+  EmbreeScene& operator=(const EmbreeScene&) = delete;
+  ~EmbreeScene();
+
+  /// Closest hit of the ray origin + t * direction (direction need not be normalised) for
+  /// t in [t_near, t_far] in units of |direction|; distance_m is returned in metres.
+  SurfaceHit intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction,
+                       float t_near = 0.0f,
+                       float t_far = std::numeric_limits<float>::infinity()) const;
+
+  /// Maps Embree's (geomID, instID[0], primID) and object-space Ng to a SurfaceHit.
+  SurfaceHit resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
+                     const Eigen::Vector3f& ng) const;
+
+  RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams
+  std::size_t triangle_count() const { return triangle_count_; }
+
+ private:
+  struct TopGeometry {
+    std::uint32_t instance = kNoIndex;
+    Eigen::Matrix3f R_scene_mesh = Eigen::Matrix3f::Identity();  // object -> scene normals
+    bool instanced = false;
+  };
+  struct Embree;
+  std::unique_ptr<Embree> embree_;
+  std::vector<TopGeometry> top_;                                  // by top-level geomID
+  std::vector<std::uint32_t> object_of_instance_;                 // Instance::object
+  std::vector<std::uint32_t> mesh_of_instance_;                   // Instance::mesh
+  std::vector<std::vector<std::uint32_t>> material_of_triangle_;  // per mesh
+  std::size_t triangle_count_ = 0;
+};
+
+}  // namespace zenea::sim
