@@ -67,12 +67,11 @@ const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
                     calibration.source + "'");
 }
 
-BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
+BeamModel make_model(const LaserCorrectionF& f, double resolution_m, std::uint16_t rotation_raw) {
   if (rotation_raw >= kRotationUnitsPerTurn) {
     throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
                       " out of range 0..35999");
   }
-  const LaserCorrectionF f = make_laser_correction(find_laser(calibration, laser));
   const RotationTables& tables = RotationTables::instance();
   const float cos_rot = tables.cos_rot[rotation_raw] * f.cos_rot_correction +
                         tables.sin_rot[rotation_raw] * f.sin_rot_correction;
@@ -89,8 +88,13 @@ BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t ro
   m.dx = f.dist_correction_x;
   m.dy = f.dist_correction_y;
   m.two_pt = f.two_pt_correction_available;
-  m.resolution = static_cast<float>(calibration.distance_resolution_m);
+  m.resolution = static_cast<float>(resolution_m);
   return m;
+}
+
+BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
+  return make_model(make_laser_correction(find_laser(calibration, laser)),
+                    calibration.distance_resolution_m, rotation_raw);
 }
 
 BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
@@ -186,6 +190,34 @@ std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibrati
       decoded_distance_for_range(calibration, laser, rotation_raw, range_m);
   if (!d) return std::nullopt;
   return raw_distance_for_distance(calibration, laser, *d);
+}
+
+BeamGeometry::BeamGeometry(const Calibration& calibration)
+    : resolution_m_(static_cast<float>(calibration.distance_resolution_m)) {
+  for (const LaserCalibration& l : calibration.lasers)
+    corrections_.push_back(make_laser_correction(l));
+}
+
+BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_raw,
+                              double min_distance_m, double max_distance_m) const {
+  return locus_of(make_model(corrections_.at(laser_index), resolution_m_, rotation_raw),
+                  min_distance_m, max_distance_m);
+}
+
+std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,
+                                                        double decoded_distance_m) const {
+  const double offset = corrections_[laser_index].dist_correction;
+  const double raw = std::round((decoded_distance_m - offset) / resolution_m_);
+  if (!(raw >= 1.0 && raw <= 65535.0)) return std::nullopt;
+  return static_cast<std::uint16_t>(raw);
+}
+
+double BeamGeometry::min_encodable_m(std::size_t laser_index) const {
+  return 1 * resolution_m_ + corrections_[laser_index].dist_correction;
+}
+
+double BeamGeometry::max_encodable_m(std::size_t laser_index) const {
+  return 65535 * resolution_m_ + corrections_[laser_index].dist_correction;
 }
 
 }  // namespace zenea::sensor

@@ -13,8 +13,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include "sensor_model/calibration.hpp"
+#include "sensor_model/point_conversion.hpp"
 
 namespace zenea::sensor {
 
@@ -56,5 +58,29 @@ std::optional<double> decoded_distance_for_range(const Calibration& calibration,
 /// The raw distance whose decoding lies at `range_m` from the beam origin (nearest quantum).
 std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibration, int laser,
                                                     std::uint16_t rotation_raw, double range_m);
+
+/// The same loci for a whole unit with the per-laser corrections prepared once (the functions
+/// above look the laser up and redo its trigonometry on every call): the simulator's hot path.
+/// `laser_index` is the index into Calibration::lasers.
+class BeamGeometry {
+ public:
+  explicit BeamGeometry(const Calibration& calibration);
+  BeamLocus locus(std::size_t laser_index, std::uint16_t rotation_raw, double min_distance_m,
+                  double max_distance_m) const;
+  /// As raw_distance_for_distance().
+  std::optional<std::uint16_t> raw_distance(std::size_t laser_index,
+                                            double decoded_distance_m) const;
+  /// Decoded distances a raw value 1..65535 can express for this laser.
+  double min_encodable_m(std::size_t laser_index) const;
+  double max_encodable_m(std::size_t laser_index) const;
+  std::size_t laser_count() const { return corrections_.size(); }
+  const LaserCorrectionF& correction(std::size_t laser_index) const {
+    return corrections_[laser_index];
+  }
+
+ private:
+  std::vector<LaserCorrectionF> corrections_;
+  double resolution_m_ = 0.002;  // float(resolution), as the decoder
+};
 
 }  // namespace zenea::sensor
