@@ -1,0 +1,134 @@
+#pragma once
+// Ground truth of a simulated capture, next to the pcap: per packet the sensor pose at each
+// firing, per laser and return what was really there. Binary layout (little-endian, fixed-size
+// records, random access by packet): docs/ground-truth-format.md. CSV on request.
+
+#include <array>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "sensor_model/packet.hpp"
+
+namespace zenea::sim {
+
+/// Why a laser returned what it did (0 = a return, the others: distance 0 in the packet).
+enum class ReturnReason : std::uint8_t {
+  kReturned = 0,
+  kNoHit = 1,       // nothing along the beam up to the largest encodable distance
+  kOutOfRange = 2,  // a surface, but nearer than min_range_m or farther than max_range_m
+  kTooWeak = 3,     // received power below the detection threshold
+  kDropped = 4,     // detectable, lost to the random dropout model
+};
+const char* to_string(ReturnReason reason);
+
+inline constexpr std::uint32_t kNoObject = 0xFFFFFFFFu;
+inline constexpr std::uint32_t kOwnVehicleObject = 0xFFFFFFFEu;  // the car carrying the sensor
+inline constexpr std::uint8_t kFlagGround = 1;                   // SemanticClass::kGround
+inline constexpr std::uint8_t kFlagOwnVehicle = 2;
+inline constexpr std::uint8_t kFlagRetroreflective = 4;
+inline constexpr std::uint8_t kNoSemantic = 0xFF;
+
+/// One laser of one firing, one return: 48 bytes on disk.
+struct ReturnTruth {
+  std::uint8_t firing = 0;        // firing within the packet
+  std::uint8_t laser = 0;         // laser id 0..63
+  std::uint8_t return_index = 0;  // 0 strongest (or the only one), 1 last (dual)
+  ReturnReason reason = ReturnReason::kNoHit;
+  std::uint8_t semantic = kNoSemantic;  // scenes::SemanticClass of the object hit
+  std::uint8_t flags = 0;               // kFlag*
+  std::uint16_t material = 0xFFFF;      // scene material index (vehicle body: its own table)
+  std::uint32_t object = kNoObject;     // scene object index, kOwnVehicleObject, kNoObject
+  float true_range_m = 0.0f;            // beam origin -> hit point (NaN without a hit)
+  float incidence_rad = 0.0f;           // between beam and surface normal
+  std::array<float, 3> hit_sensor_m{};  // ROS sensor frame at this laser's firing time
+  std::array<float, 3> hit_world_m{};
+  float time_offset_s = 0.0f;  // this laser's firing time relative to the packet stamp
+};
+static_assert(sizeof(ReturnTruth) == 48);
+
+/// The sensor pose at the start of one firing (laser channel 0).
+struct FiringPose {
+  double stamp_s = 0.0;
+  std::uint16_t rotation_raw = 0;
+  std::uint16_t reserved0 = 0;
+  std::uint32_t reserved1 = 0;
+  std::array<double, 3> translation_m{};
+  std::array<double, 4> quaternion_xyzw{0, 0, 0, 1};
+};
+static_assert(sizeof(FiringPose) == 72);
+
+struct PacketTruthHeader {
+  std::uint64_t packet_index = 0;
+  double stamp_s = 0.0;  // the packet's time (its last firing), trajectory clock
+  std::uint32_t stamp_us_since_hour = 0;
+  std::uint32_t reserved = 0;
+};
+static_assert(sizeof(PacketTruthHeader) == 24);
+
+/// One packet's truth: 6 (single) or 3 (dual) firing poses, 384 returns in block order.
+struct PacketTruth {
+  PacketTruthHeader header;
+  std::vector<FiringPose> firings;
+  std::vector<ReturnTruth> returns;  // firing-major, then return, then laser
+};
+
+struct GroundTruthFileHeader {
+  std::array<char, 8> magic{'Z', 'E', 'N', 'E', 'A', 'G', 'T', '\0'};
+  std::uint32_t version = 1;
+  std::uint32_t header_bytes = sizeof(GroundTruthFileHeader);
+  std::uint32_t firing_pose_bytes = sizeof(FiringPose);
+  std::uint32_t return_bytes = sizeof(ReturnTruth);
+  std::uint32_t firings_per_packet = 6;
+  std::uint32_t returns_per_packet = 384;
+  std::uint64_t packet_count = 0;  // written at close
+  std::uint32_t return_mode = 0;   // sensor::ReturnMode
+  std::uint32_t lasers = 64;
+  double rpm = 600.0;
+  std::uint64_t seed = 0;
+  double laser_time_rule = 0.0;  // reserved (0): poses between firings are interpolated linearly
+  std::array<std::uint8_t, 8> reserved{};
+};
+static_assert(sizeof(GroundTruthFileHeader) == 80);
+
+/// Writes packets as they come to "<path>.tmp-<pid>", renamed into place by close().
+class GroundTruthWriter {
+ public:
+  GroundTruthWriter(const std::filesystem::path& path, const GroundTruthFileHeader& header);
+  GroundTruthWriter(const GroundTruthWriter&) = delete;
+  GroundTruthWriter& operator=(const GroundTruthWriter&) = delete;
+  ~GroundTruthWriter();  // without close(): removes the temporary
+  void write(const PacketTruth& packet);
+  void close();
+
+ private:
+  std::filesystem::path path_, temporary_;
+  GroundTruthFileHeader header_;
+  std::FILE* file_ = nullptr;
+  std::vector<char> buffer_;
+};
+
+/// Reads a ground-truth file; throws InputError naming the file and the offset on a bad magic,
+/// version, record size or truncation.
+class GroundTruthReader {
+ public:
+  explicit GroundTruthReader(const std::filesystem::path& path);
+  const GroundTruthFileHeader& header() const { return header_; }
+  std::uint64_t packet_count() const { return header_.packet_count; }
+  /// Packet `index` (random access).
+  PacketTruth packet(std::uint64_t index) const;
+
+ private:
+  std::filesystem::path path_;
+  GroundTruthFileHeader header_;
+  mutable std::ifstream in_;
+  std::size_t packet_bytes_ = 0;
+};
+
+/// One CSV line per return (header line first); written atomically.
+void write_ground_truth_csv(const GroundTruthReader& reader, const std::filesystem::path& path);
+
+}  // namespace zenea::sim

@@ -1,0 +1,650 @@
+#include "sim/lidar_simulator.hpp"
+
+#include <embree3/rtcore.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <thread>
+
+#include "sensor_model/atomic_file.hpp"
+#include "sensor_model/beam_geometry.hpp"
+#include "sensor_model/errors.hpp"
+#include "sensor_model/firing_timing.hpp"
+#include "sensor_model/packet_codec.hpp"
+#include "sensor_model/pcap_io.hpp"
+#include "sensor_model/status_cycle.hpp"
+#include "sim/counter_rng.hpp"
+#include "sim/embree_scene.hpp"
+
+namespace zenea::sim {
+
+namespace {
+
+constexpr int kLasers = 64;
+constexpr std::uint32_t kStreamNoise = 0;
+constexpr std::uint32_t kStreamDropout = 1;
+
+void require(bool ok, const std::string& field, const std::string& range) {
+  if (!ok) throw ConfigError("simulator." + field + ": must be " + range);
+}
+
+// One surface struck by one (sub-)ray.
+struct RayHit {
+  double distance_m = 0.0;  // decoded distance on the locus (the sensor's measured quantity)
+  double range_m = 0.0;     // beam origin -> hit
+  double incidence_rad = 0.0;
+  Eigen::Vector3d hit_sensor = Eigen::Vector3d::Zero();
+  Eigen::Vector3d hit_world = Eigen::Vector3d::Zero();
+  SurfaceHit surface;
+  bool own_vehicle = false;
+};
+
+// An echo: the merged sub-ray hits closer than echo_separation_m.
+struct Echo {
+  double distance_m = 0.0;
+  double power = 0.0;  // relative to the detection threshold
+  double intensity = 0.0;
+  int representative = -1;  // sub-ray hit giving the truth fields
+};
+
+}  // namespace
+
+void SimulatorConfig::validate() const {
+  require(rpm >= 300.0 && rpm <= 1200.0, "rpm", "in [300, 1200]");
+  require(min_range_m >= 0.0 && min_range_m < max_range_m, "min_range_m", "in [0, max_range_m)");
+  require(max_range_m <= 131.0, "max_range_m", "at most 131 m (65535 x 2 mm)");
+  noise.validate();
+  intensity.validate();
+  require(sub_rays >= 1 && sub_rays <= 64, "sub_rays", "in [1, 64]");
+  require(beam_divergence_rad >= 0.0 && beam_divergence_rad <= 0.05, "beam_divergence_rad",
+          "in [0, 0.05] rad");
+  require(echo_separation_m > 0.0 && echo_separation_m <= 10.0, "echo_separation_m",
+          "in (0, 10] m");
+  require(threads >= 0 && threads <= 1024, "threads", "in [0, 1024] (0 = all)");
+  require(std::isfinite(start_rotation_deg), "start_rotation_deg", "finite");
+  require(hour_start_unix_s >= 0 && hour_start_unix_s % 3600 == 0, "hour_start_unix_s",
+          "a non-negative multiple of 3600");
+}
+
+struct LidarSimulator::Impl {
+  Impl(const scenes::Scene& scene, const sensor::Calibration& calibration,
+       const SimulatorConfig& config, const VehicleBody* vehicle_body)
+      : world(scene),
+        geometry(calibration),
+        physics(config.intensity, config.noise, kLasers),
+        status(calibration, status_config(config)),
+        materials(scene.materials),
+        mode(config.return_mode) {
+    for (const auto& object : scene.objects) semantic.push_back(object.semantic);
+    if (vehicle_body) {
+      vehicle = std::make_unique<EmbreeScene>(vehicle_body->scene);
+      vehicle_materials = vehicle_body->scene.materials;
+      T_vehicle_sensor = vehicle_body->T_vehicle_sensor;
+    }
+    firings = sensor::firings_per_packet(sensor::SensorModel::kHdl64e, mode);
+    returns = mode == sensor::ReturnMode::kDual ? 2 : 1;
+    packet_period_s = sensor::packet_period_s(sensor::SensorModel::kHdl64e, mode);
+    firing_period_s = packet_period_s / static_cast<double>(firings);
+    first_firing_offset_s = sensor::firing_start_offset_s(sensor::SensorModel::kHdl64e, mode, 0);
+    laser_offset_s.resize(firings * kLasers);
+    for (std::size_t f = 0; f < firings; ++f)
+      for (int l = 0; l < kLasers; ++l)
+        laser_offset_s[f * kLasers + l] = sensor::hdl64e_laser_time_offset_s(mode, f, l);
+    laser_index.assign(kLasers, -1);
+    for (std::size_t i = 0; i < calibration.lasers.size(); ++i)
+      laser_index[static_cast<std::size_t>(calibration.lasers[i].laser_id)] = static_cast<int>(i);
+    make_sub_rays(config);
+  }
+
+  static sensor::StatusConfig status_config(const SimulatorConfig& config) {
+    sensor::StatusConfig status;
+    status.motor_rpm = static_cast<int>(std::lround(config.rpm));
+    status.return_mode = config.return_mode;
+    return status;
+  }
+
+  // Sub-ray offsets (radians, in the plane normal to the beam): a Vogel sunflower over the disc
+  // of the beam's half angle, equal weights (top-hat beam).
+  void make_sub_rays(const SimulatorConfig& config) {
+    const double half = 0.5 * config.beam_divergence_rad;
+    const int n = config.sub_rays;
+    for (int k = 0; k < n; ++k) {
+      const double r = n == 1 ? 0.0 : half * std::sqrt((k + 0.5) / n);
+      const double phi = k * std::numbers::pi * (3.0 - std::sqrt(5.0));
+      sub_ray_offsets.emplace_back(r * std::cos(phi), r * std::sin(phi));
+    }
+  }
+
+  EmbreeScene world;
+  std::unique_ptr<EmbreeScene> vehicle;
+  std::vector<scenes::Material> vehicle_materials;
+  Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();
+  sensor::BeamGeometry geometry;
+  sensor::SensorPhysics physics;
+  sensor::StatusCycleWriter status;
+  std::vector<scenes::Material> materials;
+  std::vector<scenes::SemanticClass> semantic;
+  sensor::ReturnMode mode;
+  std::size_t firings = 6, returns = 1;
+  double packet_period_s = 0, firing_period_s = 0, first_firing_offset_s = 0;
+  std::vector<double> laser_offset_s;  // [firing][laser], relative to the packet stamp
+  std::vector<int> laser_index;        // laser id -> index in the calibration
+  std::vector<Eigen::Vector2d> sub_ray_offsets;
+};
+
+LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
+                               SimulatorConfig config, const VehicleBody* vehicle)
+    : config_(std::move(config)) {
+  config_.validate();
+  if (calibration.lasers.size() != kLasers)
+    throw ConfigError("simulator: the calibration '" + calibration.source + "' has " +
+                      std::to_string(calibration.lasers.size()) + " lasers, the HDL-64E 64");
+  for (const auto& laser : calibration.lasers)
+    if (laser.laser_id < 0 || laser.laser_id >= kLasers)
+      throw ConfigError("simulator: calibration '" + calibration.source + "' has laser id " +
+                        std::to_string(laser.laser_id) + " outside 0..63");
+  impl_ = std::make_unique<Impl>(scene, calibration, config_, vehicle);
+}
+
+LidarSimulator::~LidarSimulator() = default;
+
+std::uint64_t LidarSimulator::packet_count(double start_s, double end_s) const {
+  if (!(end_s > start_s)) return 0;
+  return static_cast<std::uint64_t>(std::floor((end_s - start_s) / impl_->packet_period_s));
+}
+
+namespace {
+
+// Everything one worker needs to simulate one packet.
+class PacketSimulator {
+ public:
+  PacketSimulator(const LidarSimulator::Impl& impl, const SimulatorConfig& config,
+                  const sensor::Trajectory& trajectory, double start_s)
+      : s_(impl), config_(config), trajectory_(trajectory), start_s_(start_s) {
+    rtcInitIntersectContext(&context_);
+  }
+
+  std::uint64_t rays() const { return rays_; }
+
+  void simulate(std::uint64_t packet_index, SimulatedPacket& out) {
+    const std::size_t F = s_.firings;
+    const double stamp_s = start_s_ + static_cast<double>(packet_index) * s_.packet_period_s -
+                           s_.first_firing_offset_s;
+    PacketTruth& truth = out.truth;
+    truth.header.packet_index = packet_index;
+    truth.header.stamp_s = stamp_s;
+    truth.header.stamp_us_since_hour = stamp_us_since_hour(stamp_s);
+    truth.firings.resize(F);
+    truth.returns.resize(F * s_.returns * kLasers);
+
+    // Poses at the start of every firing and of the next packet's first firing.
+    std::array<Eigen::Isometry3d, 7> poses;
+    for (std::size_t f = 0; f <= F; ++f)
+      poses[f] = trajectory_.interpolate(firing_start_s(stamp_s, f));
+
+    sensor::DataPacket packet;
+    packet.stamp_us_since_hour = truth.header.stamp_us_since_hour;
+    const sensor::StatusBytes status = s_.status.bytes_for_packet(
+        packet_index, sensor::status_time_from_unix(static_cast<double>(config_.hour_start_unix_s) +
+                                                    std::fmod(std::max(stamp_s, 0.0), 3600.0)));
+    packet.status_type = status.type;
+    packet.status_value = status.value;
+
+    for (std::size_t f = 0; f < F; ++f) {
+      const double firing_s = firing_start_s(stamp_s, f);
+      const double units =
+          (config_.start_rotation_deg + 360.0 * config_.rpm / 60.0 * (firing_s - start_s_)) * 100.0;
+      const auto total_units = static_cast<std::int64_t>(std::llround(units));
+      const auto rotation_raw = static_cast<std::uint16_t>(
+          ((total_units % sensor::kRotationUnitsPerTurn) + sensor::kRotationUnitsPerTurn) %
+          sensor::kRotationUnitsPerTurn);
+      const auto revolution = static_cast<std::uint64_t>(
+          std::floor(static_cast<double>(total_units) / sensor::kRotationUnitsPerTurn) + (1 << 30));
+      const std::uint64_t firing_index = packet_index * F + f;
+
+      FiringPose& pose = truth.firings[f];
+      pose.stamp_s = firing_s;
+      pose.rotation_raw = rotation_raw;
+      const Eigen::Quaterniond q(poses[f].rotation());
+      pose.translation_m = {poses[f].translation().x(), poses[f].translation().y(),
+                            poses[f].translation().z()};
+      pose.quaternion_xyzw = {q.x(), q.y(), q.z(), q.w()};
+
+      const std::size_t block0 = f * 2 * s_.returns;
+      for (std::size_t r = 0; r < s_.returns; ++r)
+        for (std::size_t half = 0; half < 2; ++half) {
+          auto& block = packet.blocks[block0 + 2 * r + half];
+          block.block_id = half == 0 ? sensor::kUpperBlockId : sensor::kLowerBlockId;
+          block.rotation_raw = rotation_raw;
+        }
+
+      for (int laser = 0; laser < kLasers; ++laser) {
+        const double laser_s = stamp_s + s_.laser_offset_s[f * kLasers + laser];
+        const double blend = (laser_s - firing_s) / s_.firing_period_s;
+        // Pose at this laser's own time: linear between the firing's poses (48 us apart).
+        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+        T.linear() = poses[f].linear() + blend * (poses[f + 1].linear() - poses[f].linear());
+        T.translation() =
+            poses[f].translation() + blend * (poses[f + 1].translation() - poses[f].translation());
+        RandomKey key{config_.seed, revolution, firing_index, static_cast<std::uint32_t>(laser), 0};
+        simulate_laser(laser, rotation_raw, T, key, static_cast<float>(laser_s - stamp_s), f,
+                       packet, truth);
+      }
+    }
+    sensor::encode_packet(packet, out.bytes);
+  }
+
+ private:
+  double firing_start_s(double stamp_s, std::size_t firing) const {
+    return firing < s_.firings ? stamp_s + sensor::firing_start_offset_s(
+                                               sensor::SensorModel::kHdl64e, s_.mode, firing)
+                               : stamp_s + s_.packet_period_s + s_.first_firing_offset_s;
+  }
+
+  static std::uint32_t stamp_us_since_hour(double stamp_s) {
+    const auto us = static_cast<std::int64_t>(std::llround(stamp_s * 1.0e6));
+    constexpr std::int64_t kHourUs = 3600LL * 1000000LL;
+    return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
+  }
+
+  // Closest hit on one straight piece of the locus, world and own vehicle.
+  bool cast(const Eigen::Vector3d& start_sensor, const Eigen::Vector3d& end_sensor,
+            const Eigen::Isometry3d& T_world_sensor, const Eigen::Vector2d& offset, SurfaceHit& hit,
+            double& t_m, bool& own_vehicle, Eigen::Vector3d& dir_sensor) {
+    Eigen::Vector3d dir = end_sensor - start_sensor;
+    const double length = dir.norm();
+    dir /= length;
+    if (offset.x() != 0.0 || offset.y() != 0.0) {
+      const Eigen::Vector3d u = dir.unitOrthogonal();
+      const Eigen::Vector3d v = dir.cross(u);
+      dir = (dir + offset.x() * u + offset.y() * v).normalized();
+    }
+    dir_sensor = dir;
+    float t_far = static_cast<float>(length);
+    own_vehicle = false;
+    hit = SurfaceHit{};
+    if (s_.vehicle) {
+      const Eigen::Vector3d o = s_.T_vehicle_sensor * start_sensor;
+      const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * dir;
+      if (intersect(*s_.vehicle, o, d, t_far, hit)) {
+        own_vehicle = true;
+        t_far = hit.distance_m;
+      }
+    }
+    const Eigen::Vector3d o = T_world_sensor * start_sensor;
+    const Eigen::Vector3d d = T_world_sensor.linear() * dir;
+    SurfaceHit world_hit;
+    if (intersect(s_.world, o, d, t_far, world_hit)) {
+      hit = world_hit;
+      own_vehicle = false;
+    } else if (own_vehicle) {
+      // the vehicle's normal is in the vehicle frame: bring it to the world frame
+      hit.normal = (T_world_sensor.linear() *
+                    (s_.T_vehicle_sensor.linear().transpose() * hit.normal.cast<double>()))
+                       .cast<float>();
+    }
+    t_m = hit.distance_m;
+    return hit.hit();
+  }
+
+  bool intersect(const EmbreeScene& scene, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                 float t_far, SurfaceHit& out) {
+    RTCRayHit ray;
+    ray.ray.org_x = static_cast<float>(o.x());
+    ray.ray.org_y = static_cast<float>(o.y());
+    ray.ray.org_z = static_cast<float>(o.z());
+    ray.ray.dir_x = static_cast<float>(d.x());
+    ray.ray.dir_y = static_cast<float>(d.y());
+    ray.ray.dir_z = static_cast<float>(d.z());
+    ray.ray.tnear = 0.0f;
+    ray.ray.tfar = t_far;
+    ray.ray.time = 0.0f;
+    ray.ray.mask = 0xFFFFFFFFu;
+    ray.ray.id = 0;
+    ray.ray.flags = 0;
+    ray.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    ray.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene.rtc_scene(), &context_, &ray);
+    ++rays_;
+    if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+    out = scene.resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
+                        {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z});
+    out.distance_m = ray.ray.tfar;
+    return true;
+  }
+
+  // Casts one (sub-)ray along the locus pieces; false if nothing was hit.
+  bool cast_locus(const sensor::BeamLocus& locus, const Eigen::Isometry3d& T,
+                  const Eigen::Vector2d& offset, RayHit& out) {
+    for (std::size_t i = 0; i < locus.count; ++i) {
+      const sensor::BeamSegment& seg = locus.segments[i];
+      SurfaceHit hit;
+      double t_m = 0;
+      bool own = false;
+      Eigen::Vector3d dir;
+      if (!cast(seg.start_m, seg.end_m, T, offset, hit, t_m, own, dir)) continue;
+      const double length = (seg.end_m - seg.start_m).norm();
+      out.surface = hit;
+      out.own_vehicle = own;
+      out.distance_m =
+          seg.start_distance_m + t_m / length * (seg.end_distance_m - seg.start_distance_m);
+      out.hit_sensor = seg.start_m + t_m * dir;
+      out.hit_world = T * out.hit_sensor;
+      out.range_m = (out.hit_sensor - locus.origin_m).norm();
+      const Eigen::Vector3d dir_world = T.linear() * dir;
+      const double c = std::abs(dir_world.dot(hit.normal.cast<double>()));
+      out.incidence_rad = std::acos(std::min(1.0, c));
+      return true;
+    }
+    return false;
+  }
+
+  const scenes::Material& material_of(const RayHit& hit) const {
+    return hit.own_vehicle ? s_.vehicle_materials[hit.surface.material]
+                           : s_.materials[hit.surface.material];
+  }
+
+  void fill_truth(const RayHit& hit, ReturnTruth& t) const {
+    const scenes::Material& material = material_of(hit);
+    t.material = static_cast<std::uint16_t>(hit.surface.material);
+    t.flags = material.retroreflective ? kFlagRetroreflective : 0;
+    if (hit.own_vehicle) {
+      t.object = kOwnVehicleObject;
+      t.semantic = static_cast<std::uint8_t>(scenes::SemanticClass::kVehicle);
+      t.flags |= kFlagOwnVehicle;
+    } else {
+      t.object = hit.surface.object;
+      const scenes::SemanticClass semantic = s_.semantic[hit.surface.object];
+      t.semantic = static_cast<std::uint8_t>(semantic);
+      if (semantic == scenes::SemanticClass::kGround) t.flags |= kFlagGround;
+    }
+    t.true_range_m = static_cast<float>(hit.range_m);
+    t.incidence_rad = static_cast<float>(hit.incidence_rad);
+    for (int k = 0; k < 3; ++k) {
+      t.hit_sensor_m[k] = static_cast<float>(hit.hit_sensor[k]);
+      t.hit_world_m[k] = static_cast<float>(hit.hit_world[k]);
+    }
+  }
+
+  void simulate_laser(int laser, std::uint16_t rotation_raw, const Eigen::Isometry3d& T,
+                      RandomKey key, float time_offset_s, std::size_t firing,
+                      sensor::DataPacket& packet, PacketTruth& truth) {
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    const sensor::BeamLocus locus =
+        s_.geometry.locus(index, rotation_raw, 0.0, s_.geometry.max_encodable_m(index));
+
+    // Every sub-ray's hit, then the echoes they form.
+    const std::size_t n = s_.sub_ray_offsets.size();
+    hits_.resize(n);
+    std::size_t hit_count = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      if (cast_locus(locus, T, s_.sub_ray_offsets[k], hits_[hit_count])) ++hit_count;
+
+    echoes_.clear();
+    if (hit_count > 0) {
+      std::sort(hits_.begin(), hits_.begin() + hit_count,
+                [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
+      const double weight = 1.0 / static_cast<double>(n);
+      for (std::size_t k = 0; k < hit_count; ++k) {
+        const RayHit& hit = hits_[k];
+        const scenes::Material& material = material_of(hit);
+        const sensor::EchoPhysics physics =
+            s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
+                            hit.incidence_rad, hit.range_m, laser);
+        const double power = weight * physics.relative_power;
+        if (echoes_.empty() ||
+            hit.distance_m - echoes_.back().distance_m > config_.echo_separation_m) {
+          echoes_.push_back({hit.distance_m, 0.0, 0.0, static_cast<int>(k)});
+        }
+        Echo& echo = echoes_.back();
+        const double total = echo.power + power;
+        if (total > 0)
+          echo.distance_m = (echo.distance_m * echo.power + hit.distance_m * power) / total;
+        echo.intensity += weight * s_.physics.calibrated_intensity(physics);
+        if (power > echo.power) echo.representative = static_cast<int>(k);
+        echo.power = total;
+      }
+    }
+
+    // The echoes this mode reports: strongest, last, or both.
+    std::array<int, 2> chosen{-1, -1};
+    int strongest = -1, last = -1;
+    for (std::size_t e = 0; e < echoes_.size(); ++e) {
+      if (echoes_[e].power < 1.0) continue;  // below the detection threshold
+      if (strongest < 0 || echoes_[e].power > echoes_[strongest].power)
+        strongest = static_cast<int>(e);
+      last = static_cast<int>(e);
+    }
+    if (config_.return_mode == sensor::ReturnMode::kLast)
+      chosen[0] = last;
+    else
+      chosen[0] = strongest;
+    if (s_.returns == 2) {
+      chosen[1] = last;
+      if (last == strongest) {  // the second strongest stands in (HDL-32E/VLP manuals)
+        int second = -1;
+        for (std::size_t e = 0; e < echoes_.size(); ++e)
+          if (static_cast<int>(e) != strongest && echoes_[e].power >= 1.0 &&
+              (second < 0 || echoes_[e].power > echoes_[second].power))
+            second = static_cast<int>(e);
+        if (second >= 0) chosen[1] = second;
+      }
+    }
+
+    for (std::size_t r = 0; r < s_.returns; ++r) {
+      ReturnTruth& t = truth.returns[(firing * s_.returns + r) * kLasers + laser];
+      t = ReturnTruth{};
+      t.firing = static_cast<std::uint8_t>(firing);
+      t.laser = static_cast<std::uint8_t>(laser);
+      t.return_index = static_cast<std::uint8_t>(r);
+      t.time_offset_s = time_offset_s;
+      t.true_range_m = std::numeric_limits<float>::quiet_NaN();
+      t.incidence_rad = std::numeric_limits<float>::quiet_NaN();
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      t.hit_sensor_m = {nan, nan, nan};
+      t.hit_world_m = {nan, nan, nan};
+      sensor::LaserReturnRaw raw;
+      ReturnReason reason = ReturnReason::kNoHit;
+      if (chosen[r] < 0) {
+        // No detectable echo: say why, from the nearest surface hit.
+        if (hit_count > 0) {
+          fill_truth(hits_[0], t);
+          reason = ReturnReason::kTooWeak;
+        }
+      } else {
+        const Echo& echo = echoes_[chosen[r]];
+        fill_truth(hits_[echo.representative], t);
+        double distance_m = echo.distance_m;
+        if (config_.noise_enabled) {
+          key.stream = kStreamNoise + 16 * static_cast<std::uint32_t>(chosen[r]);
+          distance_m = s_.physics.noisy_distance(distance_m, random_gaussian(key));
+        }
+        key.stream = kStreamDropout + 16 * static_cast<std::uint32_t>(chosen[r]);
+        const std::optional<std::uint16_t> distance_raw =
+            s_.geometry.raw_distance(index, distance_m);
+        if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
+            !distance_raw) {
+          reason = ReturnReason::kOutOfRange;
+        } else if (s_.physics.dropped(random_uniform(key))) {
+          reason = ReturnReason::kDropped;
+        } else {
+          reason = ReturnReason::kReturned;
+          raw.distance_raw = *distance_raw;
+          raw.intensity_raw = sensor::SensorPhysics::raw_intensity_for(
+              s_.geometry.correction(index), raw.distance_raw, echo.intensity);
+        }
+      }
+      // A surface inside the blocking zone that the sensor cannot range is out of range, not weak.
+      if (reason == ReturnReason::kTooWeak && hits_[0].distance_m < config_.min_range_m)
+        reason = ReturnReason::kOutOfRange;
+      t.reason = reason;
+      const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
+      packet.blocks[block].returns[laser % 32] = raw;
+    }
+  }
+
+  const LidarSimulator::Impl& s_;
+  const SimulatorConfig& config_;
+  const sensor::Trajectory& trajectory_;
+  double start_s_;
+  RTCIntersectContext context_;
+  std::vector<RayHit> hits_;
+  std::vector<Echo> echoes_;
+  std::uint64_t rays_ = 0;
+};
+
+struct Chunk {
+  std::uint64_t first = 0;
+  std::vector<SimulatedPacket> packets;
+  std::uint64_t rays = 0;
+};
+
+}  // namespace
+
+SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, double start_s,
+                                     double end_s, const Sink& sink,
+                                     const Progress& progress) const {
+  if (trajectory.empty()) throw ConfigError("simulator: the trajectory is empty");
+  if (!std::isfinite(start_s) || !std::isfinite(end_s) || !(end_s > start_s))
+    throw ConfigError("simulator: the time window [" + std::to_string(start_s) + ", " +
+                      std::to_string(end_s) + ") must be finite and not empty");
+  const auto wall_start = std::chrono::steady_clock::now();
+  const std::uint64_t total = packet_count(start_s, end_s);
+  constexpr std::uint64_t kChunkPackets = 16;
+  const int threads = config_.threads > 0
+                          ? config_.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  SimulationReport report;
+  std::uint64_t next = 0;
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_pipeline(
+        static_cast<std::size_t>(2 * threads + 2),
+        tbb::make_filter<void, Chunk*>(tbb::filter_mode::serial_in_order,
+                                       [&](tbb::flow_control& control) -> Chunk* {
+                                         if (next >= total) {
+                                           control.stop();
+                                           return nullptr;
+                                         }
+                                         auto* chunk = new Chunk;
+                                         chunk->first = next;
+                                         chunk->packets.resize(
+                                             std::min(kChunkPackets, total - next));
+                                         next += chunk->packets.size();
+                                         return chunk;
+                                       }) &
+            tbb::make_filter<Chunk*, Chunk*>(
+                tbb::filter_mode::parallel,
+                [&](Chunk* chunk) {
+                  PacketSimulator simulator(*impl_, config_, trajectory, start_s);
+                  for (std::size_t i = 0; i < chunk->packets.size(); ++i)
+                    simulator.simulate(chunk->first + i, chunk->packets[i]);
+                  chunk->rays = simulator.rays();
+                  return chunk;
+                }) &
+            tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
+              std::unique_ptr<Chunk> owned(chunk);
+              for (const auto& packet : chunk->packets) {
+                for (const auto& t : packet.truth.returns)
+                  ++report.returns_by_reason[static_cast<std::size_t>(t.reason)];
+                sink(packet);
+              }
+              report.packets += chunk->packets.size();
+              report.rays += chunk->rays;
+              if (progress)
+                progress({report.packets, total,
+                          static_cast<double>(report.packets) * impl_->packet_period_s});
+            }));
+  });
+  report.pulses = report.packets * impl_->firings * kLasers;
+  report.simulated_s = static_cast<double>(report.packets) * impl_->packet_period_s;
+  report.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return report;
+}
+
+SimulationReport simulate_to_directory(const LidarSimulator& simulator,
+                                       const sensor::Trajectory& trajectory, double start_s,
+                                       double end_s, const std::filesystem::path& directory,
+                                       const OutputOptions& options,
+                                       const LidarSimulator::Progress& progress,
+                                       SimulationOutputs* outputs) {
+  std::filesystem::create_directories(directory);
+  SimulationOutputs paths;
+  paths.pcap = directory / "capture.pcap";
+  paths.ground_truth = directory / "ground_truth.bin";
+  paths.ground_truth_csv = directory / "ground_truth.csv";
+  paths.poses_tum = directory / "poses_tum.txt";
+  paths.poses_kitti = directory / "poses_kitti.txt";
+  paths.poses_kitti_times = directory / "poses_kitti_times.txt";
+
+  const SimulatorConfig& config = simulator.config();
+  sensor::PcapWriterConfig pcap_config;
+  pcap_config.hour_start_unix_s =
+      config.hour_start_unix_s +
+      3600 * static_cast<std::int64_t>(std::floor(std::max(start_s, 0.0) / 3600.0));
+  sensor::PcapWriter pcap(paths.pcap, pcap_config);
+  GroundTruthFileHeader header;
+  header.firings_per_packet = static_cast<std::uint32_t>(
+      sensor::firings_per_packet(sensor::SensorModel::kHdl64e, config.return_mode));
+  header.returns_per_packet = 384;
+  header.return_mode = static_cast<std::uint32_t>(config.return_mode);
+  header.rpm = config.rpm;
+  header.seed = config.seed;
+  std::optional<GroundTruthWriter> truth;
+  if (options.ground_truth) truth.emplace(paths.ground_truth, header);
+
+  sensor::Trajectory per_packet, per_revolution;
+  std::vector<double> revolution_stamps;
+  std::optional<std::uint16_t> last_rotation;
+  const auto pose_of = [](const FiringPose& f) {
+    sensor::StampedPose pose;
+    pose.stamp_s = f.stamp_s;
+    pose.T_world_sensor.linear() = Eigen::Quaterniond(f.quaternion_xyzw[3], f.quaternion_xyzw[0],
+                                                      f.quaternion_xyzw[1], f.quaternion_xyzw[2])
+                                       .toRotationMatrix();
+    pose.T_world_sensor.translation() =
+        Eigen::Vector3d(f.translation_m[0], f.translation_m[1], f.translation_m[2]);
+    return pose;
+  };
+  const SimulationReport report = simulator.run(
+      trajectory, start_s, end_s,
+      [&](const SimulatedPacket& packet) {
+        pcap.write(packet.bytes);
+        if (truth) truth->write(packet.truth);
+        sensor::StampedPose at_stamp = pose_of(packet.truth.firings.back());
+        at_stamp.stamp_s = packet.truth.header.stamp_s;
+        at_stamp.T_world_sensor = trajectory.interpolate(at_stamp.stamp_s);
+        per_packet.append(at_stamp);
+        for (const FiringPose& firing : packet.truth.firings) {
+          // A revolution starts where the encoder wraps (and at the first firing).
+          if (!last_rotation || firing.rotation_raw < *last_rotation) {
+            per_revolution.append(pose_of(firing));
+            revolution_stamps.push_back(firing.stamp_s);
+          }
+          last_rotation = firing.rotation_raw;
+        }
+      },
+      progress);
+  pcap.close();
+  if (truth) truth->close();
+  sensor::write_tum_poses(per_packet, paths.poses_tum);
+  sensor::write_kitti_poses(per_revolution, paths.poses_kitti);
+  sensor::write_file_atomically(paths.poses_kitti_times, [&](std::ostream& out) {
+    out.precision(15);
+    for (double stamp : revolution_stamps) out << stamp << '\n';
+  });
+  if (options.ground_truth && options.ground_truth_csv)
+    write_ground_truth_csv(GroundTruthReader(paths.ground_truth), paths.ground_truth_csv);
+  if (outputs) *outputs = paths;
+  return report;
+}
+
+}  // namespace zenea::sim

@@ -1,0 +1,128 @@
+#pragma once
+// The ray-cast HDL-64E: for every firing of every packet the encoder angle (from the RPM and the
+// firing's time), the sensor pose at each laser's own firing time (rolling distortion), rays cast
+// with Embree along the decoder's locus (sensor_model/beam_geometry.hpp) so that decoding puts
+// each point on the surface it hit, the sensor physics (sensor_model/sensor_physics.hpp), the
+// raw distance through the decoder's exact inverse, the intensity byte, the status cycle; packets
+// are produced in parallel and delivered in order, byte-identical at any thread count.
+// Model and options: docs/simulator.md.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+
+#include "scenes/scene.hpp"
+#include "sensor_model/calibration.hpp"
+#include "sensor_model/packet.hpp"
+#include "sensor_model/sensor_physics.hpp"
+#include "sensor_model/trajectory.hpp"
+#include "sim/ground_truth.hpp"
+
+namespace zenea::sim {
+
+struct SimulatorConfig {
+  double rpm = 600.0;  // 300..1200; the data rate stays the same (S2 manual p.13)
+  sensor::ReturnMode return_mode = sensor::ReturnMode::kStrongest;
+  double min_range_m = 0.9;    // decoded distance; nearer surfaces block but give no return
+  double max_range_m = 120.0;  // datasheet range; farther surfaces give no return
+  sensor::RangeNoiseConfig noise;
+  bool noise_enabled = true;
+  sensor::IntensityModelConfig intensity;
+  // Beam divergence: sub_rays > 1 casts a centre ray plus rings of sub-rays inside the beam's
+  // half angle; echoes closer than echo_separation_m merge (power weighted), the strongest /
+  // last echo is reported as the return mode says.
+  int sub_rays = 1;
+  double beam_divergence_rad = 2.0e-3;  // full angle (HDL-64E S2 ~2 mrad; see docs)
+  double echo_separation_m = 0.5;
+  std::uint64_t seed = 1;
+  int threads = 0;                              // 0 = all hardware threads
+  double start_rotation_deg = 0.0;              // encoder angle of the first firing
+  std::int64_t hour_start_unix_s = 1325376000;  // UTC of the status cycle's time entries
+  void validate() const;                        // ConfigError naming the field and its range
+};
+
+/// The car carrying the sensor: its body is cast against in the vehicle frame, rigidly attached
+/// to the sensor, so it moves with the trajectory and shadows the beams it blocks.
+struct VehicleBody {
+  scenes::Scene scene;                                                 // vehicle frame
+  Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();  // sensor -> vehicle
+};
+
+/// One simulated packet and its truth, handed to the sink in packet order.
+struct SimulatedPacket {
+  sensor::PacketBytes bytes{};
+  PacketTruth truth;
+};
+
+struct SimulationProgress {
+  std::uint64_t packets_done = 0;
+  std::uint64_t packets_total = 0;
+  double simulated_s = 0.0;
+};
+
+struct SimulationReport {
+  std::uint64_t packets = 0;
+  std::uint64_t pulses = 0;                          // laser firings (returns_per_packet * packets)
+  std::uint64_t rays = 0;                            // Embree rays cast (locus pieces, sub-rays)
+  std::array<std::uint64_t, 5> returns_by_reason{};  // indexed by ReturnReason
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  double real_time_factor() const { return wall_s > 0 ? simulated_s / wall_s : 0.0; }
+  double pulses_per_s() const { return wall_s > 0 ? static_cast<double>(pulses) / wall_s : 0.0; }
+  double rays_per_s() const { return wall_s > 0 ? static_cast<double>(rays) / wall_s : 0.0; }
+};
+
+class LidarSimulator {
+ public:
+  /// Builds the Embree scenes; throws InputError on a bad scene, ConfigError on bad options or a
+  /// calibration without 64 lasers. `scene` and `calibration` are copied into Embree / tables.
+  LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
+                 SimulatorConfig config = {}, const VehicleBody* vehicle = nullptr);
+  ~LidarSimulator();
+  LidarSimulator(const LidarSimulator&) = delete;
+  LidarSimulator& operator=(const LidarSimulator&) = delete;
+
+  using Sink = std::function<void(const SimulatedPacket&)>;
+  using Progress = std::function<void(const SimulationProgress&)>;
+
+  /// Simulates the packets whose firings lie in [start_s, end_s) of the trajectory's clock
+  /// (the trajectory is clamped at its ends) and hands them to `sink` in order.
+  SimulationReport run(const sensor::Trajectory& trajectory, double start_s, double end_s,
+                       const Sink& sink, const Progress& progress = {}) const;
+
+  /// Number of packets run() will produce for [start_s, end_s).
+  std::uint64_t packet_count(double start_s, double end_s) const;
+  const SimulatorConfig& config() const { return config_; }
+
+  struct Impl;  // the prepared scene, tables and physics (lidar_simulator.cpp)
+
+ private:
+  SimulatorConfig config_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Files written by simulate_to_directory().
+struct SimulationOutputs {
+  std::filesystem::path pcap, ground_truth, ground_truth_csv, poses_tum, poses_kitti,
+      poses_kitti_times;
+};
+
+struct OutputOptions {
+  bool ground_truth = true;
+  bool ground_truth_csv = false;  // large: one line per return
+};
+
+/// Runs the simulator and writes, into `directory`: capture.pcap, ground_truth.bin
+/// (+ ground_truth.csv on request), poses_tum.txt (sensor pose at every packet stamp),
+/// poses_kitti.txt with poses_kitti_times.txt (sensor pose at the start of every revolution).
+SimulationReport simulate_to_directory(const LidarSimulator& simulator,
+                                       const sensor::Trajectory& trajectory, double start_s,
+                                       double end_s, const std::filesystem::path& directory,
+                                       const OutputOptions& options = {},
+                                       const LidarSimulator::Progress& progress = {},
+                                       SimulationOutputs* outputs = nullptr);
+
+}  // namespace zenea::sim
