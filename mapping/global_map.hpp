@@ -1,0 +1,101 @@
+#pragma once
+// The global map (paper section 2): every revolution is brought into the first one's frame by
+// the product of the consecutive transforms (eq. 5, each of eq. 6's form), giving the sensor's
+// trajectory, the global 2D obstacle and intensity maps and the global 3D point cloud.
+//
+// Frames:
+// - map frame: the plane frame (X', Y', Z') of the first revolution (mapping/local_maps.hpp).
+//   The 2D maps are in it; T_map_plane (a Transform2d) brings revolution k's plane frame into it.
+// - world frame: the first revolution's sensor frame, so the trajectory starts at the identity
+//   as KITTI and TUM trajectories do. T_world_sensor_k = T_plane_sensor_1^-1 *
+//   lift(T_map_plane_k) * T_plane_sensor_k, where lift() is the planar motion in 3D (the vehicle
+//   moves in a plane, so the 2D transform applies to the 3D cloud). The 3D map is in this frame.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <unordered_map>
+#include <vector>
+
+#include "mapping/local_maps.hpp"
+#include "mapping/transform2d.hpp"
+#include "sensor_model/point.hpp"
+
+namespace zenea::mapping {
+
+/// eq. (5): T_1_k = T_1_2 * T_2_3 * ... * T_{k-1}_k for the consecutive T_{i-1}_i; the first
+/// element of the result is the identity (the first revolution is the global reference).
+std::vector<Transform2d> chain_to_first(const std::vector<Transform2d>& T_previous_current);
+
+/// T_world_sensor_k (see the header comment).
+Eigen::Isometry3d world_from_sensor(const Eigen::Isometry3d& T_plane_sensor_first,
+                                    const Transform2d& T_map_plane,
+                                    const Eigen::Isometry3d& T_plane_sensor);
+
+struct GlobalMapConfig {
+  double voxel_size_m = 0.10;    // 3D map: one point (centroid, mean intensity) per voxel; 0 = all
+  double max_range_m = 60.0;     // 3D map: returns farther than this are left out (paper's range)
+  int canvas_margin_cells = 64;  // the 2D canvas grows in steps of at least this many cells
+  void validate() const;         // throws ConfigError naming the field and the allowed range
+};
+
+struct MapPoint {
+  Eigen::Vector3f p_world;
+  float intensity = 0.0f;
+};
+
+/// Accumulates local maps and clouds at their chained poses. The 2D canvas (same cell size as
+/// the local maps, same top-view indexing: row grows against X', column against Y') grows as
+/// revolutions arrive.
+class GlobalMap {
+ public:
+  explicit GlobalMap(const GlobalMapConfig& config = {});
+
+  /// Adds one revolution's maps at T_map_plane and its points at T_world_sensor. Invalid local
+  /// maps are ignored (returns false).
+  bool add(const LocalMaps& local, const Transform2d& T_map_plane,
+           const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution);
+
+  int revolutions() const { return revolutions_; }
+  bool empty() const { return revolutions_ == 0; }
+  double cell_size_m() const { return cell_size_m_; }
+  /// Map-frame (x', y') of the top-left corner of cell (0, 0).
+  double top_x_m() const { return top_x_m_; }
+  double left_y_m() const { return left_y_m_; }
+  int rows() const { return hits_.rows; }
+  int cols() const { return hits_.cols; }
+  /// (col, row), cell centres at integers -> map-frame metres.
+  Eigen::Affine2d metres_from_cell() const;
+
+  /// Per cell: the fraction of the revolutions that saw the cell in which it was an obstacle
+  /// (M_BI = 1); -1 where no revolution saw it (CV_32F).
+  cv::Mat occupancy() const;
+  /// Mean of the revolutions' M_INT where they saw the cell, 0 elsewhere (CV_8U).
+  cv::Mat intensity() const;
+  const cv::Mat& obstacle_hits() const { return hits_; }  // CV_32S
+  const cv::Mat& seen() const { return seen_; }           // CV_32S
+
+  /// The 3D map in the world frame (voxel centroids, or every point if voxel_size_m = 0).
+  std::vector<MapPoint> points() const;
+
+ private:
+  void grow_to(double top_x_m, double bottom_x_m, double left_y_m, double right_y_m);
+
+  GlobalMapConfig config_;
+  int revolutions_ = 0;
+  double cell_size_m_ = 0.0;
+  double top_x_m_ = 0.0, left_y_m_ = 0.0;
+  cv::Mat hits_, seen_, intensity_seen_;  // CV_32S
+  cv::Mat intensity_sum_;                 // CV_32F
+
+  struct Voxel {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double intensity_sum = 0.0;
+    std::uint32_t count = 0;
+  };
+  std::vector<Voxel> voxels_;  // in order of creation: deterministic output
+  std::unordered_map<std::uint64_t, std::uint32_t> voxel_of_key_;
+  std::vector<MapPoint> all_points_;  // voxel_size_m = 0
+};
+
+}  // namespace zenea::mapping
