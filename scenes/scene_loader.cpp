@@ -1,0 +1,300 @@
+#include "scenes/scene_loader.hpp"
+
+#include <assimp/config.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "scenes/materials.hpp"
+#include "sensor_model/errors.hpp"
+
+namespace zenea::scenes {
+
+namespace {
+
+std::string lower(std::string_view text) {
+  std::string out(text);
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return out;
+}
+
+std::vector<std::string> split_dots(std::string_view text) {
+  std::vector<std::string> tokens;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const auto dot = std::min(text.find('.', start), text.size());
+    tokens.emplace_back(text.substr(start, dot - start));
+    start = dot + 1;
+  }
+  return tokens;
+}
+
+std::optional<SemanticClass> try_semantic(std::string_view word) {
+  try {
+    return semantic_class_from_string(word);
+  } catch (const ConfigError&) {
+    return std::nullopt;
+  }
+}
+
+Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
+  Eigen::Matrix4d out;
+  out << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3,
+      m.d4;
+  return out;
+}
+
+bool is_y_up(const std::filesystem::path& path, UpAxis axis) {
+  if (axis != UpAxis::kAuto) return axis == UpAxis::kY;
+  const std::string ext = lower(path.extension().string());
+  return ext == ".gltf" || ext == ".glb" || ext == ".dae";
+}
+
+class Loader {
+ public:
+  Loader(std::filesystem::path path, const SceneLoadConfig& config)
+      : path_(std::move(path)), config_(config) {}
+
+  Scene load() {
+    check_file();
+    Assimp::Importer importer;
+    importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);  // names, not ids
+    const aiScene* ai = importer.ReadFile(path_.string(), aiProcess_ValidateDataStructure);
+    if (ai == nullptr || ai->mRootNode == nullptr) {
+      fail("assimp cannot read it: " + std::string(importer.GetErrorString()));
+    }
+    check_finite(*ai);  // before joining vertices, which compares them
+    ai = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+    if (ai == nullptr) fail("assimp cannot process it: " + std::string(importer.GetErrorString()));
+    ai_ = ai;
+    Eigen::Matrix4d T_world_file = Eigen::Matrix4d::Identity();
+    if (is_y_up(path_, config_.up_axis)) {
+      // y up -> z up: (x, y, z) -> (x, -z, y).
+      T_world_file.topLeftCorner<3, 3>() << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    }
+    T_world_file.topLeftCorner<3, 3>() *= config_.scale_to_m;
+    visit(*ai->mRootNode, T_world_file);
+
+    std::size_t triangles = 0;
+    for (const auto& instance : scene_.instances) {
+      triangles += scene_.meshes[instance.mesh].triangles.size();
+    }
+    if (triangles == 0) fail("the file holds no triangles");
+    if (unlabelled_objects_ > 0) {
+      scene_.warnings.push_back(path_.string() + ": " + std::to_string(unlabelled_objects_) +
+                                " object(s) have no class prefix in their name (e.g. '" +
+                                first_unlabelled_ + "'): semantic class 'other'");
+    }
+    return std::move(scene_);
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw InputError("scene file " + path_.string() + ": " + what);
+  }
+
+  void check_file() const {
+    std::error_code error;
+    if (!std::filesystem::exists(path_, error)) fail("does not exist");
+    if (!std::filesystem::is_regular_file(path_, error)) fail("is not a regular file");
+    const std::string ext = lower(path_.extension().string());
+    Assimp::Importer importer;
+    if (ext.empty() || !importer.IsExtensionSupported(ext)) {
+      fail("unsupported format '" + ext + "' (assimp reads e.g. .gltf .glb .obj .ply .stl .dae)");
+    }
+  }
+
+  void check_finite(const aiScene& ai) const {
+    for (unsigned m = 0; m < ai.mNumMeshes; ++m) {
+      const aiMesh& mesh = *ai.mMeshes[m];
+      for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+        const aiVector3D& p = mesh.mVertices[v];
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+          fail("mesh '" + std::string(mesh.mName.C_Str()) + "' vertex " + std::to_string(v) +
+               " is not finite (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
+               std::to_string(p.z) + ")");
+        }
+      }
+    }
+  }
+
+  void visit(const aiNode& node, const Eigen::Matrix4d& T_world_parent) {
+    const Eigen::Matrix4d T_world_node = T_world_parent * to_eigen(node.mTransformation);
+    if (node.mNumMeshes > 0) add_node(node, T_world_node);
+    for (unsigned i = 0; i < node.mNumChildren; ++i) visit(*node.mChildren[i], T_world_node);
+  }
+
+  void add_node(const aiNode& node, const Eigen::Matrix4d& T_world_node) {
+    const std::vector<unsigned> ai_meshes(node.mMeshes, node.mMeshes + node.mNumMeshes);
+    const Eigen::Matrix3d linear = T_world_node.topLeftCorner<3, 3>();
+    const bool rigid = (linear.transpose() * linear - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+                       linear.determinant() > 0;
+    // Rigid placements share one Mesh; others get a copy with the linear part baked in.
+    MeshKey key{ai_meshes, {}};
+    if (!rigid) key.baked.assign(linear.data(), linear.data() + 9);
+    auto found = meshes_.find(key);
+    if (found == meshes_.end()) {
+      const auto index = build_mesh(ai_meshes, rigid ? Eigen::Matrix3d::Identity() : linear);
+      found = meshes_.emplace(std::move(key), index).first;
+    }
+    if (!found->second) return;  // lines or points only
+
+    Instance instance;
+    instance.mesh = *found->second;
+    instance.object = static_cast<std::uint32_t>(scene_.objects.size());
+    instance.T_world_mesh.translation() = T_world_node.topRightCorner<3, 1>();
+    if (rigid) instance.T_world_mesh.linear() = linear;
+    scene_.objects.push_back(make_object(node));
+    scene_.instances.push_back(instance);
+  }
+
+  SceneObject make_object(const aiNode& node) {
+    SceneObject object;
+    object.name = node.mName.length > 0 ? std::string(node.mName.C_Str())
+                                        : "node_" + std::to_string(scene_.objects.size());
+    const ObjectLabel label = parse_object_name(object.name);
+    object.semantic = label.semantic;
+    object.drivable = label.drivable;
+    bool labelled = label.has_class;
+    if (node.mMetaData != nullptr) {
+      aiString semantic;
+      if (node.mMetaData->Get("zenea_class", semantic)) {
+        try {
+          object.semantic = semantic_class_from_string(lower(semantic.C_Str()));
+        } catch (const ConfigError& e) {
+          fail("node '" + object.name + "' extras zenea_class: " + e.what());
+        }
+        labelled = true;
+      }
+      bool drivable = false;
+      if (node.mMetaData->Get("zenea_drivable", drivable)) object.drivable = drivable;
+    }
+    if (!labelled && unlabelled_objects_++ == 0) first_unlabelled_ = object.name;
+    return object;
+  }
+
+  std::optional<std::uint32_t> build_mesh(const std::vector<unsigned>& ai_meshes,
+                                          const Eigen::Matrix3d& baked) {
+    Mesh mesh;
+    const bool mirrored = baked.determinant() < 0;  // keep the winding outward
+    for (unsigned index : ai_meshes) {
+      const aiMesh& ai_mesh = *ai_->mMeshes[index];
+      if (mesh.name.empty()) mesh.name = ai_mesh.mName.C_Str();
+      const auto first = static_cast<int>(mesh.vertices_m.size());
+      for (unsigned v = 0; v < ai_mesh.mNumVertices; ++v) {
+        const aiVector3D& p = ai_mesh.mVertices[v];
+        mesh.vertices_m.push_back((baked * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>());
+      }
+      const std::uint32_t material = material_index(ai_mesh.mMaterialIndex);
+      for (unsigned f = 0; f < ai_mesh.mNumFaces; ++f) {
+        const aiFace& face = ai_mesh.mFaces[f];
+        if (face.mNumIndices != 3) continue;  // points and lines have no surface
+        const int a = first + static_cast<int>(face.mIndices[0]);
+        const int b = first + static_cast<int>(face.mIndices[1]);
+        const int c = first + static_cast<int>(face.mIndices[2]);
+        mesh.triangles.emplace_back(a, mirrored ? c : b, mirrored ? b : c);
+        mesh.material_of_triangle.push_back(material);
+      }
+    }
+    if (mesh.triangles.empty()) return std::nullopt;
+    if (mesh.name.empty()) mesh.name = "mesh_" + std::to_string(scene_.meshes.size());
+    scene_.meshes.push_back(std::move(mesh));
+    return static_cast<std::uint32_t>(scene_.meshes.size() - 1);
+  }
+
+  std::uint32_t material_index(unsigned ai_index) {
+    if (auto found = materials_.find(ai_index); found != materials_.end()) return found->second;
+    aiString ai_name;
+    ai_->mMaterials[ai_index]->Get(AI_MATKEY_NAME, ai_name);
+    const std::string name = ai_name.length > 0 ? std::string(ai_name.C_Str())
+                                                : "unnamed_material_" + std::to_string(ai_index);
+    std::optional<Material> material;
+    try {
+      material = material_from_name(name);
+    } catch (const ConfigError& e) {
+      fail(e.what());
+    }
+    if (!material) {
+      material = default_material(name);
+      std::ostringstream warning;
+      warning << path_.string() << ": material '" << name
+              << "' is not in the 905 nm name table and has no '@<reflectivity>' suffix: using "
+                 "the default reflectivity "
+              << material->reflectivity_905nm;
+      scene_.warnings.push_back(warning.str());
+    }
+    scene_.materials.push_back(*material);
+    const auto index = static_cast<std::uint32_t>(scene_.materials.size() - 1);
+    materials_.emplace(ai_index, index);
+    return index;
+  }
+
+  struct MeshKey {
+    std::vector<unsigned> ai_meshes;
+    std::vector<double> baked;
+    auto operator<=>(const MeshKey&) const = default;
+  };
+
+  std::filesystem::path path_;
+  SceneLoadConfig config_;
+  const aiScene* ai_ = nullptr;
+  Scene scene_;
+  std::map<MeshKey, std::optional<std::uint32_t>> meshes_;
+  std::map<unsigned, std::uint32_t> materials_;
+  std::size_t unlabelled_objects_ = 0;
+  std::string first_unlabelled_;
+};
+
+}  // namespace
+
+void SceneLoadConfig::validate() const {
+  if (!std::isfinite(scale_to_m) || scale_to_m <= 0) {
+    throw ConfigError("scene load scale_to_m must be a finite number > 0");
+  }
+}
+
+Scene load_scene(const std::filesystem::path& path, const SceneLoadConfig& config) {
+  config.validate();
+  return Loader(path, config).load();
+}
+
+UpAxis up_axis_from_string(std::string_view name) {
+  if (name == "auto") return UpAxis::kAuto;
+  if (name == "y") return UpAxis::kY;
+  if (name == "z") return UpAxis::kZ;
+  throw ConfigError("up axis '" + std::string(name) + "' (expected auto, y or z)");
+}
+
+ObjectLabel parse_object_name(std::string_view name) {
+  const auto tokens = split_dots(lower(name));
+  ObjectLabel label;
+  if (auto semantic = try_semantic(tokens.front())) {
+    label.semantic = *semantic;
+    label.has_class = true;
+  }
+  label.drivable = std::find(tokens.begin(), tokens.end(), "drivable") != tokens.end();
+  return label;
+}
+
+std::string encode_object_name(const SceneObject& object) {
+  const ObjectLabel label = parse_object_name(object.name);
+  if (label.has_class && label.semantic == object.semantic && label.drivable == object.drivable) {
+    return object.name;
+  }
+  std::string name(to_string(object.semantic));
+  for (const auto& token : split_dots(object.name)) {
+    if (lower(token) == "drivable" || token.empty()) continue;
+    name += '.' + token;
+  }
+  if (object.drivable) name += ".drivable";
+  return name;
+}
+
+}  // namespace zenea::scenes
