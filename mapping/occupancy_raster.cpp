@@ -1,0 +1,145 @@
+#include "mapping/occupancy_raster.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "sensor_model/atomic_file.hpp"
+#include "sensor_model/errors.hpp"
+
+namespace zenea::mapping {
+
+Eigen::Vector2d OccupancyRaster::cell_center_m(int row, int col) const {
+  return origin_m + resolution_m * Eigen::Vector2d(col + 0.5, cells.rows - 1 - row + 0.5);
+}
+
+bool OccupancyRaster::cell_of(const Eigen::Vector2d& position_m, int& row, int& col) const {
+  const Eigen::Vector2d local = (position_m - origin_m) / resolution_m;
+  col = static_cast<int>(std::floor(local.x()));
+  row = cells.rows - 1 - static_cast<int>(std::floor(local.y()));
+  return col >= 0 && col < cells.cols && row >= 0 && row < cells.rows;
+}
+
+namespace {
+
+template <typename T>
+T required(const YAML::Node& root, const std::string& key, const std::filesystem::path& path) {
+  const YAML::Node node = root[key];
+  if (!node) throw InputError(path.string() + ": missing key '" + key + "'");
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    throw InputError(path.string() + ": key '" + key + "' has a value of the wrong type");
+  }
+}
+
+}  // namespace
+
+OccupancyRaster read_map_server(const std::filesystem::path& yaml_path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(yaml_path.string());
+  } catch (const YAML::Exception& e) {
+    throw InputError(yaml_path.string() + ": not a readable map YAML (" + e.what() + ")");
+  }
+  const auto image_path = yaml_path.parent_path() / required<std::string>(root, "image", yaml_path);
+  OccupancyRaster raster;
+  raster.resolution_m = required<double>(root, "resolution", yaml_path);
+  const auto origin = required<std::vector<double>>(root, "origin", yaml_path);
+  if (origin.size() != 3) throw InputError(yaml_path.string() + ": 'origin' must be [x, y, yaw]");
+  if (!(raster.resolution_m > 0.0))
+    throw InputError(yaml_path.string() + ": 'resolution' must be > 0");
+  raster.origin_m = {origin[0], origin[1]};
+  const bool negate = required<int>(root, "negate", yaml_path) != 0;
+  const double occupied_thresh = required<double>(root, "occupied_thresh", yaml_path);
+  const double free_thresh = required<double>(root, "free_thresh", yaml_path);
+
+  const cv::Mat image = cv::imread(image_path.string(), cv::IMREAD_GRAYSCALE);
+  if (image.empty()) throw InputError(image_path.string() + ": cannot read the map image");
+  raster.cells = cv::Mat(image.size(), CV_8U);
+  for (int r = 0; r < image.rows; ++r) {
+    for (int c = 0; c < image.cols; ++c) {
+      const double value = image.at<std::uint8_t>(r, c);
+      const double p = negate ? value / 255.0 : (255.0 - value) / 255.0;
+      raster.cells.at<std::uint8_t>(r, c) = p > occupied_thresh ? kOccupied
+                                            : p < free_thresh   ? kFree
+                                                                : kUnknown;
+    }
+  }
+  return raster;
+}
+
+void write_map_server(const OccupancyRaster& raster, const std::filesystem::path& yaml_path) {
+  cv::Mat image(raster.cells.size(), CV_8U);
+  for (int r = 0; r < image.rows; ++r) {
+    for (int c = 0; c < image.cols; ++c) {
+      const auto cell = raster.cells.at<std::uint8_t>(r, c);
+      image.at<std::uint8_t>(r, c) = cell == kOccupied ? 0 : cell == kFree ? 254 : 205;
+    }
+  }
+  auto image_path = yaml_path;
+  image_path.replace_extension(".pgm");
+  std::vector<unsigned char> bytes;
+  cv::imencode(".pgm", image, bytes);
+  sensor::write_file_atomically(image_path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  });
+  sensor::write_file_atomically(yaml_path, [&](std::ostream& out) {
+    out.precision(10);
+    out << "image: " << image_path.filename().string() << "\nresolution: " << raster.resolution_m
+        << "\norigin: [" << raster.origin_m.x() << ", " << raster.origin_m.y()
+        << ", 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  });
+}
+
+namespace {
+
+template <typename Visit>
+void for_each_scored_cell(const OccupancyRaster& estimated, const OccupancyRaster& truth,
+                          const Eigen::Isometry2d& T_truth_estimated, Visit visit) {
+  for (int r = 0; r < estimated.cells.rows; ++r) {
+    for (int c = 0; c < estimated.cells.cols; ++c) {
+      const auto e = estimated.cells.at<std::uint8_t>(r, c);
+      if (e == kUnknown) continue;
+      int tr = 0;
+      int tc = 0;
+      if (!truth.cell_of(T_truth_estimated * estimated.cell_center_m(r, c), tr, tc)) continue;
+      const auto t = truth.cells.at<std::uint8_t>(tr, tc);
+      if (t == kUnknown) continue;
+      visit(r, c, e == kOccupied, t == kOccupied);
+    }
+  }
+}
+
+}  // namespace
+
+BinaryScores compare_occupancy(const OccupancyRaster& estimated, const OccupancyRaster& truth,
+                               const Eigen::Isometry2d& T_truth_estimated) {
+  BinaryScores scores;
+  for_each_scored_cell(estimated, truth, T_truth_estimated, [&](int, int, bool e, bool t) {
+    if (e && t) ++scores.true_positives;
+    if (e && !t) ++scores.false_positives;
+    if (!e && t) ++scores.false_negatives;
+    if (!e && !t) ++scores.true_negatives;
+  });
+  return scores;
+}
+
+cv::Mat occupancy_overlay(const OccupancyRaster& estimated, const OccupancyRaster& truth,
+                          const Eigen::Isometry2d& T_truth_estimated) {
+  cv::Mat overlay(estimated.cells.size(), CV_8UC3, cv::Scalar(255, 255, 255));
+  for_each_scored_cell(estimated, truth, T_truth_estimated, [&](int r, int c, bool e, bool t) {
+    cv::Vec3b color{220, 220, 220};
+    if (e && t) color = {60, 170, 60};
+    if (e && !t) color = {40, 40, 220};
+    if (!e && t) color = {220, 90, 30};
+    overlay.at<cv::Vec3b>(r, c) = color;
+  });
+  return overlay;
+}
+
+}  // namespace zenea::mapping
