@@ -1,0 +1,3 @@
+num_lasers: 16
+distance_resolution: 0.002
+lasers: 16

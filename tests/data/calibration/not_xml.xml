@@ -1,0 +1,1 @@
+<boost_serialization><DB><distLSB_>0.2</DB>

@@ -1,0 +1,2 @@
+num_lasers: [64
+lasers: {{]]
