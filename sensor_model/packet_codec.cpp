@@ -40,19 +40,32 @@ int rotation_step(std::uint16_t from, std::uint16_t to) {
          kRotationUnitsPerTurn;
 }
 
+struct Agreement {
+  int compared = 0, close = 0;
+  void add(int a, int b) {
+    if (a == 0 || b == 0) return;
+    ++compared;
+    if (std::abs(a - b) * 20 <= std::max(a, b)) ++close;  // within 5 %
+  }
+  double fraction() const { return compared > 0 ? static_cast<double>(close) / compared : 0.0; }
+};
+
 // VLP-16: channels k and k+16 of a block are the same laser fired 55.296 us apart, so their
-// distances nearly agree; on the HDL-32E they are lasers ~10 deg apart in elevation.
+// distances agree about as often as one channel's in consecutive blocks; on the HDL-32E they
+// are lasers ~10 deg apart in elevation. On both real captures the ratio of the two agreement
+// fractions is <= 0.82 for every HDL-32E packet and >= 0.91 for every VLP-16 packet.
 bool looks_like_repeated_sequences(const DataPacket& packet) {
-  int same = 0, compared = 0;
-  for (const FiringBlock& block : packet.blocks) {
-    for (std::size_t k = 0; k < 16; ++k) {
-      const int a = block.returns[k].distance_raw, b = block.returns[k + 16].distance_raw;
-      if (a == 0 || b == 0) continue;
-      ++compared;
-      if (std::abs(a - b) * 20 <= std::max(a, b)) ++same;  // within 5 %
+  Agreement halves, blocks;
+  for (std::size_t b = 0; b < kBlocksPerPacket; ++b) {
+    const auto& r = packet.blocks[b].returns;
+    for (std::size_t k = 0; k < 16; ++k) halves.add(r[k].distance_raw, r[k + 16].distance_raw);
+    if (b == 0) continue;
+    const auto& previous = packet.blocks[b - 1].returns;
+    for (std::size_t k = 0; k < kLasersPerBlock; ++k) {
+      blocks.add(previous[k].distance_raw, r[k].distance_raw);
     }
   }
-  return compared >= 16 && same * 10 >= compared * 7;
+  return halves.compared >= 48 && halves.fraction() >= 0.9 * blocks.fraction();
 }
 
 }  // namespace
