@@ -52,9 +52,16 @@ bool parse_finite_number(std::string_view text, double& value) {
 
 namespace {
 
+// "0..5,9,12..63": ids in ascending order, runs written as ranges.
 std::string join_ids(const std::vector<int>& ids) {
   std::string text;
-  for (const int id : ids) text += (text.empty() ? "" : ",") + std::to_string(id);
+  for (std::size_t i = 0; i < ids.size();) {
+    std::size_t end = i;
+    while (end + 1 < ids.size() && ids[end + 1] == ids[end] + 1) ++end;
+    text += (text.empty() ? "" : ",") + std::to_string(ids[i]);
+    if (end > i) text += ".." + std::to_string(ids[end]);
+    i = end + 1;
+  }
   return text;
 }
 
@@ -209,7 +216,7 @@ std::vector<std::string> compare_calibrations(const Calibration& a, const Calibr
   const auto report = [&](const std::string& what, auto x, auto y) {
     std::ostringstream line;
     line.precision(17);
-    line << what << ": " << x << " vs " << y;
+    line << std::boolalpha << what << ": " << x << " vs " << y;
     differences.push_back(line.str());
   };
   if (!same(a.distance_resolution_m, b.distance_resolution_m))

@@ -140,7 +140,7 @@ TEST(Calibration, RawYamlIntensitiesDifferFromTheXmlByTheDocumentedShift) {
 
 TEST(Calibration, UtexasTwoPointFlagWithoutCorrectionsIsReported) {
   const Calibration utexas = shared("ros_64e_utexas.yaml");
-  EXPECT_TRUE(has_warning(utexas, "dist_correction_x and dist_correction_y are both 0"));
+  EXPECT_TRUE(has_warning(utexas, "dist_correction_y are both 0 for lasers 0..63;"));
   EXPECT_FALSE(has_warning(utexas, "intensity shift"));
   EXPECT_TRUE(utexas.lasers[0].two_pt_correction_available);  // kept as ROS reads it
 }

@@ -1,5 +1,6 @@
 // `zenea calib`: convert, show and compare laser calibrations (docs/calibration.md).
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <numbers>
@@ -21,8 +22,11 @@ void convert(const std::string& input, const std::string& output) {
   sensor::write_calibration(calibration, output);
   // Read the output back: whatever its format cannot hold is reported, never lost silently.
   const auto lost = sensor::compare_calibrations(calibration, sensor::load_calibration(output));
-  for (const std::string& difference : lost)
-    std::cerr << "warning: " << output << " does not preserve " << difference << "\n";
+  constexpr std::size_t kShown = 5;
+  for (std::size_t i = 0; i < std::min(lost.size(), kShown); ++i)
+    std::cerr << "warning: " << output << " does not preserve " << lost[i] << "\n";
+  if (lost.size() > kShown)
+    std::cerr << "warning: ... and " << lost.size() - kShown << " more fields not preserved\n";
   std::cout << "wrote " << output << ": " << calibration.lasers.size() << " lasers from " << input
             << "\n";
 }
