@@ -1,0 +1,826 @@
+#include "sim/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "sensor_model/atomic_file.hpp"
+#include "sensor_model/calibration.hpp"
+#include "sensor_model/errors.hpp"
+#include "sensor_model/firing_timing.hpp"
+#include "sensor_model/pcap_io.hpp"
+#include "sim/embree_scene.hpp"
+#include "sim/top_view.hpp"
+
+namespace zenea::sim {
+namespace {
+
+static_assert(std::is_same_v<std::uint64_t, std::size_t>, "the seed is read as a size_t");
+
+constexpr double kPi = std::numbers::pi;
+
+std::string return_mode_name(sensor::ReturnMode mode) {
+  switch (mode) {
+    case sensor::ReturnMode::kStrongest:
+      return "strongest";
+    case sensor::ReturnMode::kLast:
+      return "last";
+    case sensor::ReturnMode::kDual:
+      return "dual";
+  }
+  return "strongest";
+}
+
+// ---- One description of every field, read from YAML or written to JSON (the manifest) -------
+
+/// Reads a YAML map section by section; every key must be consumed, else "unknown field".
+class YamlReader {
+ public:
+  YamlReader(const YAML::Node& node, std::string prefix, const std::filesystem::path& file)
+      : node_(node), prefix_(std::move(prefix)), file_(file) {
+    if (node_ && !node_.IsNull() && !node_.IsMap())
+      fail(prefix_.empty() ? "(top level)" : prefix_, "expected a map of fields");
+  }
+
+  [[noreturn]] void fail(const std::string& field, const std::string& what) const {
+    throw ConfigError(file_.string() + ": " + field + ": " + what);
+  }
+  std::string name(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
+
+  template <typename Body>
+  void section(const std::string& key, Body body) {
+    const YAML::Node child = take(key);
+    YamlReader reader(child, name(key), file_);
+    body(reader);
+    reader.finish();
+  }
+
+  template <typename T>
+  void field(const std::string& key, T& value) {
+    const YAML::Node child = take(key);
+    if (!child) return;
+    convert(child, name(key), value);
+  }
+
+  YAML::Node take(const std::string& key) {
+    consumed_.insert(key);
+    if (!node_ || !node_.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& map = node_;  // const access: never inserts the key
+    return map[key];
+  }
+  bool has(const std::string& key) const { return node_ && node_.IsMap() && node_[key]; }
+  const std::filesystem::path& file() const { return file_; }
+
+  void finish() const {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& item : node_) {
+      const auto key = item.first.as<std::string>();
+      if (!consumed_.count(key)) fail(name(key), "unknown field");
+    }
+  }
+
+  void convert(const YAML::Node& n, const std::string& field_name, double& v) const {
+    if (!n.IsScalar()) fail(field_name, "expected a number");
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(field_name, "expected a number, got '" + n.Scalar() + "'");
+    }
+    if (!std::isfinite(v)) fail(field_name, "expected a finite number");
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, bool& v) const {
+    try {
+      v = n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(field_name, "expected true or false");
+    }
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, long long& v) const {
+    if (!n.IsScalar()) fail(field_name, "expected an integer");
+    try {
+      v = n.as<long long>();
+    } catch (const YAML::Exception&) {
+      fail(field_name, "expected an integer, got '" + n.Scalar() + "'");
+    }
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, int& v) const {
+    long long x = 0;
+    convert(n, field_name, x);
+    if (x < -1000000000LL || x > 1000000000LL) fail(field_name, "integer out of range");
+    v = static_cast<int>(x);
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, std::size_t& v) const {
+    long long x = 0;
+    convert(n, field_name, x);
+    if (x < 0) fail(field_name, "must be >= 0, got " + std::to_string(x));
+    v = static_cast<std::size_t>(x);
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, std::string& v) const {
+    if (!n.IsScalar()) fail(field_name, "expected a string");
+    v = n.Scalar();
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, std::filesystem::path& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    v = s;
+    if (v.is_relative()) v = file_.parent_path() / v;  // relative to the scenario file
+    v = v.lexically_normal();
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, Eigen::Vector3d& v) const {
+    if (!n.IsSequence() || n.size() != 3) fail(field_name, "expected a list of 3 numbers");
+    for (std::size_t i = 0; i < 3; ++i)
+      convert(n[i], field_name + "[" + std::to_string(i) + "]", v[static_cast<Eigen::Index>(i)]);
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, std::vector<double>& v) const {
+    if (!n.IsSequence()) fail(field_name, "expected a list of numbers");
+    v.assign(n.size(), 0.0);
+    for (std::size_t i = 0; i < n.size(); ++i)
+      convert(n[i], field_name + "[" + std::to_string(i) + "]", v[i]);
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, sensor::ReturnMode& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    if (s == "strongest")
+      v = sensor::ReturnMode::kStrongest;
+    else if (s == "last")
+      v = sensor::ReturnMode::kLast;
+    else if (s == "dual")
+      v = sensor::ReturnMode::kDual;
+    else
+      fail(field_name, "expected strongest, last or dual, got '" + s + "'");
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, CaptureMode& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    if (s == "continuous")
+      v = CaptureMode::kContinuous;
+    else if (s == "acquisitions")
+      v = CaptureMode::kAcquisitions;
+    else
+      fail(field_name, "expected continuous or acquisitions, got '" + s + "'");
+  }
+  void convert(const YAML::Node& n, const std::string& field_name, scenes::UpAxis& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    try {
+      v = scenes::up_axis_from_string(s);
+    } catch (const ConfigError& e) {
+      fail(field_name, e.what());
+    }
+  }
+  /// Waypoints: [x, y] or [x, y, speed_mps] each.
+  void waypoints(const std::string& key, RouteSpec& route) {
+    const YAML::Node n = take(key);
+    if (!n) return;
+    const std::string field_name = name(key);
+    if (!n.IsSequence()) fail(field_name, "expected a list of [x, y] or [x, y, speed_mps]");
+    route.waypoints_m.clear();
+    route.speeds_mps.clear();
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string item = field_name + "[" + std::to_string(i) + "]";
+      if (!n[i].IsSequence() || n[i].size() < 2 || n[i].size() > 3)
+        fail(item, "expected [x, y] or [x, y, speed_mps]");
+      Eigen::Vector2d p;
+      convert(n[i][0], item + "[0]", p.x());
+      convert(n[i][1], item + "[1]", p.y());
+      double speed = -1.0;  // marks "route.speed_mps"
+      if (n[i].size() == 3) {
+        convert(n[i][2], item + "[2]", speed);
+        if (speed <= 0) fail(item + "[2]", "speed must be > 0 m/s, got " + std::to_string(speed));
+      }
+      route.waypoints_m.push_back(p);
+      route.speeds_mps.push_back(speed);
+    }
+  }
+
+ private:
+  YAML::Node node_;
+  std::string prefix_;
+  std::filesystem::path file_;
+  std::set<std::string> consumed_;
+};
+
+/// Writes the same fields to JSON (the effective configuration in the manifest).
+class JsonWriter {
+ public:
+  explicit JsonWriter(nlohmann::json& out) : out_(out) {}
+  template <typename Body>
+  void section(const std::string& key, Body body) {
+    JsonWriter child(out_[key] = nlohmann::json::object());
+    body(child);
+  }
+  template <typename T>
+  void field(const std::string& key, T& value) {
+    out_[key] = to_json(value);
+  }
+  void waypoints(const std::string& key, RouteSpec& route) {
+    auto& list = out_[key] = nlohmann::json::array();
+    for (std::size_t i = 0; i < route.waypoints_m.size(); ++i)
+      list.push_back({route.waypoints_m[i].x(), route.waypoints_m[i].y(), route.speeds_mps[i]});
+  }
+  bool has(const std::string&) const { return true; }
+
+ private:
+  template <typename T>
+  static nlohmann::json to_json(const T& v) {
+    if constexpr (std::is_same_v<T, std::filesystem::path>)
+      return v.string();
+    else if constexpr (std::is_same_v<T, Eigen::Vector3d>)
+      return {v.x(), v.y(), v.z()};
+    else if constexpr (std::is_same_v<T, sensor::ReturnMode>)
+      return return_mode_name(v);
+    else if constexpr (std::is_same_v<T, CaptureMode>)
+      return v == CaptureMode::kContinuous ? "continuous" : "acquisitions";
+    else if constexpr (std::is_same_v<T, scenes::UpAxis>)
+      return v == scenes::UpAxis::kY ? "y" : v == scenes::UpAxis::kZ ? "z" : "auto";
+    else
+      return v;
+  }
+  nlohmann::json& out_;
+};
+
+/// Every field of a scenario, once. The names are the YAML keys of docs/scenarios.md.
+template <typename V>
+void visit(V& v, Scenario& s) {
+  v.field("name", s.name);
+  v.field("seed", s.seed);
+  v.section("scene", [&](auto& c) {
+    c.field("generator", s.scene.generator);
+    c.field("file", s.scene.file);
+    c.field("up_axis", s.scene.load.up_axis);
+    c.field("scale_to_m", s.scene.load.scale_to_m);
+    c.section("plaza", [&](auto& p) {
+      auto& q = s.scene.plaza;
+      p.field("length_m", q.length_m);
+      p.field("width_m", q.width_m);
+      p.field("street_width_m", q.street_width_m);
+      p.field("sidewalk_width_m", q.sidewalk_width_m);
+      p.field("building_depth_m", q.building_depth_m);
+      p.field("tree_count", q.tree_count);
+      p.field("bench_count", q.bench_count);
+      p.field("lamp_count", q.lamp_count);
+      p.field("pedestrian_count", q.pedestrian_count);
+      p.field("manhole_count", q.manhole_count);
+      p.field("parked_car_share", q.parked_car_share);
+      p.field("ground_cell_m", q.ground_cell_m);
+    });
+    c.section("street_canyon", [&](auto& p) {
+      auto& q = s.scene.street_canyon;
+      p.field("length_m", q.length_m);
+      p.field("street_width_m", q.street_width_m);
+      p.field("sidewalk_width_m", q.sidewalk_width_m);
+      p.field("min_building_height_m", q.min_building_height_m);
+      p.field("max_building_height_m", q.max_building_height_m);
+      p.field("lamp_count", q.lamp_count);
+      p.field("pedestrian_count", q.pedestrian_count);
+      p.field("manhole_count", q.manhole_count);
+      p.field("parked_car_share", q.parked_car_share);
+      p.field("ground_cell_m", q.ground_cell_m);
+    });
+  });
+  v.section("route", [&](auto& c) {
+    c.field("source", s.route.source);
+    c.field("file", s.route.file);
+    c.waypoints("waypoints", s.route);
+    c.field("closed", s.route.closed);
+    c.field("speed_mps", s.route.speed_mps);
+    c.section("stop_and_go", [&](auto& g) {
+      g.field("spacing_m", s.route.stop_and_go.spacing_m);
+      g.field("count", s.route.stop_and_go.count);
+      g.field("first_at_m", s.route.stop_and_go.first_at_m);
+      g.field("dwell_s", s.route.stop_and_go.dwell_s);
+    });
+  });
+  v.section("run", [&](auto& c) {
+    c.field("duration_s", s.run.duration_s);
+    c.field("revolutions", s.run.revolutions);
+    c.field("acquisitions", s.run.acquisitions);
+    c.field("laps", s.run.laps);
+    c.field("capture", s.run.capture);
+  });
+  v.section("vehicle", [&](auto& c) {
+    auto& q = s.vehicle;
+    c.field("mass_kg", q.mass_kg);
+    c.field("chassis_size_m", q.chassis_size_m);
+    c.field("centre_of_mass_height_m", q.centre_of_mass_height_m);
+    c.field("wheelbase_m", q.wheelbase_m);
+    c.field("track_m", q.track_m);
+    c.field("wheel_radius_m", q.wheel_radius_m);
+    c.field("suspension_rest_length_m", q.suspension_rest_length_m);
+    c.field("suspension_travel_m", q.suspension_travel_m);
+    c.field("suspension_stiffness_n_per_m", q.suspension_stiffness_n_per_m);
+    c.field("suspension_compression_damping_ns_per_m", q.suspension_compression_damping_ns_per_m);
+    c.field("suspension_relaxation_damping_ns_per_m", q.suspension_relaxation_damping_ns_per_m);
+    c.field("tyre_friction", q.tyre_friction);
+    c.field("roll_influence", q.roll_influence);
+    c.field("max_engine_force_n", q.max_engine_force_n);
+    c.field("max_brake_force_n", q.max_brake_force_n);
+    c.field("max_steer_deg", q.max_steer_deg);
+    c.field("physics_rate_hz", q.physics_rate_hz);
+    c.field("body", s.vehicle_body);
+  });
+  v.section("controller", [&](auto& c) {
+    auto& q = s.controller;
+    c.field("lookahead_min_m", q.lookahead_min_m);
+    c.field("lookahead_time_s", q.lookahead_time_s);
+    c.field("speed_kp", q.speed_kp);
+    c.field("speed_ki", q.speed_ki);
+    c.field("max_accel_mps2", q.max_accel_mps2);
+    c.field("max_decel_mps2", q.max_decel_mps2);
+    c.field("max_lateral_accel_mps2", q.max_lateral_accel_mps2);
+    c.field("settle_time_s", q.settle_time_s);
+  });
+  v.section("mount", [&](auto& c) {
+    auto& q = s.mount;
+    c.field("x_m", q.x_m);
+    c.field("y_m", q.y_m);
+    c.field("height_m", q.height_m);
+    c.field("tilt_deg", q.tilt_deg);
+    c.field("tilt_azimuth_deg", q.tilt_azimuth_deg);
+    c.field("yaw_deg", q.yaw_deg);
+  });
+  v.section("sensor", [&](auto& c) {
+    auto& q = s.sensor;
+    c.field("calibration", s.calibration);
+    c.field("rpm", q.rpm);
+    c.field("return_mode", q.return_mode);
+    c.field("min_range_m", q.min_range_m);
+    c.field("max_range_m", q.max_range_m);
+    c.field("sub_rays", q.sub_rays);
+    c.field("beam_divergence_rad", q.beam_divergence_rad);
+    c.field("echo_separation_m", q.echo_separation_m);
+    c.field("start_rotation_deg", q.start_rotation_deg);
+    c.field("threads", q.threads);
+  });
+  v.section("noise", [&](auto& c) {
+    c.field("enabled", s.sensor.noise_enabled);
+    c.field("sigma_m", s.sensor.noise.sigma_m);
+    c.field("bias_m", s.sensor.noise.bias_m);
+  });
+  v.section("intensity", [&](auto& c) {
+    auto& q = s.sensor.intensity;
+    c.field("threshold_reflectivity", q.threshold_reflectivity);
+    c.field("threshold_range_m", q.threshold_range_m);
+    c.field("visibility_km", q.visibility_km);
+    c.field("retroreflective_gain", q.retroreflective_gain);
+    c.field("retroreflective_lobe_rad", q.retroreflective_lobe_rad);
+    c.field("full_scale_reflectivity", q.full_scale_reflectivity);
+    c.field("dropout_probability", q.dropout_probability);
+    c.field("laser_gain", q.laser_gain);
+  });
+  v.section("outputs", [&](auto& c) {
+    auto& q = s.outputs;
+    c.field("pcap", q.pcap);
+    c.field("ground_truth", q.ground_truth);
+    c.field("ground_truth_csv", q.ground_truth_csv);
+    c.field("occupancy", q.occupancy);
+    c.field("occupancy_resolution_m", q.occupancy_config.resolution_m);
+    c.field("occupancy_min_height_m", q.occupancy_config.min_height_m);
+    c.field("occupancy_max_height_m", q.occupancy_config.max_height_m);
+    c.field("top_view", q.top_view);
+    c.field("top_view_resolution_m", q.top_view_resolution_m);
+  });
+}
+
+template <typename F>
+void with_file(const std::filesystem::path& file, F&& check) {
+  try {
+    check();
+  } catch (const ConfigError& e) {
+    throw ConfigError(file.string() + ": " + e.what());
+  }
+}
+
+/// Waypoints of a rounded rectangle (half sizes hx, hy, corner radius r), clockwise from the
+/// middle of its south side, at most `step_m` apart.
+std::vector<Eigen::Vector2d> rounded_rectangle(double hx, double hy, double r, double step_m) {
+  std::vector<Eigen::Vector2d> points;
+  auto straight = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step_m)));
+    for (int k = 0; k < n; ++k) points.push_back(a + (b - a) * (double(k) / n));
+  };
+  auto arc = [&](const Eigen::Vector2d& centre, double from, double to) {
+    const int n = std::max(2, static_cast<int>(std::ceil(std::abs(to - from) * r / step_m)));
+    for (int k = 0; k < n; ++k) {
+      const double a = from + (to - from) * k / n;
+      points.push_back(centre + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
+    }
+  };
+  // Clockwise: south side westwards, west side northwards, north side eastwards, east southwards.
+  straight({0, -hy}, {-hx + r, -hy});
+  arc({-hx + r, -hy + r}, -kPi / 2, -kPi);
+  straight({-hx, -hy + r}, {-hx, hy - r});
+  arc({-hx + r, hy - r}, kPi, kPi / 2);
+  straight({-hx + r, hy}, {hx - r, hy});
+  arc({hx - r, hy - r}, kPi / 2, 0);
+  straight({hx, hy - r}, {hx, -hy + r});
+  arc({hx - r, -hy + r}, 0, -kPi / 2);
+  straight({hx - r, -hy}, {0, -hy});
+  return points;
+}
+
+double polyline_length(const std::vector<Eigen::Vector2d>& p, bool closed) {
+  double length = 0;
+  for (std::size_t i = 1; i < p.size(); ++i) length += (p[i] - p[i - 1]).norm();
+  if (closed && p.size() > 1) length += (p.front() - p.back()).norm();
+  return length;
+}
+
+}  // namespace
+
+void Scenario::validate() const {
+  with_file(file, [&] {
+    if (scene.file.empty() && scene.generator != "plaza" && scene.generator != "street_canyon")
+      throw ConfigError(
+          "scene.generator: expected plaza or street_canyon (or give scene.file), got '" +
+          scene.generator + "'");
+    if (!scene.file.empty() && !std::filesystem::is_regular_file(scene.file))
+      throw ConfigError("scene.file: no such file: " + scene.file.string());
+    scene.load.validate();
+    scene.plaza.validate();
+    scene.street_canyon.validate();
+    if (route.source != "default" && route.source != "inline" && route.source != "file")
+      throw ConfigError("route.source: expected default, inline or file, got '" + route.source +
+                        "'");
+    if (route.source == "inline" && route.waypoints_m.size() < 2)
+      throw ConfigError("route.waypoints: a route needs at least 2 points, got " +
+                        std::to_string(route.waypoints_m.size()));
+    if (route.source == "file" && !std::filesystem::is_regular_file(route.file))
+      throw ConfigError("route.file: no such file: " + route.file.string());
+    if (route.source == "default" && !scene.file.empty())
+      throw ConfigError(
+          "route.source: a scene file has no default route; give route.waypoints or route.file");
+    if (!(route.speed_mps > 0 && route.speed_mps <= 40))
+      throw ConfigError("route.speed_mps: must be in (0, 40] m/s, got " +
+                        std::to_string(route.speed_mps));
+    const auto& g = route.stop_and_go;
+    if (!(g.spacing_m >= 0 && g.spacing_m <= 1000))
+      throw ConfigError("route.stop_and_go.spacing_m: must be in [0, 1000] m");
+    if (g.spacing_m > 0 && g.count > 0)
+      throw ConfigError("route.stop_and_go: give spacing_m or count, not both");
+    if (!(g.first_at_m >= 0)) throw ConfigError("route.stop_and_go.first_at_m: must be >= 0 m");
+    if (!(g.dwell_s >= 0 && g.dwell_s < 600))
+      throw ConfigError("route.stop_and_go.dwell_s: must be in [0, 600) s");
+    if (!(run.duration_s >= 0 && run.duration_s <= 36000))
+      throw ConfigError("run.duration_s: must be in [0, 36000] s");
+    if (run.duration_s > 0 && run.revolutions > 0)
+      throw ConfigError("run: give duration_s or revolutions, not both");
+    if (run.capture == CaptureMode::kAcquisitions && g.spacing_m == 0 && g.count == 0)
+      throw ConfigError("run.capture: 'acquisitions' needs route.stop_and_go.spacing_m or count");
+    vehicle.validate();
+    controller.validate();
+    mount.validate();
+    sensor.validate();
+    outputs.occupancy_config.validate();
+    if (!(outputs.top_view_resolution_m >= 0.02 && outputs.top_view_resolution_m <= 5))
+      throw ConfigError("outputs.top_view_resolution_m: must be in [0.02, 5] m");
+    if (!calibration.empty() && !std::filesystem::is_regular_file(calibration))
+      throw ConfigError("sensor.calibration: no such file: " + calibration.string());
+  });
+}
+
+Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::path& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file.string() + ": not valid YAML: " + e.what());
+  }
+  Scenario s;
+  s.file = file;
+  s.name = file.stem().string();
+  YamlReader reader(root, "", file);
+  visit(reader, s);
+  reader.finish();
+  // Choices made by presence: a scene file replaces the generator, waypoints or a route file
+  // replace the default route, "built-in" names the shipped calibration.
+  const YAML::Node& r = root;
+  if (r && r.IsMap() && r["scene"] && r["scene"]["file"] && !r["scene"]["generator"])
+    s.scene.generator.clear();
+  if (r && r.IsMap() && r["route"] && r["route"].IsMap() && !r["route"]["source"]) {
+    if (r["route"]["waypoints"])
+      s.route.source = "inline";
+    else if (r["route"]["file"])
+      s.route.source = "file";
+  }
+  if (r && r.IsMap() && r["sensor"] && r["sensor"].IsMap() &&
+      r["sensor"]["calibration"] && r["sensor"]["calibration"].Scalar() == "built-in")
+    s.calibration.clear();
+  for (auto& speed : s.route.speeds_mps)
+    if (speed < 0) speed = s.route.speed_mps;
+  s.sensor.seed = s.seed;
+  if (s.route.source == "file") {
+    // A route file holds the route section's own fields (waypoints, closed, speed_mps).
+    YAML::Node route_root;
+    try {
+      route_root = YAML::LoadFile(s.route.file.string());
+    } catch (const YAML::Exception& e) {
+      throw ConfigError(s.route.file.string() + ": not a readable YAML route: " + e.what());
+    }
+    YamlReader route_reader(route_root, "", s.route.file);
+    route_reader.waypoints("waypoints", s.route);
+    route_reader.field("closed", s.route.closed);
+    double speed = s.route.speed_mps;
+    route_reader.field("speed_mps", speed);
+    route_reader.finish();
+    for (auto& v : s.route.speeds_mps)
+      if (v < 0) v = speed;
+    if (s.route.waypoints_m.size() < 2)
+      throw ConfigError(s.route.file.string() +
+                        ": waypoints: a route needs at least 2 points, got " +
+                        std::to_string(s.route.waypoints_m.size()));
+  }
+  s.validate();
+  return s;
+}
+
+Scenario load_scenario(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), std::filesystem::absolute(path).lexically_normal());
+}
+
+scenes::Scene build_scene(const Scenario& scenario) {
+  if (!scenario.scene.file.empty())
+    return scenes::load_scene(scenario.scene.file, scenario.scene.load);
+  if (scenario.scene.generator == "street_canyon") {
+    auto config = scenario.scene.street_canyon;
+    config.seed = scenario.seed;
+    return scenes::generate_street_canyon(config);
+  }
+  auto config = scenario.scene.plaza;
+  config.seed = scenario.seed;
+  return scenes::generate_plaza(config);
+}
+
+DrivePath build_drive_path(const Scenario& scenario) {
+  DrivePath path;
+  const auto& route = scenario.route;
+  if (route.source == "default") {
+    if (scenario.scene.generator == "street_canyon") {
+      // Down the driving lane (beside the 2 m parking lane on the south side), 5 m from each end.
+      const auto& c = scenario.scene.street_canyon;
+      const double lane_y = -c.street_width_m / 2 + 2.0 + (c.street_width_m - 2.0) / 2;
+      const double hx = c.length_m / 2 - 5.0;
+      for (double x = -hx; x <= hx + 1e-9; x += 2.0) path.points_m.emplace_back(x, lane_y);
+      path.closed = false;
+    } else {
+      // Round the square, in the lane beside the parking lane, clockwise (traffic on the right).
+      const auto& c = scenario.scene.plaza;
+      const double offset = scenes::plaza_route_offset_m(c);
+      path.points_m = rounded_rectangle(c.length_m / 2 + offset, c.width_m / 2 + offset, 6.0, 1.0);
+      path.closed = true;
+    }
+    path.speeds_mps.assign(path.points_m.size(), route.speed_mps);
+  } else {
+    path.points_m = route.waypoints_m;
+    path.speeds_mps = route.speeds_mps;
+    path.closed = route.closed;
+  }
+  const double length = polyline_length(path.points_m, path.closed);
+  const auto& g = route.stop_and_go;
+  const double spacing = g.count > 0 ? length / static_cast<double>(g.count) : g.spacing_m;
+  if (spacing > 0) {
+    const double end = path.closed ? length - spacing / 2 : length;
+    for (double s = g.first_at_m; s <= end + 1e-9; s += spacing) path.stops_at_m.push_back(s);
+  }
+  path.dwell_s = g.dwell_s;
+  with_file(scenario.file, [&] { path.validate(); });
+  return path;
+}
+
+ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
+                            const std::function<void(const ScenarioProgress&)>& progress) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  auto report = [&](const char* stage, double fraction) {
+    if (progress) progress({stage, fraction});
+  };
+  auto elapsed = [](std::chrono::steady_clock::time_point since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+  };
+  scenario.validate();
+  std::filesystem::create_directories(out_dir);
+  ScenarioResult result;
+  nlohmann::json timings;
+
+  report("scene", 0.0);
+  auto t0 = std::chrono::steady_clock::now();
+  const scenes::Scene scene = build_scene(scenario);
+  const DrivePath path = build_drive_path(scenario);
+  timings["scene_s"] = elapsed(t0);
+
+  // Drive.
+  DriveLimits limits;
+  limits.duration_s = scenario.run.duration_s;
+  if (scenario.run.revolutions > 0)
+    limits.duration_s = static_cast<double>(scenario.run.revolutions) * 60.0 / scenario.sensor.rpm;
+  limits.acquisitions = scenario.run.acquisitions;
+  limits.laps = scenario.run.laps;
+  t0 = std::chrono::steady_clock::now();
+  const double expected_s = limits.duration_s > 0 ? limits.duration_s : 0.0;
+  const DriveResult drive_result =
+      drive(scene, path, scenario.vehicle, scenario.controller, limits, [&](double stamp_s) {
+        report("drive", expected_s > 0 ? std::min(1.0, stamp_s / expected_s) : 0.0);
+      });
+  timings["drive_s"] = elapsed(t0);
+  result.drive = drive_result.statistics;
+  result.acquisitions = drive_result.stops.size();
+  const Eigen::Isometry3d T_vehicle_sensor = mount_transform(scenario.mount);
+  sensor::Trajectory sensor_trajectory;
+  for (const auto& pose : drive_result.vehicle.poses())
+    sensor_trajectory.append({pose.stamp_s, pose.T_world_sensor * T_vehicle_sensor});
+  const double end_s = drive_result.vehicle.poses().back().stamp_s;
+  result.simulated_s = end_s;
+
+  auto written = [&](const std::filesystem::path& p) { result.written.push_back(p); };
+  sensor::write_tum_poses(drive_result.vehicle, out_dir / "trajectory_vehicle.txt");
+  written(out_dir / "trajectory_vehicle.txt");
+  sensor::write_tum_poses(sensor_trajectory, out_dir / "trajectory_sensor.txt");
+  written(out_dir / "trajectory_sensor.txt");
+  sensor::write_file_atomically(out_dir / "vehicle_state.csv", [&](std::ostream& out) {
+    out << "stamp_s,speed_mps,pitch_deg,cross_track_m\n" << std::setprecision(9);
+    for (std::size_t i = 0; i < drive_result.vehicle.size(); ++i)
+      out << drive_result.vehicle.poses()[i].stamp_s << ',' << drive_result.speed_mps[i] << ','
+          << drive_result.pitch_deg[i] << ',' << drive_result.cross_track_m[i] << '\n';
+  });
+  written(out_dir / "vehicle_state.csv");
+
+  // The acquisitions and the ground plane under the sensor, measured in the scene geometry.
+  const EmbreeScene embree(scene);
+  nlohmann::json plane_summary;
+  sensor::write_file_atomically(out_dir / "acquisitions.csv", [&](std::ostream& out) {
+    out << "index,start_s,end_s,x_m,y_m,yaw_deg,plane_height_m,plane_normal_angle_deg,"
+           "plane_normal_azimuth_deg\n"
+        << std::setprecision(9);
+    double sum_h = 0, sum_phi = 0;
+    std::size_t n = 0;
+    for (const auto& stop : drive_result.stops) {
+      const double mid_s = (stop.start_s + stop.end_s) / 2;
+      const Eigen::Isometry3d T_ws = sensor_trajectory.interpolate(mid_s);
+      const auto plane = plane_under_sensor(embree, T_ws);
+      const Eigen::Vector3d x_axis = stop.T_world_vehicle.linear().col(0);
+      out << stop.index << ',' << stop.start_s << ',' << stop.end_s << ','
+          << stop.T_world_vehicle.translation().x() << ',' << stop.T_world_vehicle.translation().y()
+          << ',' << std::atan2(x_axis.y(), x_axis.x()) * 180 / kPi << ',';
+      if (plane) {
+        out << plane->height_m << ',' << plane->normal_angle_deg << ','
+            << plane->normal_azimuth_deg;
+        sum_h += plane->height_m;
+        sum_phi += plane->normal_angle_deg;
+        ++n;
+      } else {
+        out << ",,";
+      }
+      out << '\n';
+    }
+    if (n > 0) {
+      plane_summary["mean_height_m"] = sum_h / static_cast<double>(n);
+      plane_summary["mean_normal_angle_deg"] = sum_phi / static_cast<double>(n);
+    }
+  });
+  written(out_dir / "acquisitions.csv");
+
+  // The ray caster.
+  if (scenario.outputs.pcap) {
+    t0 = std::chrono::steady_clock::now();
+    const sensor::Calibration calibration = scenario.calibration.empty()
+                                                ? sensor::default_hdl64e_calibration()
+                                                : sensor::load_calibration(scenario.calibration);
+    VehicleBody body{vehicle_body_scene(scenario.vehicle), T_vehicle_sensor};
+    const LidarSimulator simulator(scene, calibration, scenario.sensor,
+                                   scenario.vehicle_body ? &body : nullptr);
+    auto lidar_progress = [&](const SimulationProgress& p) {
+      report("lidar", p.packets_total > 0 ? double(p.packets_done) / double(p.packets_total) : 0.0);
+    };
+    if (scenario.run.capture == CaptureMode::kContinuous) {
+      OutputOptions options;
+      options.ground_truth = scenario.outputs.ground_truth;
+      options.ground_truth_csv = scenario.outputs.ground_truth_csv;
+      SimulationOutputs outputs;
+      result.lidar = simulate_to_directory(simulator, sensor_trajectory, 0.0, end_s, out_dir,
+                                           options, lidar_progress, &outputs);
+      for (const auto& p : {outputs.pcap, outputs.ground_truth, outputs.ground_truth_csv,
+                            outputs.poses_tum, outputs.poses_kitti, outputs.poses_kitti_times})
+        if (!p.empty() && std::filesystem::exists(p)) written(p);
+    } else {
+      // Only the acquisitions: the packets of every stop window, one capture.
+      const SimulatorConfig& config = simulator.config();
+      sensor::PcapWriterConfig pcap_config;
+      pcap_config.hour_start_unix_s = config.hour_start_unix_s;
+      sensor::PcapWriter pcap(out_dir / "capture.pcap", pcap_config);
+      GroundTruthFileHeader header;
+      header.firings_per_packet = static_cast<std::uint32_t>(
+          sensor::firings_per_packet(sensor::SensorModel::kHdl64e, config.return_mode));
+      header.return_mode = static_cast<std::uint32_t>(config.return_mode);
+      header.rpm = config.rpm;
+      header.seed = config.seed;
+      std::optional<GroundTruthWriter> truth;
+      if (scenario.outputs.ground_truth) truth.emplace(out_dir / "ground_truth.bin", header);
+      std::uint64_t total = 0;
+      for (const auto& stop : drive_result.stops)
+        total += simulator.packet_count(stop.start_s, stop.end_s);
+      std::uint64_t done = 0;
+      for (const auto& stop : drive_result.stops) {
+        const auto part = simulator.run(
+            sensor_trajectory, stop.start_s, stop.end_s,
+            [&](const SimulatedPacket& packet) {
+              pcap.write(packet.bytes);
+              if (truth) truth->write(packet.truth);
+            },
+            [&](const SimulationProgress& p) {
+              report("lidar", total > 0 ? double(done + p.packets_done) / double(total) : 0.0);
+            });
+        done += part.packets;
+        result.lidar.packets += part.packets;
+        result.lidar.pulses += part.pulses;
+        result.lidar.rays += part.rays;
+        for (std::size_t i = 0; i < part.returns_by_reason.size(); ++i)
+          result.lidar.returns_by_reason[i] += part.returns_by_reason[i];
+        result.lidar.simulated_s += part.simulated_s;
+        result.lidar.wall_s += part.wall_s;
+      }
+      pcap.close();
+      written(out_dir / "capture.pcap");
+      if (truth) {
+        truth->close();
+        written(out_dir / "ground_truth.bin");
+        if (scenario.outputs.ground_truth_csv) {
+          write_ground_truth_csv(GroundTruthReader(out_dir / "ground_truth.bin"),
+                                 out_dir / "ground_truth.csv");
+          written(out_dir / "ground_truth.csv");
+        }
+      }
+    }
+    timings["lidar_s"] = elapsed(t0);
+  }
+
+  if (scenario.outputs.occupancy) {
+    report("occupancy", 0.0);
+    t0 = std::chrono::steady_clock::now();
+    const OccupancyGrid grid = compute_occupancy(scene, scenario.outputs.occupancy_config);
+    write_occupancy(grid, out_dir / "occupancy.yaml");
+    written(out_dir / "occupancy.yaml");
+    written(out_dir / "occupancy.pgm");
+    timings["occupancy_s"] = elapsed(t0);
+  }
+  if (scenario.outputs.top_view) {
+    report("top view", 0.0);
+    t0 = std::chrono::steady_clock::now();
+    TopViewConfig view;
+    view.resolution_m = scenario.outputs.top_view_resolution_m;
+    write_top_view(scene, path, drive_result, view, out_dir / "top_view.png");
+    written(out_dir / "top_view.png");
+    timings["top_view_s"] = elapsed(t0);
+  }
+
+  result.wall_s = elapsed(wall_start);
+  timings["total_s"] = result.wall_s;
+  nlohmann::json manifest;
+  manifest["scenario_file"] = scenario.file.string();
+  manifest["seed"] = scenario.seed;
+  Scenario effective = scenario;
+  JsonWriter writer(manifest["config"] = nlohmann::json::object());
+  visit(writer, effective);
+  auto& files = manifest["files"] = nlohmann::json::array();
+  for (const auto& p : result.written)
+    files.push_back({{"name", p.filename().string()}, {"bytes", std::filesystem::file_size(p)}});
+  const auto& d = result.drive;
+  manifest["drive"] = {{"simulated_s", result.simulated_s},
+                       {"distance_m", d.distance_m},
+                       {"acquisitions", result.acquisitions},
+                       {"cross_track_rms_m", d.cross_track_rms_m},
+                       {"cross_track_max_m", d.cross_track_max_m},
+                       {"max_abs_pitch_deg", d.max_abs_pitch_deg},
+                       {"max_abs_roll_deg", d.max_abs_roll_deg},
+                       {"max_speed_mps", d.max_speed_mps},
+                       {"physics_steps", d.steps},
+                       {"steps_off_surface", d.steps_off_surface},
+                       {"rest_height_m", drive_result.rest_height_m}};
+  manifest["ground_plane_at_acquisitions"] = plane_summary;
+  manifest["lidar"] = {{"packets", result.lidar.packets},
+                       {"pulses", result.lidar.pulses},
+                       {"rays", result.lidar.rays},
+                       {"real_time_factor", result.lidar.real_time_factor()},
+                       {"rays_per_s", result.lidar.rays_per_s()}};
+  manifest["timings"] = timings;
+  sensor::write_file_atomically(out_dir / "manifest.json",
+                                [&](std::ostream& out) { out << manifest.dump(2) << '\n'; });
+  written(out_dir / "manifest.json");
+  return result;
+}
+
+}  // namespace zenea::sim

@@ -1,0 +1,118 @@
+#pragma once
+// A scenario file (YAML) describes one simulated run: the scene, the route and its speeds, the
+// car, the sensor mount, the sensor and its physics, the limits of the run, the seed and the
+// outputs. Every field has a default: the default member initialisers of the component Config
+// structs (VehicleConfig, ControllerConfig, MountConfig, SimulatorConfig, ...), never repeated
+// here. Unknown fields, wrong types and out-of-range values throw ConfigError naming the file and
+// the field. Relative paths resolve against the scenario file. Reference: docs/scenarios.md.
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "scenes/plaza_generator.hpp"
+#include "scenes/scene_loader.hpp"
+#include "sim/lidar_simulator.hpp"
+#include "sim/mount.hpp"
+#include "sim/occupancy.hpp"
+#include "sim/vehicle_dynamics.hpp"
+
+namespace zenea::sim {
+
+struct SceneSpec {
+  std::string generator = "plaza";  // "plaza" or "street_canyon"; empty when `file` is set
+  std::filesystem::path file;       // any assimp format (absolute after loading)
+  scenes::PlazaConfig plaza;
+  scenes::StreetCanyonConfig street_canyon;
+  scenes::SceneLoadConfig load;
+};
+
+struct StopAndGoSpec {
+  double spacing_m = 0.0;  // a stop every spacing_m along the route (0 = none) ...
+  std::size_t count = 0;   // ... or this many stops spread evenly over one lap
+  double first_at_m = 0.0;
+  double dwell_s = 0.2;  // held still for the acquisition (after the settle time)
+};
+
+struct RouteSpec {
+  std::string source = "default";  // "default" (the scene generator's), "inline", "file"
+  std::filesystem::path file;
+  std::vector<Eigen::Vector2d> waypoints_m;
+  std::vector<double> speeds_mps;  // one per waypoint
+  bool closed = true;
+  double speed_mps = 3.0;  // for waypoints without their own speed and the default route
+  StopAndGoSpec stop_and_go;
+};
+
+enum class CaptureMode { kContinuous, kAcquisitions };
+
+struct RunSpec {
+  double duration_s = 0.0;      // 0 = until the route, laps or acquisitions end
+  std::size_t revolutions = 0;  // > 0: duration of that many sensor revolutions
+  std::size_t acquisitions = 0;
+  std::size_t laps = 1;  // closed routes
+  CaptureMode capture = CaptureMode::kContinuous;
+};
+
+struct OutputSpec {
+  bool pcap = true;  // capture.pcap (+ ground truth) from the ray caster
+  bool ground_truth = true;
+  bool ground_truth_csv = false;
+  bool occupancy = true;
+  OccupancyConfig occupancy_config;
+  bool top_view = true;
+  double top_view_resolution_m = 0.1;
+};
+
+struct Scenario {
+  std::filesystem::path file;  // where it was read from ("" when built in code)
+  std::string name;
+  std::uint64_t seed = 1;
+  SceneSpec scene;
+  RouteSpec route;
+  RunSpec run;
+  VehicleConfig vehicle;
+  ControllerConfig controller;
+  MountConfig mount;
+  std::filesystem::path calibration;  // empty = the built-in HDL-64E calibration
+  SimulatorConfig sensor;             // rpm, return mode, ranges, noise, intensity, threads
+  bool vehicle_body = true;           // cast the car's own body (it shadows beams)
+  OutputSpec outputs;
+  void validate() const;  // the component validate()s, plus the cross-field rules
+};
+
+/// Reads and validates a scenario; throws ConfigError "<file>: <field>: <problem>" or InputError
+/// for unreadable files.
+Scenario load_scenario(const std::filesystem::path& path);
+Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::path& file);
+
+/// The route the car follows (the default route of a generated scene, or the waypoints), with
+/// its stop stations.
+DrivePath build_drive_path(const Scenario& scenario);
+scenes::Scene build_scene(const Scenario& scenario);
+
+struct ScenarioProgress {
+  std::string stage;  // "scene", "drive", "lidar", "occupancy", "top view"
+  double fraction = 0.0;
+};
+
+struct ScenarioResult {
+  std::vector<std::filesystem::path> written;
+  DriveStatistics drive;
+  std::size_t acquisitions = 0;
+  double simulated_s = 0.0;
+  SimulationReport lidar;
+  double wall_s = 0.0;
+};
+
+/// Builds the scene, drives the car, runs the ray caster and writes everything into `out_dir`
+/// (each file atomically), ending with manifest.json (what was written, the scenario, the seed,
+/// the figures and timings).
+ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
+                            const std::function<void(const ScenarioProgress&)>& progress = {});
+
+}  // namespace zenea::sim

@@ -1,0 +1,137 @@
+// End to end: `zenea simulate` on short versions of the shipped scenarios, asserting the files
+// it writes, the paper's plane geometry measured in the simulated scene, and determinism.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "mapping/occupancy_raster.hpp"
+#include "sensor_model/pcap_io.hpp"
+#include "tests/test_support.hpp"
+
+namespace zenea {
+namespace {
+
+std::string scenario(const std::string& name) {
+  return "'" + test::source_dir("scenarios/" + name).string() + "'";
+}
+
+nlohmann::json manifest_of(const std::filesystem::path& dir) {
+  return nlohmann::json::parse(test::read_text(dir / "manifest.json"));
+}
+
+std::uint64_t packets_in(const std::filesystem::path& pcap) {
+  sensor::PcapReader reader(pcap);
+  sensor::CapturedPacket packet;
+  std::uint64_t n = 0;
+  while (reader.next(packet)) ++n;
+  return n;
+}
+
+/// acquisitions.csv rows as columns by name.
+std::vector<std::map<std::string, double>> acquisitions_of(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "acquisitions.csv");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream header(line);
+  for (std::string name; std::getline(header, name, ',');) names.push_back(name);
+  std::vector<std::map<std::string, double>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream fields(line);
+    std::map<std::string, double> row;
+    std::string value;
+    for (std::size_t i = 0; i < names.size() && std::getline(fields, value, ','); ++i)
+      row[names[i]] = value.empty() ? std::nan("") : std::stod(value);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void expect_common_outputs(const std::filesystem::path& dir) {
+  for (const char* file : {"capture.pcap", "ground_truth.bin", "trajectory_vehicle.txt",
+                           "trajectory_sensor.txt", "vehicle_state.csv", "acquisitions.csv",
+                           "occupancy.yaml", "occupancy.pgm", "top_view.png", "manifest.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
+  const auto manifest = manifest_of(dir);
+  EXPECT_EQ(manifest["drive"]["steps_off_surface"].get<int>(), 0);
+  EXPECT_GT(manifest["lidar"]["packets"].get<int>(), 0);
+  // The occupancy raster reads back through the mapper's map_server reader.
+  const auto raster = mapping::read_map_server(dir / "occupancy.yaml");
+  EXPECT_GT(cv::countNonZero(raster.cells == mapping::kOccupied), 100);
+  // The top view is a PNG.
+  EXPECT_EQ(test::read_text(dir / "top_view.png").substr(1, 3), "PNG");
+}
+
+TEST(Simulate, PaperScenarioReproducesThePlaneInTheSimulatedGeometry) {
+  const auto dir = test::scratch_dir();
+  const auto r = test::run_cli("simulate " + scenario("paper_zenea.yaml") + " -o '" + dir.string() +
+                               "' --acquisitions 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("real-time factor"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rays/s"), std::string::npos) << r.output;
+  expect_common_outputs(dir);
+  const auto rows = acquisitions_of(dir);
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& row : rows) {
+    // Measured by a ray from the sensor down to the scene's ground, after braking and settling.
+    EXPECT_NEAR(row.at("plane_height_m"), 1.745, 0.005);
+    EXPECT_NEAR(row.at("plane_normal_angle_deg"), 18.82, 0.05);
+    EXPECT_NEAR(row.at("plane_normal_azimuth_deg"), 130.7, 0.5);
+    EXPECT_NEAR(row.at("end_s") - row.at("start_s"), 0.2, 0.01);
+  }
+  // Consecutive acquisitions one station apart along the route.
+  const double gap =
+      std::hypot(rows[1].at("x_m") - rows[0].at("x_m"), rows[1].at("y_m") - rows[0].at("y_m"));
+  EXPECT_NEAR(gap, 2.68, 0.3);
+  // The capture holds only the acquisitions: 3 x 0.2 s of packets (HDL-64E: 3472 packets/s).
+  const auto packets = packets_in(dir / "capture.pcap");
+  EXPECT_NEAR(static_cast<double>(packets), 3 * 0.2 * 3472, 30);
+  EXPECT_GT(manifest_of(dir)["drive"]["max_abs_pitch_deg"].get<double>(), 0.1);
+}
+
+TEST(Simulate, ContinuousLoopIsDeterministic) {
+  const auto a = test::scratch_dir() / "a", b = a.parent_path() / "b";
+  for (const auto& dir : {a, b}) {
+    const auto r = test::run_cli("simulate " + scenario("plaza_loop.yaml") + " -o '" +
+                                 dir.string() + "' --duration 1.5 --threads 2");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  expect_common_outputs(a);
+  for (const char* file : {"capture.pcap", "ground_truth.bin", "trajectory_sensor.txt",
+                           "occupancy.pgm", "top_view.png"})
+    EXPECT_EQ(test::read_text(a / file), test::read_text(b / file)) << file;
+  EXPECT_NEAR(manifest_of(a)["drive"]["simulated_s"].get<double>(), 1.5, 0.01);
+}
+
+TEST(Simulate, StreetCanyonRuns) {
+  const auto dir = test::scratch_dir();
+  const auto r = test::run_cli("simulate " + scenario("street_canyon.yaml") + " -o '" +
+                               dir.string() + "' --duration 1.5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_common_outputs(dir);
+}
+
+TEST(Simulate, BadScenarioFilesFailNamingTheField) {
+  const auto dir = test::scratch_dir();
+  const std::pair<const char*, const char*> cases[] = {
+      {"unknown_field.yaml", "mount.tilt_dge: unknown field"},
+      {"wrong_type.yaml", "route.speed_mps: expected a number"},
+      {"missing_scene.yaml", "scene.file: no such file"},
+      {"short_route.yaml", "route.waypoints: a route needs at least 2 points"},
+      {"negative_speed.yaml", "route.waypoints[1][2]: speed must be > 0"}};
+  for (const auto& [file, message] : cases) {
+    const auto r = test::run_cli("simulate '" + test::source_dir("tests/data/scenario/").string() +
+                                 file + "' -o '" + dir.string() + "'");
+    EXPECT_EQ(r.exit_code, 2) << file << ": " << r.output;
+    EXPECT_NE(r.output.find(file), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+  }
+}
+
+}  // namespace
+}  // namespace zenea

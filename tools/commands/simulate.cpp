@@ -1,0 +1,93 @@
+// zenea simulate scenario.yaml -o DIR: drives the car through the scene, ray-casts the HDL-64E
+// and writes the capture, the ground truth, the occupancy raster, the top view and a manifest.
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "sim/scenario.hpp"
+#include "tools/command.hpp"
+#include "tools/progress.hpp"
+
+namespace zenea::cli {
+namespace {
+
+struct SimulateOptions {
+  std::string scenario;
+  std::string out_dir;
+  std::optional<double> duration_s;
+  std::optional<std::size_t> revolutions, acquisitions, laps;
+  std::optional<std::uint64_t> seed;
+  std::optional<int> threads;
+};
+
+void run(const SimulateOptions& options) {
+  sim::Scenario scenario = sim::load_scenario(options.scenario);
+  if (options.duration_s) {
+    scenario.run.duration_s = *options.duration_s;
+    scenario.run.revolutions = 0;
+  }
+  if (options.revolutions) {
+    scenario.run.revolutions = *options.revolutions;
+    scenario.run.duration_s = 0;
+  }
+  if (options.acquisitions) scenario.run.acquisitions = *options.acquisitions;
+  if (options.laps) scenario.run.laps = *options.laps;
+  if (options.seed) {
+    scenario.seed = *options.seed;
+    scenario.sensor.seed = *options.seed;
+  }
+  if (options.threads) scenario.sensor.threads = *options.threads;
+  scenario.validate();
+
+  constexpr std::size_t kSteps = 1000;
+  std::unique_ptr<ProgressBar> bar;
+  std::string stage;
+  const auto result =
+      sim::run_scenario(scenario, options.out_dir, [&](const sim::ScenarioProgress& p) {
+        if (p.stage != stage) {
+          if (bar) bar->finish();
+          stage = p.stage;
+          bar = std::make_unique<ProgressBar>(stage, kSteps);
+        }
+        bar->update(static_cast<std::size_t>(p.fraction * kSteps));
+      });
+  if (bar) bar->finish();
+
+  const auto& d = result.drive;
+  std::printf(
+      "drive: %.1f s simulated, %.1f m, %zu acquisitions, cross-track rms %.3f m max %.3f m, "
+      "max pitch %.2f deg, max roll %.2f deg, %zu steps off the drivable surface\n",
+      result.simulated_s, d.distance_m, result.acquisitions, d.cross_track_rms_m,
+      d.cross_track_max_m, d.max_abs_pitch_deg, d.max_abs_roll_deg, d.steps_off_surface);
+  const auto& l = result.lidar;
+  if (l.packets > 0)
+    std::printf(
+        "lidar: %llu packets, %.2f s of sensor time in %.2f s: real-time factor %.3f, "
+        "%.3g rays/s\n",
+        static_cast<unsigned long long>(l.packets), l.simulated_s, l.wall_s, l.real_time_factor(),
+        l.rays_per_s());
+  std::printf("wrote %zu files to %s in %.1f s\n", result.written.size(), options.out_dir.c_str(),
+              result.wall_s);
+}
+
+const CommandRegistration registration([](CLI::App& app) {
+  auto options = std::make_shared<SimulateOptions>();
+  auto* cmd = app.add_subcommand(
+      "simulate", "Run a scenario file: drive, ray-cast, write capture and ground truth");
+  cmd->add_option("scenario", options->scenario, "Scenario YAML file (docs/scenarios.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", options->out_dir, "Output directory")->required();
+  cmd->add_option("--duration", options->duration_s, "Override run.duration_s (seconds)");
+  cmd->add_option("--revolutions", options->revolutions, "Override run.revolutions");
+  cmd->add_option("--acquisitions", options->acquisitions, "Override run.acquisitions");
+  cmd->add_option("--laps", options->laps, "Override run.laps");
+  cmd->add_option("--seed", options->seed, "Override the scenario's seed");
+  cmd->add_option("--threads", options->threads, "Ray-casting threads (0 = all)");
+  cmd->callback([options] { run(*options); });
+});
+
+}  // namespace
+}  // namespace zenea::cli
