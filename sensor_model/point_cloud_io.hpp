@@ -1,0 +1,51 @@
+#pragma once
+// Point cloud files: writers for one revolution (or a map) and readers for point cloud
+// sequences. Points in the ROS sensor frame (x forward, y left, z up), metres. All writers go
+// through write_file_atomically (temporary file, then rename). Formats: docs/pcap.md.
+//  - PLY: binary little-endian, vertex properties float x y z intensity, ushort ring,
+//    double stamp (absolute seconds): CloudCompare and PCL read it.
+//  - PCD v0.7 binary: FIELDS x y z intensity ring time, TYPE F F F F U F, time = float seconds
+//    since the cloud's time origin (the velodyne_pointcloud PointXYZIRT convention).
+//  - KITTI .bin: float32 x, y, z, intensity / 255 (0..1) per point, nothing else.
+//  - CSV: header line, then one point per line.
+
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+#include "sensor_model/point.hpp"
+
+namespace zenea::sensor {
+
+enum class CloudFormat { kPly, kPcd, kKitti, kCsv };
+
+/// "ply", "pcd", "kitti", "csv"; throws ConfigError naming the allowed values otherwise.
+CloudFormat parse_cloud_format(std::string_view name);
+std::string_view file_extension(CloudFormat format);  // ".ply", ".pcd", ".bin", ".csv"
+
+void write_ply(const std::vector<Point>& points, const std::filesystem::path& path);
+/// `time_origin_s` is subtracted from each stamp (recorded in a "# time_origin_s" comment line,
+/// which read_pcd restores).
+void write_pcd(const std::vector<Point>& points, const std::filesystem::path& path,
+               double time_origin_s);
+void write_kitti_bin(const std::vector<Point>& points, const std::filesystem::path& path);
+void write_csv(const std::vector<Point>& points, const std::filesystem::path& path);
+/// Dispatches on `format`; the PCD time origin is the earliest stamp.
+void write_point_cloud(const std::vector<Point>& points, const std::filesystem::path& path,
+                       CloudFormat format);
+
+/// PLY: ascii, binary_little_endian or binary_big_endian; a vertex element with float or
+/// double x y z and optional intensity (also "scalar_intensity", "reflectance",
+/// "scalar_Intensity"), ring, laser, stamp (also "time", "timestamp") of any scalar type; other
+/// properties and elements (faces after the vertices, or list-free elements before) are skipped.
+/// Throws InputError naming the file and the header line or vertex that is wrong.
+std::vector<Point> read_ply(const std::filesystem::path& path);
+/// PCD v0.7 (and 0.6 without VERSION checks): DATA ascii or binary (binary_compressed is
+/// rejected), fields x y z [intensity] [ring] [time] [laser] of any TYPE/SIZE, COUNT 1 for those.
+std::vector<Point> read_pcd(const std::filesystem::path& path);
+/// KITTI .bin: float32 quadruples; intensity scaled back to 0..255.
+std::vector<Point> read_kitti_bin(const std::filesystem::path& path);
+/// By extension: .ply, .pcd, .bin.
+std::vector<Point> read_point_cloud(const std::filesystem::path& path);
+
+}  // namespace zenea::sensor
