@@ -1,0 +1,244 @@
+#include "mapping/exporters.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sensor_model/atomic_file.hpp"
+#include "sensor_model/errors.hpp"
+#include "sensor_model/point_cloud_io.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
+
+nlohmann::json to_json(const Transform2d& T) {
+  return {{"x_m", T.x_m}, {"y_m", T.y_m}, {"yaw_deg", degrees(T.yaw_rad)}};
+}
+
+nlohmann::json to_json(const StageTimes& t) {
+  return {{"deskew_s", t.deskew_s},
+          {"plane_s", t.plane_s},
+          {"segmentation_s", t.segmentation_s},
+          {"grids_s", t.grids_s},
+          {"registration_s", t.registration_s},
+          {"refinement_s", t.refinement_s},
+          {"global_map_s", t.global_map_s},
+          {"total_s", t.total_s}};
+}
+
+const char* plane_method_name(PlaneMethod method) {
+  return method == PlaneMethod::kPaper ? "paper" : "robust";
+}
+
+}  // namespace
+
+void write_png(const cv::Mat& image, const std::filesystem::path& path) {
+  std::vector<unsigned char> bytes;
+  if (image.empty() || !cv::imencode(".png", image, bytes)) {
+    throw InputError(path.string() + ": cannot encode an empty or unsupported image as PNG");
+  }
+  sensor::write_file_atomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  });
+}
+
+cv::Mat binary_map_image(const LocalMaps& maps) {
+  cv::Mat image(maps.binary.size(), CV_8U, cv::Scalar(255));
+  image.setTo(0, maps.binary > 0);
+  return image;
+}
+
+cv::Mat occupancy_image(const GlobalMap& map) {
+  const cv::Mat p = map.occupancy();
+  cv::Mat image(p.size(), CV_8U, cv::Scalar(205));
+  for (int r = 0; r < p.rows; ++r) {
+    for (int c = 0; c < p.cols; ++c) {
+      const float v = p.at<float>(r, c);
+      if (v >= 0.0f)
+        image.at<std::uint8_t>(r, c) = cv::saturate_cast<std::uint8_t>(254.0 * (1.0 - v));
+    }
+  }
+  return image;
+}
+
+cv::Mat trajectory_image(const GlobalMap& map, const std::vector<RevolutionResult>& results) {
+  cv::Mat image;
+  cv::cvtColor(map.intensity(), image, cv::COLOR_GRAY2BGR);
+  image.setTo(cv::Scalar(255, 128, 0), map.occupancy() > 0.65f);  // obstacles in blue
+  const Eigen::Affine2d cell_from_metres = map.metres_from_cell().inverse();
+  std::vector<cv::Point> positions;
+  for (const auto& result : results) {
+    const Eigen::Vector2d cell =
+        cell_from_metres * Eigen::Vector2d(result.T_map_plane.x_m, result.T_map_plane.y_m);
+    positions.emplace_back(int(std::lround(cell.x())), int(std::lround(cell.y())));
+  }
+  if (positions.size() >= 2) {
+    cv::polylines(image, positions, false, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+  }
+  for (const auto& position : positions) {
+    cv::circle(image, position, 3, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
+  return image;
+}
+
+OccupancyRaster to_occupancy_raster(const GlobalMap& map, double occupied_thresh,
+                                    double free_thresh) {
+  // The canvas is a top view with X' up and Y' left; map_server's image has x to the right
+  // and y up (row 0 = largest y), so the canvas turns 90 degrees clockwise:
+  // raster(r, c) = canvas(rows - 1 - c, r).
+  const cv::Mat p = map.occupancy();
+  cv::Mat cells(p.size(), CV_8U, cv::Scalar(kUnknown));
+  for (int r = 0; r < p.rows; ++r) {
+    for (int c = 0; c < p.cols; ++c) {
+      const float v = p.at<float>(r, c);
+      if (v < 0.0f) continue;
+      cells.at<std::uint8_t>(r, c) = v > occupied_thresh ? kOccupied
+                                     : v < free_thresh   ? kFree
+                                                         : kUnknown;
+    }
+  }
+  OccupancyRaster raster;
+  if (!cells.empty()) cv::rotate(cells, raster.cells, cv::ROTATE_90_CLOCKWISE);
+  raster.resolution_m = map.cell_size_m();
+  raster.origin_m = {map.top_x_m() - map.rows() * map.cell_size_m(),
+                     map.left_y_m() - map.cols() * map.cell_size_m()};
+  return raster;
+}
+
+void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path) {
+  std::vector<sensor::Point> points;
+  for (const auto& p : map.points()) {
+    sensor::Point point;
+    point.x_m = p.p_world.x();
+    point.y_m = p.p_world.y();
+    point.z_m = p.p_world.z();
+    point.intensity = p.intensity;
+    points.push_back(point);
+  }
+  auto ply = path;
+  auto pcd = path;
+  sensor::write_ply(points, ply.replace_extension(".ply"));
+  sensor::write_pcd(points, pcd.replace_extension(".pcd"), 0.0);
+}
+
+std::vector<std::pair<std::string, double>> stage_totals(
+    const std::vector<RevolutionResult>& results) {
+  StageTimes sum;
+  for (const auto& r : results) {
+    sum.deskew_s += r.times.deskew_s;
+    sum.plane_s += r.times.plane_s;
+    sum.segmentation_s += r.times.segmentation_s;
+    sum.grids_s += r.times.grids_s;
+    sum.registration_s += r.times.registration_s;
+    sum.refinement_s += r.times.refinement_s;
+    sum.global_map_s += r.times.global_map_s;
+    sum.total_s += r.times.total_s;
+  }
+  return {{"motion compensation", sum.deskew_s}, {"ground plane", sum.plane_s},
+          {"segmentation", sum.segmentation_s},  {"local maps", sum.grids_s},
+          {"registration", sum.registration_s},  {"refinement", sum.refinement_s},
+          {"global map", sum.global_map_s},      {"total", sum.total_s}};
+}
+
+void write_summary_json(const Mapper& mapper, const std::filesystem::path& path) {
+  const auto& config = mapper.config();
+  nlohmann::json summary;
+  summary["config"] = {
+      {"plane_method", plane_method_name(config.plane.method)},
+      {"refine", config.refine == RefineMethod::kIcp ? "icp" : "none"},
+      {"motion_compensation", config.motion_compensation},
+      {"cell_size_m", config.grids.half_extent_m * 2.0 / config.grids.cells_x},
+      {"half_extent_m", config.grids.half_extent_m},
+      {"tau", config.grids.tau},
+  };
+  int registered = 0;
+  int flagged = 0;
+  nlohmann::json revolutions = nlohmann::json::array();
+  for (const auto& r : mapper.results()) {
+    registered += r.registered && !r.first ? 1 : 0;
+    flagged += r.failure.empty() ? 0 : 1;
+    const Eigen::Vector3d t = r.T_world_sensor.translation();
+    revolutions.push_back({
+        {"index", r.index},
+        {"stamp_s", r.stamp_s},
+        {"points", r.points},
+        {"plane",
+         {{"valid", r.plane.valid},
+          {"method", plane_method_name(config.plane.method)},
+          {"theta_deg", degrees(r.plane.theta_rad)},
+          {"phi_deg", degrees(r.plane.phi_rad)},
+          {"h_m", r.plane.height_m},
+          {"residual", r.plane.residual},
+          {"support", r.plane.support},
+          {"normal_sensor",
+           {r.plane.normal_sensor.x(), r.plane.normal_sensor.y(), r.plane.normal_sensor.z()}},
+          {"failure", r.plane.failure}}},
+        {"ground_points", r.ground_points},
+        {"registration",
+         {{"ok", r.registration.ok},
+          {"corners_previous", r.registration.corners_previous},
+          {"corners_current", r.registration.corners_current},
+          {"matches", r.registration.matches},
+          {"inliers", r.registration.inliers},
+          {"rms_m", r.registration.rms_m},
+          {"failure", r.registration.failure},
+          {"T_previous_current", to_json(r.registration.T_previous_current)}}},
+        {"icp",
+         {{"ok", r.icp.ok},
+          {"iterations", r.icp.iterations},
+          {"correspondences", r.icp.correspondences},
+          {"rms_m", r.icp.rms_m},
+          {"failure", r.icp.failure}}},
+        {"first", r.first},
+        {"registered", r.registered},
+        {"in_global_map", r.in_global_map},
+        {"failure", r.failure},
+        {"T_reference_current", to_json(r.T_reference_current)},
+        {"T_map_plane", to_json(r.T_map_plane)},
+        {"position_world_m", {t.x(), t.y(), t.z()}},
+        {"times", to_json(r.times)},
+    });
+  }
+  summary["revolutions"] = std::move(revolutions);
+  summary["totals"] = {{"revolutions", mapper.results().size()},
+                       {"registered_steps", registered},
+                       {"flagged", flagged},
+                       {"global_map_revolutions", mapper.global_map().revolutions()},
+                       {"global_cloud_points", mapper.global_map().points().size()}};
+  nlohmann::json stages;
+  for (const auto& [name, seconds] : stage_totals(mapper.results())) stages[name] = seconds;
+  summary["stage_totals_s"] = std::move(stages);
+  const std::string text = summary.dump(2) + "\n";
+  sensor::write_file_atomically(path, [&](std::ostream& out) { out << text; });
+}
+
+void export_all(const Mapper& mapper, const std::filesystem::path& folder) {
+  std::filesystem::create_directories(folder);
+  const auto& local = mapper.local_maps();
+  if (!local.empty()) std::filesystem::create_directories(folder / "local");
+  for (std::size_t k = 0; k < local.size(); ++k) {
+    std::ostringstream stem;
+    stem << std::setw(6) << std::setfill('0') << mapper.results()[k].index;
+    write_png(binary_map_image(local[k]), folder / "local" / (stem.str() + "_bi.png"));
+    write_png(local[k].intensity, folder / "local" / (stem.str() + "_int.png"));
+  }
+  const GlobalMap& map = mapper.global_map();
+  if (!map.empty()) {
+    write_png(occupancy_image(map), folder / "global_occupancy.png");
+    write_png(map.intensity(), folder / "global_intensity.png");
+    write_png(trajectory_image(map, mapper.results()), folder / "trajectory.png");
+    write_map_server(to_occupancy_raster(map), folder / "map.yaml");
+    write_global_cloud(map, folder / "map.ply");
+  }
+  const auto trajectory = mapper.trajectory();
+  sensor::write_kitti_poses(trajectory, folder / "trajectory_kitti.txt");
+  sensor::write_tum_poses(trajectory, folder / "trajectory_tum.txt");
+  write_summary_json(mapper, folder / "summary.json");
+}
+
+}  // namespace zenea::mapping

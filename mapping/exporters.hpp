@@ -1,0 +1,50 @@
+#pragma once
+// The mapper's outputs in formats the ecosystem reads. Every file is written atomically
+// (sensor_model/atomic_file.hpp). Formats are described in docs/mapping.md.
+
+#include <filesystem>
+#include <string>
+
+#include "mapping/global_map.hpp"
+#include "mapping/local_maps.hpp"
+#include "mapping/mapper.hpp"
+#include "mapping/occupancy_raster.hpp"
+
+namespace zenea::mapping {
+
+/// Any 8-bit image as PNG.
+void write_png(const cv::Mat& image, const std::filesystem::path& path);
+
+/// M_BI as black obstacles on white, M_INT as its grey levels (top view: X' up, Y' left).
+cv::Mat binary_map_image(const LocalMaps& maps);
+/// The global occupancy: black occupied, white free, grey (205) unseen, map_server's levels.
+cv::Mat occupancy_image(const GlobalMap& map);
+/// The global intensity map with the trajectory (the sensor's position per revolution, white
+/// circles as in the paper's figure 11b, joined by a red line) drawn over it (BGR).
+cv::Mat trajectory_image(const GlobalMap& map, const std::vector<RevolutionResult>& results);
+
+/// The global map in map_server's convention: occupied where the fraction of observing
+/// revolutions that saw an obstacle is > occupied_thresh, free where < free_thresh (the ROS
+/// defaults), unknown otherwise or unseen. Origin: the map frame's lower-left corner.
+OccupancyRaster to_occupancy_raster(const GlobalMap& map, double occupied_thresh = 0.65,
+                                    double free_thresh = 0.196);
+
+/// The 3D map (world frame = first revolution's sensor frame) as binary PLY and PCD.
+void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path);
+
+/// The JSON summary: configuration choices, per revolution plane (theta, phi, h, residual,
+/// method), corners, matches, inliers, steps and poses, failure flags and stage timings, and
+/// per-stage totals.
+void write_summary_json(const Mapper& mapper, const std::filesystem::path& path);
+
+/// Writes everything into `folder` (created if missing): local/<index>_bi.png and _int.png for
+/// the kept local maps, global_occupancy.png, global_intensity.png, trajectory.png,
+/// map.pgm + map.yaml, map.ply, map.pcd, trajectory_kitti.txt, trajectory_tum.txt,
+/// summary.json.
+void export_all(const Mapper& mapper, const std::filesystem::path& folder);
+
+/// Stage names and their total seconds over all revolutions, in pipeline order.
+std::vector<std::pair<std::string, double>> stage_totals(
+    const std::vector<RevolutionResult>& results);
+
+}  // namespace zenea::mapping

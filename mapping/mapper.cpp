@@ -1,0 +1,149 @@
+#include "mapping/mapper.hpp"
+
+#include <cmath>
+
+#include "sensor_model/errors.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point& start) {
+  const auto now = Clock::now();
+  const double s = std::chrono::duration<double>(now - start).count();
+  start = now;
+  return s;
+}
+
+Transform2d scaled(const Transform2d& T, double factor) {
+  return {T.x_m * factor, T.y_m * factor, T.yaw_rad * factor};
+}
+
+}  // namespace
+
+void MapperConfig::validate() const {
+  plane.validate();
+  segmentation.validate();
+  grids.validate();
+  registration.validate();
+  icp.validate();
+  global.validate();
+  if (!(nominal_period_s > 0.0)) throw ConfigError("mapper.nominal_period_s: must be > 0");
+}
+
+Mapper::Mapper(const MapperConfig& config) : config_(config), global_(config.global) {
+  config_.validate();
+}
+
+const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
+  auto start = Clock::now();
+  const auto begin = start;
+  RevolutionResult result;
+  result.index = input.index;
+  result.points = input.points.size();
+  result.stamp_s = input.start_stamp_s;
+  if (!results_.empty() && !(result.stamp_s > results_.back().stamp_s)) {
+    result.stamp_s = results_.back().stamp_s + config_.nominal_period_s;
+  }
+  const double dt_s = have_reference_ ? result.stamp_s - reference_stamp_s_ : 0.0;
+  // The constant-velocity prediction of the motion since the reference.
+  const Transform2d predicted =
+      have_velocity_ && config_.predict_motion ? scaled(velocity_, dt_s) : Transform2d{};
+
+  // Motion compensation (beyond the paper): points moved to the revolution's start stamp.
+  const sensor::Revolution* revolution = &input;
+  sensor::Revolution deskewed;
+  if (config_.motion_compensation && have_velocity_) {
+    deskewed = input;
+    deskew(deskewed, last_T_plane_sensor_, velocity_, input.start_stamp_s);
+    revolution = &deskewed;
+  }
+  result.times.deskew_s = seconds_since(start);
+
+  result.plane = estimate_ground_plane(*revolution, config_.plane);  // section 1.1
+  result.plane.profile.clear();
+  result.times.plane_s = seconds_since(start);
+
+  const auto labels = segment_ground(*revolution, result.plane, config_.segmentation);
+  for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
+  result.times.segmentation_s = seconds_since(start);
+
+  LocalMaps maps = build_local_maps(*revolution, result.plane, labels, config_.grids);  // 1.2
+  result.times.grids_s = seconds_since(start);
+
+  std::vector<Eigen::Vector2d> icp_samples;
+  if (maps.valid && config_.refine == RefineMethod::kIcp) {
+    icp_samples = icp_points(*revolution, labels, maps.T_plane_sensor, config_.icp);
+  }
+
+  if (!maps.valid) {
+    result.failure = "no ground plane: " + result.plane.failure;
+  } else if (!have_reference_) {
+    result.first = true;
+    result.registered = true;
+    T_plane_sensor_first_ = maps.T_plane_sensor;
+  } else {
+    // Section 2: Harris corners, correlation, consensus, least squares.
+    result.registration =
+        register_intensity_maps(reference_maps_, maps, config_.registration, &predicted);
+    result.T_reference_current = result.registration.T_previous_current;
+    result.registered = result.registration.ok;
+    result.times.registration_s = seconds_since(start);
+    if (config_.refine == RefineMethod::kIcp) {
+      result.icp =
+          refine_icp(reference_icp_points_, icp_samples,
+                     result.registered ? result.T_reference_current : predicted, config_.icp);
+      if (result.icp.ok) {
+        result.T_reference_current = result.icp.T_previous_current;
+        result.registered = true;
+      }
+      result.times.refinement_s = seconds_since(start);
+    }
+    if (!result.registered) {
+      result.failure = "registration failed: " + result.registration.failure;
+      if (config_.refine == RefineMethod::kIcp) result.failure += "; " + result.icp.failure;
+      result.T_reference_current = predicted;
+    }
+  }
+  seconds_since(start);
+
+  // eq. (5): chain to the first revolution through the reference.
+  if (have_reference_) {
+    result.T_map_plane = reference_T_map_plane_ * result.T_reference_current;
+  }
+  const Eigen::Isometry3d T_plane_sensor = maps.valid ? maps.T_plane_sensor : last_T_plane_sensor_;
+  result.T_world_sensor =
+      world_from_sensor(T_plane_sensor_first_, result.T_map_plane, T_plane_sensor);
+  if (maps.valid && result.registered) {
+    result.in_global_map =
+        global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution);
+    if (have_reference_ && dt_s > 0.0) {
+      velocity_ = scaled(result.T_reference_current, 1.0 / dt_s);
+      have_velocity_ = true;
+    }
+  }
+  result.times.global_map_s = seconds_since(start);
+
+  if (maps.valid) {
+    have_reference_ = true;
+    reference_T_map_plane_ = result.T_map_plane;
+    reference_stamp_s_ = result.stamp_s;
+    last_T_plane_sensor_ = maps.T_plane_sensor;
+    reference_icp_points_ = std::move(icp_samples);
+    reference_maps_ = maps;
+  }
+  if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
+  last_maps_ = std::move(maps);
+  result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
+  results_.push_back(std::move(result));
+  return results_.back();
+}
+
+sensor::Trajectory Mapper::trajectory() const {
+  sensor::Trajectory trajectory;
+  for (const auto& result : results_) trajectory.append({result.stamp_s, result.T_world_sensor});
+  return trajectory;
+}
+
+}  // namespace zenea::mapping

@@ -1,0 +1,109 @@
+#pragma once
+// The paper's pipeline (figure 2), one revolution at a time: main plane (section 1.1) ->
+// segmentation -> local maps M_BI / M_INT (section 1.2) -> registration against the previous
+// revolution (section 2) -> chaining to the first revolution (eq. 5) -> global maps.
+//
+// Failures never stop the mapper nor produce a NaN pose: a revolution without a plane, or whose
+// registration fails, is flagged (RevolutionResult::failure), gets the motion predicted from
+// the previous step (constant velocity) and is not added to the global maps; the next revolution
+// registers against the last one that had local maps.
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mapping/global_map.hpp"
+#include "mapping/ground_plane.hpp"
+#include "mapping/local_maps.hpp"
+#include "mapping/refinement.hpp"
+#include "mapping/registration.hpp"
+#include "mapping/segmentation.hpp"
+#include "sensor_model/point.hpp"
+#include "sensor_model/trajectory.hpp"
+
+namespace zenea::mapping {
+
+struct MapperConfig {
+  GroundPlaneConfig plane;  // plane.method selects the paper's or the robust plane
+  SegmentationConfig segmentation;
+  LocalMapConfig grids;
+  RegistrationConfig registration;
+  RefineMethod refine = RefineMethod::kNone;  // kNone = the paper's registration alone
+  IcpConfig icp;
+  bool motion_compensation = false;  // de-skew each revolution from the estimated velocity
+  bool predict_motion = true;        // centre the corner search on the constant-velocity guess
+  GlobalMapConfig global;
+  // Stamp of a revolution whose stamps do not increase (KITTI .bin files carry none).
+  double nominal_period_s = 0.1;
+  bool keep_local_maps = false;  // keep every revolution's LocalMaps (for exporting them)
+  void validate() const;         // validates every part; throws ConfigError naming the field
+};
+
+/// Wall time of each stage for one revolution (steady_clock), seconds.
+struct StageTimes {
+  double deskew_s = 0.0;
+  double plane_s = 0.0;
+  double segmentation_s = 0.0;
+  double grids_s = 0.0;
+  double registration_s = 0.0;
+  double refinement_s = 0.0;
+  double global_map_s = 0.0;
+  double total_s = 0.0;
+};
+
+struct RevolutionResult {
+  std::uint64_t index = 0;  // the revolution's own index
+  double stamp_s = 0.0;     // trajectory stamp
+  std::size_t points = 0;
+  GroundPlane plane;  // without its per-azimuth profile
+  int ground_points = 0;
+  RegistrationResult registration;  // against the reference (previous mapped) revolution
+  IcpResult icp;                    // when refine = kIcp
+  bool registered = false;          // T_reference_current came from registration (not prediction)
+  bool first = false;               // the global reference
+  bool in_global_map = false;       // its maps and points were accumulated
+  std::string failure;              // empty when the revolution was mapped normally
+  Transform2d T_reference_current;
+  Transform2d T_map_plane;  // eq. (5): plane frame -> first plane frame
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+  StageTimes times;
+};
+
+class Mapper {
+ public:
+  explicit Mapper(const MapperConfig& config);
+
+  /// Runs the pipeline on one revolution and returns its result.
+  const RevolutionResult& add(const sensor::Revolution& revolution);
+
+  const MapperConfig& config() const { return config_; }
+  const std::vector<RevolutionResult>& results() const { return results_; }
+  const GlobalMap& global_map() const { return global_; }
+  /// T_world_sensor per revolution (world = first revolution's sensor frame).
+  sensor::Trajectory trajectory() const;
+  /// Every revolution's local maps when config.keep_local_maps, else empty.
+  const std::vector<LocalMaps>& local_maps() const { return kept_local_maps_; }
+  /// The last revolution's local maps (empty before the first add()).
+  const LocalMaps& last_local_maps() const { return last_maps_; }
+
+ private:
+  MapperConfig config_;
+  std::vector<RevolutionResult> results_;
+  GlobalMap global_;
+  std::vector<LocalMaps> kept_local_maps_;
+  LocalMaps last_maps_;
+
+  // The reference: the last revolution that had local maps.
+  bool have_reference_ = false;
+  LocalMaps reference_maps_;
+  std::vector<Eigen::Vector2d> reference_icp_points_;
+  Transform2d reference_T_map_plane_;
+  double reference_stamp_s_ = 0.0;
+  Eigen::Isometry3d T_plane_sensor_first_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d last_T_plane_sensor_ = Eigen::Isometry3d::Identity();
+  Transform2d velocity_;  // per second, from the last registered step
+  bool have_velocity_ = false;
+};
+
+}  // namespace zenea::mapping

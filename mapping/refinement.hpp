@@ -1,0 +1,62 @@
+#pragma once
+// Beyond the paper (selectable; the paper's registration stays available unchanged):
+// - a dense refinement of the Harris estimate: point-to-point ICP in the plane between the
+//   non-ground points of consecutive revolutions, projected to their plane frames (one centroid
+//   per sample cell), nearest neighbours from a grid hash, closed-form rigid fit per iteration;
+// - motion compensation ("de-skew") of a revolution from the estimated velocity, using each
+//   point's firing time stamp_s.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "mapping/transform2d.hpp"
+#include "sensor_model/point.hpp"
+
+namespace zenea::mapping {
+
+enum class RefineMethod { kNone /* the paper */, kIcp };
+
+struct IcpConfig {
+  double sample_cell_m = 0.25;        // one centroid per cell of this size
+  double min_height_m = 0.3;          // above the plane: skip kerb-level clutter and ground noise
+  double max_height_m = 4.0;          // below: walls and poles, not overhanging trees
+  double max_range_m = 40.0;          // in the plane (the local maps' ROI)
+  double max_correspondence_m = 1.0;  // first iteration; shrinks towards the minimum
+  double min_correspondence_m = 0.3;
+  int max_iterations = 30;
+  double convergence_m = 1e-4;  // stop when an iteration moves less than this (and 1e-5 rad)
+  int min_correspondences = 50;
+  void validate() const;  // throws ConfigError naming the field and the allowed range
+};
+
+struct IcpResult {
+  bool ok = false;
+  std::string failure;
+  Transform2d T_previous_current;  // the guess when not ok
+  int iterations = 0;
+  int correspondences = 0;
+  double rms_m = 0.0;
+};
+
+/// The plane-frame (x', y') sample points of a revolution's non-ground returns (labels from
+/// segment_ground: kGroundLabel is skipped), sorted deterministically.
+std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,
+                                        const std::vector<std::uint8_t>& ground_labels,
+                                        const Eigen::Isometry3d& T_plane_sensor,
+                                        const IcpConfig& config);
+
+/// ICP seeded by `guess` (T_previous_current): minimises |previous_nn - T current|^2.
+IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
+                     const std::vector<Eigen::Vector2d>& current, const Transform2d& guess,
+                     const IcpConfig& config);
+
+/// Moves every point to where it would have been measured at `reference_stamp_s`, assuming the
+/// sensor moved in its plane at constant `velocity` (x, y per second and yaw per second, in the
+/// plane frame given by T_plane_sensor) during the revolution.
+void deskew(sensor::Revolution& revolution, const Eigen::Isometry3d& T_plane_sensor,
+            const Transform2d& velocity, double reference_stamp_s);
+
+}  // namespace zenea::mapping
