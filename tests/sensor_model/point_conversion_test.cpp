@@ -10,6 +10,7 @@
 #include "sensor_model/firing_timing.hpp"
 #include "sensor_model/packet_codec.hpp"
 #include "sensor_model/pcap_io.hpp"
+#include "sensor_model/status_cycle.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::sensor {
@@ -183,7 +184,7 @@ TEST(PointConversion, RealHdl32eAndVlp16CapturesGivePlausibleClouds) {
     PcapReader reader(test::shared_data("pcap_hdl32e_vlp16/" + c.file));
     CapturedPacket captured;
     std::vector<Point> points;
-    std::size_t packets = 0;
+    std::size_t packets = 0, implausible = 0;
     while (reader.next(captured)) {
       const DataPacket packet = decode_packet(captured.payload);
       const std::size_t before = points.size();
@@ -191,17 +192,80 @@ TEST(PointConversion, RealHdl32eAndVlp16CapturesGivePlausibleClouds) {
       for (std::size_t i = before; i < points.size(); ++i) {
         const Point& p = points[i];
         const double range = std::sqrt(p.x_m * p.x_m + p.y_m * p.y_m + p.z_m * p.z_m);
-        ASSERT_GE(range, 0.39) << c.file;
-        ASSERT_LE(range, 130.1) << c.file;
         const double elevation = std::asin(p.z_m / range);
         const double expected = c.calibration.lasers[p.laser].vert_correction_rad;
-        ASSERT_NEAR(elevation, expected, 0.002 + 0.015 / range) << c.file << " laser " << p.laser;
-        ASSERT_GE(p.stamp_s, 10.0);
-        ASSERT_LT(p.stamp_s, 10.0 + packet_period_s(c.model, ReturnMode::kStrongest));
+        const bool plausible = range >= 0.39 && range <= 130.1 &&
+                               std::abs(elevation - expected) <= 0.002 + 0.015 / range &&
+                               p.stamp_s >= 10.0 &&
+                               p.stamp_s < 10.0 + packet_period_s(c.model, ReturnMode::kStrongest);
+        if (!plausible) ++implausible;
       }
       ++packets;
     }
+    EXPECT_EQ(implausible, 0u) << c.file;
     EXPECT_GT(points.size(), packets * 100) << c.file;
+  }
+}
+
+// Acceptance (issue 2): an HDL-64E stream written by the encoder, with the status cycle, decodes
+// to the same points, and its status cycle gives back the calibration it was written with.
+TEST(PointConversion, EncodedHdl64eStreamDecodesToTheSamePointsAndCalibration) {
+  const Calibration calibration =
+      load_calibration(test::shared_data("hdl64e_calibration/ros_64e_s2.1-sztaki.yaml"));
+  const StatusCycleWriter status(calibration);
+  const PointConverter converter(calibration);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> distance(0, 50000);
+  StatusCycleReader reader;
+  std::vector<Point> expected, decoded;
+  std::vector<DataPacket> packets;
+  const std::size_t count = kStatusSequencePackets + 16;
+  for (std::size_t n = 0; n < count; ++n) {
+    DataPacket packet;
+    for (std::size_t b = 0; b < kBlocksPerPacket; ++b) {
+      packet.blocks[b].block_id = b % 2 == 0 ? kUpperBlockId : kLowerBlockId;
+      packet.blocks[b].rotation_raw = static_cast<std::uint16_t>((17 * (6 * n + b / 2)) % 36000);
+      for (auto& r : packet.blocks[b].returns) {
+        r = {static_cast<std::uint16_t>(distance(rng)), static_cast<std::uint8_t>(rng())};
+      }
+    }
+    packet.stamp_us_since_hour = static_cast<std::uint32_t>(288 * n);
+    const StatusBytes bytes = status.bytes_for_packet(n, status_time_from_unix(1.7e9));
+    packet.status_type = bytes.type;
+    packet.status_value = bytes.value;
+    converter.convert_packet(packet, 1e-6 * packet.stamp_us_since_hour, expected);
+
+    const DataPacket again = decode_packet(encode_packet(packet));
+    reader.feed(again);
+    converter.convert_packet(again, 1e-6 * again.stamp_us_since_hour, decoded);
+    if (n % 97 == 0) packets.push_back(again);
+  }
+  ASSERT_EQ(decoded.size(), expected.size());
+  EXPECT_GT(decoded.size(), count * 300);
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < decoded.size(); ++i) {
+    const Point &a = decoded[i], &b = expected[i];
+    if (a.x_m != b.x_m || a.y_m != b.y_m || a.z_m != b.z_m || a.intensity != b.intensity ||
+        a.stamp_s != b.stamp_s || a.laser != b.laser || a.ring != b.ring) {
+      ++differing;
+    }
+  }
+  EXPECT_EQ(differing, 0u);
+  // The calibration recovered from the status bytes decodes the stream to within the wire's
+  // resolution: 0.005 deg per angle (1.1 cm at 130 m), 0.5 mm per offset, and the two-point
+  // slopes (dc - dcX)/22.64 m known to 1 mm, i.e. 0.044 mm per metre of |xx| and of |yy|.
+  ASSERT_TRUE(reader.unit_info());
+  const PointConverter recovered(reader.unit_info()->calibration);
+  for (const DataPacket& packet : packets) {
+    std::vector<Point> a, b;
+    converter.convert_packet(packet, 0.0, a);
+    recovered.convert_packet(packet, 0.0, b);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double range = std::hypot(a[i].x_m, a[i].y_m, a[i].z_m);
+      EXPECT_LT(std::hypot(a[i].x_m - b[i].x_m, a[i].y_m - b[i].y_m, a[i].z_m - b[i].z_m),
+                2 * 0.005 * 3.14159265 / 180 * range + 0.003 + 1e-4 * range);
+    }
   }
 }
 
