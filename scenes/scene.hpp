@@ -3,6 +3,7 @@
 // them, materials with their 905 nm reflectivity, and objects with a semantic class.
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -63,4 +64,16 @@ namespace zenea::scenes {
 std::string_view to_string(SemanticClass semantic);
 /// Inverse of to_string; throws ConfigError naming the unknown class.
 SemanticClass semantic_class_from_string(std::string_view name);
+}  // namespace zenea::scenes
+
+// Queries on a scene's world-frame geometry (scenes/scene_geometry.cpp).
+namespace zenea::scenes {
+using WorldTriangle = std::array<Eigen::Vector3d, 3>;
+/// Every triangle of every instance in the world frame, in instance order.
+std::vector<WorldTriangle> world_triangles(const Scene& scene);
+/// The triangles of the drivable objects (SceneObject::drivable) in the world frame: the static
+/// ground the physics drives on.
+std::vector<WorldTriangle> drivable_triangles(const Scene& scene);
+/// The axis-aligned world-frame bounds of all instances.
+Eigen::AlignedBox3d world_bounds(const Scene& scene);
 }  // namespace zenea::scenes
