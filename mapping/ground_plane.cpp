@@ -76,20 +76,29 @@ BinFit solve_equation_1(const std::vector<Row>& rows, const std::vector<int>& se
   return fit;
 }
 
-/// Rows of one bin, sorted by phi (lowest beam first), one return per known ring.
-void prepare_rows(std::vector<Row>& rows) {
+/// Rows of one bin, sorted by phi (lowest beam first), one return per laser: the paper's one
+/// firing per theta. Known rings keep the return nearest the bin centre; without ring ids
+/// (KITTI) returns closer than merge_rad in phi are taken as one laser's (HDL-64E beams are
+/// >= 0.33 deg apart).
+void prepare_rows(std::vector<Row>& rows, double merge_rad) {
   std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
     if (a.ring != b.ring) return a.ring < b.ring;
-    return a.offset_rad < b.offset_rad;
+    return a.ring == sensor::kUnknownLaser ? a.phi_rad < b.phi_rad : a.offset_rad < b.offset_rad;
   });
-  // One row per laser, the return nearest the bin centre: the paper's one firing per theta.
-  rows.erase(std::unique(rows.begin(), rows.end(),
-                         [](const Row& a, const Row& b) {
-                           return a.ring == b.ring && a.ring != sensor::kUnknownLaser;
-                         }),
-             rows.end());
-  std::sort(rows.begin(), rows.end(),
+  std::vector<Row> kept;
+  for (const Row& row : rows) {
+    if (!kept.empty() && kept.back().ring == row.ring) {
+      if (row.ring != sensor::kUnknownLaser) continue;  // same laser, farther from the centre
+      if (row.phi_rad - kept.back().phi_rad < merge_rad) {
+        if (row.offset_rad < kept.back().offset_rad) kept.back() = row;
+        continue;
+      }
+    }
+    kept.push_back(row);
+  }
+  std::sort(kept.begin(), kept.end(),
             [](const Row& a, const Row& b) { return a.phi_rad < b.phi_rad; });
+  rows = std::move(kept);
 }
 
 /// Which lasers see the plane: start from the seed_rows lowest beams (the nearest ground),
@@ -117,6 +126,7 @@ PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
   if (!fit.solved) return sample;
   sample.rows = static_cast<int>(selected.size());
   sample.sigma1 = fit.sigma1;
+  sample.score = config.residual_per_row ? fit.sigma1 / std::sqrt(sample.rows) : fit.sigma1;
   sample.phi_rad = fit.phi0_rad;
   sample.h_m = fit.h_m;
   sample.valid = sample.rows >= config.min_rows &&
@@ -171,7 +181,7 @@ void refine(const std::vector<PlaneProfileSample>& profile, int best,
     const PlaneProfileSample& s = profile[((best + offset) % bins + bins) % bins];
     if (!s.valid) continue;
     u.push_back(offset * (kTwoPi / bins));
-    sigma.push_back(s.sigma1);
+    sigma.push_back(s.score);
     phi.push_back(s.phi_rad);
     h.push_back(s.h_m);
   }
@@ -197,6 +207,8 @@ void GroundPlaneConfig::validate() const {
   require(max_row_angle_deg > 0.0 && max_row_angle_deg <= 180.0, "max_row_angle_deg",
           max_row_angle_deg, "in (0, 180]");
   require(seed_rows >= 3 && seed_rows <= 64, "seed_rows", seed_rows, "in [3, 64]");
+  require(same_laser_deg >= 0.0 && same_laser_deg <= 5.0, "same_laser_deg", same_laser_deg,
+          "in [0, 5]");
   require(row_inlier_m > 0.0, "row_inlier_m", row_inlier_m, "> 0");
   require(row_iterations >= 1 && row_iterations <= 100, "row_iterations", row_iterations,
           "in [1, 100]");
@@ -213,6 +225,8 @@ void GroundPlaneConfig::validate() const {
   require(refine_iterations >= 0 && refine_iterations <= 100, "refine_iterations",
           refine_iterations, "in [0, 100]");
   require(min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
+  require(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0, "min_inlier_fraction",
+          min_inlier_fraction, "in [0, 1]");
 }
 
 Eigen::Vector3d normal_from_spherical(double theta_rad, double phi_rad) {
@@ -250,12 +264,12 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   int best = -1;
   int valid_bins = 0;
   for (int bin = 0; bin < bins; ++bin) {
-    prepare_rows(rows[bin]);
+    prepare_rows(rows[bin], config.same_laser_deg * kDeg);
     plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config);
     const PlaneProfileSample& s = plane.profile[bin];
     if (!s.valid) continue;
     ++valid_bins;
-    if (best < 0 || s.sigma1 < plane.profile[best].sigma1) best = bin;
+    if (best < 0 || s.score < plane.profile[best].score) best = bin;
   }
   if (valid_bins < config.min_valid_bins) {
     plane.failure = "paper plane: " + std::to_string(valid_bins) + " azimuth bins of " +
@@ -275,10 +289,12 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   return plane;
 }
 
-GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
-                                         const GroundPlaneConfig& config, const GroundPlane* seed) {
-  config.validate();
-  const bool seeded = seed != nullptr && seed->valid;
+namespace {
+
+/// RANSAC + least squares on the candidates of one revolution (see the header).
+GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneConfig& config,
+                       const GroundPlane* seed) {
+  const bool seeded = seed != nullptr;
   std::vector<Eigen::Vector3d> candidates;
   candidates.reserve(revolution.points.size());
   for (const sensor::Point& p : revolution.points) {
@@ -362,6 +378,13 @@ GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
     return invalid_plane(name + std::to_string(inliers) +
                          " inliers, need min_inliers = " + std::to_string(config.min_inliers));
   }
+  const double fraction = static_cast<double>(inliers) / static_cast<double>(candidates.size());
+  if (fraction < config.min_inlier_fraction) {
+    return invalid_plane(name + "only " + std::to_string(inliers) + " of " +
+                         std::to_string(candidates.size()) +
+                         " candidate points on the best plane (< min_inlier_fraction): no "
+                         "dominant plane");
+  }
   if (extent_m < config.min_extent_m) {
     return invalid_plane(name + "inliers are nearly collinear (spread " + std::to_string(extent_m) +
                          " m < min_extent_m)");
@@ -377,6 +400,20 @@ GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
   plane.residual = rms_m;
   plane.support = static_cast<int>(inliers);
   return plane;
+}
+
+}  // namespace
+
+GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
+                                         const GroundPlaneConfig& config, const GroundPlane* seed) {
+  config.validate();
+  if (seed != nullptr && seed->valid) {
+    GroundPlane plane = fit_robust(revolution, config, seed);
+    if (plane.valid) return plane;
+    // A wrong seed (the paper's minimum on a ramp or a kerb) leaves too few points in its
+    // band: fall back to the unseeded search rather than fail.
+  }
+  return fit_robust(revolution, config, nullptr);
 }
 
 GroundPlane estimate_ground_plane(const sensor::Revolution& revolution,

@@ -40,6 +40,8 @@ struct GroundPlaneConfig {
   // this (i.e. elevation <= max_row_angle_deg - 90); 100 deg keeps all HDL-64E beams, so a
   // tilted head's uphill side can use beams above its horizon.
   double max_row_angle_deg = 100.0;
+  double same_laser_deg = 0.15;    // without ring ids: returns of a bin closer than this in phi
+                                   // are one laser's (one row), see estimate_ground_plane_paper
   int seed_rows = 6;               // the lowest beams' returns start the fit (nearest ground)
   double row_inlier_m = 0.15;      // rows farther than this from the fitted line are dropped
   int row_iterations = 4;          // refit / re-select rounds per bin
@@ -49,6 +51,10 @@ struct GroundPlaneConfig {
                                    // the robust method's limit on the normal's tilt)
   double refine_window_deg = 5.0;  // half-width of the neighbourhood of the minimum (refinement)
   bool refine = true;              // parabola in theta, phi(sigma) quadratic, h(sigma) line
+  // The paper minimises sigma1 itself; sigma1^2 is the sum of the rows' squared residuals, so
+  // it grows with the number of rows and favours bins that see little ground. true minimises
+  // sigma1 / sqrt(rows) (the RMS residual) instead; false is the paper as written.
+  bool residual_per_row = false;
 
   // --- Robust method: RANSAC plane + least-squares refinement ---
   int ransac_iterations = 200;
@@ -57,7 +63,9 @@ struct GroundPlaneConfig {
   double min_extent_m = 1.0;      // inliers must spread this far (RMS) across both plane axes
   int refine_iterations = 3;      // least-squares (PCA) refits on the inliers
   int min_inliers = 100;
-  unsigned ransac_seed = 1;  // fixed: same input -> same plane
+  double min_inlier_fraction = 0.1;  // of the candidates: a plane that a random cloud or a
+                                     // single ring on a wall would also give is not the ground
+  unsigned ransac_seed = 1;          // fixed: same input -> same plane
 
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
@@ -68,6 +76,7 @@ struct PlaneProfileSample {
   bool valid = false;      // enough inlier rows and |phi_0| <= max_tilt
   int rows = 0;            // inlier rows in A
   double sigma1 = 0.0;     // smallest singular value of A
+  double score = 0.0;      // what is minimised: sigma1, or sigma1 / sqrt(rows) (config)
   double phi_rad = 0.0;    // phi_0 of x (signed, in this bin's vertical plane)
   double h_m = 0.0;        // h of x
 };
@@ -94,8 +103,9 @@ struct GroundPlane {
 GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
                                         const GroundPlaneConfig& config);
 
-/// RANSAC plane on candidate ground points + least-squares refinement. `seed` (may be null or
-/// invalid) restricts the candidates to a band around it.
+/// RANSAC plane on candidate ground points + least-squares refinement. A valid `seed` (may be
+/// null or invalid) restricts the candidates to a band around it; if that gives no valid plane
+/// the search is repeated without the seed.
 GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
                                          const GroundPlaneConfig& config,
                                          const GroundPlane* seed = nullptr);

@@ -11,6 +11,8 @@
 // Cell indexing (images seen from above, X' up, Y' to the left, like a map of the ROS frame):
 //   row = floor((Delta - x') / cell_size_x_m),  0 <= row < cells_x   (row 0 = farthest ahead)
 //   col = floor((Delta - y') / cell_size_y_m),  0 <= col < cells_y   (col 0 = farthest left)
+// Cells are half-open: a cell holds (x'_top - dx, x'_top] x (y'_left - dy, y'_left], so the ROI is
+// -Delta < x', y' <= Delta (the paper's closed intervals would count a boundary point twice).
 // The paper's lateral index i (m cells) is our column, its depth index j (n cells) our row; its
 // P'' = P' + [Delta Delta] offset is the same shift, mirrored so that the image is a top view.
 // Note that (col, row) -> (x', y') is a reflection (det -1): a yaw psi in metres is a rotation

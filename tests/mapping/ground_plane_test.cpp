@@ -1,0 +1,275 @@
+#include "mapping/ground_plane.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <numbers>
+#include <random>
+
+#include "mapping/kitti_scan.hpp"
+#include "sensor_model/errors.hpp"
+#include "tests/mapping/synthetic_revolution.hpp"
+#include "tests/test_support.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+// The paper's example revolution: theta = 130.7 deg, phi = 18.82 deg, h = 174.5 cm.
+constexpr double kPaperTheta = 130.7 * kDeg;
+constexpr double kPaperPhi = 18.82 * kDeg;
+constexpr double kPaperHeight = 1.745;
+constexpr double kKittiSensorHeight = 1.73;  // KITTI setup: Velodyne 1.73 m above the road
+
+double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+}
+
+sensor::Revolution tilted_revolution(const test::SyntheticScene& scene, double noise_m,
+                                     bool with_rings = true) {
+  test::SyntheticSensor sensor;
+  sensor.T_world_sensor =
+      test::sensor_pose_over_ground(normal_from_spherical(kPaperTheta, kPaperPhi), kPaperHeight);
+  sensor.noise_m = noise_m;
+  sensor.with_rings = with_rings;
+  return test::make_revolution(scene, sensor);
+}
+
+TEST(GroundPlane, NormalFromSphericalFollowsThePapersConvention) {
+  // The paper's normal points from the sensor to the plane at azimuth theta, phi from -z; the
+  // upward unit normal is its opposite.
+  const Eigen::Vector3d n = normal_from_spherical(kPaperTheta, kPaperPhi);
+  EXPECT_NEAR(n.norm(), 1.0, 1e-12);
+  EXPECT_NEAR(std::acos(n.z()), kPaperPhi, 1e-12);
+  EXPECT_NEAR(std::atan2(-n.y(), -n.x()), kPaperTheta, 1e-12);
+}
+
+// Eq. (1) holds in EVERY vertical plane of a perfect ground plane, not only in the normal's:
+// the intersection line at azimuth theta is r cos(phi_i - phi(theta)) = h(theta) with
+// tan phi(theta) = tan phi_0 cos(theta - theta_0) and h(theta) = h / sqrt(cos^2 phi_0 +
+// sin^2 phi_0 cos^2(theta - theta_0)). The per-bin solutions must reproduce this exactly.
+TEST(GroundPlanePaper, PerAzimuthSolutionOfEquation1MatchesTheGeometryExactly) {
+  test::SyntheticScene ground_only;
+  const sensor::Revolution revolution = tilted_revolution(ground_only, 0.0);
+  GroundPlaneConfig config;
+  const GroundPlane plane = estimate_ground_plane_paper(revolution, config);
+  ASSERT_TRUE(plane.valid) << plane.failure;
+  int checked = 0;
+  for (const PlaneProfileSample& s : plane.profile) {
+    if (!s.valid) continue;
+    // Bin centre vs the returns' own azimuths (up to half a bin away) limits the agreement.
+    const double delta = s.theta_rad - kPaperTheta;
+    const double expected_phi =
+        std::atan2(std::sin(kPaperPhi) * std::cos(delta), std::cos(kPaperPhi));
+    const double expected_h =
+        kPaperHeight / std::hypot(std::cos(kPaperPhi), std::sin(kPaperPhi) * std::cos(delta));
+    EXPECT_NEAR(s.phi_rad, expected_phi, 0.1 * kDeg) << "theta " << s.theta_rad / kDeg;
+    EXPECT_NEAR(s.h_m, expected_h, 0.01) << "theta " << s.theta_rad / kDeg;
+    EXPECT_LT(s.sigma1, 0.05);
+    ++checked;
+  }
+  EXPECT_GT(checked, 600);  // of 720 bins: the downhill side's upper beams miss the plane
+}
+
+TEST(GroundPlanePaper, LevelSensorWithObstaclesAndNoise) {
+  // Nearly level head (1.5 deg tilt) over a plaza with cars, walls and poles, +-5 cm noise.
+  test::SyntheticSensor sensor;
+  const Eigen::Vector3d n_true = normal_from_spherical(40.0 * kDeg, 1.5 * kDeg);
+  sensor.T_world_sensor = test::sensor_pose_over_ground(n_true, kPaperHeight);
+  for (const bool rings : {true, false}) {
+    sensor.with_rings = rings;
+    const GroundPlane plane =
+        estimate_ground_plane_paper(test::make_revolution(test::plaza_scene(), sensor), {});
+    ASSERT_TRUE(plane.valid) << plane.failure;
+    // One bin's fit on >= 8 rows with uniform +-5 cm noise (sd 2.9 cm): h to ~1-2 cm, so 3 cm;
+    // a wrong azimuth biases h by at most h (1 / cos 1.5 deg - 1) = 0.6 mm.
+    EXPECT_NEAR(plane.height_m, kPaperHeight, 0.03) << "rings " << rings;
+    // The tilt is only 1.5 deg, any bin's phi(theta) lies in [-1.5, 1.5] deg: the normal is
+    // within 1.5 deg plus the fit's noise (1 deg) of the truth.
+    EXPECT_LT(angle_between(plane.normal_sensor, n_true), 2.5 * kDeg) << "rings " << rings;
+    EXPECT_NEAR(plane.normal_sensor.norm(), 1.0, 1e-9);
+  }
+}
+
+TEST(GroundPlanePaper, TiltedLikeThePapersRevolution) {
+  const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
+  const GroundPlane plane =
+      estimate_ground_plane_paper(tilted_revolution(test::plaza_scene(), 0.05), {});
+  ASSERT_TRUE(plane.valid) << plane.failure;
+  // Since eq. (1) holds at every azimuth (test above), sigma1's minimum does not pin theta
+  // on a clean plane: the estimate is some bin's (phi(theta), h(theta)), which bounds it:
+  // h <= h(theta) <= h / cos(phi_0) (9.8 cm more), |phi| <= phi_0, plus 3 cm / 1 deg of noise.
+  EXPECT_GE(plane.height_m, kPaperHeight - 0.03);
+  EXPECT_LE(plane.height_m, kPaperHeight / std::cos(kPaperPhi) + 0.03);
+  EXPECT_LE(plane.phi_rad, kPaperPhi + 1.0 * kDeg);
+  EXPECT_LT(angle_between(plane.normal_sensor, n_true), kPaperPhi);
+  std::cout << "paper method on the paper's tilt: theta " << plane.theta_rad / kDeg << " deg, phi "
+            << plane.phi_rad / kDeg << " deg, h " << plane.height_m << " m, normal error "
+            << angle_between(plane.normal_sensor, n_true) / kDeg << " deg\n";
+}
+
+TEST(GroundPlaneRobust, TiltedLikeThePapersRevolutionSeededAndNot) {
+  const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
+  const sensor::Revolution revolution = tilted_revolution(test::plaza_scene(), 0.05);
+  const GroundPlaneConfig config;
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+  for (const GroundPlane* seed : {&paper, static_cast<const GroundPlane*>(nullptr)}) {
+    const GroundPlane plane = estimate_ground_plane_robust(revolution, config, seed);
+    ASSERT_TRUE(plane.valid) << plane.failure;
+    // Tens of thousands of inliers with 2.9 cm noise: sub-millimetre standard error; 1 cm and
+    // 0.3 deg leave room for the few obstacle points at the boxes' feet inside the band.
+    EXPECT_NEAR(plane.height_m, kPaperHeight, 0.01);
+    EXPECT_LT(angle_between(plane.normal_sensor, n_true), 0.3 * kDeg);
+    EXPECT_NEAR(plane.theta_rad, kPaperTheta, 1.0 * kDeg);
+    EXPECT_NEAR(plane.phi_rad, kPaperPhi, 0.3 * kDeg);
+    EXPECT_GT(plane.support, 10000);
+  }
+}
+
+TEST(GroundPlane, SelectableMethod) {
+  const sensor::Revolution revolution = tilted_revolution(test::plaza_scene(), 0.05);
+  GroundPlaneConfig config;
+  config.method = PlaneMethod::kRobust;
+  const GroundPlane robust = estimate_ground_plane(revolution, config);
+  EXPECT_TRUE(robust.profile.empty());  // the robust result, not the paper's
+  EXPECT_NEAR(robust.height_m, kPaperHeight, 0.01);
+  config.method = PlaneMethod::kPaper;
+  EXPECT_EQ(estimate_ground_plane(revolution, config).profile.size(),
+            static_cast<std::size_t>(config.azimuth_bins));
+}
+
+TEST(GroundPlane, DeterministicForTheSameInput) {
+  const sensor::Revolution revolution = tilted_revolution(test::plaza_scene(), 0.05, false);
+  const GroundPlane a = estimate_ground_plane_robust(revolution, {}, nullptr);
+  const GroundPlane b = estimate_ground_plane_robust(revolution, {}, nullptr);
+  EXPECT_EQ(a.height_m, b.height_m);
+  EXPECT_EQ(a.normal_sensor, b.normal_sensor);
+}
+
+// --- Degenerate input: valid = false with a message, never NaN ---
+
+void expect_invalid(const sensor::Revolution& revolution, const std::string& what) {
+  const GroundPlaneConfig config;
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+  const GroundPlane robust = estimate_ground_plane_robust(revolution, config, nullptr);
+  for (const GroundPlane* plane : {&paper, &robust}) {
+    EXPECT_FALSE(plane->valid) << what << ": h " << plane->height_m;
+    EXPECT_FALSE(plane->failure.empty()) << what;
+    EXPECT_TRUE(plane->normal_sensor.allFinite()) << what;
+    EXPECT_TRUE(std::isfinite(plane->height_m)) << what;
+  }
+}
+
+sensor::Point point_at(double x, double y, double z) {
+  sensor::Point p;
+  p.x_m = static_cast<float>(x);
+  p.y_m = static_cast<float>(y);
+  p.z_m = static_cast<float>(z);
+  return p;
+}
+
+TEST(GroundPlaneDegenerate, EmptyRevolution) {
+  expect_invalid(sensor::Revolution{}, "empty");
+  const GroundPlane plane = estimate_ground_plane_paper(sensor::Revolution{}, {});
+  EXPECT_NE(plane.failure.find("no return"), std::string::npos) << plane.failure;
+}
+
+TEST(GroundPlaneDegenerate, RandomCloudHasNoPlane) {
+  sensor::Revolution revolution;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> xy(-30.0, 30.0), z(-10.0, 10.0);
+  for (int k = 0; k < 60000; ++k) revolution.points.push_back(point_at(xy(rng), xy(rng), z(rng)));
+  expect_invalid(revolution, "random cloud");
+}
+
+TEST(GroundPlaneDegenerate, OnlyWallsAroundTheSensor) {
+  // A round room of radius 10 m without floor returns: every beam hits the wall.
+  sensor::Revolution revolution;
+  for (int f = 0; f < 2000; ++f) {
+    const double azimuth = f * 0.18 * kDeg;
+    for (const double elevation_deg : test::hdl64e_elevations_deg()) {
+      revolution.points.push_back(point_at(10.0 * std::cos(azimuth), 10.0 * std::sin(azimuth),
+                                           10.0 * std::tan(elevation_deg * kDeg)));
+    }
+  }
+  expect_invalid(revolution, "walls only");
+}
+
+TEST(GroundPlaneDegenerate, AllPointsOnOneLine) {
+  // One azimuth's column of ground returns: a line, which fixes no plane.
+  sensor::Revolution revolution;
+  for (int k = 0; k < 2000; ++k) revolution.points.push_back(point_at(3.0 + 0.01 * k, 0.0, -1.7));
+  expect_invalid(revolution, "one line");
+}
+
+TEST(GroundPlaneConfig, ValidateNamesTheField) {
+  GroundPlaneConfig config;
+  config.azimuth_bins = 2;
+  try {
+    config.validate();
+    FAIL() << "no ConfigError";
+  } catch (const ConfigError& error) {
+    EXPECT_NE(std::string(error.what()).find("azimuth_bins"), std::string::npos);
+  }
+  config = {};
+  config.max_tilt_deg = 90.0;
+  EXPECT_THROW(config.validate(), ConfigError);
+  config = {};
+  config.max_range_m = 1.0;  // below min_range_m
+  EXPECT_THROW(config.validate(), ConfigError);
+  EXPECT_NO_THROW(GroundPlaneConfig{}.validate());
+}
+
+// --- The acceptance figure on real data: KITTI's sensor height 1.73 m within 5 cm ---
+
+std::vector<sensor::Revolution> kitti_scans() {
+  std::vector<sensor::Revolution> scans;
+  for (const auto& path : list_kitti_scans(test::shared_data("kitti_hdl64e_scans")))
+    scans.push_back(read_kitti_scan(path));
+  return scans;
+}
+
+TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
+  const GroundPlaneConfig config;
+  for (const sensor::Revolution& scan : kitti_scans()) {
+    const GroundPlane paper = estimate_ground_plane_paper(scan, config);
+    for (const GroundPlane* seed : {&paper, static_cast<const GroundPlane*>(nullptr)}) {
+      const GroundPlane plane = estimate_ground_plane_robust(scan, config, seed);
+      ASSERT_TRUE(plane.valid) << plane.failure;
+      EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 0.05) << (seed ? "seeded" : "unseeded");
+      EXPECT_LT(plane.phi_rad, 5.0 * kDeg);  // KITTI's head is mounted level
+      std::cout << "KITTI robust " << (seed ? "seeded  " : "unseeded") << " h " << plane.height_m
+                << " m, phi " << plane.phi_rad / kDeg << " deg\n";
+    }
+  }
+}
+
+// The paper's method as written does NOT reach the acceptance figure on these scans: sigma1's
+// minimum picks whichever azimuth has the cleanest line, and KITTI's street is not one plane
+// (the ground is ~1.95 m below the head on the left, ~1.62 m on the right). Measured values are
+// in docs/mapping-plane-and-grids.md. Run with --gtest_also_run_disabled_tests to see them.
+TEST(GroundPlaneKitti, DISABLED_PaperHeightIsKittisSensorHeightWithin5cm) {
+  for (const sensor::Revolution& scan : kitti_scans()) {
+    const GroundPlane plane = estimate_ground_plane_paper(scan, {});
+    ASSERT_TRUE(plane.valid) << plane.failure;
+    EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 0.05);
+    std::cout << "KITTI paper h " << plane.height_m << " m, theta " << plane.theta_rad / kDeg
+              << " deg, phi " << plane.phi_rad / kDeg << " deg, rows " << plane.support << "\n";
+  }
+}
+
+TEST(GroundPlaneKitti, PaperMethodGivesAFiniteValidPlaneOnEveryScan) {
+  // What the paper's method does deliver on real data: a valid plane below the head, level
+  // within 20 deg, its height within 1 m of the truth (it is a real ground patch).
+  for (const sensor::Revolution& scan : kitti_scans()) {
+    const GroundPlane plane = estimate_ground_plane_paper(scan, {});
+    ASSERT_TRUE(plane.valid) << plane.failure;
+    EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 1.0);
+    EXPECT_LT(plane.phi_rad, 20.0 * kDeg);
+  }
+}
+
+}  // namespace
+}  // namespace zenea::mapping
