@@ -25,6 +25,10 @@ if(ZENEA_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(ZENEA_FUZZ)  # instrument the library too, so that libFuzzer gets coverage from the parsers
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
+endif()
+
 include(GNUInstallDirs)
 set(ZENEA_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/zenea)
 set(ZENEA_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/zenea)
