@@ -19,7 +19,9 @@ function(zenea_add_test_suite module)
     ZENEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     ZENEA_BINARY_DIR="${PROJECT_BINARY_DIR}"
     ZENEA_CLI="$<TARGET_FILE:zenea>")
-  add_dependencies(${target} zenea)
+  if(module STREQUAL "tools" OR module STREQUAL "scenario")
+    add_dependencies(${target} zenea)  # these suites run the real command line
+  endif()
   zenea_target_defaults(${target})
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 900 LABELS ${module})
