@@ -150,7 +150,10 @@ PointConverter::PointConverter(const Calibration& calibration, SensorModel model
 bool PointConverter::convert_return(int laser, std::uint16_t rotation_raw,
                                     std::uint16_t distance_raw, std::uint8_t intensity_raw,
                                     Point& point) const {
-  if (distance_raw == 0 || rotation_raw >= kRotationUnitsPerTurn) return false;
+  if (distance_raw == 0 || rotation_raw >= kRotationUnitsPerTurn || laser < 0 ||
+      static_cast<std::size_t>(laser) >= corrections_.size()) {
+    return false;
+  }
   const LaserCorrectionF& c = corrections_[static_cast<std::size_t>(laser)];
   float distance = static_cast<float>(distance_raw) * distance_resolution_m_;
   distance += c.dist_correction;

@@ -66,7 +66,8 @@ class PointConverter {
   void convert_packet(const DataPacket& packet, double packet_stamp_s,
                       std::vector<Point>& out) const;
 
-  /// One return: false if raw == 0 or the distance is outside the range window. Fills x/y/z,
+  /// One return: false if raw == 0, the distance is outside the range window, the rotation is
+  /// >= 36000 or the laser is not in the calibration. Fills x/y/z,
   /// intensity, laser and ring of `point` (not the stamp).
   bool convert_return(int laser, std::uint16_t rotation_raw, std::uint16_t distance_raw,
                       std::uint8_t intensity_raw, Point& point) const;
