@@ -142,6 +142,14 @@ void RevolutionAssembler::add(const DataPacket& packet) {
 
 void RevolutionAssembler::convert_blocks(const DataPacket& packet, std::size_t first,
                                          std::size_t end, double stamp_s) {
+  const std::size_t converted = current_.points.size();
+  convert_block_range(packet, first, end, stamp_s);
+  const auto packet_index = static_cast<std::uint32_t>(stats_.packets - 1);
+  for (std::size_t i = converted; i < current_.points.size(); ++i) current_.points[i].packet = packet_index;
+}
+
+void RevolutionAssembler::convert_block_range(const DataPacket& packet, std::size_t first,
+                                              std::size_t end, double stamp_s) {
   if (first == 0 && end == kBlocksPerPacket) {
     converter_.convert_packet(packet, stamp_s, current_.points);
     return;
@@ -274,15 +282,18 @@ CaptureReader::CaptureReader(const std::filesystem::path& pcap,
     calibration_ = std::move(*calibration);
   } else if (model_ == SensorModel::kHdl64e) {
     const auto info = scan_status_bytes(path_, config_);
-    if (!info) {
+    if (!info && config_.default_hdl64e_calibration_fallback) {
+      calibration_ = default_hdl64e_calibration();
+    } else if (!info) {
       throw InputError(path_.string() + ": HDL-64E capture without a calibration, and its first " +
                        std::to_string(config_.status_scan_packets) +
                        " data packets hold no complete status-byte calibration sequence (4160 "
                        "packets from the UNIT# marker); pass --calib FILE");
+    } else {
+      calibration_ = info->calibration;
+      calibration_.source = path_.string() + " (status bytes)";
+      calibration_from_status_ = true;
     }
-    calibration_ = info->calibration;
-    calibration_.source = path_.string() + " (status bytes)";
-    calibration_from_status_ = true;
   } else if (model_ == SensorModel::kHdl32e) {
     calibration_ = hdl32e_calibration();
   } else {

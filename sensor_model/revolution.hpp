@@ -87,6 +87,8 @@ class RevolutionAssembler {
   void check_gaps(const DataPacket& packet, ReturnMode mode, double stamp_s);
   void close_current(bool complete);
   void convert_blocks(const DataPacket& packet, std::size_t first, std::size_t end, double stamp_s);
+  void convert_block_range(const DataPacket& packet, std::size_t first, std::size_t end,
+                           double stamp_s);
 
   PointConverter converter_;
   RevolutionConfig config_;
@@ -113,6 +115,9 @@ struct CaptureConfig {
   bool absolute_time = true;
   /// An HDL-64E read without a calibration looks this far for a complete status-byte sequence.
   std::uint64_t status_scan_packets = 3 * kStatusSequencePackets;
+  /// An HDL-64E with neither a calibration given nor one in its status bytes: false throws
+  /// InputError; true falls back to default_hdl64e_calibration() (for counting, `zenea info`).
+  bool default_hdl64e_calibration_fallback = false;
   void validate() const;  // status_scan_packets >= 4160, plus the members' validate()
 };
 

@@ -1,0 +1,82 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "sensor_model/point_cloud_io.hpp"
+#include "sensor_model/revolution.hpp"
+#include "tests/test_support.hpp"
+
+namespace zenea {
+namespace {
+
+using ::testing::HasSubstr;
+
+const char* const kVlp16Capture =
+    "pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap";
+
+std::string export_to(const std::filesystem::path& dir, const std::string& format) {
+  return "export '" + test::shared_data(kVlp16Capture).string() + "' --format " + format + " -o '" +
+         dir.string() + "'";
+}
+
+TEST(ExportCommand, WritesOneFilePerRevolutionInEachFormat) {
+  // The revolutions as the library assembles them, to compare the files with.
+  sensor::CaptureReader reader(test::shared_data(kVlp16Capture));
+  std::vector<sensor::Revolution> revolutions;
+  sensor::Revolution rev;
+  while (reader.next(rev)) revolutions.push_back(rev);
+  ASSERT_EQ(revolutions.size(), 50u);
+
+  const auto dir = test::scratch_dir();
+  for (const std::string format : {"ply", "pcd", "kitti", "csv"}) {
+    const auto out = dir / format;
+    const auto result = test::run_cli(export_to(out, format));
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("wrote 50 " + format + " files (694358 points)"));
+    std::size_t files = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(out)) {
+      (void)entry;
+      ++files;
+    }
+    EXPECT_EQ(files, 50u) << format;
+  }
+  const auto ply = sensor::read_ply(dir / "ply/000007.ply");
+  ASSERT_EQ(ply.size(), revolutions[7].points.size());
+  EXPECT_EQ(ply[100].x_m, revolutions[7].points[100].x_m);
+  EXPECT_EQ(ply[100].ring, revolutions[7].points[100].ring);
+  EXPECT_EQ(ply[100].stamp_s, revolutions[7].points[100].stamp_s);
+  const auto pcd = sensor::read_pcd(dir / "pcd/000049.pcd");
+  ASSERT_EQ(pcd.size(), revolutions[49].points.size());
+  EXPECT_EQ(pcd.back().z_m, revolutions[49].points.back().z_m);
+  EXPECT_NEAR(pcd.back().stamp_s, revolutions[49].points.back().stamp_s, 1e-6);
+  const auto kitti = sensor::read_kitti_bin(dir / "kitti/000000.bin");
+  ASSERT_EQ(kitti.size(), revolutions[0].points.size());
+  EXPECT_NEAR(kitti[5].intensity, revolutions[0].points[5].intensity, 1e-3);
+  const std::string csv = test::read_text(dir / "csv/000000.csv");
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')),
+            revolutions[0].points.size() + 1);
+}
+
+TEST(ExportCommand, KeepPartialAddsTheFirstAndLastRevolutions) {
+  const auto dir = test::scratch_dir();
+  const auto result = test::run_cli(export_to(dir, "kitti") + " --keep-partial");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "000051.bin"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "000052.bin"));
+}
+
+TEST(ExportCommand, RejectsBadOptions) {
+  const auto dir = test::scratch_dir();
+  const auto bad_format = test::run_cli(export_to(dir, "las"));
+  EXPECT_NE(bad_format.exit_code, 0);
+  EXPECT_THAT(bad_format.output, HasSubstr("las"));
+  const auto bad_cut = test::run_cli(export_to(dir, "ply") + " --cut-azimuth 400");
+  EXPECT_NE(bad_cut.exit_code, 0);
+  EXPECT_THAT(bad_cut.output, HasSubstr("cut_azimuth_deg: must be in [0, 360)"));
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "nothing written on a bad option";
+  const auto help = test::run_cli("export --help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_THAT(help.output, HasSubstr("--format"));
+}
+
+}  // namespace
+}  // namespace zenea

@@ -1,0 +1,96 @@
+// `zenea export capture.pcap --format ply|pcd|kitti|csv -o DIR`: one point cloud file per
+// revolution (docs/pcap.md, sensor_model/point_cloud_io.hpp).
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "sensor_model/calibration.hpp"
+#include "sensor_model/packet_codec.hpp"
+#include "sensor_model/point_cloud_io.hpp"
+#include "sensor_model/revolution.hpp"
+#include "tools/command.hpp"
+#include "tools/progress.hpp"
+
+namespace zenea::cli {
+namespace {
+
+struct ExportOptions {
+  std::string capture;
+  std::string calibration;
+  std::string format;
+  std::string output_dir;
+  std::optional<double> cut_azimuth_deg;
+  bool keep_partial = false;
+};
+
+std::string file_name(std::uint64_t index, sensor::CloudFormat format) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06llu", static_cast<unsigned long long>(index));
+  return name + std::string(sensor::file_extension(format));
+}
+
+void export_capture(const ExportOptions& options) {
+  const sensor::CloudFormat format = sensor::parse_cloud_format(options.format);
+  sensor::CaptureConfig config;
+  config.revolution.cut_azimuth_deg = options.cut_azimuth_deg;
+  config.revolution.keep_partial_revolutions = options.keep_partial;
+  std::optional<sensor::Calibration> calibration;
+  if (!options.calibration.empty()) calibration = sensor::load_calibration(options.calibration);
+  sensor::CaptureReader reader(options.capture, calibration, config);
+
+  const std::filesystem::path dir(options.output_dir);
+  std::filesystem::create_directories(dir);
+  ProgressBar progress("export", 1000);
+  reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
+    progress.update(total > 0 ? static_cast<std::size_t>(1000 * done / total) : 1000);
+  });
+  sensor::Revolution revolution;
+  std::uint64_t files = 0, points = 0;
+  while (reader.next(revolution)) {
+    sensor::write_point_cloud(revolution.points, dir / file_name(revolution.index, format), format);
+    ++files;
+    points += revolution.points.size();
+  }
+  progress.finish();
+  const sensor::CaptureStats s = reader.stats();
+  std::printf(
+      "wrote %llu %s files (%llu points) to %s; model %s, calibration %s; %llu partial "
+      "revolutions %s, %llu dropped packets\n",
+      static_cast<unsigned long long>(files), options.format.c_str(),
+      static_cast<unsigned long long>(points), dir.string().c_str(),
+      std::string(sensor::to_string(reader.model())).c_str(), reader.calibration().source.c_str(),
+      static_cast<unsigned long long>(s.assembly.partial_revolutions),
+      options.keep_partial ? "included" : "skipped",
+      static_cast<unsigned long long>(s.assembly.dropped_packets));
+}
+
+const CommandRegistration registration([](CLI::App& app) {
+  auto options = std::make_shared<ExportOptions>();
+  CLI::App* command = app.add_subcommand(
+      "export",
+      "Write one point cloud file per revolution of a Velodyne capture (ROS sensor "
+      "frame, metres): ply, pcd, kitti (.bin float32 x y z intensity/255) or csv");
+  command->add_option("capture", options->capture, "pcap or pcapng file")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command
+      ->add_option("--calib", options->calibration,
+                   "calibration (.yaml/.yml/.xml); needed for an HDL-64E whose status bytes "
+                   "hold none; HDL-32E/VLP-16 default to the built-in tables")
+      ->check(CLI::ExistingFile);
+  command->add_option("--format", options->format, "ply, pcd, kitti or csv")
+      ->required()
+      ->check(CLI::IsMember({"ply", "pcd", "kitti", "csv"}));
+  command->add_option("-o,--output", options->output_dir, "output directory (created)")->required();
+  command->add_option("--cut-azimuth", options->cut_azimuth_deg,
+                      "encoder angle [deg] at which revolutions start (default: the wrap)");
+  command->add_flag("--keep-partial", options->keep_partial,
+                    "also write the first and last (incomplete) revolutions");
+  command->callback([options] { export_capture(*options); });
+});
+
+}  // namespace
+}  // namespace zenea::cli
