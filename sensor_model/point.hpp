@@ -20,6 +20,9 @@ struct Point {
   std::uint16_t laser = kUnknownLaser;  // laser id as in the calibration
   std::uint16_t ring = kUnknownLaser;   // rank by elevation, 0 = lowest beam
   std::uint8_t return_index = 0;        // 0 = first/strongest, 1 = second return (dual mode)
+  std::uint8_t block = 0;               // firing block within its packet (0..11)
+  std::uint32_t packet = 0;  // index of its data packet in the stream: with block and laser it
+                             // names the return, e.g. to match it with simulated ground truth
 };
 
 /// One turn of the head (or one scan of a file sequence).

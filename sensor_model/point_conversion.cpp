@@ -282,6 +282,7 @@ void PointConverter::convert_hdl64e(const DataPacket& packet, double packet_stam
       }
       point.stamp_s = packet_stamp_s + offsets[b][j];
       point.return_index = return_index;
+      point.block = static_cast<std::uint8_t>(b);
       out.push_back(point);
     }
   }
@@ -310,6 +311,7 @@ void PointConverter::convert_hdl32e(const DataPacket& packet, double packet_stam
       }
       point.stamp_s = packet_stamp_s + offsets[b][j];
       point.return_index = return_index;
+      point.block = static_cast<std::uint8_t>(b);
       out.push_back(point);
     }
   }
@@ -358,6 +360,7 @@ void PointConverter::convert_vlp16(const DataPacket& packet, double packet_stamp
       }
       point.stamp_s = packet_stamp_s + offsets[b][j];
       point.return_index = return_index;
+      point.block = static_cast<std::uint8_t>(b);
       out.push_back(point);
     }
   }
