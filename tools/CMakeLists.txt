@@ -1,9 +1,25 @@
 # The `zenea` command line: main.cpp plus one file per subcommand in commands/, each registering
-# itself (tools/command.hpp), so adding a command touches no other file.
+# itself (tools/command.hpp), so adding a command touches no other file. zenea_tools holds what
+# the commands share and what the tool tests call directly (the evaluation, the report).
+add_library(zenea_tools STATIC progress.cpp evaluation.cpp report.cpp)
+target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(zenea_tools PUBLIC zenea::sensor zenea::scenes zenea::sim zenea::mapping
+                                         nlohmann_json::nlohmann_json
+                                  PRIVATE ZeneaOpenCV::imgproc)
+zenea_target_defaults(zenea_tools)
+
 file(GLOB zenea_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)
-add_executable(zenea main.cpp progress.cpp ${zenea_cli_sources})
-target_include_directories(zenea PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(zenea PRIVATE zenea::sensor zenea::scenes zenea::sim zenea::mapping CLI11::CLI11
-                                    nlohmann_json::nlohmann_json)
+add_executable(zenea main.cpp ${zenea_cli_sources})
+target_link_libraries(zenea PRIVATE zenea_tools CLI11::CLI11)
 zenea_target_defaults(zenea)
-install(TARGETS zenea EXPORT zeneaTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS zenea RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The default scenes are generated into the build (1.5 MB and 0.8 MB: too large to commit):
+# build/scenes/plaza.glb and build/scenes/street_canyon.glb (docs/scenes.md).
+set(zenea_default_scenes ${PROJECT_BINARY_DIR}/scenes/plaza.glb
+                         ${PROJECT_BINARY_DIR}/scenes/street_canyon.glb)
+add_custom_command(OUTPUT ${zenea_default_scenes}
+                   COMMAND zenea scene generate plaza -o ${PROJECT_BINARY_DIR}/scenes/plaza.glb
+                   COMMAND zenea scene generate street -o ${PROJECT_BINARY_DIR}/scenes/street_canyon.glb
+                   DEPENDS zenea COMMENT "Generating the default scenes" VERBATIM)
+add_custom_target(zenea_default_scenes ALL DEPENDS ${zenea_default_scenes})

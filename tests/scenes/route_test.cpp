@@ -184,5 +184,13 @@ TEST(Route, DefaultStreetCanyonRouteStaysInItsLane) {
   expect_drivable_and_clear(generate_street_canyon(config), route);
 }
 
+TEST(Route, ShippedRoutesAreTheGeneratorsDefaults) {
+  // `zenea scene generate plaza|street --route` wrote them; regenerate them if this fails.
+  EXPECT_EQ(test::read_text(test::source_dir("scenes/data/plaza_route.yaml")),
+            route_to_yaml(default_plaza_route({})));
+  EXPECT_EQ(test::read_text(test::source_dir("scenes/data/street_canyon_route.yaml")),
+            route_to_yaml(default_street_canyon_route({})));
+}
+
 }  // namespace
 }  // namespace zenea::scenes

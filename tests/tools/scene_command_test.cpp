@@ -1,0 +1,48 @@
+// `zenea scene generate|info` end to end, through the built executable.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "tests/test_support.hpp"
+
+namespace zenea {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(SceneCommand, GeneratesAStreetWithItsRouteAndDescribesIt) {
+  const auto dir = test::scratch_dir();
+  const auto glb = dir / "street.glb", route = dir / "route.yaml";
+  auto result = test::run_cli("scene generate street --seed 3 --street-length 60 -o '" +
+                              glb.string() + "' --route '" + route.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(std::filesystem::exists(glb));
+  EXPECT_THAT(test::read_text(route), HasSubstr("waypoints:"));
+  result = test::run_cli("scene info '" + glb.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("(1 drivable)"));
+  EXPECT_THAT(result.output, HasSubstr("vehicle: "));
+  EXPECT_THAT(result.output, HasSubstr("licence_plate"));
+  EXPECT_THAT(result.output, ::testing::Not(HasSubstr("warning")));
+}
+
+TEST(SceneCommand, InfoPrintsFallbackWarningsAndFailsOnBadFiles) {
+  const auto dir = test::scratch_dir();
+  const auto obj = dir / "odd.obj";
+  std::ofstream(obj) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  auto result = test::run_cli("scene info '" + obj.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("warning: "));
+  EXPECT_THAT(result.output, HasSubstr("using the default reflectivity 0.3"));
+  result = test::run_cli("scene info '" + (dir / "missing.glb").string() + "'");
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_THAT(result.output, HasSubstr("missing.glb: does not exist"));
+  result = test::run_cli("scene generate plaza --trees -3 -o '" + (dir / "p.glb").string() + "'");
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_THAT(result.output, HasSubstr("plaza.tree_count"));
+}
+
+}  // namespace
+}  // namespace zenea
