@@ -16,7 +16,7 @@ struct WorldTriangle {
   bool ground = false;
 };
 
-std::vector<WorldTriangle> world_triangles(const scenes::Scene& scene) {
+std::vector<WorldTriangle> flatten_triangles(const scenes::Scene& scene) {
   std::vector<WorldTriangle> out;
   for (const auto& instance : scene.instances) {
     const auto& mesh = scene.meshes.at(instance.mesh);
@@ -54,7 +54,7 @@ bool OccupancyGrid::cell_of(const Eigen::Vector2d& position_m, int& row, int& co
 
 OccupancyGrid compute_occupancy(const scenes::Scene& scene, const OccupancyConfig& config) {
   config.validate();
-  const auto triangles = world_triangles(scene);
+  const auto triangles = flatten_triangles(scene);
   if (triangles.empty()) throw InputError("occupancy: the scene has no triangles");
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;

@@ -296,6 +296,7 @@ void visit(V& v, Scenario& s) {
     c.waypoints("waypoints", s.route);
     c.field("closed", s.route.closed);
     c.field("speed_mps", s.route.speed_mps);
+    c.field("max_speed_mps", s.route.max_speed_mps);
     c.section("stop_and_go", [&](auto& g) {
       g.field("spacing_m", s.route.stop_and_go.spacing_m);
       g.field("count", s.route.stop_and_go.count);
@@ -403,34 +404,6 @@ void with_file(const std::filesystem::path& file, F&& check) {
   }
 }
 
-/// Waypoints of a rounded rectangle (half sizes hx, hy, corner radius r), clockwise from the
-/// middle of its south side, at most `step_m` apart.
-std::vector<Eigen::Vector2d> rounded_rectangle(double hx, double hy, double r, double step_m) {
-  std::vector<Eigen::Vector2d> points;
-  auto straight = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step_m)));
-    for (int k = 0; k < n; ++k) points.push_back(a + (b - a) * (double(k) / n));
-  };
-  auto arc = [&](const Eigen::Vector2d& centre, double from, double to) {
-    const int n = std::max(2, static_cast<int>(std::ceil(std::abs(to - from) * r / step_m)));
-    for (int k = 0; k < n; ++k) {
-      const double a = from + (to - from) * k / n;
-      points.push_back(centre + r * Eigen::Vector2d(std::cos(a), std::sin(a)));
-    }
-  };
-  // Clockwise: south side westwards, west side northwards, north side eastwards, east southwards.
-  straight({0, -hy}, {-hx + r, -hy});
-  arc({-hx + r, -hy + r}, -kPi / 2, -kPi);
-  straight({-hx, -hy + r}, {-hx, hy - r});
-  arc({-hx + r, hy - r}, kPi, kPi / 2);
-  straight({-hx + r, hy}, {hx - r, hy});
-  arc({hx - r, hy - r}, kPi / 2, 0);
-  straight({hx, hy - r}, {hx, -hy + r});
-  arc({hx - r, -hy + r}, 0, -kPi / 2);
-  straight({hx - r, -hy}, {0, -hy});
-  return points;
-}
-
 double polyline_length(const std::vector<Eigen::Vector2d>& p, bool closed) {
   double length = 0;
   for (std::size_t i = 1; i < p.size(); ++i) length += (p[i] - p[i - 1]).norm();
@@ -462,6 +435,8 @@ void Scenario::validate() const {
     if (route.source == "default" && !scene.file.empty())
       throw ConfigError(
           "route.source: a scene file has no default route; give route.waypoints or route.file");
+    if (!(route.max_speed_mps >= 0 && route.max_speed_mps <= 40))
+      throw ConfigError("route.max_speed_mps: must be in [0, 40] m/s (0 = no cap)");
     if (!(route.speed_mps > 0 && route.speed_mps <= 40))
       throw ConfigError("route.speed_mps: must be in (0, 40] m/s, got " +
                         std::to_string(route.speed_mps));
@@ -477,7 +452,8 @@ void Scenario::validate() const {
       throw ConfigError("run.duration_s: must be in [0, 36000] s");
     if (run.duration_s > 0 && run.revolutions > 0)
       throw ConfigError("run: give duration_s or revolutions, not both");
-    if (run.capture == CaptureMode::kAcquisitions && g.spacing_m == 0 && g.count == 0)
+    if (run.capture == CaptureMode::kAcquisitions && g.spacing_m == 0 && g.count == 0 &&
+        !route.file_stop_and_go)
       throw ConfigError("run.capture: 'acquisitions' needs route.stop_and_go.spacing_m or count");
     vehicle.validate();
     controller.validate();
@@ -515,32 +491,22 @@ Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::pat
     else if (r["route"]["file"])
       s.route.source = "file";
   }
-  if (r && r.IsMap() && r["sensor"] && r["sensor"].IsMap() &&
-      r["sensor"]["calibration"] && r["sensor"]["calibration"].Scalar() == "built-in")
+  if (r && r.IsMap() && r["sensor"] && r["sensor"].IsMap() && r["sensor"]["calibration"] &&
+      r["sensor"]["calibration"].Scalar() == "built-in")
     s.calibration.clear();
   for (auto& speed : s.route.speeds_mps)
     if (speed < 0) speed = s.route.speed_mps;
   s.sensor.seed = s.seed;
-  if (s.route.source == "file") {
-    // A route file holds the route section's own fields (waypoints, closed, speed_mps).
-    YAML::Node route_root;
-    try {
-      route_root = YAML::LoadFile(s.route.file.string());
-    } catch (const YAML::Exception& e) {
-      throw ConfigError(s.route.file.string() + ": not a readable YAML route: " + e.what());
+  if (s.route.source == "file" && std::filesystem::is_regular_file(s.route.file)) {
+    const scenes::Route route = scenes::load_route(s.route.file);  // errors name that file
+    s.route.waypoints_m.clear();
+    s.route.speeds_mps.clear();
+    for (const auto& w : route.waypoints) {
+      s.route.waypoints_m.emplace_back(w.x_m, w.y_m);
+      s.route.speeds_mps.push_back(w.speed_mps);
     }
-    YamlReader route_reader(route_root, "", s.route.file);
-    route_reader.waypoints("waypoints", s.route);
-    route_reader.field("closed", s.route.closed);
-    double speed = s.route.speed_mps;
-    route_reader.field("speed_mps", speed);
-    route_reader.finish();
-    for (auto& v : s.route.speeds_mps)
-      if (v < 0) v = speed;
-    if (s.route.waypoints_m.size() < 2)
-      throw ConfigError(s.route.file.string() +
-                        ": waypoints: a route needs at least 2 points, got " +
-                        std::to_string(s.route.waypoints_m.size()));
+    s.route.closed = route.closed;
+    s.route.file_stop_and_go = route.stop_and_go;
   }
   s.validate();
   return s;
@@ -570,35 +536,43 @@ scenes::Scene build_scene(const Scenario& scenario) {
 DrivePath build_drive_path(const Scenario& scenario) {
   DrivePath path;
   const auto& route = scenario.route;
+  std::optional<scenes::StopAndGo> route_stops = route.file_stop_and_go;
   if (route.source == "default") {
+    scenes::Route generated;
     if (scenario.scene.generator == "street_canyon") {
-      // Down the driving lane (beside the 2 m parking lane on the south side), 5 m from each end.
-      const auto& c = scenario.scene.street_canyon;
-      const double lane_y = -c.street_width_m / 2 + 2.0 + (c.street_width_m - 2.0) / 2;
-      const double hx = c.length_m / 2 - 5.0;
-      for (double x = -hx; x <= hx + 1e-9; x += 2.0) path.points_m.emplace_back(x, lane_y);
-      path.closed = false;
+      auto config = scenario.scene.street_canyon;
+      config.seed = scenario.seed;
+      generated = scenes::default_street_canyon_route(config);
     } else {
-      // Round the square, in the lane beside the parking lane, clockwise (traffic on the right).
-      const auto& c = scenario.scene.plaza;
-      const double offset = scenes::plaza_route_offset_m(c);
-      path.points_m = rounded_rectangle(c.length_m / 2 + offset, c.width_m / 2 + offset, 6.0, 1.0);
-      path.closed = true;
+      auto config = scenario.scene.plaza;
+      config.seed = scenario.seed;
+      generated = scenes::default_plaza_route(config);
     }
-    path.speeds_mps.assign(path.points_m.size(), route.speed_mps);
+    for (const auto& w : generated.waypoints) {
+      path.points_m.emplace_back(w.x_m, w.y_m);
+      path.speeds_mps.push_back(w.speed_mps);
+    }
+    path.closed = generated.closed;
+    route_stops = generated.stop_and_go;
   } else {
     path.points_m = route.waypoints_m;
     path.speeds_mps = route.speeds_mps;
     path.closed = route.closed;
   }
+  if (route.max_speed_mps > 0)
+    for (auto& v : path.speeds_mps) v = std::min(v, route.max_speed_mps);
   const double length = polyline_length(path.points_m, path.closed);
   const auto& g = route.stop_and_go;
-  const double spacing = g.count > 0 ? length / static_cast<double>(g.count) : g.spacing_m;
+  double spacing = g.count > 0 ? length / static_cast<double>(g.count) : g.spacing_m;
+  path.dwell_s = g.dwell_s;
+  if (spacing == 0 && route_stops) {
+    spacing = route_stops->interval_m;
+    path.dwell_s = route_stops->dwell_s;
+  }
   if (spacing > 0) {
     const double end = path.closed ? length - spacing / 2 : length;
     for (double s = g.first_at_m; s <= end + 1e-9; s += spacing) path.stops_at_m.push_back(s);
   }
-  path.dwell_s = g.dwell_s;
   with_file(scenario.file, [&] { path.validate(); });
   return path;
 }

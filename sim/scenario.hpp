@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "scenes/plaza_generator.hpp"
+#include "scenes/route.hpp"
 #include "scenes/scene_loader.hpp"
 #include "sim/lidar_simulator.hpp"
 #include "sim/mount.hpp"
@@ -40,12 +41,14 @@ struct StopAndGoSpec {
 
 struct RouteSpec {
   std::string source = "default";  // "default" (the scene generator's), "inline", "file"
-  std::filesystem::path file;
+  std::filesystem::path file;      // a route file (scenes/route.hpp format), read at load
   std::vector<Eigen::Vector2d> waypoints_m;
   std::vector<double> speeds_mps;  // one per waypoint
   bool closed = true;
-  double speed_mps = 3.0;  // for waypoints without their own speed and the default route
-  StopAndGoSpec stop_and_go;
+  double speed_mps = 3.0;      // for inline waypoints without their own speed
+  double max_speed_mps = 0.0;  // caps every waypoint's speed (0 = no cap)
+  StopAndGoSpec stop_and_go;   // overrides a route file's / default route's stop-and-go
+  std::optional<scenes::StopAndGo> file_stop_and_go;  // from route.file (scenes/route.hpp)
 };
 
 enum class CaptureMode { kContinuous, kAcquisitions };

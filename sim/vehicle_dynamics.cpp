@@ -16,6 +16,7 @@ namespace {
 
 constexpr double kGravity_mps2 = 9.81;
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+constexpr double kCrawlMps = 0.5;  // slowest target speed between stops
 
 void require(bool ok, const std::string& field, const std::string& range) {
   if (!ok) throw ConfigError(field + ": must be " + range);
@@ -215,14 +216,22 @@ class PathGeometry {
   /// Speed allowed at unfolded arc length `s` so that every vertex limit ahead can be met with
   /// the planned deceleration (v^2 = v_i^2 + 2 a d).
   double allowed_speed(double s, double decel_mps2, double horizon_m) const {
-    double v = speeds_[segment_at(fold(s))];
+    // The waypoint speeds hold when passing them, linear in between; a crawl floor keeps a
+    // zero-speed waypoint (an open route's end) from stalling the car before it (the braking
+    // curve into the end of the route brings it to rest).
+    const double f = fold(s);
+    const std::size_t k = segment_at(f);
+    const double length = arc_m_[k + 1] - arc_m_[k];
+    const double t = length > 0 ? std::clamp((f - arc_m_[k]) / length, 0.0, 1.0) : 0.0;
+    double v = std::max(kCrawlMps, speeds_[k] + t * (speeds_[k + 1] - speeds_[k]));
     const double lap_start = s - fold(s);
     for (int lap = 0; lap < 2; ++lap) {
       const double base = lap_start + lap * length_m();
       for (std::size_t i = 0; i < points_.size(); ++i) {
         const double d = base + arc_m_[i] - s;
         if (d < 0 || d > horizon_m) continue;
-        v = std::min(v, std::sqrt(limit_mps_[i] * limit_mps_[i] + 2 * decel_mps2 * d));
+        const double limit = std::max(kCrawlMps, limit_mps_[i]);
+        v = std::min(v, std::sqrt(limit * limit + 2 * decel_mps2 * d));
       }
       if (!path_.closed) break;
     }
@@ -317,8 +326,10 @@ void DrivePath::validate() const {
   require(points_m.size() >= 2, "route.waypoints", "at least 2 points");
   require(speeds_mps.size() == points_m.size(), "route.speeds", "one per waypoint");
   for (std::size_t i = 0; i < speeds_mps.size(); ++i)
-    require(std::isfinite(speeds_mps[i]) && speeds_mps[i] > 0 && speeds_mps[i] <= 40,
-            "route.waypoints[" + std::to_string(i) + "].speed_mps", "in (0, 40] m/s");
+    require(std::isfinite(speeds_mps[i]) && speeds_mps[i] >= 0 && speeds_mps[i] <= 40,
+            "route.waypoints[" + std::to_string(i) + "].speed_mps", "in [0, 40] m/s");
+  require(std::any_of(speeds_mps.begin(), speeds_mps.end(), [](double v) { return v > 0; }),
+          "route.waypoints", "not all at speed 0");
   for (std::size_t i = 1; i < stops_at_m.size(); ++i)
     require(stops_at_m[i] > stops_at_m[i - 1], "route.stops", "increasing arc lengths");
   require(dwell_s >= 0 && dwell_s < 600, "route.dwell_s", "in [0, 600) s");

@@ -57,7 +57,7 @@ struct ControllerConfig {
 /// A path the controller follows, in world xy: a polyline with a target speed per vertex.
 struct DrivePath {
   std::vector<Eigen::Vector2d> points_m;
-  std::vector<double> speeds_mps;  // one per point: target speed on the segment leaving it
+  std::vector<double> speeds_mps;  // one per point: target speed passing it, linear between
   bool closed = false;
   /// Stop stations as arc lengths along the path (increasing), each with its dwell.
   std::vector<double> stops_at_m;

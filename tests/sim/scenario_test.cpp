@@ -73,7 +73,9 @@ outputs: {pcap: false, occupancy_resolution_m: 0.5}
 TEST(Scenario, RelativePathsResolveAgainstTheScenarioFile) {
   const auto dir = test::scratch_dir();
   std::filesystem::create_directories(dir / "runs");
-  write(dir / "route.yaml", "waypoints: [[0, 0], [5, 0], [5, 5]]\nclosed: false\nspeed_mps: 2\n");
+  write(dir / "route.yaml",
+        "closed: false\nwaypoints:\n  - {x_m: 0, y_m: 0, speed_mps: 2}\n"
+        "  - {x_m: 5, y_m: 0, speed_mps: 2}\n  - {x_m: 5, y_m: 5, speed_mps: 0}\n");
   write(dir / "runs" / "s.yaml", "route: {file: ../route.yaml}\n");
   const auto s = load_scenario(dir / "runs" / "s.yaml");
   EXPECT_EQ(s.route.source, "file");
