@@ -8,7 +8,7 @@ scene:
   generator: plaza
 route:
   source: default
-  speed_mps: 2.0
+  max_speed_mps: 2.0
   stop_and_go:
     count: 133
     dwell_s: 0.2

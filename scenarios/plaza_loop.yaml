@@ -1,4 +1,4 @@
-# A continuous drive: one lap round the default plaza at 5 m/s, the sensor level at KITTI's
+# A continuous drive: one lap round the default plaza at 5 m/s (3 m/s in the corners), the sensor level at KITTI's
 # 1.73 m. The capture covers the whole drive.
 name: plaza_loop
 seed: 7
@@ -6,7 +6,7 @@ scene:
   generator: plaza
 route:
   source: default
-  speed_mps: 5.0
+  max_speed_mps: 5.0
 run:
   laps: 1
   capture: continuous

@@ -6,7 +6,7 @@ scene:
   generator: street_canyon
 route:
   source: default
-  speed_mps: 4.0
+  max_speed_mps: 4.0
 run:
   capture: continuous
 mount:
