@@ -94,11 +94,12 @@ TEST(Simulate, PaperScenarioReproducesThePlaneInTheSimulatedGeometry) {
   EXPECT_GT(manifest_of(dir)["drive"]["max_abs_pitch_deg"].get<double>(), 0.1);
 }
 
-TEST(Simulate, ContinuousLoopIsDeterministic) {
+TEST(Simulate, ContinuousLoopIsDeterministicAtAnyThreadCount) {
   const auto a = test::scratch_dir() / "a", b = a.parent_path() / "b";
-  for (const auto& dir : {a, b}) {
-    const auto r = test::run_cli("simulate " + scenario("plaza_loop.yaml") + " -o '" +
-                                 dir.string() + "' --duration 1.5 --threads 2");
+  for (const auto& [dir, threads] : {std::pair{a, 1}, std::pair{b, 2}}) {
+    const auto r =
+        test::run_cli("simulate " + scenario("plaza_loop.yaml") + " -o '" + dir.string() +
+                      "' --duration 1.5 --threads " + std::to_string(threads));
     ASSERT_EQ(r.exit_code, 0) << r.output;
   }
   expect_common_outputs(a);
