@@ -1,0 +1,104 @@
+// The mapper's per-revolution pipeline (plane, segmentation, local maps, registration) on real
+// HDL-64E revolutions (the six KITTI scans, ~124,000 points each), one core. Target: >= 100
+// revolutions per second (ten times the sensor's real time at 600 RPM). docs/performance.md,
+// "Mapping pipeline".
+//
+//   build-*/tests/benchmark/zenea_mapping_pipeline_benchmark --benchmark_repetitions=5 \
+//       --benchmark_report_aggregates_only=true
+
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+#include "mapping/ground_plane.hpp"
+#include "mapping/kitti_scan.hpp"
+#include "mapping/local_maps.hpp"
+#include "mapping/registration.hpp"
+#include "mapping/segmentation.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+const std::vector<sensor::Revolution>& scans() {
+  static const auto loaded = [] {
+    cv::setNumThreads(1);  // one core: OpenCV's own thread pool would blur the figure
+    std::vector<sensor::Revolution> result;
+    for (const auto& path :
+         list_kitti_scans(std::filesystem::path(ZENEA_SHARED_DATA_DIR) / "kitti_hdl64e_scans")) {
+      result.push_back(read_kitti_scan(path));
+    }
+    return result;
+  }();
+  return loaded;
+}
+
+GroundPlaneConfig plane_config(PlaneMethod method) {
+  GroundPlaneConfig config;
+  config.method = method;
+  return config;
+}
+
+LocalMaps local_maps(const sensor::Revolution& scan, const GroundPlaneConfig& plane_config) {
+  const GroundPlane plane = estimate_ground_plane(scan, plane_config);
+  const auto labels = segment_ground(scan, plane, SegmentationConfig{});
+  return build_local_maps(scan, plane, labels, LocalMapConfig{});
+}
+
+void BM_GroundPlane(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod(state.range(0)));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(estimate_ground_plane(scans()[k++ % scans().size()], config));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_GroundPlane)
+    ->Arg(int(PlaneMethod::kPaper))
+    ->Arg(int(PlaneMethod::kRobust))
+    ->Unit(benchmark::kMillisecond);
+
+void BM_SegmentationAndLocalMaps(benchmark::State& state) {
+  const auto& scan = scans()[0];
+  const GroundPlane plane = estimate_ground_plane(scan, plane_config(PlaneMethod::kRobust));
+  for (auto _ : state) {
+    const auto labels = segment_ground(scan, plane, SegmentationConfig{});
+    benchmark::DoNotOptimize(build_local_maps(scan, plane, labels, LocalMapConfig{}));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SegmentationAndLocalMaps)->Unit(benchmark::kMillisecond);
+
+void BM_Registration(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod::kRobust);
+  const LocalMaps previous = local_maps(scans()[0], config);
+  const LocalMaps current = local_maps(scans()[1], config);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(register_intensity_maps(previous, current, RegistrationConfig{}));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Registration)->Unit(benchmark::kMillisecond);
+
+/// The whole per-revolution pipeline: plane, segmentation, local maps, registration against
+/// the previous revolution. items_per_second = revolutions per second.
+void BM_Pipeline(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod(state.range(0)));
+  LocalMaps previous = local_maps(scans().back(), config);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    LocalMaps current = local_maps(scans()[k++ % scans().size()], config);
+    benchmark::DoNotOptimize(register_intensity_maps(previous, current, RegistrationConfig{}));
+    previous = std::move(current);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Pipeline)
+    ->Arg(int(PlaneMethod::kPaper))
+    ->Arg(int(PlaneMethod::kRobust))
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace zenea::mapping
+
+BENCHMARK_MAIN();

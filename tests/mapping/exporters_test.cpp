@@ -1,0 +1,120 @@
+#include "mapping/exporters.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "mapping/kitti_scan.hpp"
+#include "sensor_model/point_cloud_io.hpp"
+#include "sensor_model/trajectory.hpp"
+#include "tests/test_support.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+/// The mapper on the first three KITTI scans, exported once for all the tests below.
+const std::filesystem::path& exported() {
+  static const std::filesystem::path folder = [] {
+    const auto dir = std::filesystem::path(ZENEA_BINARY_DIR) / "test_scratch" / "exporters";
+    std::filesystem::remove_all(dir);
+    MapperConfig config;
+    config.plane.method = PlaneMethod::kRobust;
+    config.keep_local_maps = true;
+    Mapper mapper(config);
+    const auto scans = list_kitti_scans(test::shared_data("kitti_hdl64e_scans"));
+    for (std::size_t k = 0; k < 3; ++k) {
+      auto scan = read_kitti_scan(scans[k]);
+      scan.index = k;
+      mapper.add(scan);
+    }
+    export_all(mapper, dir);
+    return dir;
+  }();
+  return folder;
+}
+
+std::string first_line(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+TEST(Exporters, PngImagesOfLocalAndGlobalMaps) {
+  const auto& dir = exported();
+  for (const char* name : {"local/000000_bi.png", "local/000002_int.png", "global_occupancy.png",
+                           "global_intensity.png"}) {
+    const cv::Mat image = cv::imread((dir / name).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(image.empty()) << name;
+    EXPECT_EQ(image.type(), CV_8U) << name;
+  }
+  const cv::Mat bi = cv::imread((dir / "local/000000_bi.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(bi.rows, LocalMapConfig{}.cells_x);
+  EXPECT_GT(cv::countNonZero(bi == 0), 100);  // obstacles are black
+  const cv::Mat trajectory = cv::imread((dir / "trajectory.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(trajectory.empty());
+  EXPECT_EQ(trajectory.channels(), 3);
+}
+
+TEST(Exporters, MapServerPairParsesAndPutsTheSensorInsideTheMap) {
+  const auto& dir = exported();
+  EXPECT_EQ(first_line(dir / "map.pgm"), "P5");
+  const std::string yaml = test::read_text(dir / "map.yaml");
+  for (const char* key : {"image: map.pgm", "resolution:", "origin:", "occupied_thresh:",
+                          "free_thresh:", "negate: 0"}) {
+    EXPECT_NE(yaml.find(key), std::string::npos) << key << " in\n" << yaml;
+  }
+  const OccupancyRaster raster = read_map_server(dir / "map.yaml");
+  EXPECT_NEAR(raster.resolution_m, 0.2, 1e-9);
+  int row = 0, col = 0;
+  // The first revolution's sensor stands at the map frame's origin on free ground, with
+  // obstacles somewhere around it.
+  ASSERT_TRUE(raster.cell_of({0.0, 0.0}, row, col));
+  EXPECT_GT(cv::countNonZero(raster.cells == kOccupied), 100);
+  EXPECT_GT(cv::countNonZero(raster.cells == kFree), 1000);
+}
+
+TEST(Exporters, ThreeDMapAsPlyAndPcd) {
+  const auto& dir = exported();
+  EXPECT_EQ(first_line(dir / "map.ply"), "ply");
+  EXPECT_NE(test::read_text(dir / "map.ply").find("format binary_little_endian 1.0"),
+            std::string::npos);
+  const auto ply = sensor::read_ply(dir / "map.ply");
+  const auto pcd = sensor::read_pcd(dir / "map.pcd");
+  EXPECT_GT(ply.size(), 50000u);
+  EXPECT_EQ(ply.size(), pcd.size());
+}
+
+TEST(Exporters, TrajectoryInKittiAndTum) {
+  const auto& dir = exported();
+  const auto kitti = sensor::read_kitti_poses(dir / "trajectory_kitti.txt");
+  const auto tum = sensor::read_tum_poses(dir / "trajectory_tum.txt");
+  ASSERT_EQ(kitti.size(), 3u);
+  ASSERT_EQ(tum.size(), 3u);
+  EXPECT_TRUE(kitti.poses()[0].T_world_sensor.isApprox(Eigen::Isometry3d::Identity(), 1e-9));
+  EXPECT_GT(tum.poses()[2].T_world_sensor.translation().x(), 1.0);  // driving forward
+}
+
+TEST(Exporters, JsonSummaryHasThePerRevolutionRecord) {
+  const auto summary = nlohmann::json::parse(test::read_text(exported() / "summary.json"));
+  ASSERT_EQ(summary["revolutions"].size(), 3u);
+  const auto& second = summary["revolutions"][1];
+  for (const char* key : {"theta_deg", "phi_deg", "h_m", "residual", "method", "valid"}) {
+    EXPECT_TRUE(second["plane"].contains(key)) << key;
+  }
+  EXPECT_EQ(second["plane"]["method"], "robust");
+  for (const char* key : {"corners_previous", "corners_current", "matches", "inliers", "ok"}) {
+    EXPECT_TRUE(second["registration"].contains(key)) << key;
+  }
+  EXPECT_TRUE(second["registration"]["ok"].get<bool>());
+  EXPECT_GT(second["registration"]["inliers"].get<int>(), 10);
+  EXPECT_TRUE(second["times"].contains("registration_s"));
+  EXPECT_EQ(second["failure"], "");
+  EXPECT_EQ(summary["totals"]["revolutions"], 3);
+  EXPECT_TRUE(summary["stage_totals_s"].contains("ground plane"));
+}
+
+}  // namespace
+}  // namespace zenea::mapping
