@@ -1,5 +1,7 @@
 #include "mapping/evaluation_metrics.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -91,6 +93,27 @@ double rotation_angle_deg(const Eigen::Matrix3d& R) {
   return Eigen::AngleAxisd(R).angle() * 180.0 / std::numbers::pi;
 }
 
+/// Translation errors after the rigid transform that best maps the estimated positions onto the
+/// true ones in the least-squares sense (Umeyama 1991, without scale).
+std::vector<double> best_fit_errors(const std::vector<Eigen::Isometry3d>& est,
+                                    const std::vector<Eigen::Isometry3d>& gt) {
+  Eigen::Matrix3Xd from(3, static_cast<Eigen::Index>(est.size()));
+  Eigen::Matrix3Xd to(3, static_cast<Eigen::Index>(gt.size()));
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    from.col(static_cast<Eigen::Index>(i)) = est[i].translation();
+    to.col(static_cast<Eigen::Index>(i)) = gt[i].translation();
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(from, to, false);
+  const Eigen::Matrix3Xd aligned =
+      (T.topLeftCorner<3, 3>() * from).colwise() + T.topRightCorner<3, 1>();
+  std::vector<double> errors(est.size());
+  for (std::size_t i = 0; i < est.size(); ++i) {
+    errors[i] =
+        (aligned.col(static_cast<Eigen::Index>(i)) - to.col(static_cast<Eigen::Index>(i))).norm();
+  }
+  return errors;
+}
+
 std::vector<double> default_segment_lengths(double path_length_m) {
   std::vector<double> lengths;
   for (double length = 100.0; length <= 800.0; length += 100.0) {
@@ -150,6 +173,7 @@ TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
   errors.path_length_m = travelled;
   errors.ate_unaligned_m = summarize(unaligned);
   errors.ate_first_pose_m = summarize(errors.error_first_pose_m);
+  errors.ate_best_fit_m = summarize(best_fit_errors(est, gt));
   errors.rpe_translation_m = summarize(rpe_t);
   errors.rpe_rotation_deg = summarize(rpe_r);
 

@@ -51,6 +51,7 @@ BinaryScores compare_labels(const std::vector<std::uint8_t>& estimated,
 struct TrajectoryErrors {
   Summary ate_unaligned_m;    // translation error, both trajectories as given
   Summary ate_first_pose_m;   // after mapping the estimate's first pose onto the truth's
+  Summary ate_best_fit_m;     // after the least-squares rigid alignment (Umeyama, no scale)
   Summary rpe_translation_m;  // per consecutive step
   Summary rpe_rotation_deg;   // per consecutive step
   double drift_translation_percent = 0.0;  // KITTI-style, averaged over the segment lengths

@@ -4,11 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "sensor_model/atomic_file.hpp"
-#include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
 
@@ -136,7 +133,7 @@ cv::Mat plot_series(const std::vector<PlotSeries>& series, const PlotConfig& con
     }
     if (s.markers) {
       for (const auto& p : pixels)
-        cv::circle(canvas.image(), p, 3, s.color_bgr, cv::FILLED, cv::LINE_AA);
+        cv::circle(canvas.image(), p, s.marker_radius_px, s.color_bgr, cv::FILLED, cv::LINE_AA);
     } else if (pixels.size() > 1) {
       cv::polylines(canvas.image(), pixels, false, s.color_bgr, 2, cv::LINE_AA);
     }
@@ -173,15 +170,6 @@ cv::Mat plot_histogram(const std::vector<double>& values, int bins, const PlotCo
     cv::rectangle(canvas.image(), low, high, kInk, 1);
   }
   return canvas.image();
-}
-
-void write_png(const cv::Mat& image, const std::string& path) {
-  std::vector<unsigned char> bytes;
-  if (!cv::imencode(".png", image, bytes)) throw InputError(path + ": PNG encoding failed");
-  sensor::write_file_atomically(path, [&](std::ostream& out) {
-    out.write(reinterpret_cast<const char*>(bytes.data()),
-              static_cast<std::streamsize>(bytes.size()));
-  });
 }
 
 }  // namespace zenea::mapping

@@ -14,6 +14,7 @@ struct PlotSeries {
   std::vector<double> y;
   cv::Scalar color_bgr{0, 0, 0};
   bool markers = false;  // draw points instead of a polyline
+  int marker_radius_px = 3;
 };
 
 struct PlotConfig {
@@ -30,8 +31,5 @@ cv::Mat plot_series(const std::vector<PlotSeries>& series, const PlotConfig& con
 
 /// A histogram of `values` with `bins` bins between their minimum and maximum.
 cv::Mat plot_histogram(const std::vector<double>& values, int bins, const PlotConfig& config);
-
-/// Writes a PNG atomically; throws InputError naming the path on failure.
-void write_png(const cv::Mat& image, const std::string& path);
 
 }  // namespace zenea::mapping

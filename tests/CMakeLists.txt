@@ -31,7 +31,7 @@ zenea_add_test_suite(sensor_model zenea::sensor)
 zenea_add_test_suite(scenes zenea::scenes)
 zenea_add_test_suite(sim zenea::sim zenea::scenes embree)
 zenea_add_test_suite(mapping zenea::mapping ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
-zenea_add_test_suite(tools zenea::sensor)
+zenea_add_test_suite(tools zenea_tools)
 zenea_add_test_suite(scenario zenea::sensor zenea::mapping nlohmann_json::nlohmann_json)
 
 add_subdirectory(consumer)

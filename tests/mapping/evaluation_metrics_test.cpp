@@ -73,6 +73,21 @@ TEST(TrajectoryErrors, FirstPoseAlignmentRemovesAConstantOffset) {
   EXPECT_NEAR(errors.ate_first_pose_m.max, 0.0, 1e-9);
 }
 
+TEST(TrajectoryErrors, BestFitAlignmentRemovesARigidMotion) {
+  sensor::Trajectory truth;
+  sensor::Trajectory rotated;
+  const Eigen::Isometry3d motion =
+      Eigen::Translation3d(3, -2, 0) * Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ());
+  for (int i = 0; i < 20; ++i) {
+    const auto pose = planar_pose(i, i, 0.1 * i * i, 0.05 * i);
+    truth.append(pose);
+    rotated.append({pose.stamp_s, motion * pose.T_world_sensor});
+  }
+  const auto errors = trajectory_errors(rotated, truth);
+  EXPECT_GT(errors.ate_unaligned_m.max, 1.0);
+  EXPECT_NEAR(errors.ate_best_fit_m.max, 0.0, 1e-9);
+}
+
 TEST(TrajectoryErrors, ScaleErrorShowsAsTranslationDrift) {
   // The estimate travels 1.1 m per true metre: 10 % translation drift over any segment.
   const auto errors =

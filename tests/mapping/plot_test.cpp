@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "mapping/exporters.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::mapping {
@@ -56,9 +57,9 @@ TEST(Plot, HistogramBarsAreProportionalToCounts) {
 }
 
 TEST(Plot, WritesAReadablePng) {
-  const auto path = (test::scratch_dir() / "plot.png").string();
+  const auto path = test::scratch_dir() / "plot.png";
   write_png(plot_series({}, {}), path);
-  EXPECT_FALSE(cv::imread(path).empty());
+  EXPECT_FALSE(cv::imread(path.string()).empty());
 }
 
 }  // namespace

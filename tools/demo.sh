@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The main job: set up, build, simulate the default plaza drive, map it with every method,
+# evaluate it against the ground truth and write the report and pictures.
+#   tools/demo.sh [SCENARIO.yaml] [OUTPUT_DIR]      (defaults: scenarios/plaza_loop.yaml, run/demo)
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+scenario=${1:-$root/scenarios/plaza_loop.yaml}
+out=${2:-$root/run/demo}
+jobs=${ZENEA_JOBS:-2}
+
+"$root/tools/install-deps.sh"
+echo "== build"
+cmake -S "$root" -B "$root/build-release" -DCMAKE_BUILD_TYPE=Release -DZENEA_BUILD_TESTS=OFF \
+  -DZENEA_BUILD_BENCHMARKS=OFF >"$root/build-release.configure.log" 2>&1 || { cat "$root/build-release.configure.log"; exit 1; }
+cmake --build "$root/build-release" -j "$jobs" --target zenea
+zenea="$root/build-release/tools/zenea"
+
+echo "== simulate $(basename "$scenario") -> $out"
+rm -rf "$out"
+"$zenea" simulate "$scenario" -o "$out"
+echo "== map and evaluate"
+"$zenea" eval "$out"
+echo "maps: $out/map-*/   pictures: $out/report/*.png   capture: $out/capture.pcap"
