@@ -30,6 +30,7 @@ namespace {
 constexpr int kLasers = 64;
 constexpr std::uint32_t kStreamNoise = 0;
 constexpr std::uint32_t kStreamDropout = 1;
+constexpr double kBlockingStartM = 0.3;  // HDL-64E head radius ~0.1 m (housing 203 mm wide)
 
 void require(bool ok, const std::string& field, const std::string& range) {
   if (!ok) throw ConfigError("simulator." + field + ": must be " + range);
@@ -377,8 +378,12 @@ class PacketSimulator {
                       RandomKey key, float time_offset_s, std::size_t firing,
                       sensor::DataPacket& packet, PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
+    // surfaces than that cannot exist) to the largest encodable distance; starting there also
+    // leaves out the two-point correction's kinks near d = 0, so most pulses need one ray.
     const sensor::BeamLocus locus =
-        s_.geometry.locus(index, rotation_raw, 0.0, s_.geometry.max_encodable_m(index));
+        s_.geometry.locus(index, rotation_raw, std::min(kBlockingStartM, config_.min_range_m),
+                          s_.geometry.max_encodable_m(index));
 
     // Every sub-ray's hit, then the echoes they form.
     const std::size_t n = s_.sub_ray_offsets.size();
