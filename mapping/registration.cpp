@@ -119,8 +119,10 @@ std::vector<int> inliers_of(const std::vector<Match>& matches, const Transform2d
                             double tolerance_m) {
   std::vector<int> inliers;
   const double tolerance2 = tolerance_m * tolerance_m;
+  const Eigen::Matrix2d R = T.matrix().topLeftCorner<2, 2>();  // once, not per match
+  const Eigen::Vector2d t(T.x_m, T.y_m);
   for (std::size_t k = 0; k < matches.size(); ++k) {
-    if ((matches[k].previous_m - T.apply(matches[k].current_m)).squaredNorm() <= tolerance2) {
+    if ((matches[k].previous_m - (R * matches[k].current_m + t)).squaredNorm() <= tolerance2) {
       inliers.push_back(int(k));
     }
   }
