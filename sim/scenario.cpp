@@ -7,7 +7,6 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
@@ -80,8 +79,6 @@ class YamlReader {
     const YAML::Node& map = node_;  // const access: never inserts the key
     return map[key];
   }
-  bool has(const std::string& key) const { return node_ && node_.IsMap() && node_[key]; }
-  const std::filesystem::path& file() const { return file_; }
 
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
@@ -230,7 +227,6 @@ class JsonWriter {
     for (std::size_t i = 0; i < route.waypoints_m.size(); ++i)
       list.push_back({route.waypoints_m[i].x(), route.waypoints_m[i].y(), route.speeds_mps[i]});
   }
-  bool has(const std::string&) const { return true; }
 
  private:
   template <typename T>
