@@ -119,16 +119,18 @@ void parking(GroundRaster& ground, Props& props, SplitMix& rng, const Street& s,
              double a1, double lane_m, double share, std::uint32_t paint, double cell_m) {
   constexpr double kBay = 5.5;
   line(ground, s, a0, a1, lane_m, 0.15, paint, cell_m);
-  for (double a = a0; a + kBay <= a1; a += kBay) {
-    line(ground, s, a, a, 0.0, 0.15, paint, cell_m);
-    const P2 mid = s.at(a + kBay / 2, lane_m / 2);
-    ground.paint_on(kRoad, s.box(a, a, 0.3, lane_m), {.material = paint});
+  const double half = std::max(0.15, cell_m) / 2;
+  double a = a0;
+  for (; a + kBay <= a1 + 1e-9; a += kBay) {
+    ground.paint_on(kRoad, s.box(a - half, a + half, 0.3, lane_m), {.material = paint});
+    // Every bay draws the same numbers, taken or not, so the share moves no other car.
     const bool take = rng.chance(share);
     const int shape = rng.below(Props::kCarShapes), colour = rng.below(Props::kCarColours);
     const double yaw = s.yaw() + (rng.chance(0.5) ? 0.0 : kPi) + rng.uniform(-0.03, 0.03);
-    const double shift = rng.uniform(-0.1, 0.1);
-    if (take) props.car(shape, colour, pose_xy_yaw(mid.x(), mid.y() + shift * 0, 0.0, yaw));
+    const P2 mid = s.at(a + kBay / 2, lane_m / 2 + rng.uniform(-0.1, 0.1));
+    if (take) props.car(shape, colour, pose_xy_yaw(mid.x(), mid.y(), 0.0, yaw));
   }
+  ground.paint_on(kRoad, s.box(a - half, a + half, 0.3, lane_m), {.material = paint});
 }
 
 }  // namespace

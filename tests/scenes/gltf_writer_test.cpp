@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <tuple>
 
 #include "scenes/mesh_builder.hpp"
@@ -15,14 +16,22 @@
 namespace zenea::scenes {
 namespace {
 
-// Every triangle in the world frame with its object and material, rounded to 0.1 mm, sorted.
+// Every triangle in the world frame with its object and material, rounded to 0.1 mm, in the
+// order the glb keeps: instance by instance, each mesh's triangles grouped by material (stable).
 using Key = std::tuple<std::string, int, bool, std::string, long, bool, std::array<long, 9>>;
-std::vector<Key> keyed_triangles(const Scene& scene) {
+std::vector<Key> keyed_triangles(const Scene& scene, bool group_by_material) {
   std::vector<Key> out;
   for (const auto& instance : scene.instances) {
     const Mesh& mesh = scene.meshes[instance.mesh];
     const SceneObject& object = scene.objects[instance.object];
-    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    std::vector<std::size_t> order(mesh.triangles.size());
+    std::iota(order.begin(), order.end(), 0);
+    if (group_by_material) {
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return mesh.material_of_triangle[a] < mesh.material_of_triangle[b];
+      });
+    }
+    for (std::size_t t : order) {
       const Material& material = scene.materials[mesh.material_of_triangle[t]];
       std::array<long, 9> corners{};
       for (int c = 0; c < 3; ++c) {
@@ -36,7 +45,6 @@ std::vector<Key> keyed_triangles(const Scene& scene) {
                        corners);
     }
   }
-  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -78,7 +86,7 @@ TEST(GltfWriter, CustomMaterialsAndNamesRoundTrip) {
   const auto path = test::scratch_dir() / "custom.glb";
   write_gltf(scene, path);
   const Scene back = load_scene(path);
-  expect_same(keyed_triangles(back), keyed_triangles(scene));
+  expect_same(keyed_triangles(back, false), keyed_triangles(scene, true));
   EXPECT_EQ(back.meshes.size(), 1u) << "both instances share the mesh";
   ASSERT_EQ(back.objects.size(), 2u);
   EXPECT_EQ(back.objects[0].name, "vehicle.my car");
@@ -97,7 +105,7 @@ TEST(GltfWriter, PlazaRoundTripsGeometryMaterialsAndObjects) {
   EXPECT_EQ(back.instances.size(), scene.instances.size());
   EXPECT_EQ(back.materials.size(), scene.materials.size());
   EXPECT_TRUE(back.warnings.empty());
-  expect_same(keyed_triangles(back), keyed_triangles(scene));
+  expect_same(keyed_triangles(back, false), keyed_triangles(scene, true));
 }
 
 TEST(GltfWriter, RejectsOtherExtensionsAndBrokenScenes) {

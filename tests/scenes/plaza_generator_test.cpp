@@ -3,10 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 
 #include "scenes/gltf_writer.hpp"
+#include "scenes/top_view.hpp"
 #include "sensor_model/errors.hpp"
 #include "tests/test_support.hpp"
 
@@ -93,6 +95,26 @@ TEST(PlazaGenerator, GroundCarriesAnIntensityTexture) {
               ::testing::IsSupersetOf({"grass", "concrete"}));
   EXPECT_THAT(materials_of(scene, "ground.sidewalk"),
               ::testing::IsSupersetOf({"concrete", "concrete_light"}));
+}
+
+TEST(PlazaGenerator, PaintMarksTheParkingBaysAndTheCentreLine) {
+  const PlazaConfig config;
+  const TopView view = top_view(generate_plaza(config), 0.25);
+  const auto reflectivity_at = [&](double x, double y) {
+    const int column = static_cast<int>(std::floor((x - view.extent_m.min().x()) / 0.25));
+    const int row =
+        view.height - 1 - static_cast<int>(std::floor((y - view.extent_m.min().y()) / 0.25));
+    return view.reflectivity_905nm[view.index(column, row)];
+  };
+  // North street: bay lines every 5.5 m from 8 m after the square's west corner, 1.5 m from the
+  // curb; asphalt halfway between two of them.
+  const double curb_y = config.width_m / 2;
+  for (int bay = 1; bay < 5; ++bay) {
+    const double x = -config.length_m / 2 + 8.0 + 5.5 * bay;
+    EXPECT_FLOAT_EQ(reflectivity_at(x, curb_y + 1.5), 0.70f) << "bay line " << bay;
+  }
+  // The parking lane's edge line, 2.5 m from the curb.
+  EXPECT_FLOAT_EQ(reflectivity_at(-20.3, curb_y + kPlazaParkingLaneWidthM), 0.70f);
 }
 
 TEST(PlazaGenerator, CountsFollowTheConfigAndAreValidated) {
