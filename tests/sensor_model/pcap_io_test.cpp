@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sensor_model/errors.hpp"
+#include "sensor_model/packet_codec.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::sensor {
@@ -84,6 +85,21 @@ TEST(PcapReader, RealCapturesYieldTheDocumentedPacketCounts) {
     EXPECT_EQ(reader.stats().foreign_packets, 0u);
     EXPECT_EQ(reader.stats().truncated_frames, 0u);
     EXPECT_EQ(reader.bytes_read(), reader.file_size());
+  }
+}
+
+TEST(PcapReader, EveryRealDataPacketDecodesAndReencodesByteExact) {
+  for (const char* file : {kHdl32eCapture, kVlp16Capture}) {
+    PcapReader reader(test::shared_data(file));
+    std::size_t packets = 0;
+    CapturedPacket packet;
+    while (reader.next(packet)) {
+      ASSERT_EQ(encode_packet(decode_packet(packet.payload)), packet.payload)
+          << file << " record " << packet.record_index;
+      ++packets;
+    }
+    EXPECT_EQ(packets, reader.stats().data_packets);
+    EXPECT_GT(packets, 1000u);
   }
 }
 
