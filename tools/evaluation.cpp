@@ -67,9 +67,8 @@ struct RunInputs {
   sensor::Trajectory trajectory;  // T_world_sensor, trajectory clock
   mapping::OccupancyRaster occupancy;
   std::unique_ptr<sim::SurfaceDistance> surface;  // null when the scenario is not at hand
-  sensor::Calibration calibration;  // the scenario's, else the built-in one
+  sensor::Calibration calibration;                // the scenario's, else the built-in one
   std::string scenario_name;
-  double capture_to_truth_s = 0.0;  // add to a capture stamp to get the trajectory clock
 };
 
 RunInputs read_inputs(const std::filesystem::path& run_dir) {
@@ -80,14 +79,9 @@ RunInputs read_inputs(const std::filesystem::path& run_dir) {
                    mapping::read_map_server(require_file(run_dir, "occupancy.yaml")),
                    nullptr,
                    sensor::default_hdl64e_calibration(),
-                   "",
-                   0.0};
+                   ""};
   if (inputs.truth.packet_count() == 0)
     throw InputError(run_dir.string() + "/ground_truth.bin: no packets");
-  // The capture clock is the packets' microseconds since the hour (unwrapped from 0); the
-  // ground truth stores both clocks for every packet.
-  const auto first = inputs.truth.packet(0).header;
-  inputs.capture_to_truth_s = first.stamp_s - 1e-6 * first.stamp_us_since_hour;
 
   nlohmann::json manifest;
   try {
@@ -199,6 +193,7 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
   });
 
   std::optional<Eigen::Isometry3d> T_plane_sensor_first;
+  std::optional<double> capture_to_truth_s;  // add to a capture stamp: the trajectory clock
   sensor::Revolution revolution;
   double mapping_s = 0.0;
   while (capture.next(revolution)) {
@@ -208,9 +203,6 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
     ++result.revolutions;
     if (!mapped.plane.valid) ++result.plane_failures;
     if (!mapped.first && !mapped.registered) ++result.registration_failures;
-
-    const double truth_stamp_s = mapped.stamp_s + inputs.capture_to_truth_s;
-    const Eigen::Isometry3d T_world_sensor = inputs.trajectory.interpolate(truth_stamp_s);
 
     // Per-return truth of this revolution, and the segmentation the mapper's plane gives.
     const auto labels =
@@ -228,6 +220,11 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
       if (!packet || packet->header.packet_index != point.packet)
         packet = inputs.truth.packet(point.packet);
       const auto& truth = truth_of(*packet, point, firings);
+      // The capture's clock (Unix seconds from the pcap's hour) against the trajectory clock:
+      // the truth holds the firing time of every return.
+      if (!capture_to_truth_s) {
+        capture_to_truth_s = packet->header.stamp_s + truth.time_offset_s - point.stamp_s;
+      }
       const bool ground = (truth.flags & sim::kFlagGround) != 0;
       estimated_ground.push_back(labels[i] == mapping::kGroundLabel);
       true_ground.push_back(ground);
@@ -236,6 +233,9 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
                                        truth.hit_world_m[2]);
     }
     result.segmentation += mapping::compare_labels(estimated_ground, true_ground);
+    if (!capture_to_truth_s) continue;  // no point yet to tie the clocks together
+    const Eigen::Isometry3d T_world_sensor =
+        inputs.trajectory.interpolate(mapped.stamp_s + *capture_to_truth_s);
 
     const auto plane_truth =
         true_plane(ground_hits_world, T_world_sensor, config.ground_search_radius_m);
@@ -281,7 +281,7 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
   // Trajectory: the mapper's world is its first revolution's sensor frame (eq. 5).
   sensor::Trajectory estimated;
   for (const auto& pose : mapper.trajectory().poses()) {
-    estimated.append({pose.stamp_s + inputs.capture_to_truth_s, pose.T_world_sensor});
+    estimated.append({pose.stamp_s + capture_to_truth_s.value_or(0.0), pose.T_world_sensor});
   }
   result.trajectory = mapping::trajectory_errors(estimated, inputs.trajectory);
   const Eigen::Isometry3d T_truth_world =
