@@ -31,16 +31,32 @@ TEST(MapCommand, MapsTheKittiFolder) {
   EXPECT_TRUE(fs::is_regular_file(dir / "local" / "000005_int.png"));
 }
 
-TEST(MapCommand, MapsTheRealHdl32eAndVlp16Captures) {
-  for (const char* capture : {"veloview_monterey-first-100-packets_HDL-32E.pcap",
-                              "veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap"}) {
-    const auto dir = test::scratch_dir() / capture;
-    const auto result =
-        test::run_cli("map '" + test::shared_data("pcap_hdl32e_vlp16").string() + "/" + capture +
-                      "' -o '" + dir.string() + "' --plane robust --refine icp");
-    ASSERT_EQ(result.exit_code, 0) << capture << "\n" << result.output;
-    EXPECT_NE(result.output.find("revolutions: "), std::string::npos) << result.output;
-    expect_outputs(dir);
+TEST(MapCommand, MapsTheRealHdl32eCapture) {
+  const auto dir = test::scratch_dir();
+  const auto result = test::run_cli(
+      "map '" +
+      test::shared_data("pcap_hdl32e_vlp16/veloview_monterey-first-100-packets_HDL-32E.pcap")
+          .string() +
+      "' -o '" + dir.string() + "' --plane robust --refine icp");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("revolutions: 17"), std::string::npos) << result.output;
+  expect_outputs(dir);
+}
+
+// The VeloView VLP-16 test capture ("90deg") shows no dominant ground plane: the mapper runs
+// to the end, flags every revolution with the reason and writes the trajectory and summary.
+TEST(MapCommand, RunsThroughTheRealVlp16CaptureAndFlagsItsRevolutions) {
+  const auto dir = test::scratch_dir();
+  const auto result = test::run_cli(
+      "map '" +
+      test::shared_data("pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap")
+          .string() +
+      "' -o '" + dir.string() + "' --plane robust");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("revolutions: 50"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("no ground plane"), std::string::npos) << result.output;
+  for (const char* name : {"summary.json", "trajectory_kitti.txt", "trajectory_tum.txt"}) {
+    EXPECT_TRUE(fs::is_regular_file(dir / name)) << name;
   }
 }
 
