@@ -280,7 +280,8 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
 
   // Trajectory: the mapper's world is its first revolution's sensor frame (eq. 5).
   sensor::Trajectory estimated;
-  for (const auto& pose : mapper.trajectory().poses()) {
+  const sensor::Trajectory mapped_trajectory = mapper.trajectory();
+  for (const auto& pose : mapped_trajectory.poses()) {
     estimated.append({pose.stamp_s + capture_to_truth_s.value_or(0.0), pose.T_world_sensor});
   }
   result.trajectory = mapping::trajectory_errors(estimated, inputs.trajectory);

@@ -3,8 +3,8 @@
 // revolutions per second (ten times the sensor's real time at 600 RPM). docs/performance.md,
 // "Mapping pipeline".
 //
-//   build-*/tests/benchmark/zenea_mapping_pipeline_benchmark --benchmark_repetitions=5 \
-//       --benchmark_report_aggregates_only=true
+//   build-*/tests/benchmark/zenea_mapping_pipeline_benchmark --benchmark_repetitions=5
+//       --benchmark_report_aggregates_only=true   (one command line)
 
 #include <benchmark/benchmark.h>
 

@@ -107,7 +107,7 @@ void BM_BareEmbreeRevolution(benchmark::State& state) {
   for (std::size_t f = 0; f < firings; ++f) {
     const double stamp = 1.0 + static_cast<double>(f) * 48e-6;
     const Eigen::Isometry3d T = drive().interpolate(stamp);
-    const auto rotation = static_cast<std::uint16_t>(std::lround(f * 17.28) % 36000);
+    const auto rotation = static_cast<std::uint16_t>(std::lround(static_cast<double>(f) * 17.28) % 36000);
     for (std::size_t l = 0; l < 64; ++l) {
       const sensor::BeamLocus locus = geometry.locus(l, rotation, 0.0, geometry.max_encodable_m(l));
       const auto& seg = locus.segments[0];
