@@ -293,8 +293,10 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
   }
   if (first_method) {
     for (std::size_t i = 1; i < estimated.size(); ++i) {
-      const auto a = inputs.trajectory.interpolate(estimated.poses()[i - 1].stamp_s).translation();
-      const auto b = inputs.trajectory.interpolate(estimated.poses()[i].stamp_s).translation();
+      const Eigen::Vector3d a =
+          inputs.trajectory.interpolate(estimated.poses()[i - 1].stamp_s).translation();
+      const Eigen::Vector3d b =
+          inputs.trajectory.interpolate(estimated.poses()[i].stamp_s).translation();
       run.acquisition_spacing_m.push_back((b - a).head<2>().norm());
     }
   }
