@@ -116,6 +116,8 @@ std::vector<double> best_fit_errors(const std::vector<Eigen::Isometry3d>& est,
 
 std::vector<double> default_segment_lengths(double path_length_m) {
   std::vector<double> lengths;
+  constexpr double kShortestPath_m = 10.0;  // below this a drift ratio is noise over nothing
+  if (path_length_m < kShortestPath_m) return lengths;
   for (double length = 100.0; length <= 800.0; length += 100.0) {
     if (length <= path_length_m) lengths.push_back(length);
   }

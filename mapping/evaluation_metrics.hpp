@@ -62,7 +62,7 @@ struct TrajectoryErrors {
   std::vector<double> error_first_pose_m;    // per matched pose, first-pose aligned
 };
 /// `segment_lengths_m` empty chooses KITTI's 100..800 m where they fit, else fractions (10 %,
-/// 20 %, ..., 50 %) of the path length.
+/// 20 %, ..., 50 %) of the path length; none (drift 0, no lengths) on a path under 10 m.
 TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
                                    const sensor::Trajectory& truth,
                                    std::vector<double> segment_lengths_m = {});

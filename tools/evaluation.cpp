@@ -14,6 +14,7 @@
 #include "sensor_model/errors.hpp"
 #include "sensor_model/revolution.hpp"
 #include "sim/ground_truth.hpp"
+#include "sim/mount.hpp"
 #include "sim/scenario.hpp"
 #include "sim/surface_distance.hpp"
 
@@ -67,6 +68,7 @@ struct RunInputs {
   sensor::Trajectory trajectory;  // T_world_sensor, trajectory clock
   mapping::OccupancyRaster occupancy;
   std::unique_ptr<sim::SurfaceDistance> surface;  // null when the scenario is not at hand
+  std::unique_ptr<sim::EmbreeScene> rays;         // likewise
   sensor::Calibration calibration;                // the scenario's, else the built-in one
   std::string scenario_name;
 };
@@ -77,6 +79,7 @@ RunInputs read_inputs(const std::filesystem::path& run_dir) {
                    sim::GroundTruthReader(require_file(run_dir, "ground_truth.bin")),
                    sensor::read_tum_poses(require_file(run_dir, "trajectory_sensor.txt")),
                    mapping::read_map_server(require_file(run_dir, "occupancy.yaml")),
+                   nullptr,
                    nullptr,
                    sensor::default_hdl64e_calibration(),
                    ""};
@@ -95,7 +98,9 @@ RunInputs read_inputs(const std::filesystem::path& run_dir) {
     inputs.scenario_name = scenario.name;
     if (!scenario.calibration.empty())
       inputs.calibration = sensor::load_calibration(scenario.calibration);
-    inputs.surface = std::make_unique<sim::SurfaceDistance>(sim::build_scene(scenario));
+    const scenes::Scene scene = sim::build_scene(scenario);
+    inputs.surface = std::make_unique<sim::SurfaceDistance>(scene);
+    inputs.rays = std::make_unique<sim::EmbreeScene>(scene);
   }
   return inputs;
 }
@@ -121,10 +126,19 @@ struct TruePlane {
   double height_m;
 };
 
-/// The true main plane under the sensor: the horizontal plane at the median height of the true
-/// ground hits within `radius_m`, seen from the true sensor pose at `stamp_s`.
-std::optional<TruePlane> true_plane(const std::vector<Eigen::Vector3d>& ground_hits_world,
+/// The true main plane: the surface the car stands on, straight below the sensor (a ray cast
+/// into the scene), taken as horizontal; without the scene, the horizontal plane at the median
+/// height of the true ground hits within `radius_m`.
+std::optional<TruePlane> true_plane(const sim::EmbreeScene* scene,
+                                    const std::vector<Eigen::Vector3d>& ground_hits_world,
                                     const Eigen::Isometry3d& T_world_sensor, double radius_m) {
+  const Eigen::Vector3d normal_sensor =
+      T_world_sensor.rotation().transpose() * Eigen::Vector3d::UnitZ();
+  if (scene != nullptr) {
+    const auto below = sim::plane_under_sensor(*scene, T_world_sensor);
+    if (!below) return std::nullopt;
+    return TruePlane{normal_sensor, below->height_m};
+  }
   std::vector<double> heights;
   for (const auto& hit : ground_hits_world) {
     if ((hit - T_world_sensor.translation()).head<2>().norm() <= radius_m)
@@ -135,8 +149,7 @@ std::optional<TruePlane> true_plane(const std::vector<Eigen::Vector3d>& ground_h
                    heights.begin() + static_cast<std::ptrdiff_t>(heights.size() / 2),
                    heights.end());
   const double ground_z = heights[heights.size() / 2];
-  return TruePlane{T_world_sensor.rotation().transpose() * Eigen::Vector3d::UnitZ(),
-                   T_world_sensor.translation().z() - ground_z};
+  return TruePlane{normal_sensor, T_world_sensor.translation().z() - ground_z};
 }
 
 /// Occupied-cell scores of a grid whose cell centres map to world positions by `to_world`.
@@ -237,8 +250,8 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
     const Eigen::Isometry3d T_world_sensor =
         inputs.trajectory.interpolate(mapped.stamp_s + *capture_to_truth_s);
 
-    const auto plane_truth =
-        true_plane(ground_hits_world, T_world_sensor, config.ground_search_radius_m);
+    const auto plane_truth = true_plane(inputs.rays.get(), ground_hits_world, T_world_sensor,
+                                        config.ground_search_radius_m);
     if (plane_truth && first_method) {
       run.true_height_m.push_back(plane_truth->height_m);
       run.true_tilt_deg.push_back(std::acos(std::clamp(plane_truth->normal_sensor.z(), -1.0, 1.0)) *

@@ -30,6 +30,12 @@ std::string fixed(double value, int decimals = 3) {
   return text;
 }
 
+/// Drift needs a path long enough for its segments (mapping::trajectory_errors).
+std::string drift_text(const mapping::TrajectoryErrors& t, bool rotation) {
+  if (t.segment_lengths_m.empty()) return "n/a";
+  return fixed(rotation ? t.drift_rotation_deg_per_100m : t.drift_translation_percent, 2);
+}
+
 nlohmann::json to_json(const mapping::Summary& s) {
   return {{"count", s.count},   {"mean", s.mean}, {"rmse", s.rmse},
           {"median", s.median}, {"p95", s.p95},   {"max", s.max}};
@@ -224,8 +230,8 @@ std::string markdown(const RunEvaluation& run) {
     md << "| " << m.name << " | " << fixed(t.ate_first_pose_m.rmse) << " / "
        << fixed(t.ate_first_pose_m.median) << " / " << fixed(t.ate_first_pose_m.max) << " | "
        << fixed(t.ate_best_fit_m.rmse) << " | " << fixed(t.rpe_translation_m.median) << ", "
-       << fixed(t.rpe_rotation_deg.median) << " | " << fixed(t.drift_translation_percent, 2) << ", "
-       << fixed(t.drift_rotation_deg_per_100m, 2) << " | " << m.registration_failures << " |\n";
+       << fixed(t.rpe_rotation_deg.median) << " | " << drift_text(t, false) << ", "
+       << drift_text(t, true) << " | " << m.registration_failures << " |\n";
   }
   if (!run.methods.empty()) {
     md << "\nDrift segment lengths [m]:";
@@ -287,8 +293,7 @@ std::string headline_table(const RunEvaluation& run) {
                   fixed(100 * m.plane_height_abs_m.median, 2).c_str(),
                   fixed(m.segmentation.f1()).c_str(), fixed(m.global_grid.iou()).c_str(),
                   fixed(m.trajectory.ate_first_pose_m.rmse).c_str(),
-                  fixed(m.trajectory.drift_translation_percent, 2).c_str(),
-                  fixed(m.map_to_surface_m.p95).c_str());
+                  drift_text(m.trajectory, false).c_str(), fixed(m.map_to_surface_m.p95).c_str());
     table << line;
   }
   return table.str();
