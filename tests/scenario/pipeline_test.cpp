@@ -1,0 +1,57 @@
+// End to end, as a user runs it: `zenea simulate` a short version of every shipped scenario,
+// `zenea eval` it (which maps it with every method), and hold the figures of report.json to the
+// thresholds in thresholds.hpp.
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/scenario/thresholds.hpp"
+#include "tests/test_support.hpp"
+
+namespace zenea {
+namespace {
+
+class PipelineScenario : public ::testing::TestWithParam<ScenarioThresholds> {};
+
+TEST_P(PipelineScenario, SimulateMapEvaluateMeetsItsThresholds) {
+  const auto& expected = GetParam();
+  const auto run_dir = test::scratch_dir() / "run";
+  const auto scenario = test::source_dir("scenarios/" + expected.scenario + ".yaml");
+  const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
+                                      run_dir.string() + "' " + expected.short_run);
+  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
+  const auto eval = test::run_cli("eval '" + run_dir.string() + "'");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+
+  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
+  for (const char* picture :
+       {"trajectories.png", "error_vs_distance.png", "acquisition_spacing.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(run_dir / "report" / picture)) << picture;
+  }
+  ASSERT_EQ(report.at("methods").size(), expected.methods.size());
+  for (std::size_t m = 0; m < expected.methods.size(); ++m) {
+    const auto& method = report.at("methods")[m];
+    const auto& limit = expected.methods[m];
+    SCOPED_TRACE(expected.scenario + " / " + method.at("name").get<std::string>());
+    EXPECT_EQ(method.at("name").get<std::string>(), limit.method);
+    EXPECT_LE(method.at("plane_failures").get<int>(), limit.max_plane_failures);
+    EXPECT_LE(method.at("plane_normal_angle_error_deg").at("median").get<double>(),
+              limit.max_plane_angle_median_deg);
+    EXPECT_LE(method.at("plane_height_abs_error_m").at("median").get<double>(),
+              limit.max_plane_height_median_m);
+    EXPECT_GE(method.at("segmentation_ground").at("f1").get<double>(), limit.min_ground_f1);
+    EXPECT_GE(method.at("local_grids_occupied").at("iou").get<double>(), limit.min_local_grid_iou);
+    EXPECT_LE(method.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(),
+              limit.max_ate_rmse_m);
+    EXPECT_LE(method.at("map_to_surface_m").at("median").get<double>(),
+              limit.max_map_to_surface_median_m);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,
+                         ::testing::ValuesIn(kScenarioThresholds),
+                         [](const auto& test_info) { return test_info.param.scenario; });
+
+}  // namespace
+}  // namespace zenea
