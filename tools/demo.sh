@@ -2,6 +2,8 @@
 # The main job: set up, build, simulate the default plaza drive, map it with every method,
 # evaluate it against the ground truth and write the report and pictures.
 #   tools/demo.sh [SCENARIO.yaml] [OUTPUT_DIR]      (defaults: scenarios/plaza_loop.yaml, run/demo)
+# The default drive is the first 30 s of the plaza lap (150 m, 300 revolutions, ~2 GB of ground
+# truth), a few minutes on 2 cores; ZENEA_DEMO_DURATION_S=0 drives the whole lap.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 scenario=${1:-$root/scenarios/plaza_loop.yaml}
@@ -17,7 +19,10 @@ zenea="$root/build-release/tools/zenea"
 
 echo "== simulate $(basename "$scenario") -> $out"
 rm -rf "$out"
-"$zenea" simulate "$scenario" -o "$out"
+duration=${ZENEA_DEMO_DURATION_S:-30}
+duration_option=()
+[ "$duration" != "0" ] && duration_option=(--duration "$duration")
+"$zenea" simulate "$scenario" -o "$out" "${duration_option[@]}"
 echo "== map and evaluate"
 "$zenea" eval "$out"
 echo "maps: $out/map-*/   pictures: $out/report/*.png   capture: $out/capture.pcap"
