@@ -101,12 +101,7 @@ void write_plots(const RunEvaluation& run, const std::filesystem::path& out) {
   // Estimated and true trajectories over the global 2D map (the first method's occupied cells).
   std::vector<mapping::PlotSeries> series;
   if (!run.methods.empty()) {
-    mapping::PlotSeries cells{"obstacles (" + run.methods.front().name + " global M_BI)",
-                              {},
-                              {},
-                              {170, 170, 170},
-                              true,
-                              1};
+    mapping::PlotSeries cells{"obstacles (global M_BI)", {}, {}, {170, 170, 170}, true, 1};
     for (const auto& p : run.methods.front().occupied_world_xy) {
       cells.x.push_back(p.x());
       cells.y.push_back(p.y());
@@ -303,7 +298,8 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
                               const std::string& command) {
   std::ostringstream md;
   md << "# Accuracy of the mapper on the shipped scenarios\n\nMade by `" << command
-     << "` (simulate each scenario in full, `zenea eval` it, tabulate the report.json files). "
+     << "` (simulate each scenario, `zenea eval` it, tabulate the report.json files; `--short` "
+        "runs the CI scenario tests' short versions). "
         "Protocols: docs/evaluation.md. Plane errors are medians over revolutions; ATE after the "
         "first-pose alignment the paper's chaining implies.\n\n"
      << "| scenario | method | revolutions | plane angle err [deg] | height err [cm] | ground F1 | "
@@ -320,6 +316,7 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
     }
     for (const auto& m : report.at("methods")) {
       const auto& t = m.at("trajectory");
+      const bool drift = !t.at("segment_lengths_m").empty();  // too short a path has none
       md << "| " << report.value("scenario", std::string("?")) << " | "
          << m.at("name").get<std::string>() << " | " << m.at("revolutions").get<std::size_t>()
          << " | " << fixed(m.at("plane_normal_angle_error_deg").at("median").get<double>()) << " | "
@@ -329,8 +326,8 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
          << fixed(m.at("global_grid_occupied").at("iou").get<double>()) << " | "
          << fixed(t.at("ate_first_pose_m").at("rmse").get<double>()) << " | "
          << fixed(t.at("rpe_translation_m").at("median").get<double>()) << " | "
-         << fixed(t.at("drift_translation_percent").get<double>(), 2) << " | "
-         << fixed(t.at("drift_rotation_deg_per_100m").get<double>(), 2) << " | "
+         << (drift ? fixed(t.at("drift_translation_percent").get<double>(), 2) : "n/a") << " | "
+         << (drift ? fixed(t.at("drift_rotation_deg_per_100m").get<double>(), 2) : "n/a") << " | "
          << fixed(m.at("map_to_surface_m").at("mean").get<double>()) << " / "
          << fixed(m.at("map_to_surface_m").at("p95").get<double>()) << " | "
          << fixed(m.at("revolutions_per_s").get<double>(), 1) << " |\n";
