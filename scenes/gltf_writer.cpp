@@ -71,8 +71,7 @@ std::vector<aiMesh*> split_by_material(const Mesh& mesh) {
         }
         face.mIndices[corner] = static_cast<unsigned>(index);
       }
-      faces.push_back(face);
-      face.mIndices = nullptr;  // ownership moved into `faces`
+      faces.push_back(face);  // aiFace copies deep; `face` frees its own indices
     }
     auto* ai_mesh = new aiMesh;
     ai_mesh->mName = mesh.name;
