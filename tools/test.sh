@@ -25,8 +25,9 @@ ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
-configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DZENEA_SANITIZE=ON \
-  -DZENEA_BUILD_BENCHMARKS=OFF
+# Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
+configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
+  -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
 

@@ -14,11 +14,12 @@
 namespace zenea::mapping {
 namespace {
 
-/// The mapper on the first three KITTI scans, exported once for all the tests below.
+/// The mapper on the first three KITTI scans, exported once per test process into the
+/// scratch directory of the first test that asks (ctest runs each test as its own process,
+/// in parallel, so a shared folder would be rewritten under a running test).
 const std::filesystem::path& exported() {
   static const std::filesystem::path folder = [] {
-    const auto dir = std::filesystem::path(ZENEA_BINARY_DIR) / "test_scratch" / "exporters";
-    std::filesystem::remove_all(dir);
+    const auto dir = test::scratch_dir();
     MapperConfig config;
     config.plane.method = PlaneMethod::kRobust;
     config.keep_local_maps = true;

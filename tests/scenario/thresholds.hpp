@@ -5,6 +5,7 @@
 // Set from what the methods reach, with a margin; tighten them as the methods improve. A
 // threshold is never loosened without a note in docs/accuracy.md saying why.
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,11 @@ struct ScenarioThresholds {
   std::string short_run;  // zenea simulate options that make it short
   std::vector<MethodThresholds> methods;
 };
+
+/// Names the parameter in test listings (gtest would print its bytes otherwise).
+inline void PrintTo(const ScenarioThresholds& thresholds, std::ostream* out) {
+  *out << thresholds.scenario;
+}
 
 // clang-format off
 inline const std::vector<ScenarioThresholds> kScenarioThresholds = {
