@@ -1,7 +1,8 @@
 # The `zenea` command line: main.cpp plus one file per subcommand in commands/, each registering
 # itself (tools/command.hpp), so adding a command touches no other file. zenea_tools holds what
 # the commands share and what the tool tests call directly (the evaluation, the report).
-add_library(zenea_tools STATIC progress.cpp evaluation.cpp report.cpp)
+add_library(zenea_tools STATIC progress.cpp evaluation.cpp report.cpp report_format.cpp
+                               trajectory_evaluation.cpp)
 target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(zenea_tools PUBLIC zenea::sensor zenea::scenes zenea::sim zenea::mapping
                                          nlohmann_json::nlohmann_json

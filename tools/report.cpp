@@ -11,6 +11,7 @@
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
 #include "tools/evaluation.hpp"
+#include "tools/report_format.hpp"
 
 namespace zenea::cli {
 
@@ -23,23 +24,6 @@ constexpr double kPaperSpacing_m = 2.0;
 
 const std::vector<cv::Scalar> kMethodColours = {{30, 110, 230}, {40, 160, 40}, {180, 60, 160}};
 const cv::Scalar kTruthColour{20, 20, 20};
-
-std::string fixed(double value, int decimals = 3) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", decimals, value);
-  return text;
-}
-
-/// Drift needs a path long enough for its segments (mapping::trajectory_errors).
-std::string drift_text(const mapping::TrajectoryErrors& t, bool rotation) {
-  if (t.segment_lengths_m.empty()) return "n/a";
-  return fixed(rotation ? t.drift_rotation_deg_per_100m : t.drift_translation_percent, 2);
-}
-
-nlohmann::json to_json(const mapping::Summary& s) {
-  return {{"count", s.count},   {"mean", s.mean}, {"rmse", s.rmse},
-          {"median", s.median}, {"p95", s.p95},   {"max", s.max}};
-}
 
 nlohmann::json to_json(const mapping::BinaryScores& s) {
   return {{"true_positives", s.true_positives},
@@ -59,22 +43,22 @@ nlohmann::json to_json(const MethodEvaluation& m) {
           {"revolutions", m.revolutions},
           {"plane_failures", m.plane_failures},
           {"registration_failures", m.registration_failures},
-          {"plane_normal_angle_error_deg", to_json(m.plane_angle_deg)},
-          {"plane_height_abs_error_m", to_json(m.plane_height_abs_m)},
+          {"plane_normal_angle_error_deg", summary_json(m.plane_angle_deg)},
+          {"plane_height_abs_error_m", summary_json(m.plane_height_abs_m)},
           {"segmentation_ground", to_json(m.segmentation)},
           {"local_grids_occupied", to_json(m.local_grids)},
           {"global_grid_occupied", to_json(m.global_grid)},
           {"trajectory",
-           {{"ate_unaligned_m", to_json(t.ate_unaligned_m)},
-            {"ate_first_pose_m", to_json(t.ate_first_pose_m)},
-            {"ate_best_fit_m", to_json(t.ate_best_fit_m)},
-            {"rpe_translation_m", to_json(t.rpe_translation_m)},
-            {"rpe_rotation_deg", to_json(t.rpe_rotation_deg)},
+           {{"ate_unaligned_m", summary_json(t.ate_unaligned_m)},
+            {"ate_first_pose_m", summary_json(t.ate_first_pose_m)},
+            {"ate_best_fit_m", summary_json(t.ate_best_fit_m)},
+            {"rpe_translation_m", summary_json(t.rpe_translation_m)},
+            {"rpe_rotation_deg", summary_json(t.rpe_rotation_deg)},
             {"drift_translation_percent", t.drift_translation_percent},
             {"drift_rotation_deg_per_100m", t.drift_rotation_deg_per_100m},
             {"segment_lengths_m", t.segment_lengths_m},
             {"path_length_m", t.path_length_m}}},
-          {"map_to_surface_m", to_json(m.map_to_surface_m)},
+          {"map_to_surface_m", summary_json(m.map_to_surface_m)},
           {"map_points_measured", m.map_points},
           {"map_points_beyond_cap", m.map_points_beyond_cap},
           {"mapping_s", m.mapping_s},
@@ -85,16 +69,6 @@ nlohmann::json to_json(const MethodEvaluation& m) {
 
 void write_text(const std::filesystem::path& path, const std::string& text) {
   sensor::write_file_atomically(path, [&](std::ostream& out) { out << text; });
-}
-
-mapping::PlotConfig plot_config(std::string title, std::string x_label, std::string y_label,
-                                bool equal_axes = false) {
-  mapping::PlotConfig config;
-  config.title = std::move(title);
-  config.x_label = std::move(x_label);
-  config.y_label = std::move(y_label);
-  config.equal_axes = equal_axes;
-  return config;
 }
 
 void write_plots(const RunEvaluation& run, const std::filesystem::path& out) {
@@ -262,9 +236,9 @@ void write_report(const RunEvaluation& run, const std::filesystem::path& out_dir
       {"scenario", run.scenario_name},
       {"packets", run.packets},
       {"revolutions", run.revolutions},
-      {"true_height_m", to_json(mapping::summarize(run.true_height_m))},
-      {"true_tilt_deg", to_json(mapping::summarize(run.true_tilt_deg))},
-      {"acquisition_spacing_m", to_json(mapping::summarize(run.acquisition_spacing_m))},
+      {"true_height_m", summary_json(mapping::summarize(run.true_height_m))},
+      {"true_tilt_deg", summary_json(mapping::summarize(run.true_tilt_deg))},
+      {"acquisition_spacing_m", summary_json(mapping::summarize(run.acquisition_spacing_m))},
       {"paper",
        {{"height_m", kPaperHeight_m},
         {"tilt_deg", kPaperTilt_deg},

@@ -1,0 +1,20 @@
+#pragma once
+// Formatting shared by the reports of `zenea eval` and `zenea eval-trajectory`.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "mapping/evaluation_metrics.hpp"
+#include "mapping/plot.hpp"
+
+namespace zenea::cli {
+
+/// `value` with a fixed number of decimals.
+std::string fixed(double value, int decimals = 3);
+nlohmann::json summary_json(const mapping::Summary& summary);
+/// Drift in % (or deg/100 m), "n/a" when the path was too short for any segment.
+std::string drift_text(const mapping::TrajectoryErrors& errors, bool rotation);
+mapping::PlotConfig plot_config(std::string title, std::string x_label, std::string y_label,
+                                bool equal_axes = false);
+
+}  // namespace zenea::cli
