@@ -163,18 +163,75 @@ std::uint64_t LidarSimulator::packet_count(double start_s, double end_s) const {
 
 namespace {
 
-// Everything one worker needs to simulate one packet.
-class PacketSimulator {
+// Everything one worker needs to simulate a chunk of consecutive packets. The chunk's firings are
+// taken in windows of kWindowFirings; within a window every laser's rays are cast as Embree
+// packets of 16 consecutive firings: one beam sweeping 0.17 deg per firing (600 rpm) gives far
+// more coherent packets than the 64 beams of one firing, which fan over 27 deg (3.4x fewer
+// cycles per ray than single rays, docs/performance.md).
+class ChunkSimulator {
  public:
-  PacketSimulator(const LidarSimulator::Impl& impl, const SimulatorConfig& config,
-                  const sensor::Trajectory& trajectory, double start_s)
+  ChunkSimulator(const LidarSimulator::Impl& impl, const SimulatorConfig& config,
+                 const sensor::Trajectory& trajectory, double start_s)
       : s_(impl), config_(config), trajectory_(trajectory), start_s_(start_s) {
     rtcInitIntersectContext(&context_);
+    rtcInitIntersectContext(&coherent_context_);
+    coherent_context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   }
 
   std::uint64_t rays() const { return rays_; }
 
-  void simulate(std::uint64_t packet_index, SimulatedPacket& out) {
+  void simulate(std::uint64_t first_packet, std::vector<SimulatedPacket>& out) {
+    firings_.clear();
+    data_.assign(out.size(), sensor::DataPacket{});
+    poses_.resize(out.size() * (s_.firings + 1));
+    for (std::size_t i = 0; i < out.size(); ++i) begin_packet(first_packet + i, i, out[i]);
+    for (std::size_t w = 0; w < firings_.size(); w += kWindowFirings) {
+      const std::size_t count = std::min(kWindowFirings, firings_.size() - w);
+      prepare_pulses(w, count);
+      cast_pulses(count);
+      const std::size_t n = s_.sub_ray_offsets.size();
+      for (std::size_t j = 0; j < count; ++j) {
+        const Firing& firing = firings_[w + j];
+        PacketTruth& truth = out[firing.packet].truth;
+        for (int laser = 0; laser < kLasers; ++laser) {
+          const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
+          std::size_t hit_count = 0;
+          hits_.resize(n);
+          for (std::size_t k = 0; k < n; ++k)
+            if (found_[pulse * n + k]) hits_[hit_count++] = ray_hits_[pulse * n + k];
+          RandomKey key{config_.seed, firing.revolution, firing.firing_index,
+                        static_cast<std::uint32_t>(laser), 0};
+          simulate_laser(laser, hit_count, key, pulses_[pulse].time_offset_s, firing.firing,
+                         data_[firing.packet], truth);
+        }
+      }
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) sensor::encode_packet(data_[i], out[i].bytes);
+  }
+
+ private:
+  static constexpr std::size_t kWindowFirings = 16;  // one Embree packet per laser: fits L2
+  static constexpr std::size_t kPacketRays = 16;
+
+  // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
+  // next firing's start.
+  struct Firing {
+    std::size_t packet = 0;  // index within the chunk
+    std::size_t firing = 0;  // within the packet
+    std::uint16_t rotation_raw = 0;
+    std::uint64_t revolution = 0, firing_index = 0;
+    double stamp_s = 0.0, firing_s = 0.0;
+    const Eigen::Isometry3d* pose = nullptr;  // pose[0] at the start, pose[1] at the next
+  };
+
+  // One laser of one firing: pose at the laser's own time and the decoder's locus.
+  struct Pulse {
+    Eigen::Isometry3d T_world_sensor;
+    sensor::BeamLocus locus;
+    float time_offset_s = 0.0f;  // relative to the packet stamp
+  };
+
+  void begin_packet(std::uint64_t packet_index, std::size_t chunk_index, SimulatedPacket& out) {
     const std::size_t F = s_.firings;
     const double stamp_s = start_s_ + static_cast<double>(packet_index) * s_.packet_period_s -
                            s_.first_firing_offset_s;
@@ -186,11 +243,11 @@ class PacketSimulator {
     truth.returns.resize(F * s_.returns * kLasers);
 
     // Poses at the start of every firing and of the next packet's first firing.
-    std::array<Eigen::Isometry3d, 7> poses;
+    Eigen::Isometry3d* poses = &poses_[chunk_index * (F + 1)];
     for (std::size_t f = 0; f <= F; ++f)
       poses[f] = trajectory_.interpolate(firing_start_s(stamp_s, f));
 
-    sensor::DataPacket packet;
+    sensor::DataPacket& packet = data_[chunk_index];
     packet.stamp_us_since_hour = truth.header.stamp_us_since_hour;
     const sensor::StatusBytes status = s_.status.bytes_for_packet(
         packet_index, sensor::status_time_from_unix(static_cast<double>(config_.hour_start_unix_s) +
@@ -199,20 +256,27 @@ class PacketSimulator {
     packet.status_value = status.value;
 
     for (std::size_t f = 0; f < F; ++f) {
-      const double firing_s = firing_start_s(stamp_s, f);
+      Firing firing;
+      firing.packet = chunk_index;
+      firing.firing = f;
+      firing.stamp_s = stamp_s;
+      firing.firing_s = firing_start_s(stamp_s, f);
       const double units =
-          (config_.start_rotation_deg + 360.0 * config_.rpm / 60.0 * (firing_s - start_s_)) * 100.0;
+          (config_.start_rotation_deg + 360.0 * config_.rpm / 60.0 * (firing.firing_s - start_s_)) *
+          100.0;
       const auto total_units = static_cast<std::int64_t>(std::llround(units));
-      const auto rotation_raw = static_cast<std::uint16_t>(
+      firing.rotation_raw = static_cast<std::uint16_t>(
           ((total_units % sensor::kRotationUnitsPerTurn) + sensor::kRotationUnitsPerTurn) %
           sensor::kRotationUnitsPerTurn);
-      const auto revolution = static_cast<std::uint64_t>(
+      firing.revolution = static_cast<std::uint64_t>(
           std::floor(static_cast<double>(total_units) / sensor::kRotationUnitsPerTurn) + (1 << 30));
-      const std::uint64_t firing_index = packet_index * F + f;
+      firing.firing_index = packet_index * F + f;
+      firing.pose = &poses[f];
+      firings_.push_back(firing);
 
       FiringPose& pose = truth.firings[f];
-      pose.stamp_s = firing_s;
-      pose.rotation_raw = rotation_raw;
+      pose.stamp_s = firing.firing_s;
+      pose.rotation_raw = firing.rotation_raw;
       const Eigen::Quaterniond q(poses[f].rotation());
       pose.translation_m = {poses[f].translation().x(), poses[f].translation().y(),
                             poses[f].translation().z()};
@@ -223,26 +287,102 @@ class PacketSimulator {
         for (std::size_t half = 0; half < 2; ++half) {
           auto& block = packet.blocks[block0 + 2 * r + half];
           block.block_id = half == 0 ? sensor::kUpperBlockId : sensor::kLowerBlockId;
-          block.rotation_raw = rotation_raw;
+          block.rotation_raw = firing.rotation_raw;
         }
-
-      for (int laser = 0; laser < kLasers; ++laser) {
-        const double laser_s = stamp_s + s_.laser_offset_s[f * kLasers + laser];
-        const double blend = (laser_s - firing_s) / s_.firing_period_s;
-        // Pose at this laser's own time: linear between the firing's poses (48 us apart).
-        Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-        T.linear() = poses[f].linear() + blend * (poses[f + 1].linear() - poses[f].linear());
-        T.translation() =
-            poses[f].translation() + blend * (poses[f + 1].translation() - poses[f].translation());
-        RandomKey key{config_.seed, revolution, firing_index, static_cast<std::uint32_t>(laser), 0};
-        simulate_laser(laser, rotation_raw, T, key, static_cast<float>(laser_s - stamp_s), f,
-                       packet, truth);
-      }
     }
-    sensor::encode_packet(packet, out.bytes);
   }
 
- private:
+  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and its locus.
+  void prepare_pulses(std::size_t first_firing, std::size_t count) {
+    pulses_.resize(count * kLasers);
+    for (std::size_t j = 0; j < count; ++j) {
+      const Firing& firing = firings_[first_firing + j];
+      const Eigen::Isometry3d& p0 = firing.pose[0];
+      const Eigen::Isometry3d& p1 = firing.pose[1];
+      for (int laser = 0; laser < kLasers; ++laser) {
+        Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
+        const double laser_s = firing.stamp_s + s_.laser_offset_s[firing.firing * kLasers + laser];
+        const double blend = (laser_s - firing.firing_s) / s_.firing_period_s;
+        pulse.T_world_sensor.linear() = p0.linear() + blend * (p1.linear() - p0.linear());
+        pulse.T_world_sensor.translation() =
+            p0.translation() + blend * (p1.translation() - p0.translation());
+        pulse.time_offset_s = static_cast<float>(laser_s - firing.stamp_s);
+        // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
+        // surfaces than that cannot exist) to the largest encodable distance; starting there
+        // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
+        // ray.
+        const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+        pulse.locus = s_.geometry.locus(index, firing.rotation_raw,
+                                        std::min(kBlockingStartM, config_.min_range_m),
+                                        s_.geometry.max_encodable_m(index));
+      }
+    }
+  }
+
+  // Every sub-ray of every pulse of the window: the first locus piece in packets of 16 firings
+  // per laser, the later pieces (rare) one ray at a time for the rays that missed the first.
+  void cast_pulses(std::size_t count) {
+    const std::size_t n = s_.sub_ray_offsets.size();
+    ray_hits_.resize(count * kLasers * n);
+    found_.assign(count * kLasers * n, 0);
+    for (int laser = 0; laser < kLasers; ++laser)
+      for (std::size_t k = 0; k < n; ++k)
+        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {
+          const std::size_t m = std::min(kPacketRays, count - j0);
+          std::array<Eigen::Vector3d, kPacketRays> dir;
+          std::array<float, kPacketRays> t_far;
+          std::array<SurfaceHit, kPacketRays> vehicle_hit, world_hit;
+          std::array<bool, kPacketRays> own{};
+          for (std::size_t j = 0; j < m; ++j) {
+            const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
+            double length = 0;
+            dir[j] = piece_direction(pulse.locus.segments[0], s_.sub_ray_offsets[k], length);
+            t_far[j] = static_cast<float>(length);
+          }
+          if (s_.vehicle) {
+            for (std::size_t j = 0; j < m; ++j) {
+              const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
+              packet_origin_[j] = s_.T_vehicle_sensor * pulse.locus.segments[0].start_m;
+              packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
+            }
+            intersect_packet(*s_.vehicle, m, t_far, vehicle_hit);
+            for (std::size_t j = 0; j < m; ++j)
+              if (vehicle_hit[j].hit()) {
+                own[j] = true;
+                t_far[j] = vehicle_hit[j].distance_m;
+              }
+          }
+          for (std::size_t j = 0; j < m; ++j) {
+            const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
+            packet_origin_[j] = pulse.T_world_sensor * pulse.locus.segments[0].start_m;
+            packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
+          }
+          intersect_packet(s_.world, m, t_far, world_hit);
+          for (std::size_t j = 0; j < m; ++j) {
+            const std::size_t pulse_index = (j0 + j) * kLasers + static_cast<std::size_t>(laser);
+            const Pulse& pulse = pulses_[pulse_index];
+            const std::size_t slot = pulse_index * n + k;
+            SurfaceHit hit;
+            bool own_vehicle = false;
+            if (world_hit[j].hit()) {
+              hit = world_hit[j];
+            } else if (own[j]) {
+              hit = vehicle_hit[j];
+              own_vehicle = true;
+              hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
+            }
+            if (hit.hit()) {
+              finish_hit(pulse.locus, pulse.locus.segments[0], pulse.T_world_sensor, dir[j], hit,
+                         hit.distance_m, own_vehicle, ray_hits_[slot]);
+              found_[slot] = 1;
+            } else if (cast_locus(pulse.locus, 1, pulse.T_world_sensor, s_.sub_ray_offsets[k],
+                                  ray_hits_[slot])) {
+              found_[slot] = 1;
+            }
+          }
+        }
+  }
+
   double firing_start_s(double stamp_s, std::size_t firing) const {
     return firing < s_.firings ? stamp_s + sensor::firing_start_offset_s(
                                                sensor::SensorModel::kHdl64e, s_.mode, firing)
@@ -255,20 +395,32 @@ class PacketSimulator {
     return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
   }
 
-  // Closest hit on one straight piece of the locus, world and own vehicle.
-  bool cast(const Eigen::Vector3d& start_sensor, const Eigen::Vector3d& end_sensor,
-            const Eigen::Isometry3d& T_world_sensor, const Eigen::Vector2d& offset, SurfaceHit& hit,
-            double& t_m, bool& own_vehicle, Eigen::Vector3d& dir_sensor) {
-    Eigen::Vector3d dir = end_sensor - start_sensor;
-    const double length = dir.norm();
+  // Unit direction of a (sub-)ray along one straight locus piece; `length` of the piece.
+  static Eigen::Vector3d piece_direction(const sensor::BeamSegment& seg,
+                                         const Eigen::Vector2d& offset, double& length) {
+    Eigen::Vector3d dir = seg.end_m - seg.start_m;
+    length = dir.norm();
     dir /= length;
     if (offset.x() != 0.0 || offset.y() != 0.0) {
       const Eigen::Vector3d u = dir.unitOrthogonal();
       const Eigen::Vector3d v = dir.cross(u);
       dir = (dir + offset.x() * u + offset.y() * v).normalized();
     }
-    dir_sensor = dir;
-    float t_far = static_cast<float>(length);
+    return dir;
+  }
+
+  // The vehicle's normal is in the vehicle frame: bring it to the world frame.
+  Eigen::Vector3f vehicle_normal_in_world(const Eigen::Isometry3d& T_world_sensor,
+                                          const Eigen::Vector3f& normal_vehicle) const {
+    return (T_world_sensor.linear() *
+            (s_.T_vehicle_sensor.linear().transpose() * normal_vehicle.cast<double>()))
+        .cast<float>();
+  }
+
+  // Closest hit on one straight piece of the locus, world and own vehicle.
+  bool cast(const Eigen::Vector3d& start_sensor, const Eigen::Vector3d& dir,
+            const Eigen::Isometry3d& T_world_sensor, float t_far, SurfaceHit& hit,
+            bool& own_vehicle) {
     own_vehicle = false;
     hit = SurfaceHit{};
     if (s_.vehicle) {
@@ -286,12 +438,8 @@ class PacketSimulator {
       hit = world_hit;
       own_vehicle = false;
     } else if (own_vehicle) {
-      // the vehicle's normal is in the vehicle frame: bring it to the world frame
-      hit.normal = (T_world_sensor.linear() *
-                    (s_.T_vehicle_sensor.linear().transpose() * hit.normal.cast<double>()))
-                       .cast<float>();
+      hit.normal = vehicle_normal_in_world(T_world_sensor, hit.normal);
     }
-    t_m = hit.distance_m;
     return hit.hit();
   }
 
@@ -321,27 +469,73 @@ class PacketSimulator {
     return true;
   }
 
-  // Casts one (sub-)ray along the locus pieces; false if nothing was hit.
-  bool cast_locus(const sensor::BeamLocus& locus, const Eigen::Isometry3d& T,
-                  const Eigen::Vector2d& offset, RayHit& out) {
-    for (std::size_t i = 0; i < locus.count; ++i) {
+  // The first `count` rays of packet_origin_ / packet_direction_ (up to 16) as one packet.
+  void intersect_packet(const EmbreeScene& scene, std::size_t count,
+                        const std::array<float, kPacketRays>& t_far,
+                        std::array<SurfaceHit, kPacketRays>& out) {
+    alignas(64) int valid[kPacketRays];
+    alignas(64) RTCRayHit16 rays;
+    for (std::size_t j = 0; j < kPacketRays; ++j) {
+      const bool active = j < count;
+      valid[j] = active ? -1 : 0;
+      const Eigen::Vector3d& o = packet_origin_[active ? j : 0];
+      const Eigen::Vector3d& d = packet_direction_[active ? j : 0];
+      rays.ray.org_x[j] = static_cast<float>(o.x());
+      rays.ray.org_y[j] = static_cast<float>(o.y());
+      rays.ray.org_z[j] = static_cast<float>(o.z());
+      rays.ray.dir_x[j] = static_cast<float>(d.x());
+      rays.ray.dir_y[j] = static_cast<float>(d.y());
+      rays.ray.dir_z[j] = static_cast<float>(d.z());
+      rays.ray.tnear[j] = 0.0f;
+      rays.ray.tfar[j] = t_far[active ? j : 0];
+      rays.ray.time[j] = 0.0f;
+      rays.ray.mask[j] = 0xFFFFFFFFu;
+      rays.ray.id[j] = static_cast<unsigned>(j);
+      rays.ray.flags[j] = 0;
+      rays.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
+      rays.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect16(valid, scene.rtc_scene(), &coherent_context_, &rays);
+    rays_ += count;
+    for (std::size_t j = 0; j < count; ++j) {
+      if (rays.hit.geomID[j] == RTC_INVALID_GEOMETRY_ID) {
+        out[j] = SurfaceHit{};
+        continue;
+      }
+      out[j] = scene.resolve(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
+                             {rays.hit.Ng_x[j], rays.hit.Ng_y[j], rays.hit.Ng_z[j]});
+      out[j].distance_m = rays.ray.tfar[j];
+    }
+  }
+
+  // The measured quantities of a hit at t_m along `dir` from the start of locus piece `seg`.
+  static void finish_hit(const sensor::BeamLocus& locus, const sensor::BeamSegment& seg,
+                         const Eigen::Isometry3d& T, const Eigen::Vector3d& dir,
+                         const SurfaceHit& hit, double t_m, bool own_vehicle, RayHit& out) {
+    const double length = (seg.end_m - seg.start_m).norm();
+    out.surface = hit;
+    out.own_vehicle = own_vehicle;
+    out.distance_m =
+        seg.start_distance_m + t_m / length * (seg.end_distance_m - seg.start_distance_m);
+    out.hit_sensor = seg.start_m + t_m * dir;
+    out.hit_world = T * out.hit_sensor;
+    out.range_m = (out.hit_sensor - locus.origin_m).norm();
+    const Eigen::Vector3d dir_world = T.linear() * dir;
+    const double c = std::abs(dir_world.dot(hit.normal.cast<double>()));
+    out.incidence_rad = std::acos(std::min(1.0, c));
+  }
+
+  // Casts one (sub-)ray along the locus pieces from `first_piece` on; false if nothing was hit.
+  bool cast_locus(const sensor::BeamLocus& locus, std::size_t first_piece,
+                  const Eigen::Isometry3d& T, const Eigen::Vector2d& offset, RayHit& out) {
+    for (std::size_t i = first_piece; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
+      double length = 0;
+      const Eigen::Vector3d dir = piece_direction(seg, offset, length);
       SurfaceHit hit;
-      double t_m = 0;
       bool own = false;
-      Eigen::Vector3d dir;
-      if (!cast(seg.start_m, seg.end_m, T, offset, hit, t_m, own, dir)) continue;
-      const double length = (seg.end_m - seg.start_m).norm();
-      out.surface = hit;
-      out.own_vehicle = own;
-      out.distance_m =
-          seg.start_distance_m + t_m / length * (seg.end_distance_m - seg.start_distance_m);
-      out.hit_sensor = seg.start_m + t_m * dir;
-      out.hit_world = T * out.hit_sensor;
-      out.range_m = (out.hit_sensor - locus.origin_m).norm();
-      const Eigen::Vector3d dir_world = T.linear() * dir;
-      const double c = std::abs(dir_world.dot(hit.normal.cast<double>()));
-      out.incidence_rad = std::acos(std::min(1.0, c));
+      if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
+      finish_hit(locus, seg, T, dir, hit, hit.distance_m, own, out);
       return true;
     }
     return false;
@@ -374,24 +568,12 @@ class PacketSimulator {
     }
   }
 
-  void simulate_laser(int laser, std::uint16_t rotation_raw, const Eigen::Isometry3d& T,
-                      RandomKey key, float time_offset_s, std::size_t firing,
-                      sensor::DataPacket& packet, PacketTruth& truth) {
+  // The echoes of one pulse from the hits_[0, hit_count) of its sub-rays, the returns the mode
+  // reports, their raw distance and intensity, and the truth records.
+  void simulate_laser(int laser, std::size_t hit_count, RandomKey key, float time_offset_s,
+                      std::size_t firing, sensor::DataPacket& packet, PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
-    // surfaces than that cannot exist) to the largest encodable distance; starting there also
-    // leaves out the two-point correction's kinks near d = 0, so most pulses need one ray.
-    const sensor::BeamLocus locus =
-        s_.geometry.locus(index, rotation_raw, std::min(kBlockingStartM, config_.min_range_m),
-                          s_.geometry.max_encodable_m(index));
-
-    // Every sub-ray's hit, then the echoes they form.
     const std::size_t n = s_.sub_ray_offsets.size();
-    hits_.resize(n);
-    std::size_t hit_count = 0;
-    for (std::size_t k = 0; k < n; ++k)
-      if (cast_locus(locus, T, s_.sub_ray_offsets[k], hits_[hit_count])) ++hit_count;
-
     echoes_.clear();
     if (hit_count > 0) {
       std::sort(hits_.begin(), hits_.begin() + hit_count,
@@ -499,7 +681,14 @@ class PacketSimulator {
   const SimulatorConfig& config_;
   const sensor::Trajectory& trajectory_;
   double start_s_;
-  RTCIntersectContext context_;
+  RTCIntersectContext context_, coherent_context_;
+  std::vector<Firing> firings_;
+  std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
+  std::vector<sensor::DataPacket> data_;
+  std::vector<Pulse> pulses_;        // the window's [firing][laser]
+  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
+  std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
+  std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   std::vector<RayHit> hits_;
   std::vector<Echo> echoes_;
   std::uint64_t rays_ = 0;
@@ -545,15 +734,14 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                          next += chunk->packets.size();
                                          return chunk;
                                        }) &
-            tbb::make_filter<Chunk*, Chunk*>(
-                tbb::filter_mode::parallel,
-                [&](Chunk* chunk) {
-                  PacketSimulator simulator(*impl_, config_, trajectory, start_s);
-                  for (std::size_t i = 0; i < chunk->packets.size(); ++i)
-                    simulator.simulate(chunk->first + i, chunk->packets[i]);
-                  chunk->rays = simulator.rays();
-                  return chunk;
-                }) &
+            tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel,
+                                             [&](Chunk* chunk) {
+                                               ChunkSimulator simulator(*impl_, config_, trajectory,
+                                                                        start_s);
+                                               simulator.simulate(chunk->first, chunk->packets);
+                                               chunk->rays = simulator.rays();
+                                               return chunk;
+                                             }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
               std::unique_ptr<Chunk> owned(chunk);
               for (const auto& packet : chunk->packets) {
