@@ -66,8 +66,13 @@ SensorPhysics::SensorPhysics(IntensityModelConfig intensity, RangeNoiseConfig no
 
 EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, double incidence_rad,
                                 double range_m, int laser) const {
-  const double cos_incidence = std::max(0.0, std::cos(incidence_rad));
-  double response = cos_incidence;  // Lambert
+  return echo(reflectivity, retroreflective, incidence_rad, std::cos(incidence_rad), range_m,
+              laser);
+}
+
+EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, double incidence_rad,
+                                double cos_incidence, double range_m, int laser) const {
+  double response = std::max(0.0, cos_incidence);  // Lambert
   if (retroreflective) {
     const double x = incidence_rad / intensity_.retroreflective_lobe_rad;
     response += intensity_.retroreflective_gain * std::exp(-x * x);

@@ -66,6 +66,9 @@ class SensorPhysics {
   /// extended Lambertian target; the receiver sees the target fill the beam).
   EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad, double range_m,
                    int laser) const;
+  /// As echo(), given also cos(incidence_rad) (the simulator has it from a dot product).
+  EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad,
+                   double cos_incidence, double range_m, int laser) const;
 
   /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
   /// 255 * min(1, rho_app / full_scale_reflectivity).

@@ -1,7 +1,6 @@
 #include "sim/counter_rng.hpp"
 
 #include <cmath>
-#include <numbers>
 
 namespace zenea::sim {
 
@@ -17,26 +16,98 @@ std::uint64_t absorb(std::uint64_t state, std::uint64_t word) {
   return mix(state + 0x9e3779b97f4a7c15ULL + word);
 }
 
+double uniform_of(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
+
+// Open interval (0, 1): the 53-bit grid shifted by half a step, so the quantile stays finite.
+double open_uniform_of(std::uint64_t bits) {
+  return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;
+}
+
+// Horner evaluation of c[0] + c[1] x + ... + c[7] x^7.
+double poly7(const double (&c)[8], double x) {
+  double y = c[7];
+  for (int i = 6; i >= 0; --i) y = y * x + c[i];
+  return y;
+}
+
 }  // namespace
 
 std::uint64_t random_bits(const RandomKey& key) {
-  std::uint64_t state = mix(key.seed);
-  state = absorb(state, key.revolution);
-  state = absorb(state, key.firing);
-  state = absorb(state, (static_cast<std::uint64_t>(key.laser) << 32) | key.stream);
-  return state;
+  return FiringRandom(key).bits(key.laser, key.stream);
 }
 
-double random_uniform(const RandomKey& key) {
-  return static_cast<double>(random_bits(key) >> 11) * 0x1.0p-53;
-}
+double random_uniform(const RandomKey& key) { return uniform_of(random_bits(key)); }
 
 double random_gaussian(const RandomKey& key) {
-  RandomKey second = key;
-  second.stream ^= 0x80000000u;
-  const double u1 = 1.0 - random_uniform(key);  // (0, 1]: log stays finite
-  const double u2 = random_uniform(second);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  return inverse_normal_cdf(open_uniform_of(random_bits(key)));
+}
+
+FiringRandom::FiringRandom(const RandomKey& key) {
+  state_ = mix(key.seed);
+  state_ = absorb(state_, key.revolution);
+  state_ = absorb(state_, key.firing);
+}
+
+std::uint64_t FiringRandom::bits(std::uint32_t laser, std::uint32_t stream) const {
+  return absorb(state_, (static_cast<std::uint64_t>(laser) << 32) | stream);
+}
+
+double FiringRandom::uniform(std::uint32_t laser, std::uint32_t stream) const {
+  return uniform_of(bits(laser, stream));
+}
+
+double FiringRandom::gaussian(std::uint32_t laser, std::uint32_t stream) const {
+  return inverse_normal_cdf(open_uniform_of(bits(laser, stream)));
+}
+
+double inverse_normal_cdf(double p) {
+  // Coefficients of Wichura's three rational approximations (AS 241, PPND16): the central
+  // region |p - 0.5| <= 0.425 needs no transcendental function (85 % of the draws).
+  static constexpr double a[8] = {3.3871328727963666080e0,  1.3314166789178437745e+2,
+                                  1.9715909503065514427e+3, 1.3731693765509461125e+4,
+                                  4.5921953931549871457e+4, 6.7265770927008700853e+4,
+                                  3.3430575583588128105e+4, 2.5090809287301226727e+3};
+  static constexpr double b[8] = {1.0,
+                                  4.2313330701600911252e+1,
+                                  6.8718700749205790830e+2,
+                                  5.3941960214247511077e+3,
+                                  2.1213794301586595867e+4,
+                                  3.9307895800092710610e+4,
+                                  2.8729085735721942674e+4,
+                                  5.2264952788528545610e+3};
+  static constexpr double c[8] = {1.42343711074968357734e0,  4.63033784615654529590e0,
+                                  5.76949722146069140550e0,  3.64784832476320460504e0,
+                                  1.27045825245236838258e0,  2.41780725177450611770e-1,
+                                  2.27238449892691845833e-2, 7.74545014278341407640e-4};
+  static constexpr double d[8] = {1.0,
+                                  2.05319162663775882187e0,
+                                  1.67638483018380384940e0,
+                                  6.89767334985100004550e-1,
+                                  1.48103976427480074590e-1,
+                                  1.51986665636164571966e-2,
+                                  5.47593808499534494600e-4,
+                                  1.05075007164441684324e-9};
+  static constexpr double e[8] = {6.65790464350110377720e0,  5.46378491116411436990e0,
+                                  1.78482653991729133580e0,  2.96560571828504891230e-1,
+                                  2.65321895265761230930e-2, 1.24266094738807843860e-3,
+                                  2.71155556874348757815e-5, 2.01033439929228813265e-7};
+  static constexpr double f[8] = {1.0,
+                                  5.99832206555887937690e-1,
+                                  1.36929880922735805310e-1,
+                                  1.48753612908506148525e-2,
+                                  7.86869131145613259100e-4,
+                                  1.84631831751005468180e-5,
+                                  1.42151175831644588870e-7,
+                                  2.04426310338993978564e-15};
+  const double q = p - 0.5;
+  if (std::abs(q) <= 0.425) {
+    const double r = 0.180625 - q * q;
+    return q * poly7(a, r) / poly7(b, r);
+  }
+  double r = std::sqrt(-std::log(q < 0 ? p : 1.0 - p));
+  const double x =
+      r <= 5.0 ? (r -= 1.6, poly7(c, r) / poly7(d, r)) : (r -= 5.0, poly7(e, r) / poly7(f, r));
+  return q < 0 ? -x : x;
 }
 
 }  // namespace zenea::sim

@@ -41,6 +41,7 @@ struct RayHit {
   double distance_m = 0.0;  // decoded distance on the locus (the sensor's measured quantity)
   double range_m = 0.0;     // beam origin -> hit
   double incidence_rad = 0.0;
+  double cos_incidence = 1.0;
   Eigen::Vector3d hit_sensor = Eigen::Vector3d::Zero();
   Eigen::Vector3d hit_world = Eigen::Vector3d::Zero();
   SurfaceHit surface;
@@ -193,15 +194,14 @@ class ChunkSimulator {
       for (std::size_t j = 0; j < count; ++j) {
         const Firing& firing = firings_[w + j];
         PacketTruth& truth = out[firing.packet].truth;
+        const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
         for (int laser = 0; laser < kLasers; ++laser) {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
           std::size_t hit_count = 0;
           hits_.resize(n);
           for (std::size_t k = 0; k < n; ++k)
             if (found_[pulse * n + k]) hits_[hit_count++] = ray_hits_[pulse * n + k];
-          RandomKey key{config_.seed, firing.revolution, firing.firing_index,
-                        static_cast<std::uint32_t>(laser), 0};
-          simulate_laser(laser, hit_count, key, pulses_[pulse].time_offset_s, firing.firing,
+          simulate_laser(laser, hit_count, random, pulses_[pulse].time_offset_s, firing.firing,
                          data_[firing.packet], truth);
         }
       }
@@ -521,8 +521,9 @@ class ChunkSimulator {
     out.hit_world = T * out.hit_sensor;
     out.range_m = (out.hit_sensor - locus.origin_m).norm();
     const Eigen::Vector3d dir_world = T.linear() * dir;
-    const double c = std::abs(dir_world.dot(hit.normal.cast<double>()));
-    out.incidence_rad = std::acos(std::min(1.0, c));
+    out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
+    // float: the truth records it as float, and the physics needs it only for retroreflectors
+    out.incidence_rad = std::acos(static_cast<float>(out.cos_incidence));
   }
 
   // Casts one (sub-)ray along the locus pieces from `first_piece` on; false if nothing was hit.
@@ -570,8 +571,9 @@ class ChunkSimulator {
 
   // The echoes of one pulse from the hits_[0, hit_count) of its sub-rays, the returns the mode
   // reports, their raw distance and intensity, and the truth records.
-  void simulate_laser(int laser, std::size_t hit_count, RandomKey key, float time_offset_s,
-                      std::size_t firing, sensor::DataPacket& packet, PacketTruth& truth) {
+  void simulate_laser(int laser, std::size_t hit_count, const FiringRandom& random,
+                      float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
+                      PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const std::size_t n = s_.sub_ray_offsets.size();
     echoes_.clear();
@@ -584,7 +586,7 @@ class ChunkSimulator {
         const scenes::Material& material = material_of(hit);
         const sensor::EchoPhysics physics =
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
-                            hit.incidence_rad, hit.range_m, laser);
+                            hit.incidence_rad, hit.cos_incidence, hit.range_m, laser);
         const double power = weight * physics.relative_power;
         if (echoes_.empty() ||
             hit.distance_m - echoes_.back().distance_m > config_.echo_separation_m) {
@@ -649,17 +651,18 @@ class ChunkSimulator {
         const Echo& echo = echoes_[chosen[r]];
         fill_truth(hits_[echo.representative], t);
         double distance_m = echo.distance_m;
-        if (config_.noise_enabled) {
-          key.stream = kStreamNoise + 16 * static_cast<std::uint32_t>(chosen[r]);
-          distance_m = s_.physics.noisy_distance(distance_m, random_gaussian(key));
-        }
-        key.stream = kStreamDropout + 16 * static_cast<std::uint32_t>(chosen[r]);
+        const auto echo_stream = 16 * static_cast<std::uint32_t>(chosen[r]);
+        const auto id = static_cast<std::uint32_t>(laser);
+        if (config_.noise_enabled)
+          distance_m = s_.physics.noisy_distance(distance_m,
+                                                 random.gaussian(id, kStreamNoise + echo_stream));
         const std::optional<std::uint16_t> distance_raw =
             s_.geometry.raw_distance(index, distance_m);
         if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
             !distance_raw) {
           reason = ReturnReason::kOutOfRange;
-        } else if (s_.physics.dropped(random_uniform(key))) {
+        } else if (dropouts_ &&
+                   s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream))) {
           reason = ReturnReason::kDropped;
         } else {
           reason = ReturnReason::kReturned;
@@ -681,6 +684,7 @@ class ChunkSimulator {
   const SimulatorConfig& config_;
   const sensor::Trajectory& trajectory_;
   double start_s_;
+  const bool dropouts_ = s_.physics.intensity_config().dropout_probability > 0.0;
   RTCIntersectContext context_, coherent_context_;
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
