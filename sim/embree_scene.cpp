@@ -109,10 +109,6 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene) : embree_(std::make_unique<
                      " meshes, " + std::to_string(scene.instances.size()) + " instances)");
 
   for (const auto& mesh : scene.meshes) material_of_triangle_.push_back(mesh.material_of_triangle);
-  for (const auto& instance : scene.instances) {
-    object_of_instance_.push_back(instance.object);
-    mesh_of_instance_.push_back(instance.mesh);
-  }
 
   Embree& e = *embree_;
   e.device = rtcNewDevice(nullptr);
@@ -135,6 +131,8 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene) : embree_(std::make_unique<
     if (mesh.triangles.empty()) continue;
     TopGeometry top;
     top.instance = static_cast<std::uint32_t>(i);
+    top.object = instance.object;
+    top.material_of_triangle = material_of_triangle_[instance.mesh].data();
     top.R_scene_mesh = instance.T_world_mesh.linear().cast<float>();
     RTCGeometry geometry = nullptr;
     if (e.children[instance.mesh]) {
@@ -167,9 +165,9 @@ SurfaceHit EmbreeScene::resolve(std::uint32_t geom_id, std::uint32_t inst_id, st
   const std::uint32_t top_id = inst_id == RTC_INVALID_GEOMETRY_ID ? geom_id : inst_id;
   const TopGeometry& top = top_[top_id];
   hit.instance = top.instance;
-  hit.object = object_of_instance_[top.instance];
+  hit.object = top.object;
   hit.triangle = prim_id;
-  hit.material = material_of_triangle_[mesh_of_instance_[top.instance]][prim_id];
+  hit.material = top.material_of_triangle[prim_id];
   // Embree returns Ng in the instance's object space; rigid transforms rotate normals like
   // vectors.
   hit.normal = (top.instanced ? Eigen::Vector3f(top.R_scene_mesh * ng) : ng).normalized();

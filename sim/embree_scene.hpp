@@ -54,14 +54,14 @@ class EmbreeScene {
  private:
   struct TopGeometry {
     std::uint32_t instance = kNoIndex;
+    std::uint32_t object = kNoIndex;
+    const std::uint32_t* material_of_triangle = nullptr;         // into material_of_triangle_
     Eigen::Matrix3f R_scene_mesh = Eigen::Matrix3f::Identity();  // object -> scene normals
     bool instanced = false;
   };
   struct Embree;
   std::unique_ptr<Embree> embree_;
   std::vector<TopGeometry> top_;                                  // by top-level geomID
-  std::vector<std::uint32_t> object_of_instance_;                 // Instance::object
-  std::vector<std::uint32_t> mesh_of_instance_;                   // Instance::mesh
   std::vector<std::vector<std::uint32_t>> material_of_triangle_;  // per mesh
   std::size_t triangle_count_ = 0;
 };

@@ -1,6 +1,7 @@
 #include "sim/lidar_simulator.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
@@ -721,6 +722,9 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   SimulationReport report;
   std::uint64_t next = 0;
+  // One simulator per worker thread, reused from chunk to chunk (its buffers stay allocated).
+  tbb::enumerable_thread_specific<ChunkSimulator> workers(
+      [&] { return ChunkSimulator(*impl_, config_, trajectory, start_s); });
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_pipeline(
@@ -740,10 +744,10 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                        }) &
             tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel,
                                              [&](Chunk* chunk) {
-                                               ChunkSimulator simulator(*impl_, config_, trajectory,
-                                                                        start_s);
+                                               ChunkSimulator& simulator = workers.local();
+                                               const std::uint64_t rays = simulator.rays();
                                                simulator.simulate(chunk->first, chunk->packets);
-                                               chunk->rays = simulator.rays();
+                                               chunk->rays = simulator.rays() - rays;
                                                return chunk;
                                              }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
