@@ -6,10 +6,58 @@
 #include <cstring>
 #include <iomanip>
 
+#include <Eigen/Geometry>
+
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/firing_timing.hpp"
 
 namespace zenea::sim {
+
+namespace {
+
+// A ReturnTruth on disk: what the reader cannot derive from the record's position, the firing
+// timing and the poses (docs/ground-truth-format.md).
+struct ReturnRecord {
+  std::uint8_t reason_flags = 0;  // ReturnReason in bits 0..3, kFlag* in bits 4..7
+  std::uint8_t semantic = kNoSemantic;
+  std::uint16_t material = 0xFFFF;
+  std::uint32_t object = kNoObject;
+  float true_range_m = 0.0f;
+  float incidence_rad = 0.0f;
+  std::array<float, 3> hit_sensor_m{};
+};
+static_assert(sizeof(ReturnRecord) == kReturnRecordBytes);
+constexpr unsigned kFlagShift = 4;
+
+// Packet header, F + 1 firing poses (the last: the next packet's first firing), N returns.
+std::size_t packet_record_bytes(const GroundTruthFileHeader& h) {
+  return sizeof(PacketTruthHeader) + (h.firings_per_packet + 1) * sizeof(FiringPose) +
+         h.returns_per_packet * sizeof(ReturnRecord);
+}
+
+template <typename T>
+char* put(char* out, const T& value) {
+  std::memcpy(out, &value, sizeof value);
+  return out + sizeof value;
+}
+
+template <typename T>
+const char* get(const char* in, T& value) {
+  std::memcpy(&value, in, sizeof value);
+  return in + sizeof value;
+}
+
+Eigen::Isometry3d pose_of(const FiringPose& f) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(f.quaternion_xyzw[3], f.quaternion_xyzw[0], f.quaternion_xyzw[1],
+                                  f.quaternion_xyzw[2])
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(f.translation_m[0], f.translation_m[1], f.translation_m[2]);
+  return T;
+}
+
+}  // namespace
 
 static_assert(std::endian::native == std::endian::little,
               "the ground-truth records are written as in memory: little-endian hosts only");
@@ -60,12 +108,25 @@ void GroundTruthWriter::write(const PacketTruth& packet) {
                       std::to_string(packet.returns.size()) + " returns, the file " +
                       std::to_string(header_.firings_per_packet) + " and " +
                       std::to_string(header_.returns_per_packet));
-  const bool ok = std::fwrite(&packet.header, sizeof packet.header, 1, file_) == 1 &&
-                  std::fwrite(packet.firings.data(), sizeof(FiringPose), packet.firings.size(),
-                              file_) == packet.firings.size() &&
-                  std::fwrite(packet.returns.data(), sizeof(ReturnTruth), packet.returns.size(),
-                              file_) == packet.returns.size();
-  if (!ok) throw InputError(path_.string() + ": write failed (disk full?)");
+  packet_bytes_.resize(packet_record_bytes(header_));
+  char* out = packet_bytes_.data();
+  out = put(out, packet.header);
+  for (const FiringPose& pose : packet.firings) out = put(out, pose);
+  out = put(out, packet.next_firing);
+  for (const ReturnTruth& t : packet.returns) {
+    ReturnRecord record;
+    record.reason_flags = static_cast<std::uint8_t>(static_cast<unsigned>(t.reason) |
+                                                    (unsigned{t.flags} << kFlagShift));
+    record.semantic = t.semantic;
+    record.material = t.material;
+    record.object = t.object;
+    record.true_range_m = t.true_range_m;
+    record.incidence_rad = t.incidence_rad;
+    record.hit_sensor_m = t.hit_sensor_m;
+    out = put(out, record);
+  }
+  if (std::fwrite(packet_bytes_.data(), packet_bytes_.size(), 1, file_) != 1)
+    throw InputError(path_.string() + ": write failed (disk full?)");
   ++header_.packet_count;
 }
 
@@ -92,20 +153,31 @@ GroundTruthReader::GroundTruthReader(const std::filesystem::path& path)
                      " bytes expected at offset 0)");
   if (header_.magic != expected.magic)
     throw InputError(path.string() + ": offset 0: not a zenea ground-truth file (bad magic)");
-  if (header_.version != 1)
+  if (header_.version != 2)
     throw InputError(path.string() + ": offset 8: version " + std::to_string(header_.version) +
-                     ", this reader knows 1");
+                     ", this reader knows 2 (version 1 files: re-run the simulation)");
   if (header_.header_bytes != sizeof header_ || header_.firing_pose_bytes != sizeof(FiringPose) ||
-      header_.return_bytes != sizeof(ReturnTruth))
+      header_.return_bytes != kReturnRecordBytes)
     throw InputError(path.string() + ": offset 12: record sizes " +
                      std::to_string(header_.header_bytes) + "/" +
                      std::to_string(header_.firing_pose_bytes) + "/" +
                      std::to_string(header_.return_bytes) + " do not match this reader");
-  if (header_.firings_per_packet == 0 || header_.firings_per_packet > 12 ||
-      header_.returns_per_packet == 0 || header_.returns_per_packet > 768)
-    throw InputError(path.string() + ": offset 24: implausible firings/returns per packet");
-  packet_bytes_ = sizeof(PacketTruthHeader) + header_.firings_per_packet * sizeof(FiringPose) +
-                  header_.returns_per_packet * sizeof(ReturnTruth);
+  if (header_.return_mode > static_cast<std::uint32_t>(sensor::ReturnMode::kDual))
+    throw InputError(path.string() + ": offset 40: return mode " +
+                     std::to_string(header_.return_mode) + " (0 strongest, 1 last, 2 dual)");
+  const auto mode = static_cast<sensor::ReturnMode>(header_.return_mode);
+  const std::size_t firings = sensor::firings_per_packet(sensor::SensorModel::kHdl64e, mode);
+  const std::size_t returns = mode == sensor::ReturnMode::kDual ? 2 : 1;
+  if (header_.lasers != 64 || header_.firings_per_packet != firings ||
+      header_.returns_per_packet != firings * returns * 64)
+    throw InputError(path.string() + ": offset 24: " + std::to_string(header_.firings_per_packet) +
+                     " firings, " + std::to_string(header_.returns_per_packet) + " returns, " +
+                     std::to_string(header_.lasers) + " lasers per packet; the HDL-64E in this " +
+                     "return mode has " + std::to_string(firings) + ", " +
+                     std::to_string(firings * returns * 64) + ", 64");
+  firing_period_s_ =
+      sensor::packet_period_s(sensor::SensorModel::kHdl64e, mode) / static_cast<double>(firings);
+  packet_bytes_ = packet_record_bytes(header_);
   const auto size = std::filesystem::file_size(path);
   const std::uint64_t expected_size = sizeof header_ + header_.packet_count * packet_bytes_;
   if (size != expected_size)
@@ -118,17 +190,53 @@ PacketTruth GroundTruthReader::packet(std::uint64_t index) const {
   if (index >= header_.packet_count)
     throw ConfigError(path_.string() + ": packet " + std::to_string(index) + " of " +
                       std::to_string(header_.packet_count));
-  PacketTruth packet;
-  packet.firings.resize(header_.firings_per_packet);
-  packet.returns.resize(header_.returns_per_packet);
   const auto offset = sizeof header_ + index * packet_bytes_;
+  buffer_.resize(packet_bytes_);
   in_.seekg(static_cast<std::streamoff>(offset));
-  in_.read(reinterpret_cast<char*>(&packet.header), sizeof packet.header);
-  in_.read(reinterpret_cast<char*>(packet.firings.data()),
-           static_cast<std::streamsize>(packet.firings.size() * sizeof(FiringPose)));
-  in_.read(reinterpret_cast<char*>(packet.returns.data()),
-           static_cast<std::streamsize>(packet.returns.size() * sizeof(ReturnTruth)));
+  in_.read(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   if (!in_) throw InputError(path_.string() + ": read failed at offset " + std::to_string(offset));
+
+  const auto mode = static_cast<sensor::ReturnMode>(header_.return_mode);
+  const std::size_t F = header_.firings_per_packet;
+  const std::size_t R = header_.returns_per_packet / (F * 64);
+  PacketTruth packet;
+  const char* in = get(buffer_.data(), packet.header);
+  packet.firings.resize(F);
+  for (FiringPose& pose : packet.firings) in = get(in, pose);
+  in = get(in, packet.next_firing);
+  packet.returns.resize(header_.returns_per_packet);
+  for (std::size_t f = 0; f < F; ++f) {
+    // The pose of each laser: linear between this firing's pose and the next's (the format
+    // document's interpolation rule, the simulator's own).
+    const Eigen::Isometry3d T0 = pose_of(packet.firings[f]);
+    const Eigen::Isometry3d T1 = pose_of(f + 1 < F ? packet.firings[f + 1] : packet.next_firing);
+    for (std::size_t r = 0; r < R; ++r)
+      for (int laser = 0; laser < 64; ++laser) {
+        ReturnRecord record;
+        in = get(in, record);
+        ReturnTruth& t = packet.returns[(f * R + r) * 64 + static_cast<std::size_t>(laser)];
+        t.firing = static_cast<std::uint8_t>(f);
+        t.laser = static_cast<std::uint8_t>(laser);
+        t.return_index = static_cast<std::uint8_t>(r);
+        t.reason = static_cast<ReturnReason>(record.reason_flags & 0x0F);
+        t.flags = static_cast<std::uint8_t>(record.reason_flags >> kFlagShift);
+        t.semantic = record.semantic;
+        t.material = record.material;
+        t.object = record.object;
+        t.true_range_m = record.true_range_m;
+        t.incidence_rad = record.incidence_rad;
+        t.hit_sensor_m = record.hit_sensor_m;
+        const double offset_s = sensor::hdl64e_laser_time_offset_s(mode, f, laser);
+        t.time_offset_s = static_cast<float>(offset_s);
+        const double s =
+            (packet.header.stamp_s + offset_s - packet.firings[f].stamp_s) / firing_period_s_;
+        const Eigen::Matrix3d R_ws = T0.linear() + s * (T1.linear() - T0.linear());
+        const Eigen::Vector3d t_ws = T0.translation() + s * (T1.translation() - T0.translation());
+        const Eigen::Vector3d world =
+            R_ws * Eigen::Vector3d(t.hit_sensor_m[0], t.hit_sensor_m[1], t.hit_sensor_m[2]) + t_ws;
+        for (int k = 0; k < 3; ++k) t.hit_world_m[k] = static_cast<float>(world[k]);
+      }
+  }
   return packet;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Ground truth of a simulated capture, next to the pcap: per packet the sensor pose at each
 // firing, per laser and return what was really there. Binary layout (little-endian, fixed-size
-// records, random access by packet): docs/ground-truth-format.md. CSV on request.
+// records, random access by packet; 28 bytes per return on disk, the reader derives position,
+// firing time and world point): docs/ground-truth-format.md. CSV on request.
 
 #include <array>
 #include <cstdint>
@@ -32,7 +33,7 @@ inline constexpr std::uint8_t kFlagOwnVehicle = 2;
 inline constexpr std::uint8_t kFlagRetroreflective = 4;
 inline constexpr std::uint8_t kNoSemantic = 0xFF;
 
-/// One laser of one firing, one return: 48 bytes on disk.
+/// One laser of one firing, one return (in memory; 28 bytes on disk, see the format document).
 struct ReturnTruth {
   std::uint8_t firing = 0;        // firing within the packet
   std::uint8_t laser = 0;         // laser id 0..63
@@ -73,15 +74,18 @@ static_assert(sizeof(PacketTruthHeader) == 24);
 struct PacketTruth {
   PacketTruthHeader header;
   std::vector<FiringPose> firings;
+  FiringPose next_firing;            // the next packet's first firing: ends the last blend
   std::vector<ReturnTruth> returns;  // firing-major, then return, then laser
 };
 
+inline constexpr std::uint32_t kReturnRecordBytes = 28;  // a ReturnTruth on disk
+
 struct GroundTruthFileHeader {
   std::array<char, 8> magic{'Z', 'E', 'N', 'E', 'A', 'G', 'T', '\0'};
-  std::uint32_t version = 1;
+  std::uint32_t version = 2;
   std::uint32_t header_bytes = sizeof(GroundTruthFileHeader);
   std::uint32_t firing_pose_bytes = sizeof(FiringPose);
-  std::uint32_t return_bytes = sizeof(ReturnTruth);
+  std::uint32_t return_bytes = kReturnRecordBytes;
   std::uint32_t firings_per_packet = 6;
   std::uint32_t returns_per_packet = 384;
   std::uint64_t packet_count = 0;  // written at close
@@ -108,11 +112,13 @@ class GroundTruthWriter {
   std::filesystem::path path_, temporary_;
   GroundTruthFileHeader header_;
   std::FILE* file_ = nullptr;
-  std::vector<char> buffer_;
+  std::vector<char> buffer_, packet_bytes_;
 };
 
 /// Reads a ground-truth file; throws InputError naming the file and the offset on a bad magic,
-/// version, record size or truncation.
+/// version, record size or truncation. Each return is expanded to a full ReturnTruth: firing,
+/// laser and return index from its position, time_offset_s from the HDL-64E firing timing,
+/// hit_world_m = T(t) * hit_sensor_m with the documented interpolation rule.
 class GroundTruthReader {
  public:
   explicit GroundTruthReader(const std::filesystem::path& path);
@@ -125,7 +131,9 @@ class GroundTruthReader {
   std::filesystem::path path_;
   GroundTruthFileHeader header_;
   mutable std::ifstream in_;
+  mutable std::vector<char> buffer_;
   std::size_t packet_bytes_ = 0;
+  double firing_period_s_ = 0.0;
 };
 
 /// One CSV line per return (header line first); written atomically.

@@ -247,6 +247,7 @@ class ChunkSimulator {
     Eigen::Isometry3d* poses = &poses_[chunk_index * (F + 1)];
     for (std::size_t f = 0; f <= F; ++f)
       poses[f] = trajectory_.interpolate(firing_start_s(stamp_s, f));
+    truth.next_firing = firing_pose(firing_start_s(stamp_s, F), 0, poses[F]);
 
     sensor::DataPacket& packet = data_[chunk_index];
     packet.stamp_us_since_hour = truth.header.stamp_us_since_hour;
@@ -275,13 +276,7 @@ class ChunkSimulator {
       firing.pose = &poses[f];
       firings_.push_back(firing);
 
-      FiringPose& pose = truth.firings[f];
-      pose.stamp_s = firing.firing_s;
-      pose.rotation_raw = firing.rotation_raw;
-      const Eigen::Quaterniond q(poses[f].rotation());
-      pose.translation_m = {poses[f].translation().x(), poses[f].translation().y(),
-                            poses[f].translation().z()};
-      pose.quaternion_xyzw = {q.x(), q.y(), q.z(), q.w()};
+      truth.firings[f] = firing_pose(firing.firing_s, firing.rotation_raw, poses[f]);
 
       const std::size_t block0 = f * 2 * s_.returns;
       for (std::size_t r = 0; r < s_.returns; ++r)
@@ -293,6 +288,18 @@ class ChunkSimulator {
     }
   }
 
+  static FiringPose firing_pose(double stamp_s, std::uint16_t rotation_raw,
+                                const Eigen::Isometry3d& T_world_sensor) {
+    FiringPose pose;
+    pose.stamp_s = stamp_s;
+    pose.rotation_raw = rotation_raw;
+    const Eigen::Quaterniond q(T_world_sensor.rotation());
+    pose.translation_m = {T_world_sensor.translation().x(), T_world_sensor.translation().y(),
+                          T_world_sensor.translation().z()};
+    pose.quaternion_xyzw = {q.x(), q.y(), q.z(), q.w()};
+    return pose;
+  }
+
   // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and its locus.
   void prepare_pulses(std::size_t first_firing, std::size_t count) {
     pulses_.resize(count * kLasers);
@@ -302,12 +309,13 @@ class ChunkSimulator {
       const Eigen::Isometry3d& p1 = firing.pose[1];
       for (int laser = 0; laser < kLasers; ++laser) {
         Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
-        const double laser_s = firing.stamp_s + s_.laser_offset_s[firing.firing * kLasers + laser];
+        const double offset_s = s_.laser_offset_s[firing.firing * kLasers + laser];
+        const double laser_s = firing.stamp_s + offset_s;
         const double blend = (laser_s - firing.firing_s) / s_.firing_period_s;
         pulse.T_world_sensor.linear() = p0.linear() + blend * (p1.linear() - p0.linear());
         pulse.T_world_sensor.translation() =
             p0.translation() + blend * (p1.translation() - p0.translation());
-        pulse.time_offset_s = static_cast<float>(laser_s - firing.stamp_s);
+        pulse.time_offset_s = static_cast<float>(offset_s);
         // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
         // surfaces than that cannot exist) to the largest encodable distance; starting there
         // also leaves out the two-point correction's kinks near d = 0, so most pulses need one

@@ -162,6 +162,55 @@ TEST(GroundTruth, SameSeedSameBytesAtOneAndTwoThreads) {
   EXPECT_TRUE(poses[0] == poses[1]);
 }
 
+TEST(GroundTruth, ReaderGivesBackTheSimulatorsRecords) {
+  // The file keeps 28 bytes per return; the reader derives position, firing time and world point.
+  const scenes::Scene scene = street();
+  for (const auto mode : {sensor::ReturnMode::kStrongest, sensor::ReturnMode::kDual}) {
+    SimulatorConfig config;
+    config.return_mode = mode;
+    const LidarSimulator simulator(scene, calibration(), config);
+    const auto dir = test::scratch_dir();
+    simulate_to_directory(simulator, drive(), 0.0, 0.02, dir);
+    const auto packets = test::simulate(simulator, drive(), 0.02);
+    const GroundTruthReader reader(dir / "ground_truth.bin");
+    ASSERT_EQ(reader.packet_count(), packets.size());
+    std::size_t surfaces = 0;
+    for (std::size_t p = 0; p < packets.size(); ++p) {
+      const PacketTruth read = reader.packet(p);
+      const PacketTruth& simulated = packets[p].truth;
+      ASSERT_EQ(read.header.stamp_s, simulated.header.stamp_s);
+      ASSERT_EQ(read.firings.size(), simulated.firings.size());
+      ASSERT_EQ(read.next_firing.stamp_s, simulated.next_firing.stamp_s);
+      ASSERT_EQ(read.returns.size(), simulated.returns.size());
+      for (std::size_t i = 0; i < read.returns.size(); ++i) {
+        const ReturnTruth& a = read.returns[i];
+        const ReturnTruth& b = simulated.returns[i];
+        ASSERT_EQ(a.firing, b.firing);
+        ASSERT_EQ(a.laser, b.laser);
+        ASSERT_EQ(a.return_index, b.return_index);
+        ASSERT_EQ(a.reason, b.reason);
+        ASSERT_EQ(a.flags, b.flags);
+        ASSERT_EQ(a.semantic, b.semantic);
+        ASSERT_EQ(a.material, b.material);
+        ASSERT_EQ(a.object, b.object);
+        ASSERT_EQ(a.time_offset_s, b.time_offset_s);
+        if (b.object == kNoObject) {
+          ASSERT_TRUE(std::isnan(a.hit_world_m[0]) && std::isnan(a.true_range_m));
+          continue;
+        }
+        ++surfaces;
+        ASSERT_EQ(a.true_range_m, b.true_range_m);
+        ASSERT_EQ(a.incidence_rad, b.incidence_rad);
+        ASSERT_EQ(a.hit_sensor_m, b.hit_sensor_m);
+        // The world point from the float sensor point and the stored poses: float rounding.
+        for (int k = 0; k < 3; ++k)
+          ASSERT_NEAR(a.hit_world_m[k], b.hit_world_m[k], 2e-5) << "return " << i;
+      }
+    }
+    EXPECT_GT(surfaces, 10000u);
+  }
+}
+
 TEST(GroundTruth, ReaderRoundTripCsvAndCorruptFiles) {
   const scenes::Scene scene = street();
   const LidarSimulator simulator(scene, calibration(), test::exact_config());
