@@ -77,16 +77,22 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     icp_samples = icp_points(*revolution, labels, maps.T_plane_sensor, config_.icp);
   }
 
+  // Section 2: the Harris corners of M_INT, once per revolution (registered as the current
+  // revolution now, as the reference later).
+  IntensityCorners corners;
+  if (maps.valid) corners = detect_intensity_corners(maps, config_.registration);
+
   if (!maps.valid) {
     result.failure = "no ground plane: " + result.plane.failure;
   } else if (!have_reference_) {
     result.first = true;
     result.registered = true;
     T_plane_sensor_first_ = maps.T_plane_sensor;
+    result.times.registration_s = seconds_since(start);
   } else {
-    // Section 2: Harris corners, correlation, consensus, least squares.
+    // Section 2: correlation, consensus, least squares.
     result.registration =
-        register_intensity_maps(reference_maps_, maps, config_.registration, &predicted);
+        register_corners(reference_corners_, corners, config_.registration, &predicted);
     result.T_reference_current = result.registration.T_previous_current;
     result.registered = result.registration.ok;
     result.times.registration_s = seconds_since(start);
@@ -131,7 +137,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     reference_stamp_s_ = result.stamp_s;
     last_T_plane_sensor_ = maps.T_plane_sensor;
     reference_icp_points_ = std::move(icp_samples);
-    reference_maps_ = maps;
+    reference_corners_ = std::move(corners);
   }
   if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
   last_maps_ = std::move(maps);

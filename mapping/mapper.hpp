@@ -96,7 +96,7 @@ class Mapper {
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;
-  LocalMaps reference_maps_;
+  IntensityCorners reference_corners_;  // its M_INT's Harris corners, detected once
   std::vector<Eigen::Vector2d> reference_icp_points_;
   Transform2d reference_T_map_plane_;
   double reference_stamp_s_ = 0.0;

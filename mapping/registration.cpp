@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -15,17 +17,13 @@ void require(bool ok, const std::string& field, const std::string& range) {
   if (!ok) throw ConfigError("registration." + field + ": must be " + range);
 }
 
-/// A corner with its neighbourhood, normalised to zero mean and unit norm for NCC.
-struct Corner {
-  Eigen::Vector2d cell;    // column, row
-  Eigen::Vector2d metres;  // plane frame
-  std::vector<float> patch;
-};
-
-cv::Mat prepare(const cv::Mat& intensity, const RegistrationConfig& config) {
+void require_intensity_map(const cv::Mat& intensity) {
   if (intensity.empty() || intensity.channels() != 1) {
     throw ConfigError("registration: intensity map must be a non-empty single-channel image");
   }
+}
+
+cv::Mat prepare(const cv::Mat& intensity, const RegistrationConfig& config) {
   cv::Mat image;
   intensity.convertTo(image, CV_32F);
   if (config.smoothing_sigma_cells > 0.0) {
@@ -34,45 +32,133 @@ cv::Mat prepare(const cv::Mat& intensity, const RegistrationConfig& config) {
   return image;
 }
 
-std::vector<Corner> detect_corners(const cv::Mat& image, const Eigen::Affine2d& metres_from_cell,
-                                   double cell_size_m, const RegistrationConfig& config) {
-  std::vector<cv::Point2f> points;
-  double max_value = 0.0;
-  cv::minMaxLoc(image, nullptr, &max_value);
-  if (max_value <= 0.0) return {};  // an empty map has no corners (and Harris would divide by 0)
-  // Harris & Stephens (1988), as the paper (section 2) uses on M_INT.
-  cv::goodFeaturesToTrack(image, points, config.max_corners, config.harris_quality,
-                          config.min_corner_distance_m / cell_size_m, cv::noArray(),
-                          config.harris_block_size, true, config.harris_k);
-  if (points.empty()) return {};
-  cv::cornerSubPix(image, points, cv::Size(2, 2), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
+/// The largest value of a continuous CV_32F image (universal intrinsics: 4 lanes at a time).
+float strongest(const cv::Mat& image) {
+  CV_Assert(image.type() == CV_32F && image.isContinuous());
+  const float* values = image.ptr<float>();
+  const int n = int(image.total());
+  int i = 0;
+  cv::v_float32x4 lanes = cv::v_setall_f32(-std::numeric_limits<float>::infinity());
+  for (; i + 4 <= n; i += 4) lanes = cv::v_max(lanes, cv::v_load(values + i));
+  float result = cv::v_reduce_max(lanes);
+  for (; i < n; ++i) result = std::max(result, values[i]);
+  return result;
+}
 
-  const int side = 2 * config.correlation_half_window + 1;
-  std::vector<Corner> corners;
-  corners.reserve(points.size());
-  cv::Mat patch;
-  for (const auto& point : points) {
-    if (!std::isfinite(point.x) || !std::isfinite(point.y)) continue;
-    cv::getRectSubPix(image, cv::Size(side, side), point, patch, CV_32F);
-    const cv::Scalar mean = cv::mean(patch);
-    patch -= mean[0];
-    const double norm = cv::norm(patch);
-    if (!(norm > 1e-6)) continue;  // a flat neighbourhood correlates with nothing
-    patch /= norm;
-    Corner corner;
-    corner.cell = {point.x, point.y};
-    corner.metres = metres_from_cell * corner.cell;
-    corner.patch.assign(patch.begin<float>(), patch.end<float>());
-    corners.push_back(std::move(corner));
+/// Harris & Stephens (1988) corners, as the paper (section 2) uses on M_INT, selected exactly as
+/// cv::goodFeaturesToTrack selects them (responses above harris_quality times the strongest,
+/// 3x3 local maxima, strongest first, at least min_distance_cells apart, at most max_corners),
+/// but from one cv::cornerHarris response with the local-maximum test only at the few cells
+/// above the threshold instead of a dilation and a sort of the whole map.
+std::vector<cv::Point2f> harris_corners(const cv::Mat& image, double min_distance_cells,
+                                        const RegistrationConfig& config) {
+  cv::Mat response;
+  cv::cornerHarris(image, response, config.harris_block_size, 3, config.harris_k);
+  const float max_response = strongest(response);
+  if (!(max_response > 0.0f)) return {};
+  const float threshold = float(max_response * config.harris_quality);
+
+  struct Candidate {
+    float response;
+    int index;  // row * cols + col
+  };
+  std::vector<Candidate> candidates;
+  const int rows = response.rows;
+  const int cols = response.cols;
+  for (int r = 1; r + 1 < rows; ++r) {
+    const float* above = response.ptr<float>(r - 1);
+    const float* row = response.ptr<float>(r);
+    const float* below = response.ptr<float>(r + 1);
+    for (int c = 1; c + 1 < cols; ++c) {
+      const float v = row[c];
+      if (!(v > threshold)) continue;
+      if (v < row[c - 1] || v < row[c + 1] || v < above[c - 1] || v < above[c] ||
+          v < above[c + 1] || v < below[c - 1] || v < below[c] || v < below[c + 1]) {
+        continue;
+      }
+      candidates.push_back({v, r * cols + c});
+    }
+  }
+  // Strongest first; equal responses in goodFeaturesToTrack's order (later cell first).
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    return a.response != b.response ? a.response > b.response : a.index > b.index;
+  });
+
+  std::vector<cv::Point2f> corners;
+  const auto take = [&](int index) {
+    corners.emplace_back(float(index % cols), float(index / cols));
+  };
+  if (min_distance_cells < 1.0) {
+    for (const auto& candidate : candidates) {
+      if (int(corners.size()) == config.max_corners) break;
+      take(candidate.index);
+    }
+    return corners;
+  }
+  // Greedy minimum distance through a grid of min_distance cells (neighbouring grid cells only).
+  const int grid_cell = cvRound(min_distance_cells);
+  const int grid_cols = (cols + grid_cell - 1) / grid_cell;
+  const int grid_rows = (rows + grid_cell - 1) / grid_cell;
+  std::vector<std::vector<cv::Point2f>> grid(std::size_t(grid_cols) * grid_rows);
+  const double min_distance2 = min_distance_cells * min_distance_cells;
+  for (const auto& candidate : candidates) {
+    const int x = candidate.index % cols;
+    const int y = candidate.index / cols;
+    const int gx = x / grid_cell;
+    const int gy = y / grid_cell;
+    bool isolated = true;
+    for (int yy = std::max(gy - 1, 0); isolated && yy <= std::min(gy + 1, grid_rows - 1); ++yy) {
+      for (int xx = std::max(gx - 1, 0); isolated && xx <= std::min(gx + 1, grid_cols - 1); ++xx) {
+        for (const auto& other : grid[std::size_t(yy) * grid_cols + xx]) {
+          const float dx = float(x) - other.x;
+          const float dy = float(y) - other.y;
+          if (dx * dx + dy * dy < min_distance2) {
+            isolated = false;
+            break;
+          }
+        }
+      }
+    }
+    if (!isolated) continue;
+    grid[std::size_t(gy) * grid_cols + gx].emplace_back(float(x), float(y));
+    take(candidate.index);
+    if (int(corners.size()) == config.max_corners) break;
   }
   return corners;
 }
 
-double correlation(const Corner& a, const Corner& b) {
-  double sum = 0.0;
-  for (std::size_t i = 0; i < a.patch.size(); ++i) sum += double(a.patch[i]) * b.patch[i];
-  return sum;
+/// The side x side neighbourhood of `centre`, bilinearly interpolated as cv::getRectSubPix does;
+/// inline for neighbourhoods inside the map (all but a few), cv::getRectSubPix at the border.
+void neighbourhood(const cv::Mat& image, const cv::Point2f& centre, int side, float* out) {
+  const float x0 = centre.x - float(side - 1) * 0.5f;
+  const float y0 = centre.y - float(side - 1) * 0.5f;
+  const int ix = cvFloor(x0);
+  const int iy = cvFloor(y0);
+  if (ix < 0 || iy < 0 || ix >= image.cols - side || iy >= image.rows - side) {
+    cv::Mat patch(side, side, CV_32F, out);
+    cv::getRectSubPix(image, cv::Size(side, side), centre, patch, CV_32F);
+    return;
+  }
+  const float a = x0 - float(ix);
+  const float b = y0 - float(iy);
+  const float a11 = (1.f - a) * (1.f - b), a12 = a * (1.f - b), a21 = (1.f - a) * b, a22 = a * b;
+  for (int r = 0; r < side; ++r) {
+    const float* top = image.ptr<float>(iy + r) + ix;
+    const float* bottom = image.ptr<float>(iy + r + 1) + ix;
+    for (int c = 0; c < side; ++c) {
+      *out++ = top[c] * a11 + top[c + 1] * a12 + bottom[c] * a21 + bottom[c + 1] * a22;
+    }
+  }
+}
+
+/// NCC of two normalised neighbourhoods: their dot product (OpenCV's universal intrinsics).
+double correlation(const float* a, const float* b, int n) {
+  int i = 0;
+  cv::v_float32x4 sum = cv::v_setzero_f32();
+  for (; i + 4 <= n; i += 4) sum = cv::v_muladd(cv::v_load(a + i), cv::v_load(b + i), sum);
+  float total = cv::v_reduce_sum(sum);
+  for (; i < n; ++i) total += a[i] * b[i];
+  return total;
 }
 
 struct Match {
@@ -82,49 +168,58 @@ struct Match {
 
 /// Mutual best NCC matches: each current corner is compared with the previous corners within
 /// the search radius of where the guess predicts it.
-std::vector<Match> match_corners(const std::vector<Corner>& previous,
-                                 const std::vector<Corner>& current, const Transform2d& guess,
-                                 const RegistrationConfig& config) {
+std::vector<Match> match_corners(const IntensityCorners& previous, const IntensityCorners& current,
+                                 const Transform2d& guess, const RegistrationConfig& config) {
   const double radius2 = config.search_radius_m * config.search_radius_m;
+  const int n = current.patch_side * current.patch_side;
   std::vector<int> best_for_current(current.size(), -1);
   std::vector<double> score_for_current(current.size(), config.min_correlation);
   std::vector<int> best_for_previous(previous.size(), -1);
   std::vector<double> score_for_previous(previous.size(), config.min_correlation);
-  for (std::size_t j = 0; j < current.size(); ++j) {
-    const Eigen::Vector2d predicted = guess.apply(current[j].metres);
-    for (std::size_t i = 0; i < previous.size(); ++i) {
-      if ((previous[i].metres - predicted).squaredNorm() > radius2) continue;
-      const double score = correlation(previous[i], current[j]);
+  for (int j = 0; j < current.size(); ++j) {
+    const Eigen::Vector2d predicted = guess.apply(current.metres[j]);
+    const float* patch_j = &current.patches[std::size_t(j) * n];
+    for (int i = 0; i < previous.size(); ++i) {
+      if ((previous.metres[i] - predicted).squaredNorm() > radius2) continue;
+      const double score = correlation(&previous.patches[std::size_t(i) * n], patch_j, n);
       if (score > score_for_current[j]) {
         score_for_current[j] = score;
-        best_for_current[j] = int(i);
+        best_for_current[j] = i;
       }
       if (score > score_for_previous[i]) {
         score_for_previous[i] = score;
-        best_for_previous[i] = int(j);
+        best_for_previous[i] = j;
       }
     }
   }
   std::vector<Match> matches;
-  for (std::size_t j = 0; j < current.size(); ++j) {
+  for (int j = 0; j < current.size(); ++j) {
     const int i = best_for_current[j];
-    if (i >= 0 && best_for_previous[i] == int(j)) {
-      matches.push_back({previous[i].metres, current[j].metres});
+    if (i >= 0 && best_for_previous[i] == j) {
+      matches.push_back({previous.metres[i], current.metres[j]});
     }
   }
   return matches;
 }
 
+/// The rotation and translation of T, evaluated once for many points.
+struct RigidMotion {
+  explicit RigidMotion(const Transform2d& T)
+      : R(Eigen::Rotation2Dd(T.yaw_rad).toRotationMatrix()), t(T.x_m, T.y_m) {}
+  Eigen::Matrix2d R;
+  Eigen::Vector2d t;
+  bool agrees(const Match& match, double tolerance2) const {
+    return (match.previous_m - (R * match.current_m + t)).squaredNorm() <= tolerance2;
+  }
+};
+
 std::vector<int> inliers_of(const std::vector<Match>& matches, const Transform2d& T,
                             double tolerance_m) {
   std::vector<int> inliers;
   const double tolerance2 = tolerance_m * tolerance_m;
-  const Eigen::Matrix2d R = T.matrix().topLeftCorner<2, 2>();  // once, not per match
-  const Eigen::Vector2d t(T.x_m, T.y_m);
+  const RigidMotion motion(T);
   for (std::size_t k = 0; k < matches.size(); ++k) {
-    if ((matches[k].previous_m - (R * matches[k].current_m + t)).squaredNorm() <= tolerance2) {
-      inliers.push_back(int(k));
-    }
+    if (motion.agrees(matches[k], tolerance2)) inliers.push_back(int(k));
   }
   return inliers;
 }
@@ -133,7 +228,9 @@ std::vector<int> inliers_of(const std::vector<Match>& matches, const Transform2d
 std::vector<int> ransac(const std::vector<Match>& matches, const RegistrationConfig& config) {
   std::mt19937 random(config.ransac_seed);
   std::uniform_int_distribution<std::size_t> pick(0, matches.size() - 1);
-  std::vector<int> best;
+  const double tolerance2 = config.inlier_tolerance_m * config.inlier_tolerance_m;
+  Transform2d best_T;
+  std::size_t best_count = 0;
   for (int iteration = 0; iteration < config.ransac_iterations; ++iteration) {
     const Match& a = matches[pick(random)];
     const Match& b = matches[pick(random)];
@@ -145,13 +242,17 @@ std::vector<int> ransac(const std::vector<Match>& matches, const RegistrationCon
     Transform2d T;
     T.yaw_rad = std::atan2(d_current.x() * d_previous.y() - d_current.y() * d_previous.x(),
                            d_current.dot(d_previous));
-    const Eigen::Vector2d t = a.previous_m - Transform2d{0, 0, T.yaw_rad}.apply(a.current_m);
-    T.x_m = t.x();
-    T.y_m = t.y();
-    auto inliers = inliers_of(matches, T, config.inlier_tolerance_m);
-    if (inliers.size() > best.size()) best = std::move(inliers);
+    RigidMotion motion(T);  // sin and cos once per hypothesis
+    motion.t = a.previous_m - motion.R * a.current_m;
+    std::size_t count = 0;
+    for (const auto& match : matches) count += motion.agrees(match, tolerance2) ? 1 : 0;
+    if (count > best_count) {
+      best_count = count;
+      best_T = {motion.t.x(), motion.t.y(), T.yaw_rad};
+    }
   }
-  return best;
+  if (best_count == 0) return {};
+  return inliers_of(matches, best_T, config.inlier_tolerance_m);
 }
 
 RegistrationResult failed(RegistrationResult result, const Transform2d& fallback, std::string why) {
@@ -211,27 +312,74 @@ bool fit_rigid_transform(const std::vector<Eigen::Vector2d>& source,
   return true;
 }
 
-RegistrationResult register_intensity_images(const cv::Mat& previous_intensity,
-                                             const cv::Mat& current_intensity,
-                                             const Eigen::Affine2d& metres_from_cell,
-                                             const RegistrationConfig& config,
-                                             const Transform2d* initial_guess) {
+IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
+                                          const Eigen::Affine2d& metres_from_cell,
+                                          const RegistrationConfig& config) {
   config.validate();
-  if (previous_intensity.size() != current_intensity.size()) {
-    throw ConfigError("registration: the two intensity maps differ in size");
+  IntensityCorners corners;
+  corners.patch_side = 2 * config.correlation_half_window + 1;
+  require_intensity_map(intensity);
+  double max_value = 0.0;
+  cv::minMaxLoc(intensity, nullptr, &max_value);
+  if (max_value <= 0.0) return corners;  // an empty map has no corners (Harris would divide by 0)
+  const cv::Mat image = prepare(intensity, config);
+  const double cell_size_m = std::sqrt(std::abs(metres_from_cell.linear().determinant()));
+  auto points = harris_corners(image, config.min_corner_distance_m / cell_size_m, config);
+  if (points.empty()) return corners;
+  cv::cornerSubPix(image, points, cv::Size(2, 2), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
+
+  const int side = corners.patch_side;
+  const int n = side * side;
+  std::vector<float> patch(n);
+  corners.patches.reserve(points.size() * n);
+  corners.cells.reserve(points.size());
+  corners.metres.reserve(points.size());
+  for (const auto& point : points) {
+    if (!std::isfinite(point.x) || !std::isfinite(point.y)) continue;
+    neighbourhood(image, point, side, patch.data());
+    double sum = 0.0;
+    for (const float v : patch) sum += v;
+    const float mean = float(sum / n);
+    double sum2 = 0.0;
+    for (float& v : patch) {
+      v -= mean;
+      sum2 += double(v) * v;
+    }
+    const double norm = std::sqrt(sum2);
+    if (!(norm > 1e-6)) continue;  // a flat neighbourhood correlates with nothing
+    const float scale = float(1.0 / norm);
+    for (const float v : patch) corners.patches.push_back(v * scale);
+    corners.cells.emplace_back(point.x, point.y);
+    corners.metres.push_back(metres_from_cell * corners.cells.back());
+  }
+  return corners;
+}
+
+IntensityCorners detect_intensity_corners(const LocalMaps& maps, const RegistrationConfig& config) {
+  if (!maps.valid || maps.intensity.empty()) {
+    config.validate();
+    IntensityCorners none;
+    none.patch_side = 2 * config.correlation_half_window + 1;
+    return none;
+  }
+  return detect_intensity_corners(maps.intensity, maps.metres_from_cell(), config);
+}
+
+RegistrationResult register_corners(const IntensityCorners& previous,
+                                    const IntensityCorners& current,
+                                    const RegistrationConfig& config,
+                                    const Transform2d* initial_guess) {
+  config.validate();
+  if (previous.patch_side != current.patch_side) {
+    throw ConfigError("registration: the two maps' corners have different neighbourhood sizes");
   }
   const Transform2d guess =
       initial_guess != nullptr && initial_guess->is_finite() ? *initial_guess : Transform2d{};
-  const double cell_size_m = std::sqrt(std::abs(metres_from_cell.linear().determinant()));
   RegistrationResult result;
   result.T_previous_current = guess;
-
-  const auto previous =
-      detect_corners(prepare(previous_intensity, config), metres_from_cell, cell_size_m, config);
-  const auto current =
-      detect_corners(prepare(current_intensity, config), metres_from_cell, cell_size_m, config);
-  result.corners_previous = int(previous.size());
-  result.corners_current = int(current.size());
+  result.corners_previous = previous.size();
+  result.corners_current = current.size();
   const int fewest = std::min(result.corners_previous, result.corners_current);
   if (fewest < config.min_inliers) {
     return failed(result, guess,
@@ -277,6 +425,20 @@ RegistrationResult register_intensity_images(const cv::Mat& previous_intensity,
   result.T_previous_current = T;
   result.ok = true;
   return result;
+}
+
+RegistrationResult register_intensity_images(const cv::Mat& previous_intensity,
+                                             const cv::Mat& current_intensity,
+                                             const Eigen::Affine2d& metres_from_cell,
+                                             const RegistrationConfig& config,
+                                             const Transform2d* initial_guess) {
+  config.validate();
+  if (previous_intensity.size() != current_intensity.size()) {
+    throw ConfigError("registration: the two intensity maps differ in size");
+  }
+  return register_corners(detect_intensity_corners(previous_intensity, metres_from_cell, config),
+                          detect_intensity_corners(current_intensity, metres_from_cell, config),
+                          config, initial_guess);
 }
 
 RegistrationResult register_intensity_maps(const LocalMaps& previous, const LocalMaps& current,

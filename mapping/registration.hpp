@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 #include <string>
+#include <vector>
 
 #include "mapping/local_maps.hpp"
 #include "mapping/transform2d.hpp"
@@ -46,6 +47,31 @@ struct RegistrationResult {
   int inliers = 0;     // of the final transform
   double rms_m = 0.0;  // RMS residual of the inliers
 };
+
+/// The Harris corners of one intensity map, each with its neighbourhood normalised to zero mean
+/// and unit norm for the correlation. Detected once per revolution: a revolution is registered
+/// as the current one, then as the previous one, with the same corners.
+struct IntensityCorners {
+  std::vector<Eigen::Vector2d> cells;   // column, row (sub-cell)
+  std::vector<Eigen::Vector2d> metres;  // plane frame
+  std::vector<float> patches;           // (2w+1)^2 values per corner, row-major, concatenated
+  int patch_side = 0;                   // 2w+1
+  int size() const { return int(cells.size()); }
+};
+
+/// Harris corners of `intensity` (any single-channel type; blurred by smoothing_sigma_cells).
+IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
+                                          const Eigen::Affine2d& metres_from_cell,
+                                          const RegistrationConfig& config);
+
+/// The corners of a local map's M_INT; none for the maps of an invalid plane.
+IntensityCorners detect_intensity_corners(const LocalMaps& maps, const RegistrationConfig& config);
+
+/// Correlation, consensus and least squares between the corners of two maps (same config).
+RegistrationResult register_corners(const IntensityCorners& previous,
+                                    const IntensityCorners& current,
+                                    const RegistrationConfig& config,
+                                    const Transform2d* initial_guess = nullptr);
 
 /// Registers two intensity images of identical geometry. `metres_from_cell` maps a cell
 /// position (column, row; cell centres at integers) to plane-frame metres. On failure `ok` is

@@ -69,7 +69,8 @@ void BM_SegmentationAndLocalMaps(benchmark::State& state) {
 }
 BENCHMARK(BM_SegmentationAndLocalMaps)->Unit(benchmark::kMillisecond);
 
-void BM_Registration(benchmark::State& state) {
+/// Both maps' corners and the registration (what one call of register_intensity_maps costs).
+void BM_RegistrationOfTwoMaps(benchmark::State& state) {
   const auto config = plane_config(PlaneMethod::kRobust);
   const LocalMaps previous = local_maps(scans()[0], config);
   const LocalMaps current = local_maps(scans()[1], config);
@@ -78,17 +79,57 @@ void BM_Registration(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_Registration)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RegistrationOfTwoMaps)->Unit(benchmark::kMillisecond);
 
-/// The whole per-revolution pipeline: plane, segmentation, local maps, registration against
-/// the previous revolution. items_per_second = revolutions per second.
-void BM_Pipeline(benchmark::State& state) {
-  const auto config = plane_config(PlaneMethod(state.range(0)));
-  LocalMaps previous = local_maps(scans().back(), config);
+/// Stage: the Harris corners and neighbourhoods of one M_INT (once per revolution).
+void BM_HarrisCorners(benchmark::State& state) {
+  const LocalMaps maps = local_maps(scans()[1], plane_config(PlaneMethod::kRobust));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(detect_intensity_corners(maps, RegistrationConfig{}));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_HarrisCorners)->Unit(benchmark::kMillisecond);
+
+/// Stage: correlation, RANSAC and least squares between two revolutions' corners.
+void BM_MatchAndConsensus(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod::kRobust);
+  const auto previous = detect_intensity_corners(local_maps(scans()[0], config), {});
+  const auto current = detect_intensity_corners(local_maps(scans()[1], config), {});
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(register_corners(previous, current, RegistrationConfig{}));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_MatchAndConsensus)->Unit(benchmark::kMillisecond);
+
+/// Per revolution in the mapper: its corners once, registration against the previous one's.
+void BM_Registration(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod::kRobust);
+  std::vector<LocalMaps> maps;
+  for (const auto& scan : scans()) maps.push_back(local_maps(scan, config));
+  IntensityCorners previous = detect_intensity_corners(maps.back(), {});
   std::size_t k = 0;
   for (auto _ : state) {
-    LocalMaps current = local_maps(scans()[k++ % scans().size()], config);
-    benchmark::DoNotOptimize(register_intensity_maps(previous, current, RegistrationConfig{}));
+    IntensityCorners current = detect_intensity_corners(maps[k++ % maps.size()], {});
+    benchmark::DoNotOptimize(register_corners(previous, current, RegistrationConfig{}));
+    previous = std::move(current);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Registration)->Unit(benchmark::kMillisecond);
+
+/// The whole per-revolution pipeline as the mapper runs it: plane, segmentation, local maps,
+/// the corners of M_INT, registration against the previous revolution's corners.
+/// items_per_second = revolutions per second.
+void BM_Pipeline(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod(state.range(0)));
+  IntensityCorners previous = detect_intensity_corners(local_maps(scans().back(), config), {});
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const LocalMaps maps = local_maps(scans()[k++ % scans().size()], config);
+    IntensityCorners current = detect_intensity_corners(maps, RegistrationConfig{});
+    benchmark::DoNotOptimize(register_corners(previous, current, RegistrationConfig{}));
     previous = std::move(current);
   }
   state.SetItemsProcessed(state.iterations());

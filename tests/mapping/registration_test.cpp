@@ -97,6 +97,31 @@ TEST(Registration, RecoversAKnownShiftAndRotation) {
   EXPECT_LT(result.rms_m, RegistrationConfig{}.inlier_tolerance_m);
 }
 
+TEST(Registration, CornersAreTheOnesGoodFeaturesToTrackSelects) {
+  // detect_intensity_corners replaces cv::goodFeaturesToTrack's whole-map dilation and sort by
+  // its own selection from the Harris response: it must pick the same corners.
+  const cv::Mat map = World(7).render({});
+  const RegistrationConfig config;
+  cv::Mat image;
+  map.convertTo(image, CV_32F);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), config.smoothing_sigma_cells);
+  std::vector<cv::Point2f> expected;
+  cv::goodFeaturesToTrack(image, expected, config.max_corners, config.harris_quality,
+                          config.min_corner_distance_m / kCellM, cv::noArray(),
+                          config.harris_block_size, true, config.harris_k);
+  cv::cornerSubPix(image, expected, cv::Size(2, 2), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 10, 0.01));
+  const auto corners = detect_intensity_corners(map, metres_from_cell(), config);
+  ASSERT_GT(expected.size(), 100u);
+  ASSERT_EQ(corners.size(), int(expected.size()));
+  for (int k = 0; k < corners.size(); ++k) {
+    EXPECT_NEAR(corners.cells[k].x(), expected[k].x, 1e-3) << k;
+    EXPECT_NEAR(corners.cells[k].y(), expected[k].y, 1e-3) << k;
+    EXPECT_LT((corners.metres[k] - metres_from_cell() * corners.cells[k]).norm(), 1e-12);
+  }
+  EXPECT_EQ(corners.patches.size(), corners.cells.size() * 13 * 13);
+}
+
 TEST(Registration, RecoversNoMotion) {
   const World world(11);
   const cv::Mat image = world.render({});
