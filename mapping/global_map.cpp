@@ -99,48 +99,108 @@ bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
   cv::Mat M(2, 3, CV_64F);
   for (int r = 0; r < 2; ++r)
     for (int c = 0; c < 3; ++c) M.at<double>(r, c) = local_from_global.matrix()(r, c);
-  const auto warp = [&](const cv::Mat& source) {
-    cv::Mat warped;
-    cv::warpAffine(source, warped, M, roi.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
-                   cv::BORDER_CONSTANT, cv::Scalar(0));
-    return warped;
-  };
-  const cv::Mat seen_local = (local.count > 0) | (local.intensity_count > 0);
-  const cv::Mat intensity_seen_local = local.intensity_count > 0;
-  cv::Mat binary, seen, intensity_seen, intensity;
-  warp(local.binary).convertTo(binary, CV_32S);
-  warp(seen_local / 255).convertTo(seen, CV_32S);
-  warp(intensity_seen_local / 255).convertTo(intensity_seen, CV_32S);
-  warp(local.intensity).convertTo(intensity, CV_32F);
-  hits_(roi) += binary;
-  seen_(roi) += seen;
-  intensity_seen_(roi) += intensity_seen;
-  intensity_sum_(roi) += intensity;  // M_INT is 0 where it saw nothing
+  // The four layers as the channels of one image: one warp (the same coordinates for all).
+  // Both images are kept between revolutions: fresh ones of this size are mmap'ed and
+  // page-faulted every time, which cost more than the warp itself.
+  layers_.create(local.binary.size(), CV_8UC4);
+  for (int r = 0; r < layers_.rows; ++r) {
+    const auto* binary = local.binary.ptr<std::uint8_t>(r);
+    const auto* count = local.count.ptr<int>(r);
+    const auto* intensity_count = local.intensity_count.ptr<int>(r);
+    const auto* intensity = local.intensity.ptr<std::uint8_t>(r);
+    auto* out = layers_.ptr<cv::Vec4b>(r);
+    for (int c = 0; c < layers_.cols; ++c) {
+      out[c] = {binary[c], std::uint8_t(count[c] > 0 || intensity_count[c] > 0),
+                std::uint8_t(intensity_count[c] > 0), intensity[c]};
+    }
+  }
+  if (warped_.rows < roi.height || warped_.cols < roi.width) {
+    warped_.create(std::max(warped_.rows, roi.height), std::max(warped_.cols, roi.width), CV_8UC4);
+  }
+  cv::Mat warped = warped_(cv::Rect(0, 0, roi.width, roi.height));
+  cv::warpAffine(layers_, warped, M, roi.size(), cv::INTER_NEAREST | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  for (int r = 0; r < roi.height; ++r) {
+    const auto* cell = warped.ptr<cv::Vec4b>(r);
+    int* hits = hits_.ptr<int>(roi.y + r) + roi.x;
+    int* seen = seen_.ptr<int>(roi.y + r) + roi.x;
+    int* intensity_seen = intensity_seen_.ptr<int>(roi.y + r) + roi.x;
+    float* intensity_sum = intensity_sum_.ptr<float>(roi.y + r) + roi.x;
+    for (int c = 0; c < roi.width; ++c) {
+      hits[c] += cell[c][0];
+      seen[c] += cell[c][1];
+      intensity_seen[c] += cell[c][2];
+      intensity_sum[c] += float(cell[c][3]);  // M_INT is 0 where it saw nothing
+    }
+  }
 
   // The 3D map: the same planar motion applied to the cloud (section 2).
   const double max_range2 = config_.max_range_m * config_.max_range_m;
+  const Eigen::Matrix3d R = T_world_sensor.linear();
+  const Eigen::Vector3d t = T_world_sensor.translation();
   for (const auto& point : revolution.points) {
-    const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
-    if (p.squaredNorm() > max_range2) continue;
-    const Eigen::Vector3d w = T_world_sensor * p;
+    const double x = point.x_m, y = point.y_m, z = point.z_m;
+    if (x * x + y * y + z * z > max_range2) continue;
+    // T_world_sensor * p, written out (Eigen's fixed-size product costs ~3x more at -O2).
+    const double wx = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z + t.x();
+    const double wy = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z + t.y();
+    const double wz = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z + t.z();
     if (config_.voxel_size_m == 0.0) {
-      all_points_.push_back({w.cast<float>(), point.intensity});
+      all_points_.push_back({Eigen::Vector3f(float(wx), float(wy), float(wz)), point.intensity});
       continue;
     }
     const auto index = [&](double v) {
       return std::uint64_t(std::int64_t(std::floor(v / config_.voxel_size_m)) + (1 << 20)) &
              0x1FFFFF;
     };
-    const std::uint64_t key = (index(w.x()) << 42) | (index(w.y()) << 21) | index(w.z());
-    const auto [it, inserted] = voxel_of_key_.try_emplace(key, std::uint32_t(voxels_.size()));
-    if (inserted) voxels_.emplace_back();
-    Voxel& voxel = voxels_[it->second];
-    voxel.sum += w;
+    Voxel& voxel = voxel_at((index(wx) << 42) | (index(wy) << 21) | index(wz));
+    voxel.sum_x += wx;
+    voxel.sum_y += wy;
+    voxel.sum_z += wz;
     voxel.intensity_sum += point.intensity;
     ++voxel.count;
   }
   ++revolutions_;
   return true;
+}
+
+void GlobalMap::reserve_voxels(std::size_t voxels) {
+  if (voxels * 2 <= slots_.size()) return;  // load factor <= 1/2: short probe sequences
+  std::size_t capacity = 1024;
+  while (capacity < voxels * 2) capacity *= 2;
+  slots_.assign(capacity, Slot{});
+  for (std::uint32_t v = 0; v < voxel_keys_.size(); ++v) place(voxel_keys_[v], v);
+}
+
+std::size_t GlobalMap::slot_of(std::uint64_t key) const {
+  // Open addressing with linear probing; the key's bits mixed (splitmix64 finaliser).
+  std::uint64_t h = key;
+  h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+  h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+  h ^= h >> 31;
+  const std::size_t mask = slots_.size() - 1;
+  std::size_t slot = std::size_t(h) & mask;
+  while (slots_[slot].key != key && slots_[slot].key != kEmptySlot) slot = (slot + 1) & mask;
+  return slot;
+}
+
+void GlobalMap::place(std::uint64_t key, std::uint32_t voxel) {
+  slots_[slot_of(key)] = {key, voxel};
+}
+
+GlobalMap::Voxel& GlobalMap::voxel_at(std::uint64_t key) {
+  if (slots_.empty()) reserve_voxels(1);
+  std::size_t slot = slot_of(key);
+  if (slots_[slot].key == kEmptySlot) {
+    if ((voxels_.size() + 1) * 2 > slots_.size()) {
+      reserve_voxels(voxels_.size() + 1);
+      slot = slot_of(key);
+    }
+    slots_[slot] = {key, std::uint32_t(voxels_.size())};
+    voxels_.emplace_back();
+    voxel_keys_.push_back(key);
+  }
+  return voxels_[slots_[slot].voxel];
 }
 
 cv::Mat GlobalMap::occupancy() const {
@@ -173,8 +233,10 @@ std::vector<MapPoint> GlobalMap::points() const {
   std::vector<MapPoint> points;
   points.reserve(voxels_.size());
   for (const auto& voxel : voxels_) {
-    points.push_back({(voxel.sum / double(voxel.count)).cast<float>(),
-                      float(voxel.intensity_sum / double(voxel.count))});
+    const double n = double(voxel.count);
+    points.push_back(
+        {Eigen::Vector3f(float(voxel.sum_x / n), float(voxel.sum_y / n), float(voxel.sum_z / n)),
+         float(voxel.intensity_sum / double(voxel.count))});
   }
   return points;
 }

@@ -14,7 +14,6 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <unordered_map>
 #include <vector>
 
 #include "mapping/local_maps.hpp"
@@ -87,15 +86,28 @@ class GlobalMap {
   double top_x_m_ = 0.0, left_y_m_ = 0.0;
   cv::Mat hits_, seen_, intensity_seen_;  // CV_32S
   cv::Mat intensity_sum_;                 // CV_32F
+  cv::Mat layers_, warped_;               // scratch of add(), kept: CV_8UC4
 
   struct Voxel {
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    double sum_x = 0.0, sum_y = 0.0, sum_z = 0.0;
     double intensity_sum = 0.0;
     std::uint32_t count = 0;
   };
-  std::vector<Voxel> voxels_;  // in order of creation: deterministic output
-  std::unordered_map<std::uint64_t, std::uint32_t> voxel_of_key_;
-  std::vector<MapPoint> all_points_;  // voxel_size_m = 0
+  std::vector<Voxel> voxels_;              // in order of creation: deterministic output
+  std::vector<std::uint64_t> voxel_keys_;  // of voxels_[i]
+  // Voxel key -> index into voxels_: an open-addressing hash table (a node-based
+  // std::unordered_map cost an allocation and a cache miss or two per point).
+  static constexpr std::uint64_t kEmptySlot = ~std::uint64_t(0);  // keys use 63 bits
+  struct Slot {
+    std::uint64_t key = kEmptySlot;
+    std::uint32_t voxel = 0;  // index into voxels_
+  };
+  std::vector<Slot> slots_;  // key and index side by side: one cache miss per lookup
+  void reserve_voxels(std::size_t voxels);
+  std::size_t slot_of(std::uint64_t key) const;  // the key's slot, or the empty one to fill
+  void place(std::uint64_t key, std::uint32_t voxel);
+  Voxel& voxel_at(std::uint64_t key);  // created (zero) on first use
+  std::vector<MapPoint> all_points_;   // voxel_size_m = 0
 };
 
 }  // namespace zenea::mapping

@@ -45,15 +45,42 @@ float strongest(const cv::Mat& image) {
   return result;
 }
 
+/// The Harris & Stephens response det(M) - k trace(M)^2 of the structure tensor M summed over
+/// harris_block_size^2 cells: cv::cornerHarris's arithmetic (3x3 Sobel scaled by 1 / (4 block),
+/// reflected borders), with the block sums as separable float filters (vectorised) instead of
+/// cv::boxFilter's double-precision sums, which cost most of cv::cornerHarris's time.
+cv::Mat harris_response(const cv::Mat& image, const RegistrationConfig& config) {
+  const int block = config.harris_block_size;
+  const double scale = 1.0 / (4.0 * block);
+  cv::Mat dx, dy;
+  cv::Sobel(image, dx, CV_32F, 1, 0, 3, scale);
+  cv::Sobel(image, dy, CV_32F, 0, 1, 3, scale);
+  cv::Mat xx = dx.mul(dx), xy = dx.mul(dy), yy = dy.mul(dy);
+  const cv::Mat ones = cv::Mat::ones(block, 1, CV_32F);
+  for (cv::Mat* product : {&xx, &xy, &yy}) cv::sepFilter2D(*product, *product, CV_32F, ones, ones);
+  cv::Mat response(image.size(), CV_32F);
+  const auto k = float(config.harris_k);
+  for (int r = 0; r < image.rows; ++r) {
+    const float* a = xx.ptr<float>(r);
+    const float* b = xy.ptr<float>(r);
+    const float* c = yy.ptr<float>(r);
+    float* out = response.ptr<float>(r);
+    for (int col = 0; col < image.cols; ++col) {
+      const float trace = a[col] + c[col];
+      out[col] = a[col] * c[col] - b[col] * b[col] - k * trace * trace;
+    }
+  }
+  return response;
+}
+
 /// Harris & Stephens (1988) corners, as the paper (section 2) uses on M_INT, selected exactly as
 /// cv::goodFeaturesToTrack selects them (responses above harris_quality times the strongest,
 /// 3x3 local maxima, strongest first, at least min_distance_cells apart, at most max_corners),
-/// but from one cv::cornerHarris response with the local-maximum test only at the few cells
-/// above the threshold instead of a dilation and a sort of the whole map.
+/// but with the local-maximum test only at the few cells above the threshold instead of a
+/// dilation and a sort of the whole map.
 std::vector<cv::Point2f> harris_corners(const cv::Mat& image, double min_distance_cells,
                                         const RegistrationConfig& config) {
-  cv::Mat response;
-  cv::cornerHarris(image, response, config.harris_block_size, 3, config.harris_k);
+  const cv::Mat response = harris_response(image, config);
   const float max_response = strongest(response);
   if (!(max_response > 0.0f)) return {};
   const float threshold = float(max_response * config.harris_quality);

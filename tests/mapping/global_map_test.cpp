@@ -137,6 +137,37 @@ TEST(GlobalMap, AnObstacleLandsAtItsChainedPosition) {
   EXPECT_NEAR(points[1].p_world.y(), 7.0, 1e-5);
 }
 
+TEST(GlobalMap, VoxelsAreCentroidsInOrderOfCreationAcrossRevolutions) {
+  // 20,000 distinct voxels (the voxel table regrows many times), each hit by two points of one
+  // revolution and one of the next; the 3D map has one centroid per voxel in creation order.
+  const LocalMaps maps = square_maps(10.0, 100);
+  const GlobalMapConfig config;  // 0.1 m voxels
+  sensor::Revolution first, second;
+  const auto centre = [&](int k) {
+    return Eigen::Vector3f(0.05f + 0.1f * float(k % 200 - 100), 0.05f + 0.1f * float(k / 200 - 50),
+                           0.05f + 0.1f * float(k % 7));
+  };
+  constexpr int kVoxels = 20000;
+  for (int k = 0; k < kVoxels; ++k) {
+    const Eigen::Vector3f c = centre(k);
+    first.points.push_back({c.x() - 0.02f, c.y(), c.z(), 10.0f});
+    first.points.push_back({c.x() + 0.02f, c.y(), c.z(), 20.0f});
+    second.points.push_back({c.x(), c.y() - 0.03f, c.z(), 60.0f});
+  }
+  GlobalMap map(config);
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), first));
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), second));
+  const auto points = map.points();
+  ASSERT_EQ(points.size(), std::size_t(kVoxels));
+  for (int k = 0; k < kVoxels; k += 997) {
+    const Eigen::Vector3f c = centre(k);
+    EXPECT_NEAR(points[k].p_world.x(), c.x(), 1e-5) << k;
+    EXPECT_NEAR(points[k].p_world.y(), c.y() - 0.01f, 1e-5) << k;
+    EXPECT_NEAR(points[k].p_world.z(), c.z(), 1e-5) << k;
+    EXPECT_NEAR(points[k].intensity, 30.0f, 1e-4) << k;
+  }
+}
+
 TEST(GlobalMap, InvalidMapsAreIgnoredAndConfigIsValidated) {
   LocalMaps maps = square_maps(10.0, 100);
   maps.valid = false;
