@@ -33,16 +33,17 @@ double wrap_two_pi(double angle_rad) {
 
 /// One candidate row of eq. (1): a return in the vertical plane of its azimuth bin.
 struct Row {
-  double r_m;          // range
-  double phi_rad;      // angle from the sensor's -z axis, 90 deg + elevation
-  double offset_rad;   // |azimuth - bin centre|, to keep one return per ring
+  float rho_m;         // horizontal distance: r sin phi_i
+  float down_m;        // -z: r cos phi_i
+  float phi_rad;       // angle from the sensor's -z axis, 90 deg + elevation
+  float offset_rad;    // |azimuth - bin centre|, to keep one return per ring
   std::uint16_t ring;  // sensor::kUnknownLaser for KITTI-like input
 };
 
 /// Perpendicular distance of a row's return from the line (h, phi_0) of its vertical plane:
 /// r cos(phi_i - phi_0) - h, eq. (1)'s residual in metres.
-double row_distance(const Row& row, double h_m, double phi0_rad) {
-  return row.r_m * std::cos(row.phi_rad - phi0_rad) - h_m;
+double row_distance(const Row& row, double h_m, double cos_phi0, double sin_phi0) {
+  return row.down_m * cos_phi0 + row.rho_m * sin_phi0 - h_m;
 }
 
 struct BinFit {
@@ -52,25 +53,36 @@ struct BinFit {
   double phi0_rad = 0.0;
 };
 
-/// Eq. (1): A x = 0 with rows [-1, r_i cos phi_i, r_i sin phi_i]; x is the right singular
-/// vector of the smallest singular value, scaled so that (x_2, x_3) = (cos phi_0, sin phi_0)
-/// and h >= 0.
+/// Eq. (1): A x = 0 with rows [-1, r_i cos phi_i, r_i sin phi_i] = [-1, -z_i, rho_i]; x is the
+/// right singular vector of the smallest singular value, scaled so that (x_2, x_3) =
+/// (cos phi_0, sin phi_0) and h >= 0. The right singular vectors of A are the eigenvectors of
+/// the 3x3 matrix A^T A and its eigenvalues the squared singular values, so the SVD is taken
+/// through A^T A (same x and sigma1, without forming A).
 BinFit solve_equation_1(const std::vector<Row>& rows, const std::vector<int>& selected) {
   BinFit fit;
   if (selected.size() < 3) return fit;
-  Eigen::MatrixX3d A(static_cast<Eigen::Index>(selected.size()), 3);
-  for (Eigen::Index k = 0; k < A.rows(); ++k) {
-    const Row& row = rows[selected[k]];
-    A.row(k) << -1.0, row.r_m * std::cos(row.phi_rad), row.r_m * std::sin(row.phi_rad);
+  double s_dd = 0, s_dr = 0, s_rr = 0, s_d = 0, s_r = 0;
+  for (const int k : selected) {
+    const double d = rows[k].down_m, r = rows[k].rho_m;
+    s_dd += d * d;
+    s_dr += d * r;
+    s_rr += r * r;
+    s_d += d;
+    s_r += r;
   }
-  const Eigen::JacobiSVD<Eigen::MatrixX3d> svd(A, Eigen::ComputeFullV);
-  const Eigen::Vector3d v = svd.matrixV().col(2);  // singular values are sorted decreasing
+  Eigen::Matrix3d AtA;
+  AtA << static_cast<double>(selected.size()), -s_d, -s_r,  //
+      -s_d, s_dd, s_dr,                                     //
+      -s_r, s_dr, s_rr;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(AtA);  // eigenvalues increasing
+  const Eigen::Vector3d v = eigen.eigenvectors().col(0);
   const double scale = std::hypot(v(1), v(2));
   if (!(scale > 1e-9)) return fit;
   Eigen::Vector3d x = v / scale;
   if (x(0) < 0.0) x = -x;
-  fit.solved = std::isfinite(x(0));
-  fit.sigma1 = svd.singularValues()(2);
+  fit.solved = x.allFinite();
+  fit.sigma1 = std::sqrt(std::max(0.0, eigen.eigenvalues()(0)));
   fit.h_m = x(0);
   fit.phi0_rad = std::atan2(x(2), x(1));
   return fit;
@@ -101,26 +113,44 @@ void prepare_rows(std::vector<Row>& rows, double merge_rad) {
   rows = std::move(kept);
 }
 
-/// Which lasers see the plane: start from the seed_rows lowest beams (the nearest ground),
-/// then alternately solve eq. (1) and keep every row within row_inlier_m of the fitted line.
+/// The section of a plane in the vertical plane at theta, as eq. (1)'s (h, phi_0).
+struct Section {
+  double h_m, phi0_rad;
+};
+
+/// Which lasers see the plane. Without a `plane` section: start from the seed_rows lowest
+/// beams (the nearest ground), then alternately solve eq. (1) and keep every row within
+/// row_inlier_m of the fitted line. With one (the plane estimated so far): the rows within
+/// plane_rows_band_m of it.
 PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
-                           const GroundPlaneConfig& config) {
+                           const GroundPlaneConfig& config, std::vector<int>& selected,
+                           std::vector<int>& inliers, const Section* plane = nullptr) {
   PlaneProfileSample sample;
   sample.theta_rad = theta_rad;
-  std::vector<int> selected;
-  for (int k = 0; k < std::min<int>(config.seed_rows, static_cast<int>(rows.size())); ++k)
-    selected.push_back(k);
+  selected.clear();
+  int iterations = config.row_iterations;
+  if (plane != nullptr) {
+    const double c = std::cos(plane->phi0_rad), s = std::sin(plane->phi0_rad);
+    for (int k = 0; k < static_cast<int>(rows.size()); ++k)
+      if (std::abs(row_distance(rows[k], plane->h_m, c, s)) <= config.plane_rows_band_m)
+        selected.push_back(k);
+    iterations = 0;
+  } else {
+    for (int k = 0; k < std::min<int>(config.seed_rows, static_cast<int>(rows.size())); ++k)
+      selected.push_back(k);
+  }
   BinFit fit;
-  for (int iteration = 0; iteration < config.row_iterations; ++iteration) {
+  for (int iteration = 0; iteration < iterations; ++iteration) {
     fit = solve_equation_1(rows, selected);
     if (!fit.solved) return sample;
-    std::vector<int> inliers;
+    const double c = std::cos(fit.phi0_rad), s = std::sin(fit.phi0_rad);
+    inliers.clear();
     for (int k = 0; k < static_cast<int>(rows.size()); ++k) {
-      if (std::abs(row_distance(rows[k], fit.h_m, fit.phi0_rad)) <= config.row_inlier_m)
+      if (std::abs(row_distance(rows[k], fit.h_m, c, s)) <= config.row_inlier_m)
         inliers.push_back(k);
     }
     if (inliers == selected) break;
-    selected = std::move(inliers);
+    std::swap(selected, inliers);
   }
   fit = solve_equation_1(rows, selected);
   if (!fit.solved) return sample;
@@ -197,6 +227,114 @@ void refine(const std::vector<PlaneProfileSample>& profile, int best,
   set_orientation(plane, theta_rad, phi0_rad);
 }
 
+struct BinLine {
+  double c, s;    // cos, sin of the bin's azimuth
+  double slope;   // tan phi(theta): the ground's rise per metre along the azimuth
+  double axis_m;  // H = h(theta) / cos phi(theta): where the line crosses the z axis
+  int rows;
+};
+
+struct ProfilePlane {
+  double axis_m = 0.0, a = 0.0, b = 0.0;  // z = -axis_m + a x + b y
+  std::vector<const BinLine*> inliers;
+  std::string failure;
+};
+
+/// Iterates from a level at axis_m: bins within profile_band_m of it (and, once the tilt is
+/// known, within profile_slope of its slope along their azimuth) give H (their mean) and a, b
+/// (least squares of slope = a cos theta + b sin theta).
+ProfilePlane fit_profile_level(const std::vector<BinLine>& lines, double axis_m,
+                               const GroundPlaneConfig& config) {
+  ProfilePlane plane;
+  plane.axis_m = axis_m;
+  for (int iteration = 0; iteration <= config.profile_iterations; ++iteration) {
+    plane.inliers.clear();
+    for (const BinLine& l : lines) {
+      const bool on_level = std::abs(l.axis_m - plane.axis_m) <= config.profile_band_m;
+      const bool on_slope =
+          iteration == 0 ||  // the first round knows the level, not the tilt
+          std::abs(l.slope - (plane.a * l.c + plane.b * l.s)) <= config.profile_slope;
+      if (on_level && on_slope) plane.inliers.push_back(&l);
+    }
+    if (static_cast<int>(plane.inliers.size()) < config.min_valid_bins) {
+      plane.failure = "paper plane: " + std::to_string(plane.inliers.size()) +
+                      " azimuth bins agree on one plane (need min_valid_bins = " +
+                      std::to_string(config.min_valid_bins) + ")";
+      return plane;
+    }
+    // Weighted by rows: a bin that sees the ground over a long stretch counts for more.
+    double sum_axis = 0.0, sum_weight = 0.0;
+    Eigen::Matrix2d normal = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (const BinLine* l : plane.inliers) {
+      const double w = l->rows;
+      sum_axis += w * l->axis_m;
+      sum_weight += w;
+      const Eigen::Vector2d u(l->c, l->s);
+      normal += w * u * u.transpose();
+      rhs += w * u * l->slope;
+    }
+    // Bins confined to a narrow sector (< ~35 deg) leave the slope across it unknown.
+    const double spread =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(normal, Eigen::EigenvaluesOnly)
+            .eigenvalues()(0) /
+        sum_weight;
+    if (!(spread >= 0.02)) {
+      plane.failure = "paper plane: the " + std::to_string(plane.inliers.size()) +
+                      " bins on one plane span too narrow an azimuth sector to fix its tilt";
+      return plane;
+    }
+    const Eigen::Vector2d ab = normal.ldlt().solve(rhs);
+    plane.axis_m = sum_axis / sum_weight;
+    plane.a = ab(0);
+    plane.b = ab(1);
+  }
+  return plane;
+}
+
+/// kProfileFit (see PaperSelection): the plane z = -H + a x + b y that the bins' lines agree
+/// on, dropping bins off it (a kerb, a car's roof, a wall's foot). Starts from the median H
+/// of the bins weighted by their rows (the level most lasers see). Sets valid or failure.
+void fit_profile(const GroundPlaneConfig& config, GroundPlane& plane) {
+  std::vector<BinLine> lines;
+  for (const PlaneProfileSample& p : plane.profile) {
+    if (!p.valid) continue;
+    lines.push_back({std::cos(p.theta_rad), std::sin(p.theta_rad), std::tan(p.phi_rad),
+                     p.h_m / std::cos(p.phi_rad), p.rows});
+  }
+  // The row-weighted median of the bins' H.
+  const auto median_axis = [](std::vector<std::pair<double, int>> axis) {
+    std::sort(axis.begin(), axis.end());
+    long total = 0;
+    for (const auto& [h, rows] : axis) total += rows;
+    long below = 0;
+    for (const auto& [h, rows] : axis)
+      if (2 * (below += rows) >= total) return h;
+    return axis.back().first;
+  };
+  std::vector<std::pair<double, int>> axis;
+  for (const BinLine& l : lines) axis.emplace_back(l.axis_m, l.rows);
+  ProfilePlane fit = fit_profile_level(lines, median_axis(axis), config);
+  if (!fit.failure.empty()) {
+    plane.failure = fit.failure;
+    return;
+  }
+  const double norm = std::sqrt(1.0 + fit.a * fit.a + fit.b * fit.b);
+  plane.normal_sensor = Eigen::Vector3d(-fit.a, -fit.b, 1.0) / norm;
+  plane.height_m = fit.axis_m / norm;
+  plane.phi_rad = std::acos(std::clamp(plane.normal_sensor.z(), -1.0, 1.0));
+  plane.theta_rad = wrap_two_pi(std::atan2(-plane.normal_sensor.y(), -plane.normal_sensor.x()));
+  double squares = 0.0;
+  plane.support = 0;
+  for (const BinLine* l : fit.inliers) {
+    squares += (l->axis_m - fit.axis_m) * (l->axis_m - fit.axis_m);
+    plane.support += l->rows;
+  }
+  plane.residual = std::sqrt(squares / static_cast<double>(fit.inliers.size()));
+  plane.valid = plane.phi_rad <= config.max_tilt_deg * kDeg && plane.height_m > 0.0;
+  if (!plane.valid) plane.failure = "paper plane: fitted plane too steep or not below the sensor";
+}
+
 }  // namespace
 
 void GroundPlaneConfig::validate() const {
@@ -216,6 +354,13 @@ void GroundPlaneConfig::validate() const {
   require(min_valid_bins >= 1 && min_valid_bins <= azimuth_bins, "min_valid_bins", min_valid_bins,
           "in [1, azimuth_bins]");
   require(max_tilt_deg > 0.0 && max_tilt_deg < 90.0, "max_tilt_deg", max_tilt_deg, "in (0, 90)");
+  require(profile_band_m > 0.0, "profile_band_m", profile_band_m, "> 0");
+  require(profile_slope > 0.0, "profile_slope", profile_slope, "> 0");
+  require(plane_rows_rounds >= 0 && plane_rows_rounds <= 10, "plane_rows_rounds", plane_rows_rounds,
+          "in [0, 10]");
+  require(plane_rows_band_m > 0.0, "plane_rows_band_m", plane_rows_band_m, "> 0");
+  require(profile_iterations >= 0 && profile_iterations <= 100, "profile_iterations",
+          profile_iterations, "in [0, 100]");
   require(refine_window_deg >= 0.0 && refine_window_deg <= 90.0, "refine_window_deg",
           refine_window_deg, "in [0, 90]");
   require(ransac_iterations >= 1, "ransac_iterations", ransac_iterations, ">= 1");
@@ -227,6 +372,9 @@ void GroundPlaneConfig::validate() const {
   require(min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
   require(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0, "min_inlier_fraction",
           min_inlier_fraction, "in [0, 1]");
+  require(level_separation_m > 0.0, "level_separation_m", level_separation_m, "> 0");
+  require(level_min_fraction > 0.0 && level_min_fraction <= 1.0, "level_min_fraction",
+          level_min_fraction, "in (0, 1]");
 }
 
 Eigen::Vector3d normal_from_spherical(double theta_rad, double phi_rad) {
@@ -235,37 +383,46 @@ Eigen::Vector3d normal_from_spherical(double theta_rad, double phi_rad) {
 }
 
 GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
-                                        const GroundPlaneConfig& config) {
-  config.validate();
+                                        const GroundPlaneConfig& user_config) {
+  user_config.validate();
+  GroundPlaneConfig config = user_config;
   const int bins = config.azimuth_bins;
   const double bin_width = kTwoPi / bins;
   std::vector<std::vector<Row>> rows(bins);
   std::size_t in_range = 0;
+  int rings = 0;  // 0: ring ids unknown
+  const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
   for (const sensor::Point& p : revolution.points) {
     const double x = p.x_m, y = p.y_m, z = p.z_m;
-    const double rho = std::hypot(x, y);
-    const double r = std::hypot(rho, z);
+    const double rho = std::sqrt(x * x + y * y);
+    const double r = std::sqrt(rho * rho + z * z);
     if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
     ++in_range;
+    if (p.ring != sensor::kUnknownLaser) rings = std::max(rings, p.ring + 1);
     const double phi = std::atan2(rho, -z);  // from -z: 90 deg + elevation
-    if (phi > config.max_row_angle_deg * kDeg) continue;
+    if (phi > max_row_angle_rad) continue;
     const double theta = wrap_two_pi(std::atan2(y, x));
     const int bin = std::min(static_cast<int>(theta / bin_width), bins - 1);
     const double offset = std::abs(theta - (bin + 0.5) * bin_width);
-    rows[bin].push_back({r, phi, offset, p.ring});
+    rows[bin].push_back({static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
+                         static_cast<float>(offset), p.ring});
   }
   if (in_range == 0) {
     return invalid_plane("paper plane: no return between " + std::to_string(config.min_range_m) +
                          " and " + std::to_string(config.max_range_m) + " m");
   }
 
+  // A 16- or 32-laser head has half its beams or fewer below the horizon (VLP-16: 8, 2 deg
+  // apart): a bin needs a third of the rings, at least 3 (eq. (1) has 3 unknowns).
+  if (rings > 0) config.min_rows = std::clamp(rings / 3, 3, user_config.min_rows);
   GroundPlane plane;
   plane.profile.resize(bins);
   int best = -1;
   int valid_bins = 0;
+  std::vector<int> selected, inliers;
   for (int bin = 0; bin < bins; ++bin) {
     prepare_rows(rows[bin], config.same_laser_deg * kDeg);
-    plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config);
+    plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config, selected, inliers);
     const PlaneProfileSample& s = plane.profile[bin];
     if (!s.valid) continue;
     ++valid_bins;
@@ -278,51 +435,62 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
                     " deg (need " + std::to_string(config.min_valid_bins) + "): no main plane";
     return plane;
   }
-  const PlaneProfileSample& minimum = plane.profile[best];
-  plane.residual = minimum.sigma1;
-  plane.support = minimum.rows;
-  plane.height_m = minimum.h_m;
-  set_orientation(plane, minimum.theta_rad, minimum.phi_rad);
-  if (config.refine) refine(plane.profile, best, config, plane);
-  plane.valid = plane.normal_sensor.allFinite() && std::isfinite(plane.height_m);
-  if (!plane.valid) plane.failure = "paper plane: non-finite solution";
+  if (config.selection == PaperSelection::kProfileFit) {
+    fit_profile(config, plane);
+    // The rows of the lasers that see this plane, eq. (1) again, and the profile again.
+    for (int round = 0; round < config.plane_rows_rounds && plane.valid; ++round) {
+      const double a = -plane.normal_sensor.x() / plane.normal_sensor.z();
+      const double b = -plane.normal_sensor.y() / plane.normal_sensor.z();
+      const double axis_m = plane.height_m / plane.normal_sensor.z();
+      for (int bin = 0; bin < bins; ++bin) {
+        const double theta = (bin + 0.5) * bin_width;
+        const double phi0 = std::atan(a * std::cos(theta) + b * std::sin(theta));
+        const Section section{axis_m * std::cos(phi0), phi0};
+        plane.profile[bin] = fit_bin(rows[bin], theta, config, selected, inliers, &section);
+      }
+      plane.valid = false;
+      fit_profile(config, plane);
+    }
+  } else {
+    const PlaneProfileSample& minimum = plane.profile[best];
+    plane.residual = minimum.sigma1;
+    plane.support = minimum.rows;
+    plane.height_m = minimum.h_m;
+    set_orientation(plane, minimum.theta_rad, minimum.phi_rad);
+    if (config.refine) refine(plane.profile, best, config, plane);
+    plane.valid = true;
+  }
+  if (plane.valid && !(plane.normal_sensor.allFinite() && std::isfinite(plane.height_m))) {
+    plane.valid = false;
+    plane.failure = "paper plane: non-finite solution";
+  }
   return plane;
 }
 
 namespace {
 
-/// RANSAC + least squares on the candidates of one revolution (see the header).
-GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneConfig& config,
-                       const GroundPlane* seed) {
-  const bool seeded = seed != nullptr;
-  std::vector<Eigen::Vector3d> candidates;
-  candidates.reserve(revolution.points.size());
-  for (const sensor::Point& p : revolution.points) {
-    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
-    const double r = q.norm();
-    if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
-    if (seeded && std::abs(seed->signed_distance(q)) > config.seed_band_m) continue;
-    candidates.push_back(q);
-  }
-  const std::string name = seeded ? "robust plane (seeded): " : "robust plane: ";
-  if (candidates.size() < static_cast<std::size_t>(config.min_inliers)) {
-    return invalid_plane(
-        name + std::to_string(candidates.size()) +
-        " candidate points, need min_inliers = " + std::to_string(config.min_inliers));
-  }
+struct PlaneFit {
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();  // upward unit normal
+  double d = 0.0;                                // n . p + d = 0 on the plane
+  std::size_t inliers = 0;
+  double extent_m = 0.0;  // RMS spread of the inliers along the plane's second axis
+  double rms_m = 0.0;     // RMS distance of the inliers to the plane
+};
 
-  // RANSAC hypotheses scored on an evenly strided subset (at most 5000 points) for speed.
-  const std::size_t stride = std::max<std::size_t>(1, candidates.size() / 5000);
+/// RANSAC over 3-point planes, hypotheses scored on an evenly strided subset (<= 5000 points)
+/// for speed; planes steeper than max_tilt or not below the sensor are skipped. inliers = 0
+/// if no hypothesis qualifies.
+PlaneFit ransac_plane(const std::vector<Eigen::Vector3d>& points, const GroundPlaneConfig& config) {
+  PlaneFit best;
+  if (points.size() < 3) return best;
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 5000);
   const double cos_max_tilt = std::cos(config.max_tilt_deg * kDeg);
   std::mt19937 rng(config.ransac_seed);
-  std::uniform_int_distribution<std::size_t> pick(0, candidates.size() - 1);
-  Eigen::Vector3d best_n = Eigen::Vector3d::UnitZ();
-  double best_d = 0.0;
-  std::size_t best_score = 0;
+  std::uniform_int_distribution<std::size_t> pick(0, points.size() - 1);
   for (int iteration = 0; iteration < config.ransac_iterations; ++iteration) {
-    const Eigen::Vector3d& a = candidates[pick(rng)];
-    const Eigen::Vector3d& b = candidates[pick(rng)];
-    const Eigen::Vector3d& c = candidates[pick(rng)];
+    const Eigen::Vector3d& a = points[pick(rng)];
+    const Eigen::Vector3d& b = points[pick(rng)];
+    const Eigen::Vector3d& c = points[pick(rng)];
     Eigen::Vector3d n = (b - a).cross(c - a);
     const double length = n.norm();
     if (!(length > 1e-6)) continue;
@@ -331,74 +499,120 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneCo
     const double d = -n.dot(a);
     if (n.z() < cos_max_tilt || d <= 0.0) continue;  // too steep, or the sensor is below it
     std::size_t score = 0;
-    for (std::size_t k = 0; k < candidates.size(); k += stride)
-      score += std::abs(n.dot(candidates[k]) + d) <= config.ransac_inlier_m;
-    if (score > best_score) {
-      best_score = score;
-      best_n = n;
-      best_d = d;
-    }
+    for (std::size_t k = 0; k < points.size(); k += stride)
+      score += std::abs(n.dot(points[k]) + d) <= config.ransac_inlier_m;
+    if (score > best.inliers) best = {n, d, score};
   }
-  if (best_score == 0) {
-    return invalid_plane(name + "no RANSAC hypothesis with tilt <= " +
-                         std::to_string(config.max_tilt_deg) + " deg below the sensor");
-  }
+  return best;
+}
 
-  // Least squares: the inliers' centroid and the covariance's smallest eigenvector.
-  GroundPlane plane;
-  Eigen::Vector3d n = best_n;
-  double d = best_d;
-  std::size_t inliers = 0;
-  double extent_m = 0.0;
-  double rms_m = 0.0;
+/// Least squares from `fit`: refine_iterations refits (the inliers' centroid and the smallest
+/// eigenvector of their covariance), reporting the last refit's inliers, spread and RMS.
+PlaneFit least_squares(const std::vector<Eigen::Vector3d>& points, PlaneFit fit,
+                       const GroundPlaneConfig& config) {
   for (int iteration = 0; iteration <= config.refine_iterations; ++iteration) {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-    inliers = 0;
-    for (const Eigen::Vector3d& q : candidates) {
-      if (std::abs(n.dot(q) + d) > config.ransac_inlier_m) continue;
+    std::size_t inliers = 0;
+    for (const Eigen::Vector3d& q : points) {
+      if (std::abs(fit.n.dot(q) + fit.d) > config.ransac_inlier_m) continue;
       sum += q;
       outer += q * q.transpose();
       ++inliers;
     }
+    fit.inliers = inliers;
     if (inliers < 3) break;
     const Eigen::Vector3d centroid = sum / static_cast<double>(inliers);
     const Eigen::Matrix3d covariance =
         outer / static_cast<double>(inliers) - centroid * centroid.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
-    extent_m = std::sqrt(std::max(0.0, eigen.eigenvalues()(1)));
-    rms_m = std::sqrt(std::max(0.0, eigen.eigenvalues()(0)));
+    fit.extent_m = std::sqrt(std::max(0.0, eigen.eigenvalues()(1)));
+    fit.rms_m = std::sqrt(std::max(0.0, eigen.eigenvalues()(0)));
     if (iteration == config.refine_iterations) break;  // report the last refit's inliers
     Eigen::Vector3d refined = eigen.eigenvectors().col(0);
     if (refined.z() < 0.0) refined = -refined;
-    n = refined;
-    d = -n.dot(centroid);
+    fit.n = refined;
+    fit.d = -refined.dot(centroid);
   }
-  if (inliers < static_cast<std::size_t>(config.min_inliers)) {
-    return invalid_plane(name + std::to_string(inliers) +
+  return fit;
+}
+
+/// RANSAC + least squares on the candidates of one revolution, then the lowest large plane
+/// (see GroundPlaneConfig::level_min_fraction).
+GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneConfig& config,
+                       const GroundPlane* seed) {
+  const bool seeded = seed != nullptr;
+  // RANSAC draws and scores its hypotheses on the candidates (with a seed, the points in its
+  // band); the least-squares refits take their inliers from every point in range, so that a
+  // seed a little off does not truncate the plane.
+  std::vector<Eigen::Vector3d> points, candidates;
+  points.reserve(revolution.points.size());
+  for (const sensor::Point& p : revolution.points) {
+    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
+    const double r = q.norm();
+    if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
+    points.push_back(q);
+    if (seeded && std::abs(seed->signed_distance(q)) <= config.seed_band_m) candidates.push_back(q);
+  }
+  if (!seeded) candidates = points;
+  const std::string name = seeded ? "robust plane (seeded): " : "robust plane: ";
+  if (candidates.size() < static_cast<std::size_t>(config.min_inliers)) {
+    return invalid_plane(
+        name + std::to_string(candidates.size()) +
+        " candidate points, need min_inliers = " + std::to_string(config.min_inliers));
+  }
+  PlaneFit fit = ransac_plane(candidates, config);
+  if (fit.inliers == 0) {
+    return invalid_plane(name + "no RANSAC hypothesis with tilt <= " +
+                         std::to_string(config.max_tilt_deg) + " deg below the sensor");
+  }
+  fit = least_squares(points, fit, config);
+
+  // A large plane below this one is the road beside a pavement: take it, and look again.
+  const double cos_max_tilt = std::cos(config.max_tilt_deg * kDeg);
+  std::vector<Eigen::Vector3d> below;
+  for (int level = 0; level < 4 && fit.inliers >= 3; ++level) {
+    below.clear();
+    for (const Eigen::Vector3d& q : points)
+      if (fit.n.dot(q) + fit.d < -config.level_separation_m) below.push_back(q);
+    const auto needed = static_cast<std::size_t>(
+        std::max<double>(config.min_inliers, config.level_min_fraction * fit.inliers));
+    if (below.size() < needed) break;
+    PlaneFit lower = ransac_plane(below, config);
+    if (lower.inliers == 0) break;
+    lower = least_squares(below, lower, config);
+    if (lower.inliers < needed || lower.extent_m < config.min_extent_m) break;
+    lower = least_squares(points, lower, config);  // the whole level, from all points
+    if (lower.inliers < needed || lower.n.z() < cos_max_tilt) break;
+    fit = lower;
+  }
+
+  if (fit.inliers < static_cast<std::size_t>(config.min_inliers)) {
+    return invalid_plane(name + std::to_string(fit.inliers) +
                          " inliers, need min_inliers = " + std::to_string(config.min_inliers));
   }
-  const double fraction = static_cast<double>(inliers) / static_cast<double>(candidates.size());
+  const double fraction = static_cast<double>(fit.inliers) / static_cast<double>(candidates.size());
   if (fraction < config.min_inlier_fraction) {
-    return invalid_plane(name + "only " + std::to_string(inliers) + " of " +
+    return invalid_plane(name + "only " + std::to_string(fit.inliers) + " of " +
                          std::to_string(candidates.size()) +
                          " candidate points on the best plane (< min_inlier_fraction): no "
                          "dominant plane");
   }
-  if (extent_m < config.min_extent_m) {
-    return invalid_plane(name + "inliers are nearly collinear (spread " + std::to_string(extent_m) +
-                         " m < min_extent_m)");
+  if (fit.extent_m < config.min_extent_m) {
+    return invalid_plane(name + "inliers are nearly collinear (spread " +
+                         std::to_string(fit.extent_m) + " m < min_extent_m)");
   }
-  if (n.z() < cos_max_tilt || !(d > 0.0) || !n.allFinite()) {
+  if (fit.n.z() < cos_max_tilt || !(fit.d > 0.0) || !fit.n.allFinite()) {
     return invalid_plane(name + "refined plane too steep or not below the sensor");
   }
+  GroundPlane plane;
   plane.valid = true;
-  plane.normal_sensor = n;
-  plane.height_m = d;
-  plane.phi_rad = std::acos(std::clamp(n.z(), -1.0, 1.0));
-  plane.theta_rad = wrap_two_pi(std::atan2(-n.y(), -n.x()));
-  plane.residual = rms_m;
-  plane.support = static_cast<int>(inliers);
+  plane.normal_sensor = fit.n;
+  plane.height_m = fit.d;
+  plane.phi_rad = std::acos(std::clamp(fit.n.z(), -1.0, 1.0));
+  plane.theta_rad = wrap_two_pi(std::atan2(-fit.n.y(), -fit.n.x()));
+  plane.residual = fit.rms_m;
+  plane.support = static_cast<int>(fit.inliers);
   return plane;
 }
 

@@ -27,6 +27,18 @@ namespace zenea::mapping {
 
 enum class PlaneMethod { kPaper, kRobust };
 
+/// How the paper's method turns the per-azimuth solutions of eq. (1) into one plane.
+/// - kMinimumSigma: the paper as written, the bin of minimum sigma1 and its refinement. On a
+///   perfect plane eq. (1) holds at EVERY azimuth (docs/mapping-plane-and-grids.md), so sigma1
+///   is noise and the minimum picks an arbitrary bin; kept for comparison.
+/// - kProfileFit (default): the paper's own geometry read off the whole profile of figure 4.
+///   The line of bin theta, r cos(phi_i - phi(theta)) = h(theta), is the ground's section in
+///   that vertical plane: it crosses the sensor's z axis at H = h(theta) / cos phi(theta) (the
+///   same for every bin) with slope tan phi(theta) = a cos theta + b sin theta. A robust fit of
+///   H, a, b over the bins gives the plane z = -H + a x + b y, whose normal is where phi(theta)
+///   peaks and h(theta) is least: the paper's theta_0, phi_0 and h.
+enum class PaperSelection { kMinimumSigma, kProfileFit };
+
 struct GroundPlaneConfig {
   PlaneMethod method = PlaneMethod::kPaper;  // used by estimate_ground_plane()
 
@@ -40,15 +52,30 @@ struct GroundPlaneConfig {
   // this (i.e. elevation <= max_row_angle_deg - 90); 100 deg keeps all HDL-64E beams, so a
   // tilted head's uphill side can use beams above its horizon.
   double max_row_angle_deg = 100.0;
-  double same_laser_deg = 0.15;    // without ring ids: returns of a bin closer than this in phi
-                                   // are one laser's (one row), see estimate_ground_plane_paper
-  int seed_rows = 6;               // the lowest beams' returns start the fit (nearest ground)
-  double row_inlier_m = 0.15;      // rows farther than this from the fitted line are dropped
-  int row_iterations = 4;          // refit / re-select rounds per bin
-  int min_rows = 8;                // a bin needs this many inlier rows to count
-  int min_valid_bins = 8;          // fewer valid bins: no reliable minimum, plane invalid
-  double max_tilt_deg = 45.0;      // |phi_0| above this is a wall, not the main plane (also
-                                   // the robust method's limit on the normal's tilt)
+  double same_laser_deg = 0.15;  // without ring ids: returns of a bin closer than this in phi
+                                 // are one laser's (one row), see estimate_ground_plane_paper
+  int seed_rows = 6;             // the lowest beams' returns start the fit (nearest ground)
+  double row_inlier_m = 0.15;    // rows farther than this from the fitted line are dropped
+  int row_iterations = 4;        // refit / re-select rounds per bin
+  int min_rows = 8;              // a bin needs this many inlier rows to count (at most a
+                                 // third of the rings when ring ids are known: VLP-16 5)
+  int min_valid_bins = 8;        // fewer valid bins: no reliable minimum, plane invalid
+  double max_tilt_deg = 45.0;    // |phi_0| above this is a wall, not the main plane (also
+                                 // the robust method's limit on the normal's tilt)
+
+  PaperSelection selection = PaperSelection::kProfileFit;
+  // kProfileFit: a bin is an inlier when its axis crossing H is within profile_band_m of the
+  // plane's and its slope within profile_slope of the plane's along its azimuth.
+  double profile_band_m = 0.06;  // a few times the spread of one bin's H (~1-2 cm); below kerbs
+  double profile_slope = 0.02;   // tan of 1.15 deg
+  int profile_iterations = 5;
+  // Then, this many rounds of: each bin's rows = the returns within plane_rows_band_m of the
+  // plane so far (the lasers that see it), eq. (1) on them, the profile fit again. The first
+  // estimate averages bins that see different ground patches (a street is not one plane);
+  // these rounds converge on the plane most returns lie on.
+  int plane_rows_rounds = 6;
+  double plane_rows_band_m = 0.06;  // 2-3 sigma of the HDL-64E's range noise
+  // kMinimumSigma only: the paper's refinement.
   double refine_window_deg = 5.0;  // half-width of the neighbourhood of the minimum (refinement)
   bool refine = true;              // parabola in theta, phi(sigma) quadratic, h(sigma) line
   // The paper minimises sigma1 itself; sigma1^2 is the sum of the rows' squared residuals, so
@@ -66,6 +93,12 @@ struct GroundPlaneConfig {
   double min_inlier_fraction = 0.1;  // of the candidates: a plane that a random cloud or a
                                      // single ring on a wall would also give is not the ground
   unsigned ransac_seed = 1;          // fixed: same input -> same plane
+  // The plane the car stands on: a pavement or a raised plaza beside the road can hold more
+  // points than the road itself. After the fit, a plane among the points more than
+  // level_separation_m below it, with at least level_min_fraction of its inliers, replaces it
+  // (repeated): the lowest large plane, which is the road, not the kerb.
+  double level_separation_m = 0.08;  // above the inlier band's noise, below a 10-15 cm kerb
+  double level_min_fraction = 0.2;
 
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
@@ -88,8 +121,9 @@ struct GroundPlane {
   double height_m = 0.0;                         // sensor's distance to the plane
   double theta_rad = 0.0;  // azimuth of the paper's normal (sensor -> plane), see above
   double phi_rad = 0.0;    // its angle from -z = upward normal's angle from +z, >= 0
-  double residual = 0.0;   // paper: smallest singular value at the minimum; robust: RMS (m)
-  int support = 0;         // paper: rows at the minimum; robust: inlier points
+  double residual = 0.0;   // paper, minimum sigma: sigma1 at the minimum; profile fit: RMS of
+                           // the inlier bins' H about the plane's (m); robust: RMS distance (m)
+  int support = 0;         // paper: rows at the minimum / rows of the inlier bins; robust: inliers
   std::vector<PlaneProfileSample> profile;  // paper only: every azimuth bin
 
   /// normal . p + h: positive above the plane.

@@ -27,6 +27,14 @@ double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
 }
 
+sensor::Point point_at(double x, double y, double z) {
+  sensor::Point p;
+  p.x_m = static_cast<float>(x);
+  p.y_m = static_cast<float>(y);
+  p.z_m = static_cast<float>(z);
+  return p;
+}
+
 sensor::Revolution tilted_revolution(const test::SyntheticScene& scene, double noise_m,
                                      bool with_rings = true) {
   test::SyntheticSensor sensor;
@@ -93,10 +101,45 @@ TEST(GroundPlanePaper, LevelSensorWithObstaclesAndNoise) {
   }
 }
 
+// The profile fit reads the normal off every bin's line: on a noise-free tilted plane it is
+// exact up to the bins' own rounding (float rows, bin centres).
+TEST(GroundPlanePaper, ProfileFitIsExactOnANoiseFreeTiltedPlane) {
+  test::SyntheticScene ground_only;
+  const GroundPlane plane = estimate_ground_plane_paper(tilted_revolution(ground_only, 0.0), {});
+  ASSERT_TRUE(plane.valid) << plane.failure;
+  EXPECT_NEAR(plane.height_m, kPaperHeight, 0.002);
+  EXPECT_LT(angle_between(plane.normal_sensor, normal_from_spherical(kPaperTheta, kPaperPhi)),
+            0.02 * kDeg);
+  EXPECT_NEAR(plane.theta_rad, kPaperTheta, 0.1 * kDeg);
+  EXPECT_NEAR(plane.phi_rad, kPaperPhi, 0.02 * kDeg);
+}
+
 TEST(GroundPlanePaper, TiltedLikeThePapersRevolution) {
   const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
+  for (const bool rings : {true, false}) {
+    const GroundPlane plane =
+        estimate_ground_plane_paper(tilted_revolution(test::plaza_scene(), 0.05, rings), {});
+    ASSERT_TRUE(plane.valid) << plane.failure;
+    // Some 500 bins' lines, each from >= 8 rows with +-5 cm uniform noise (H to ~2 cm, slope
+    // to ~0.2 deg): their means are good to a few mm and a few hundredths of a degree; 1 cm
+    // and 0.3 deg leave room for bins that see a car's side or a wall's foot.
+    EXPECT_NEAR(plane.height_m, kPaperHeight, 0.01) << "rings " << rings;
+    EXPECT_LT(angle_between(plane.normal_sensor, n_true), 0.3 * kDeg) << "rings " << rings;
+    EXPECT_NEAR(plane.theta_rad, kPaperTheta, 1.0 * kDeg) << "rings " << rings;
+    EXPECT_NEAR(plane.phi_rad, kPaperPhi, 0.3 * kDeg) << "rings " << rings;
+    std::cout << "paper method (profile fit) on the paper's tilt, rings " << rings << ": theta "
+              << plane.theta_rad / kDeg << " deg, phi " << plane.phi_rad / kDeg << " deg, h "
+              << plane.height_m << " m, normal error "
+              << angle_between(plane.normal_sensor, n_true) / kDeg << " deg\n";
+  }
+}
+
+TEST(GroundPlanePaper, MinimumSigmaAsWrittenIsOnlyBoundedOnATiltedHead) {
+  const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
+  GroundPlaneConfig config;
+  config.selection = PaperSelection::kMinimumSigma;
   const GroundPlane plane =
-      estimate_ground_plane_paper(tilted_revolution(test::plaza_scene(), 0.05), {});
+      estimate_ground_plane_paper(tilted_revolution(test::plaza_scene(), 0.05), config);
   ASSERT_TRUE(plane.valid) << plane.failure;
   // Since eq. (1) holds at every azimuth (test above), sigma1's minimum does not pin theta
   // on a clean plane: the estimate is some bin's (phi(theta), h(theta)), which bounds it:
@@ -105,9 +148,43 @@ TEST(GroundPlanePaper, TiltedLikeThePapersRevolution) {
   EXPECT_LE(plane.height_m, kPaperHeight / std::cos(kPaperPhi) + 0.03);
   EXPECT_LE(plane.phi_rad, kPaperPhi + 1.0 * kDeg);
   EXPECT_LT(angle_between(plane.normal_sensor, n_true), kPaperPhi);
-  std::cout << "paper method on the paper's tilt: theta " << plane.theta_rad / kDeg << " deg, phi "
-            << plane.phi_rad / kDeg << " deg, h " << plane.height_m << " m, normal error "
-            << angle_between(plane.normal_sensor, n_true) / kDeg << " deg\n";
+  std::cout << "paper method (minimum sigma1) on the paper's tilt: theta " << plane.theta_rad / kDeg
+            << " deg, phi " << plane.phi_rad / kDeg << " deg, h " << plane.height_m
+            << " m, normal error " << angle_between(plane.normal_sensor, n_true) / kDeg << " deg\n";
+}
+
+// A road 6 m wide between two raised pavements (15 cm kerbs) that hold most of the returns:
+// both methods must give the plane the car stands on, not the larger pavement.
+TEST(GroundPlane, PrefersTheRoadTheCarStandsOnToALargerRaisedPavement) {
+  test::SyntheticScene scene;
+  scene.boxes = {
+      {{-60.0, 3.0, -1.0}, {60.0, 60.0, 0.15}, 60.0f},    // pavement on the left
+      {{-60.0, -60.0, -1.0}, {60.0, -3.0, 0.15}, 60.0f},  // and on the right
+      {{8.0, 5.0, 0.15}, {30.0, 6.0, 3.0}, 100.0f},       // a wall on the left pavement
+  };
+  for (const double tilt_deg : {1.0, 18.82}) {
+    test::SyntheticSensor sensor;
+    const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, tilt_deg * kDeg);
+    sensor.T_world_sensor = test::sensor_pose_over_ground(n_true, kPaperHeight);
+    const sensor::Revolution revolution = test::make_revolution(scene, sensor);
+    const GroundPlaneConfig config;
+    const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+    ASSERT_TRUE(paper.valid) << paper.failure;
+    const GroundPlane robust = estimate_ground_plane_robust(revolution, config, &paper);
+    const GroundPlane unseeded = estimate_ground_plane_robust(revolution, config, nullptr);
+    const std::pair<const char*, const GroundPlane*> planes[] = {
+        {"paper", &paper}, {"robust seeded", &robust}, {"robust unseeded", &unseeded}};
+    for (const auto& [name, plane] : planes) {
+      ASSERT_TRUE(plane->valid) << name << ": " << plane->failure;
+      EXPECT_NEAR(plane->height_m, kPaperHeight, 0.02) << name << ", tilt " << tilt_deg;
+      // The pavement would be 15 cm off: 2 cm says which level was chosen. The normal: fore and
+      // aft bins / points alone see the road, and on the tilted head the kerb tops on the
+      // uphill side pull the fit (measured 2026-12-13: level head 0.13 / 0.01 / 0.01 deg, tilted
+      // 1.0 / 1.2 / 0.3 deg for paper / seeded / unseeded).
+      EXPECT_LT(angle_between(plane->normal_sensor, n_true), (tilt_deg < 5 ? 0.5 : 1.5) * kDeg)
+          << name << ", tilt " << tilt_deg;
+    }
+  }
 }
 
 TEST(GroundPlaneRobust, TiltedLikeThePapersRevolutionSeededAndNot) {
@@ -125,6 +202,47 @@ TEST(GroundPlaneRobust, TiltedLikeThePapersRevolutionSeededAndNot) {
     EXPECT_NEAR(plane.theta_rad, kPaperTheta, 1.0 * kDeg);
     EXPECT_NEAR(plane.phi_rad, kPaperPhi, 0.3 * kDeg);
     EXPECT_GT(plane.support, 10000);
+  }
+}
+
+// A VLP-16-like head (16 beams, -15..+15 deg, 2 deg apart: 8 below the horizon) level at
+// 1.7 m over flat ground with a wall, +-3 cm noise: both methods must still find the plane
+// (the paper's bins then hold 5-8 rows, min_rows adapts to the ring count).
+TEST(GroundPlane, SixteenLaserHeadFindsThePlane) {
+  test::SyntheticSensor sensor;
+  const Eigen::Vector3d n_true = normal_from_spherical(40.0 * kDeg, 2.0 * kDeg);
+  sensor.T_world_sensor = test::sensor_pose_over_ground(n_true, 1.7);
+  const test::SyntheticBox wall{{12.0, -30.0, 0.0}, {13.0, 30.0, 4.0}, 100.0f};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> noise(-0.03, 0.03);
+  const Eigen::Vector3d o = sensor.T_world_sensor.translation();
+  sensor::Revolution revolution;
+  for (int f = 0; f < 1800; ++f) {
+    const double azimuth = f * 0.2 * kDeg;
+    for (int ring = 0; ring < 16; ++ring) {
+      const double e = (-15.0 + 2.0 * ring) * kDeg;
+      const Eigen::Vector3d d_sensor(std::cos(e) * std::cos(azimuth),
+                                     std::cos(e) * std::sin(azimuth), std::sin(e));
+      const Eigen::Vector3d d = sensor.T_world_sensor.linear() * d_sensor;
+      double t = d.z() < 0.0 ? -o.z() / d.z() : 1e9;
+      const double t_wall = test::detail::ray_box(o, d, wall);
+      if (t_wall > 0.0 && t_wall < t) t = t_wall;
+      if (t > 100.0) continue;
+      const Eigen::Vector3d p = (t + noise(rng)) * d_sensor;
+      sensor::Point point = point_at(p.x(), p.y(), p.z());
+      point.ring = point.laser = static_cast<std::uint16_t>(ring);
+      revolution.points.push_back(point);
+    }
+  }
+  const GroundPlaneConfig config;
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+  ASSERT_TRUE(paper.valid) << paper.failure;
+  const GroundPlane robust = estimate_ground_plane_robust(revolution, config, &paper);
+  ASSERT_TRUE(robust.valid) << robust.failure;
+  for (const GroundPlane* plane : {&paper, &robust}) {
+    // Hundreds of bins with 5-8 rows (paper) or ~10,000 points (robust), sd 1.7 cm.
+    EXPECT_NEAR(plane->height_m, 1.7, 0.02);
+    EXPECT_LT(angle_between(plane->normal_sensor, n_true), 0.5 * kDeg);
   }
 }
 
@@ -160,14 +278,6 @@ void expect_invalid(const sensor::Revolution& revolution, const std::string& wha
     EXPECT_TRUE(plane->normal_sensor.allFinite()) << what;
     EXPECT_TRUE(std::isfinite(plane->height_m)) << what;
   }
-}
-
-sensor::Point point_at(double x, double y, double z) {
-  sensor::Point p;
-  p.x_m = static_cast<float>(x);
-  p.y_m = static_cast<float>(y);
-  p.z_m = static_cast<float>(z);
-  return p;
 }
 
 TEST(GroundPlaneDegenerate, EmptyRevolution) {
@@ -246,28 +356,32 @@ TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
   }
 }
 
-// The paper's method as written does NOT reach the acceptance figure on these scans: sigma1's
-// minimum picks whichever azimuth has the cleanest line, and KITTI's street is not one plane
-// (the ground is ~1.95 m below the head on the left, ~1.62 m on the right). Measured values are
-// in docs/mapping-plane-and-grids.md. Run with --gtest_also_run_disabled_tests to see them.
-TEST(GroundPlaneKitti, DISABLED_PaperHeightIsKittisSensorHeightWithin5cm) {
+// The paper's method with the profile fit (the default). The minimum of sigma1 as written does
+// not reach it (docs/mapping-plane-and-grids.md has its figures): it picks whichever azimuth
+// has the cleanest line, and KITTI's street is not one plane.
+TEST(GroundPlaneKitti, PaperHeightIsKittisSensorHeightWithin5cm) {
   for (const sensor::Revolution& scan : kitti_scans()) {
     const GroundPlane plane = estimate_ground_plane_paper(scan, {});
     ASSERT_TRUE(plane.valid) << plane.failure;
     EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 0.05);
+    EXPECT_LT(plane.phi_rad, 5.0 * kDeg);  // KITTI's head is mounted level
     std::cout << "KITTI paper h " << plane.height_m << " m, theta " << plane.theta_rad / kDeg
               << " deg, phi " << plane.phi_rad / kDeg << " deg, rows " << plane.support << "\n";
   }
 }
 
-TEST(GroundPlaneKitti, PaperMethodGivesAFiniteValidPlaneOnEveryScan) {
-  // What the paper's method does deliver on real data: a valid plane below the head, level
-  // within 20 deg, its height within 1 m of the truth (it is a real ground patch).
+TEST(GroundPlaneKitti, MinimumSigmaAsWrittenGivesAFiniteValidPlaneOnEveryScan) {
+  // What the paper's minimum of sigma1 does deliver on real data: a valid plane below the head,
+  // level within 20 deg, its height within 1 m of the truth (it is a real ground patch).
+  GroundPlaneConfig config;
+  config.selection = PaperSelection::kMinimumSigma;
   for (const sensor::Revolution& scan : kitti_scans()) {
-    const GroundPlane plane = estimate_ground_plane_paper(scan, {});
+    const GroundPlane plane = estimate_ground_plane_paper(scan, config);
     ASSERT_TRUE(plane.valid) << plane.failure;
     EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 1.0);
     EXPECT_LT(plane.phi_rad, 20.0 * kDeg);
+    std::cout << "KITTI paper (minimum sigma1) h " << plane.height_m << " m, theta "
+              << plane.theta_rad / kDeg << " deg, phi " << plane.phi_rad / kDeg << " deg\n";
   }
 }
 
