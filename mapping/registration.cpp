@@ -60,12 +60,19 @@ cv::Mat harris_response(const cv::Mat& image, const RegistrationConfig& config) 
   for (cv::Mat* product : {&xx, &xy, &yy}) cv::sepFilter2D(*product, *product, CV_32F, ones, ones);
   cv::Mat response(image.size(), CV_32F);
   const auto k = float(config.harris_k);
+  const cv::v_float32x4 k4 = cv::v_setall_f32(k);
   for (int r = 0; r < image.rows; ++r) {
     const float* a = xx.ptr<float>(r);
     const float* b = xy.ptr<float>(r);
     const float* c = yy.ptr<float>(r);
     float* out = response.ptr<float>(r);
-    for (int col = 0; col < image.cols; ++col) {
+    int col = 0;
+    for (; col + 4 <= image.cols; col += 4) {  // the same operations, 4 cells at a time
+      const cv::v_float32x4 a4 = cv::v_load(a + col), b4 = cv::v_load(b + col),
+                            c4 = cv::v_load(c + col), trace = a4 + c4;
+      cv::v_store(out + col, a4 * c4 - b4 * b4 - k4 * trace * trace);
+    }
+    for (; col < image.cols; ++col) {
       const float trace = a[col] + c[col];
       out[col] = a[col] * c[col] - b[col] * b[col] - k * trace * trace;
     }
@@ -90,6 +97,7 @@ std::vector<cv::Point2f> harris_corners(const cv::Mat& image, double min_distanc
     int index;  // row * cols + col
   };
   std::vector<Candidate> candidates;
+  candidates.reserve(std::size_t(4) * config.max_corners);
   const int rows = response.rows;
   const int cols = response.cols;
   for (int r = 1; r + 1 < rows; ++r) {
