@@ -31,6 +31,22 @@ double wrap_two_pi(double angle_rad) {
   return angle_rad < 0.0 ? angle_rad + kTwoPi : angle_rad;
 }
 
+/// atan2 to |error| <= 1e-5 rad (Abramowitz & Stegun 4.4.49 on [0, 1], then the octants):
+/// the bins (0.5 deg) and the same-laser merge (0.15 deg) need far less, and libm's atan2 was
+/// a third of the paper method's time.
+double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double largest = std::max(ax, ay);
+  if (!(largest > 0.0)) return 0.0;
+  const double t = std::min(ax, ay) / largest;
+  const double t2 = t * t;
+  double a =
+      t * (0.9998660 + t2 * (-0.3302995 + t2 * (0.1801410 + t2 * (-0.0851330 + t2 * 0.0208351))));
+  if (ay > ax) a = kPi / 2.0 - a;
+  if (x < 0.0) a = kPi - a;
+  return y < 0.0 ? -a : a;
+}
+
 /// One candidate row of eq. (1): a return in the vertical plane of its azimuth bin.
 struct Row {
   float rho_m;         // horizontal distance: r sin phi_i
@@ -97,20 +113,23 @@ void prepare_rows(std::vector<Row>& rows, double merge_rad) {
     if (a.ring != b.ring) return a.ring < b.ring;
     return a.ring == sensor::kUnknownLaser ? a.phi_rad < b.phi_rad : a.offset_rad < b.offset_rad;
   });
-  std::vector<Row> kept;
+  std::size_t kept = 0;  // rows[0, kept) are kept, in place
   for (const Row& row : rows) {
-    if (!kept.empty() && kept.back().ring == row.ring) {
+    if (kept > 0 && rows[kept - 1].ring == row.ring) {
       if (row.ring != sensor::kUnknownLaser) continue;  // same laser, farther from the centre
-      if (row.phi_rad - kept.back().phi_rad < merge_rad) {
-        if (row.offset_rad < kept.back().offset_rad) kept.back() = row;
+      if (row.phi_rad - rows[kept - 1].phi_rad < merge_rad) {
+        if (row.offset_rad < rows[kept - 1].offset_rad) rows[kept - 1] = row;
         continue;
       }
     }
-    kept.push_back(row);
+    rows[kept++] = row;
   }
-  std::sort(kept.begin(), kept.end(),
-            [](const Row& a, const Row& b) { return a.phi_rad < b.phi_rad; });
-  rows = std::move(kept);
+  rows.resize(kept);
+  // Without ring ids the rows are in phi order already.
+  if (!rows.empty() && rows.front().ring != sensor::kUnknownLaser) {
+    std::sort(rows.begin(), rows.end(),
+              [](const Row& a, const Row& b) { return a.phi_rad < b.phi_rad; });
+  }
 }
 
 /// The section of a plane in the vertical plane at theta, as eq. (1)'s (h, phi_0).
@@ -389,6 +408,7 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   const int bins = config.azimuth_bins;
   const double bin_width = kTwoPi / bins;
   std::vector<std::vector<Row>> rows(bins);
+  for (std::vector<Row>& bin_rows : rows) bin_rows.reserve(2 * revolution.points.size() / bins);
   std::size_t in_range = 0;
   int rings = 0;  // 0: ring ids unknown
   const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
@@ -399,9 +419,10 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
     if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
     ++in_range;
     if (p.ring != sensor::kUnknownLaser) rings = std::max(rings, p.ring + 1);
-    const double phi = std::atan2(rho, -z);  // from -z: 90 deg + elevation
+    const double phi = fast_atan2(rho, -z);  // from -z: 90 deg + elevation
     if (phi > max_row_angle_rad) continue;
-    const double theta = wrap_two_pi(std::atan2(y, x));
+    double theta = fast_atan2(y, x);  // in [-pi, pi]
+    if (theta < 0.0) theta += kTwoPi;
     const int bin = std::min(static_cast<int>(theta / bin_width), bins - 1);
     const double offset = std::abs(theta - (bin + 0.5) * bin_width);
     rows[bin].push_back({static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
