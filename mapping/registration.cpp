@@ -23,13 +23,23 @@ void require_intensity_map(const cv::Mat& intensity) {
   }
 }
 
-cv::Mat prepare(const cv::Mat& intensity, const RegistrationConfig& config) {
-  cv::Mat image;
-  intensity.convertTo(image, CV_32F);
-  if (config.smoothing_sigma_cells > 0.0) {
-    cv::GaussianBlur(image, image, cv::Size(0, 0), config.smoothing_sigma_cells);
-  }
-  return image;
+/// The images of one detection, kept per thread between calls: fresh map-sized images are
+/// mmap'ed and page-faulted by glibc on every call (unless its heap happens to have adapted),
+/// which cost ten times the arithmetic (15 ms instead of 1.5 ms per 400 x 400 map, measured).
+struct Scratch {
+  cv::Mat raw, blurred, dx, dy, xx, xy, yy, response;
+};
+
+Scratch& scratch() {
+  thread_local Scratch images;
+  return images;
+}
+
+const cv::Mat& prepare(const cv::Mat& intensity, const RegistrationConfig& config, Scratch& s) {
+  intensity.convertTo(s.raw, CV_32F);
+  if (!(config.smoothing_sigma_cells > 0.0)) return s.raw;
+  cv::GaussianBlur(s.raw, s.blurred, cv::Size(0, 0), config.smoothing_sigma_cells);
+  return s.blurred;
 }
 
 /// The largest value of a continuous CV_32F image (universal intrinsics: 4 lanes at a time).
@@ -49,16 +59,21 @@ float strongest(const cv::Mat& image) {
 /// harris_block_size^2 cells: cv::cornerHarris's arithmetic (3x3 Sobel scaled by 1 / (4 block),
 /// reflected borders), with the block sums as separable float filters (vectorised) instead of
 /// cv::boxFilter's double-precision sums, which cost most of cv::cornerHarris's time.
-cv::Mat harris_response(const cv::Mat& image, const RegistrationConfig& config) {
+const cv::Mat& harris_response(const cv::Mat& image, const RegistrationConfig& config, Scratch& s) {
   const int block = config.harris_block_size;
   const double scale = 1.0 / (4.0 * block);
-  cv::Mat dx, dy;
-  cv::Sobel(image, dx, CV_32F, 1, 0, 3, scale);
-  cv::Sobel(image, dy, CV_32F, 0, 1, 3, scale);
-  cv::Mat xx = dx.mul(dx), xy = dx.mul(dy), yy = dy.mul(dy);
+  cv::Sobel(image, s.dx, CV_32F, 1, 0, 3, scale);
+  cv::Sobel(image, s.dy, CV_32F, 0, 1, 3, scale);
+  cv::multiply(s.dx, s.dx, s.xx);
+  cv::multiply(s.dx, s.dy, s.xy);
+  cv::multiply(s.dy, s.dy, s.yy);
   const cv::Mat ones = cv::Mat::ones(block, 1, CV_32F);
-  for (cv::Mat* product : {&xx, &xy, &yy}) cv::sepFilter2D(*product, *product, CV_32F, ones, ones);
-  cv::Mat response(image.size(), CV_32F);
+  for (cv::Mat* product : {&s.xx, &s.xy, &s.yy}) {
+    cv::sepFilter2D(*product, *product, CV_32F, ones, ones);
+  }
+  const cv::Mat &xx = s.xx, &xy = s.xy, &yy = s.yy;
+  s.response.create(image.size(), CV_32F);
+  cv::Mat& response = s.response;
   const auto k = float(config.harris_k);
   const cv::v_float32x4 k4 = cv::v_setall_f32(k);
   for (int r = 0; r < image.rows; ++r) {
@@ -87,7 +102,7 @@ cv::Mat harris_response(const cv::Mat& image, const RegistrationConfig& config) 
 /// dilation and a sort of the whole map.
 std::vector<cv::Point2f> harris_corners(const cv::Mat& image, double min_distance_cells,
                                         const RegistrationConfig& config) {
-  const cv::Mat response = harris_response(image, config);
+  const cv::Mat& response = harris_response(image, config, scratch());
   const float max_response = strongest(response);
   if (!(max_response > 0.0f)) return {};
   const float threshold = float(max_response * config.harris_quality);
@@ -357,7 +372,7 @@ IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
   double max_value = 0.0;
   cv::minMaxLoc(intensity, nullptr, &max_value);
   if (max_value <= 0.0) return corners;  // an empty map has no corners (Harris would divide by 0)
-  const cv::Mat image = prepare(intensity, config);
+  const cv::Mat& image = prepare(intensity, config, scratch());
   const double cell_size_m = std::sqrt(std::abs(metres_from_cell.linear().determinant()));
   auto points = harris_corners(image, config.min_corner_distance_m / cell_size_m, config);
   if (points.empty()) return corners;

@@ -84,10 +84,14 @@ BENCHMARK(BM_RegistrationOfTwoMaps)->Unit(benchmark::kMillisecond);
 /// Stage: the Harris corners and neighbourhoods of one M_INT (once per revolution).
 void BM_HarrisCorners(benchmark::State& state) {
   const LocalMaps maps = local_maps(scans()[1], plane_config(PlaneMethod::kRobust));
+  int corners = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(detect_intensity_corners(maps, RegistrationConfig{}));
+    const auto detected = detect_intensity_corners(maps, RegistrationConfig{});
+    corners = detected.size();
+    benchmark::DoNotOptimize(detected);
   }
   state.SetItemsProcessed(state.iterations());
+  state.counters["corners"] = corners;
 }
 BENCHMARK(BM_HarrisCorners)->Unit(benchmark::kMillisecond);
 
@@ -96,10 +100,14 @@ void BM_MatchAndConsensus(benchmark::State& state) {
   const auto config = plane_config(PlaneMethod::kRobust);
   const auto previous = detect_intensity_corners(local_maps(scans()[0], config), {});
   const auto current = detect_intensity_corners(local_maps(scans()[1], config), {});
+  int inliers = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(register_corners(previous, current, RegistrationConfig{}));
+    const auto result = register_corners(previous, current, RegistrationConfig{});
+    inliers = result.inliers;
+    benchmark::DoNotOptimize(result);
   }
   state.SetItemsProcessed(state.iterations());
+  state.counters["inliers"] = inliers;
 }
 BENCHMARK(BM_MatchAndConsensus)->Unit(benchmark::kMillisecond);
 
