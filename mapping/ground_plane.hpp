@@ -55,7 +55,7 @@ struct GroundPlaneConfig {
   double same_laser_deg = 0.15;  // without ring ids: returns of a bin closer than this in phi
                                  // are one laser's (one row), see estimate_ground_plane_paper
   int seed_rows = 6;             // the lowest beams' returns start the fit (nearest ground)
-  double row_inlier_m = 0.15;    // rows farther than this from the fitted line are dropped
+  double row_inlier_m = 0.06;    // rows farther than this from the fitted line are dropped
   int row_iterations = 4;        // refit / re-select rounds per bin
   int min_rows = 8;              // a bin needs this many inlier rows to count (at most a
                                  // third of the rings when ring ids are known: VLP-16 5)
