@@ -596,8 +596,8 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneCo
     below.clear();
     for (const Eigen::Vector3d& q : points)
       if (fit.n.dot(q) + fit.d < -config.level_separation_m) below.push_back(q);
-    const auto needed = static_cast<std::size_t>(
-        std::max<double>(config.min_inliers, config.level_min_fraction * fit.inliers));
+    const auto needed = static_cast<std::size_t>(std::max<double>(
+        config.min_inliers, config.level_min_fraction * static_cast<double>(fit.inliers)));
     if (below.size() < needed) break;
     PlaneFit lower = ransac_plane(below, config);
     if (lower.inliers == 0) break;
