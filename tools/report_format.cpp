@@ -15,6 +15,18 @@ nlohmann::json summary_json(const mapping::Summary& s) {
           {"median", s.median}, {"p95", s.p95},   {"max", s.max}};
 }
 
+nlohmann::json trajectory_json(const mapping::TrajectoryErrors& t) {
+  return {{"ate_unaligned_m", summary_json(t.ate_unaligned_m)},
+          {"ate_first_pose_m", summary_json(t.ate_first_pose_m)},
+          {"ate_best_fit_m", summary_json(t.ate_best_fit_m)},
+          {"rpe_translation_m", summary_json(t.rpe_translation_m)},
+          {"rpe_rotation_deg", summary_json(t.rpe_rotation_deg)},
+          {"drift_translation_percent", t.drift_translation_percent},
+          {"drift_rotation_deg_per_100m", t.drift_rotation_deg_per_100m},
+          {"segment_lengths_m", t.segment_lengths_m},
+          {"path_length_m", t.path_length_m}};
+}
+
 /// Drift needs a path long enough for its segments (mapping::trajectory_errors).
 std::string drift_text(const mapping::TrajectoryErrors& t, bool rotation) {
   if (t.segment_lengths_m.empty()) return "n/a";

@@ -12,6 +12,8 @@ namespace zenea::cli {
 /// `value` with a fixed number of decimals.
 std::string fixed(double value, int decimals = 3);
 nlohmann::json summary_json(const mapping::Summary& summary);
+/// ATE, RPE, drift and path length, as both reports write them.
+nlohmann::json trajectory_json(const mapping::TrajectoryErrors& errors);
 /// Drift in % (or deg/100 m), "n/a" when the path was too short for any segment.
 std::string drift_text(const mapping::TrajectoryErrors& errors, bool rotation);
 mapping::PlotConfig plot_config(std::string title, std::string x_label, std::string y_label,

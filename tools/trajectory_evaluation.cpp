@@ -133,22 +133,13 @@ std::string markdown(const TrajectoryEvaluation& evaluation) {
 }
 
 nlohmann::json to_json(const TrajectoryEvaluation& evaluation) {
-  const auto& t = evaluation.errors;
   return {{"estimate", evaluation.config.estimate.string()},
           {"truth", evaluation.config.truth.string()},
           {"matching", evaluation.matching == PoseMatching::kByIndex ? "by_index" : "by_timestamp"},
           {"truth_offset", evaluation.config.truth_offset},
           {"truth_in_velodyne_frame", evaluation.truth_in_velodyne_frame},
           {"poses", evaluation.estimate.size()},
-          {"ate_unaligned_m", summary_json(t.ate_unaligned_m)},
-          {"ate_first_pose_m", summary_json(t.ate_first_pose_m)},
-          {"ate_best_fit_m", summary_json(t.ate_best_fit_m)},
-          {"rpe_translation_m", summary_json(t.rpe_translation_m)},
-          {"rpe_rotation_deg", summary_json(t.rpe_rotation_deg)},
-          {"drift_translation_percent", t.drift_translation_percent},
-          {"drift_rotation_deg_per_100m", t.drift_rotation_deg_per_100m},
-          {"segment_lengths_m", t.segment_lengths_m},
-          {"path_length_m", t.path_length_m}};
+          {"trajectory", trajectory_json(evaluation.errors)}};
 }
 
 void write_plots(const TrajectoryEvaluation& evaluation, const std::filesystem::path& out) {
