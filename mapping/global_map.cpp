@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
+#include <string>
 
 #include "sensor_model/errors.hpp"
 
@@ -71,8 +73,14 @@ void GlobalMap::grow_to(double top_x_m, double bottom_x_m, double left_y_m, doub
 }
 
 bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
-                    const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution) {
+                    const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
+                    const std::vector<std::uint8_t>& labels) {
   if (!local.valid || local.count.empty() || !T_map_plane.is_finite()) return false;
+  if (!labels.empty() && labels.size() != revolution.points.size()) {
+    throw std::invalid_argument("GlobalMap::add: " + std::to_string(labels.size()) +
+                                " labels for " + std::to_string(revolution.points.size()) +
+                                " points");
+  }
   if (cell_size_m_ == 0.0) cell_size_m_ = std::min(local.cell_size_x_m, local.cell_size_y_m);
 
   // The local ROI's corners in the map frame bound the cells it covers.
@@ -138,7 +146,9 @@ bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
   const double max_range2 = config_.max_range_m * config_.max_range_m;
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d t = T_world_sensor.translation();
-  for (const auto& point : revolution.points) {
+  for (std::size_t k = 0; k < revolution.points.size(); ++k) {
+    if (!labels.empty() && labels[k] == kOwnVehicleLabel) continue;
+    const auto& point = revolution.points[k];
     const double x = point.x_m, y = point.y_m, z = point.z_m;
     if (x * x + y * y + z * z > max_range2) continue;
     // T_world_sensor * p, written out (Eigen's fixed-size product costs ~3x more at -O2).

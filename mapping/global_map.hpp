@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "mapping/local_maps.hpp"
+#include "mapping/segmentation.hpp"
 #include "mapping/transform2d.hpp"
 #include "sensor_model/point.hpp"
 
@@ -50,10 +51,12 @@ class GlobalMap {
  public:
   explicit GlobalMap(const GlobalMapConfig& config = {});
 
-  /// Adds one revolution's maps at T_map_plane and its points at T_world_sensor. Invalid local
-  /// maps are ignored (returns false).
+  /// Adds one revolution's maps at T_map_plane and its points at T_world_sensor, except those
+  /// `labels` (segment_ground()'s, or empty) marks kOwnVehicleLabel. Invalid local maps are
+  /// ignored (returns false).
   bool add(const LocalMaps& local, const Transform2d& T_map_plane,
-           const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution);
+           const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
+           const std::vector<std::uint8_t>& labels);
 
   int revolutions() const { return revolutions_; }
   bool empty() const { return revolutions_ == 0; }

@@ -63,11 +63,10 @@ Eigen::Isometry3d plane_from_sensor(const GroundPlane& plane) {
 }
 
 LocalMaps build_local_maps(const sensor::Revolution& revolution, const GroundPlane& plane,
-                           const std::vector<std::uint8_t>& ground_labels,
-                           const LocalMapConfig& config) {
+                           const std::vector<std::uint8_t>& labels, const LocalMapConfig& config) {
   config.validate();
-  if (ground_labels.size() != revolution.points.size()) {
-    throw std::invalid_argument("build_local_maps: " + std::to_string(ground_labels.size()) +
+  if (labels.size() != revolution.points.size()) {
+    throw std::invalid_argument("build_local_maps: " + std::to_string(labels.size()) +
                                 " labels for " + std::to_string(revolution.points.size()) +
                                 " points");
   }
@@ -93,7 +92,8 @@ LocalMaps build_local_maps(const sensor::Revolution& revolution, const GroundPla
     const Eigen::Vector2d xy = R_xy * Eigen::Vector3d(p.x_m, p.y_m, p.z_m);
     int row = 0, col = 0;
     if (!maps.cell_of(xy.x(), xy.y(), row, col)) continue;  // outside the ROI
-    const bool ground = ground_labels[k] == kGroundLabel;
+    if (labels[k] == kOwnVehicleLabel) continue;
+    const bool ground = labels[k] == kGroundLabel;
     if (!ground) ++maps.count.at<int>(row, col);  // M_IN counts "the rest of the points"
     if (!ground || config.intensity_uses_ground_points) {
       maps.intensity_sum.at<double>(row, col) += p.intensity;  // eq. (3)

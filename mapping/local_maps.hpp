@@ -78,10 +78,9 @@ struct LocalMaps {
 /// valid plane whose normal is not parallel to the sensor's x axis.
 Eigen::Isometry3d plane_from_sensor(const GroundPlane& plane);
 
-/// Builds M_IN, M_BI, T_INT and M_INT. `ground_labels` is segment_ground()'s output (one per
+/// Builds M_IN, M_BI, T_INT and M_INT. `labels` is segment_ground()'s output (one per
 /// point); throws std::invalid_argument if its size differs from the revolution's.
 LocalMaps build_local_maps(const sensor::Revolution& revolution, const GroundPlane& plane,
-                           const std::vector<std::uint8_t>& ground_labels,
-                           const LocalMapConfig& config);
+                           const std::vector<std::uint8_t>& labels, const LocalMapConfig& config);
 
 }  // namespace zenea::mapping

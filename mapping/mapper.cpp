@@ -20,6 +20,35 @@ Transform2d scaled(const Transform2d& T, double factor) {
   return {T.x_m * factor, T.y_m * factor, T.yaw_rad * factor};
 }
 
+bool better_icp(const IcpResult& a, const IcpResult& b) {
+  if (!b.ok) return a.ok;
+  if (!a.ok) return false;
+  // Comparable support (within 10 %): the tighter fit; otherwise the larger support.
+  if (10 * a.correspondences >= 9 * b.correspondences &&
+      10 * b.correspondences >= 9 * a.correspondences) {
+    return a.rms_m < b.rms_m;
+  }
+  return a.correspondences > b.correspondences;
+}
+
+/// ICP from the Harris estimate and from the constant-velocity prediction when they differ:
+/// the Harris estimate can sit in the wrong basin (it is pulled towards zero motion by the
+/// sensor-fixed ring pattern of M_INT, see docs/mapping.md), the prediction after a turn.
+IcpResult refine_from_seeds(const std::vector<Eigen::Vector2d>& previous,
+                            const std::vector<Eigen::Vector2d>& current,
+                            const std::vector<Transform2d>& seeds, const IcpConfig& config) {
+  IcpResult best;
+  for (std::size_t k = 0; k < seeds.size(); ++k) {
+    const bool repeated =
+        k > 0 && std::hypot(seeds[k].x_m - seeds[0].x_m, seeds[k].y_m - seeds[0].y_m) < 0.05 &&
+        std::abs(seeds[k].yaw_rad - seeds[0].yaw_rad) < 0.005;
+    if (repeated) continue;
+    IcpResult result = refine_icp(previous, current, seeds[k], config);
+    if (k == 0 || better_icp(result, best)) best = std::move(result);
+  }
+  return best;
+}
+
 }  // namespace
 
 void MapperConfig::validate() const {
@@ -42,7 +71,10 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   RevolutionResult result;
   result.index = input.index;
   result.points = input.points.size();
-  result.stamp_s = input.start_stamp_s;
+  // A revolution's pose is its middle's: its points are measured on average then, and motion
+  // compensation moves them there (an error in the velocity then shears the revolution about
+  // its middle instead of shifting it, which fed back into the next step's velocity).
+  result.stamp_s = 0.5 * (input.start_stamp_s + input.end_stamp_s);
   if (!results_.empty() && !(result.stamp_s > results_.back().stamp_s)) {
     result.stamp_s = results_.back().stamp_s + config_.nominal_period_s;
   }
@@ -51,12 +83,12 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   const Transform2d predicted =
       have_velocity_ && config_.predict_motion ? scaled(velocity_, dt_s) : Transform2d{};
 
-  // Motion compensation (beyond the paper): points moved to the revolution's start stamp.
+  // Motion compensation (beyond the paper): points moved to the revolution's middle.
   const sensor::Revolution* revolution = &input;
   sensor::Revolution deskewed;
   if (config_.motion_compensation && have_velocity_) {
     deskewed = input;
-    deskew(deskewed, last_T_plane_sensor_, velocity_, input.start_stamp_s);
+    deskew(deskewed, last_T_plane_sensor_, velocity_, result.stamp_s);
     revolution = &deskewed;
   }
   result.times.deskew_s = seconds_since(start);
@@ -97,9 +129,10 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     result.registered = result.registration.ok;
     result.times.registration_s = seconds_since(start);
     if (config_.refine == RefineMethod::kIcp) {
-      result.icp =
-          refine_icp(reference_icp_points_, icp_samples,
-                     result.registered ? result.T_reference_current : predicted, config_.icp);
+      std::vector<Transform2d> seeds;
+      if (result.registered) seeds.push_back(result.T_reference_current);
+      seeds.push_back(predicted);
+      result.icp = refine_from_seeds(reference_icp_points_, icp_samples, seeds, config_.icp);
       if (result.icp.ok) {
         result.T_reference_current = result.icp.T_previous_current;
         result.registered = true;
@@ -123,7 +156,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
       world_from_sensor(T_plane_sensor_first_, result.T_map_plane, T_plane_sensor);
   if (maps.valid && result.registered) {
     result.in_global_map =
-        global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution);
+        global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution, labels);
     if (have_reference_ && dt_s > 0.0) {
       velocity_ = scaled(result.T_reference_current, 1.0 / dt_s);
       have_velocity_ = true;

@@ -5,6 +5,9 @@
 #include <map>
 #include <unordered_map>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include "mapping/registration.hpp"
 #include "mapping/segmentation.hpp"
 #include "sensor_model/errors.hpp"
@@ -26,6 +29,22 @@ class GridIndex {
       : points_(points), cell_(cell) {
     for (std::size_t k = 0; k < points.size(); ++k) {
       cells_[cell_key(points[k].x(), points[k].y(), cell)].push_back(std::uint32_t(k));
+    }
+  }
+  /// Calls visit(k) for every point within `radius` (<= cell) of q.
+  template <typename Visit>
+  void for_each_within(const Eigen::Vector2d& q, double radius, Visit&& visit) const {
+    const double cx = std::floor(q.x() / cell_);
+    const double cy = std::floor(q.y() / cell_);
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        const auto it =
+            cells_.find(cell_key((cx + dx + 0.5) * cell_, (cy + dy + 0.5) * cell_, cell_));
+        if (it == cells_.end()) continue;
+        for (const std::uint32_t k : it->second) {
+          if ((points_[k] - q).squaredNorm() <= radius * radius) visit(k);
+        }
+      }
     }
   }
   /// Index of the nearest point within `radius` (<= cell), or -1.
@@ -57,6 +76,39 @@ class GridIndex {
   std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
 };
 
+/// The unit normal of the line through the samples around each point, or zero where they do not
+/// lie on a line (too few, or a blob).
+std::vector<Eigen::Vector2d> line_normals(const std::vector<Eigen::Vector2d>& points,
+                                          const GridIndex& index, const IcpConfig& config) {
+  std::vector<Eigen::Vector2d> normals(points.size(), Eigen::Vector2d::Zero());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d sum2 = Eigen::Matrix2d::Zero();
+    int n = 0;
+    index.for_each_within(points[k], config.normal_radius_m, [&](std::uint32_t j) {
+      sum += points[j];
+      sum2 += points[j] * points[j].transpose();
+      ++n;
+    });
+    if (n < 3) continue;
+    const Eigen::Vector2d mean = sum / n;
+    const Eigen::Matrix2d scatter = sum2 / n - mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
+    const Eigen::Vector2d lambda = eigen.eigenvalues();  // ascending
+    if (lambda(0) < config.line_eigen_ratio * lambda(1)) normals[k] = eigen.eigenvectors().col(0);
+  }
+  return normals;
+}
+
+/// Accumulates one residual row a . delta = b of the Gauss-Newton step (delta = x, y, yaw).
+void add_row(const Eigen::Vector2d& direction, const Eigen::Vector2d& q, double residual,
+             Eigen::Matrix3d& AtA, Eigen::Vector3d& Atb) {
+  const Eigen::Vector3d a(direction.x(), direction.y(),
+                          direction.x() * -q.y() + direction.y() * q.x());
+  AtA += a * a.transpose();
+  Atb += a * residual;
+}
+
 }  // namespace
 
 void IcpConfig::validate() const {
@@ -65,6 +117,7 @@ void IcpConfig::validate() const {
   };
   require(sample_cell_m > 0.0, "sample_cell_m", "> 0");
   require(max_height_m > min_height_m, "max_height_m", "> min_height_m");
+  require(min_vertical_extent_m >= 0.0, "min_vertical_extent_m", ">= 0");
   require(max_range_m > 0.0, "max_range_m", "> 0");
   require(min_correspondence_m > 0.0, "min_correspondence_m", "> 0");
   require(max_correspondence_m >= min_correspondence_m, "max_correspondence_m",
@@ -72,20 +125,24 @@ void IcpConfig::validate() const {
   require(max_iterations >= 1, "max_iterations", ">= 1");
   require(convergence_m > 0.0, "convergence_m", "> 0");
   require(min_correspondences >= 3, "min_correspondences", ">= 3");
+  require(normal_radius_m > 0.0 && normal_radius_m <= max_correspondence_m, "normal_radius_m",
+          "in (0, max_correspondence_m]");
+  require(line_eigen_ratio > 0.0 && line_eigen_ratio < 1.0, "line_eigen_ratio", "in (0, 1)");
 }
 
 std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,
-                                        const std::vector<std::uint8_t>& ground_labels,
+                                        const std::vector<std::uint8_t>& labels,
                                         const Eigen::Isometry3d& T_plane_sensor,
                                         const IcpConfig& config) {
   struct Sum {
     Eigen::Vector2d xy = Eigen::Vector2d::Zero();
     int n = 0;
+    double min_z_m = 1e300, max_z_m = -1e300;
   };
   std::map<std::uint64_t, Sum> cells;  // ordered: deterministic output
   const double max_range2 = config.max_range_m * config.max_range_m;
   for (std::size_t k = 0; k < revolution.points.size(); ++k) {
-    if (k < ground_labels.size() && ground_labels[k] == kGroundLabel) continue;
+    if (k < labels.size() && labels[k] != kOtherLabel) continue;  // ground, own vehicle
     const auto& point = revolution.points[k];
     const Eigen::Vector3d p = T_plane_sensor * Eigen::Vector3d(point.x_m, point.y_m, point.z_m);
     if (p.z() < config.min_height_m || p.z() > config.max_height_m) continue;
@@ -93,10 +150,15 @@ std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,
     Sum& sum = cells[cell_key(p.x(), p.y(), config.sample_cell_m)];
     sum.xy += p.head<2>();
     ++sum.n;
+    sum.min_z_m = std::min(sum.min_z_m, p.z());
+    sum.max_z_m = std::max(sum.max_z_m, p.z());
   }
   std::vector<Eigen::Vector2d> points;
   points.reserve(cells.size());
-  for (const auto& [key, sum] : cells) points.push_back(sum.xy / double(sum.n));
+  for (const auto& [key, sum] : cells) {
+    if (sum.max_z_m - sum.min_z_m >= config.min_vertical_extent_m)
+      points.push_back(sum.xy / double(sum.n));
+  }
   return points;
 }
 
@@ -113,29 +175,46 @@ IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
     return result;
   }
   const GridIndex index(previous, config.max_correspondence_m);
+  const std::vector<Eigen::Vector2d> normals = line_normals(previous, index, config);
   Transform2d T = guess;
-  std::vector<Eigen::Vector2d> source, target;
   double radius = config.max_correspondence_m;
+  double sum2 = 0.0;  // squared residuals at the last correspondences
+  int rows = 0;
   for (int iteration = 0; iteration < config.max_iterations; ++iteration) {
-    source.clear();
-    target.clear();
+    Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+    int matched = 0;
+    sum2 = 0.0;
+    rows = 0;
     for (const auto& p : current) {
       const Eigen::Vector2d q = T.apply(p);
       const int nn = index.nearest(q, radius);
       if (nn < 0) continue;
-      source.push_back(p);
-      target.push_back(previous[nn]);
+      ++matched;
+      const Eigen::Vector2d error = previous[nn] - q;
+      const Eigen::Vector2d& n = normals[nn];
+      if (n.squaredNorm() > 0.0) {  // point-to-line
+        add_row(n, q, n.dot(error), AtA, Atb);
+        sum2 += n.dot(error) * n.dot(error);
+        ++rows;
+      } else {  // point-to-point
+        add_row(Eigen::Vector2d::UnitX(), q, error.x(), AtA, Atb);
+        add_row(Eigen::Vector2d::UnitY(), q, error.y(), AtA, Atb);
+        sum2 += error.squaredNorm();
+        rows += 2;
+      }
     }
     result.iterations = iteration + 1;
-    result.correspondences = int(source.size());
-    if (result.correspondences < config.min_correspondences) break;
-    Transform2d next;
-    if (!fit_rigid_transform(source, target, next)) break;
-    const double step_m = std::hypot(next.x_m - T.x_m, next.y_m - T.y_m);
-    const double step_rad = std::abs(wrap_angle_rad(next.yaw_rad - T.yaw_rad));
-    T = next;
+    result.correspondences = matched;
+    if (matched < config.min_correspondences) break;
+    // A little damping: a direction no row constrains (a straight corridor) keeps its guess.
+    AtA += 1e-6 * (AtA.trace() + 1.0) * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d delta = AtA.ldlt().solve(Atb);
+    if (!delta.allFinite()) break;
+    T = Transform2d{delta.x(), delta.y(), delta.z()} * T;  // the step after the current estimate
     radius = std::max(config.min_correspondence_m, 0.7 * radius);
-    if (step_m < config.convergence_m && step_rad < 1e-5 && radius == config.min_correspondence_m) {
+    if (delta.head<2>().norm() < config.convergence_m && std::abs(delta.z()) < 1e-5 &&
+        radius == config.min_correspondence_m) {
       break;
     }
   }
@@ -144,11 +223,7 @@ IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
                      " within " + std::to_string(radius) + " m)";
     return result;
   }
-  double sum2 = 0.0;
-  for (std::size_t k = 0; k < source.size(); ++k) {
-    sum2 += (target[k] - T.apply(source[k])).squaredNorm();
-  }
-  result.rms_m = std::sqrt(sum2 / double(source.size()));
+  result.rms_m = rows > 0 ? std::sqrt(sum2 / double(rows)) : 0.0;
   result.T_previous_current = T;
   result.ok = true;
   return result;

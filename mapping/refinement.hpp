@@ -1,8 +1,11 @@
 #pragma once
 // Beyond the paper (selectable; the paper's registration stays available unchanged):
-// - a dense refinement of the Harris estimate: point-to-point ICP in the plane between the
-//   non-ground points of consecutive revolutions, projected to their plane frames (one centroid
-//   per sample cell), nearest neighbours from a grid hash, closed-form rigid fit per iteration;
+// - a dense refinement of the Harris estimate: ICP in the plane between the obstacle points of
+//   consecutive revolutions, projected to their plane frames (one centroid per sample cell with
+//   vertical structure), nearest neighbours from a grid hash. Point-to-line where the previous
+//   samples around the match lie on a line (walls, kerbs, car sides), point-to-point elsewhere
+//   (poles, trunks): centroids on a wall sit on the sensor-fixed sample grid, so point-to-point
+//   matches along a wall would pull the transform towards zero motion. Gauss-Newton steps;
 // - motion compensation ("de-skew") of a revolution from the estimated velocity, using each
 //   point's firing time stamp_s.
 
@@ -20,15 +23,24 @@ namespace zenea::mapping {
 enum class RefineMethod { kNone /* the paper */, kIcp };
 
 struct IcpConfig {
-  double sample_cell_m = 0.25;        // one centroid per cell of this size
-  double min_height_m = 0.3;          // above the plane: skip kerb-level clutter and ground noise
-  double max_height_m = 4.0;          // below: walls and poles, not overhanging trees
+  double sample_cell_m = 0.25;  // one centroid per cell of this size
+  double min_height_m = 0.3;    // above the plane: skip kerb-level clutter and ground noise
+  double max_height_m = 4.0;    // below: walls and poles, not overhanging trees
+  // A sample cell is kept only if its points span at least this much height: vertical
+  // structure (walls, poles, trunks, cars) seen by several lasers. A laser's ring on the ground
+  // spans almost none, and with a slightly tilted plane estimate the far rings rise above
+  // min_height_m: rings are fixed in the sensor frame and would pull ICP towards zero motion.
+  double min_vertical_extent_m = 0.3;
   double max_range_m = 40.0;          // in the plane (the local maps' ROI)
   double max_correspondence_m = 1.0;  // first iteration; shrinks towards the minimum
   double min_correspondence_m = 0.3;
   int max_iterations = 30;
   double convergence_m = 1e-4;  // stop when an iteration moves less than this (and 1e-5 rad)
   int min_correspondences = 50;
+  // Line fit of the previous samples within this radius of a match; it counts as a line when
+  // the smaller eigenvalue of their scatter is below line_eigen_ratio times the larger one.
+  double normal_radius_m = 0.6;
+  double line_eigen_ratio = 0.1;
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 
@@ -41,10 +53,11 @@ struct IcpResult {
   double rms_m = 0.0;
 };
 
-/// The plane-frame (x', y') sample points of a revolution's non-ground returns (labels from
-/// segment_ground: kGroundLabel is skipped), sorted deterministically.
+/// The plane-frame (x', y') sample points of a revolution's obstacle returns (labels from
+/// segment_ground: only kOtherLabel is used), one per cell with vertical structure, sorted
+/// deterministically.
 std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,
-                                        const std::vector<std::uint8_t>& ground_labels,
+                                        const std::vector<std::uint8_t>& labels,
                                         const Eigen::Isometry3d& T_plane_sensor,
                                         const IcpConfig& config);
 

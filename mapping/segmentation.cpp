@@ -12,6 +12,10 @@ void SegmentationConfig::validate() const {
     throw ConfigError("SegmentationConfig.ground_threshold_m = " +
                       std::to_string(ground_threshold_m) + ": must be in (0, 5] m");
   }
+  if (!(own_vehicle_range_m >= 0.0 && own_vehicle_range_m <= 20.0)) {
+    throw ConfigError("SegmentationConfig.own_vehicle_range_m = " +
+                      std::to_string(own_vehicle_range_m) + ": must be in [0, 20] m");
+  }
 }
 
 std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
@@ -19,14 +23,21 @@ std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
                                          const SegmentationConfig& config) {
   config.validate();
   std::vector<std::uint8_t> labels(revolution.points.size(), kOtherLabel);
-  if (!plane.valid) return labels;
-  const Eigen::Vector3f n = plane.normal_sensor.cast<float>();
-  const auto h = static_cast<float>(plane.height_m);
+  const auto own_range2 =
+      static_cast<float>(config.own_vehicle_range_m * config.own_vehicle_range_m);
+  // An invalid plane puts nothing on the ground: n = 0 and h = threshold + 1.
+  const Eigen::Vector3f n =
+      plane.valid ? Eigen::Vector3f(plane.normal_sensor.cast<float>()) : Eigen::Vector3f::Zero();
   const auto threshold = static_cast<float>(config.ground_threshold_m);
+  const auto h = plane.valid ? static_cast<float>(plane.height_m) : threshold + 1.0f;
   for (std::size_t k = 0; k < labels.size(); ++k) {
     const sensor::Point& p = revolution.points[k];
     const float distance = n.x() * p.x_m + n.y() * p.y_m + n.z() * p.z_m + h;
-    if (std::abs(distance) <= threshold) labels[k] = kGroundLabel;
+    if (std::abs(distance) <= threshold) {
+      labels[k] = kGroundLabel;  // a tilted head sees the ground nearer than the car's roof
+    } else if (p.x_m * p.x_m + p.y_m * p.y_m + p.z_m * p.z_m < own_range2) {
+      labels[k] = kOwnVehicleLabel;
+    }
   }
   return labels;
 }

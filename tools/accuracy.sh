@@ -17,8 +17,8 @@ if [ -z "$zenea" ]; then
   cmake --build "$root/build-release" -j "${ZENEA_JOBS:-2}" --target zenea
   zenea="$root/build-release/tools/zenea"
 fi
-declare -A short_run=([plaza_loop]="--revolutions 10" [paper_zenea]="--acquisitions 4"
-                      [street_canyon]="--revolutions 10")
+declare -A short_run=([plaza_loop]="--duration 4" [paper_zenea]="--acquisitions 4"
+                      [street_canyon]="--duration 4")
 reports=()
 for scenario in "$root"/scenarios/*.yaml; do
   name=$(basename "$scenario" .yaml)

@@ -109,11 +109,11 @@ TEST(GlobalMap, AnObstacleLandsAtItsChainedPosition) {
   revolution.points.push_back({3.0f, 0.0f, 0.5f, 100.0f});
 
   GlobalMap map;
-  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), revolution));
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), revolution, {}));
   // The second revolution is 4 m to the left and turned by 90 degrees: its obstacle 3 m ahead
   // is at (0, 4) + R(90) (3, 0) = (0, 7) in the map frame.
   const Transform2d T_map_plane{0.0, 4.0, kPi / 2};
-  ASSERT_TRUE(map.add(maps, T_map_plane, T_map_plane.to_isometry3d(), revolution));
+  ASSERT_TRUE(map.add(maps, T_map_plane, T_map_plane.to_isometry3d(), revolution, {}));
   EXPECT_EQ(map.revolutions(), 2);
 
   const cv::Mat occupancy = map.occupancy();
@@ -155,8 +155,8 @@ TEST(GlobalMap, VoxelsAreCentroidsInOrderOfCreationAcrossRevolutions) {
     second.points.push_back({c.x(), c.y() - 0.03f, c.z(), 60.0f});
   }
   GlobalMap map(config);
-  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), first));
-  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), second));
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), first, {}));
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), second, {}));
   const auto points = map.points();
   ASSERT_EQ(points.size(), std::size_t(kVoxels));
   for (int k = 0; k < kVoxels; k += 997) {
@@ -168,11 +168,26 @@ TEST(GlobalMap, VoxelsAreCentroidsInOrderOfCreationAcrossRevolutions) {
   }
 }
 
+TEST(GlobalMap, TheOwnVehicleStaysOutOfThe3dMap) {
+  LocalMaps maps = square_maps(10.0, 100);
+  sensor::Revolution revolution;
+  revolution.points.push_back({1.5f, 0.0f, -0.3f, 10.0f});  // the roof
+  revolution.points.push_back({8.0f, 2.0f, 0.5f, 40.0f});   // a pole
+  GlobalMap map;
+  ASSERT_TRUE(map.add(maps, {}, Eigen::Isometry3d::Identity(), revolution,
+                      {kOwnVehicleLabel, kOtherLabel}));
+  const auto points = map.points();
+  ASSERT_EQ(points.size(), 1u);
+  EXPECT_NEAR(points[0].p_world.x(), 8.0f, 1e-5);
+  EXPECT_THROW(map.add(maps, {}, Eigen::Isometry3d::Identity(), revolution, {kOtherLabel}),
+               std::invalid_argument);
+}
+
 TEST(GlobalMap, InvalidMapsAreIgnoredAndConfigIsValidated) {
   LocalMaps maps = square_maps(10.0, 100);
   maps.valid = false;
   GlobalMap map;
-  EXPECT_FALSE(map.add(maps, {}, Eigen::Isometry3d::Identity(), {}));
+  EXPECT_FALSE(map.add(maps, {}, Eigen::Isometry3d::Identity(), {}, {}));
   EXPECT_TRUE(map.empty());
   GlobalMapConfig config;
   config.voxel_size_m = -1.0;

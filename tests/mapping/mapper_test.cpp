@@ -145,6 +145,16 @@ TEST(MapperDegenerate, EmptyAndPlanelessRevolutionsAreFlaggedWithFinitePoses) {
   EXPECT_EQ(mapper.trajectory().size(), 4u);
 }
 
+TEST(Mapper, APoseIsStampedAtItsRevolutionsMiddle) {
+  // Undeskewed, a revolution's points are measured on average at its middle; deskewed, they
+  // are moved there. Either way the pose belongs to that time.
+  Mapper mapper(robust_config());
+  sensor::Revolution revolution = scans()[0];
+  revolution.start_stamp_s = 100.0;
+  revolution.end_stamp_s = 100.1;
+  EXPECT_DOUBLE_EQ(mapper.add(revolution).stamp_s, 100.05);
+}
+
 TEST(MapperDegenerate, TooFewCornersFallBackToThePrediction) {
   MapperConfig config = robust_config();
   config.registration.min_inliers = 100000;  // no pair of real maps can satisfy this

@@ -68,14 +68,39 @@ TEST(Segmentation, ThresholdIsOnTheSignedDistance) {
 TEST(Segmentation, InvalidPlaneLabelsEverythingOther) {
   sensor::Revolution revolution;
   revolution.points.resize(10);
+  for (auto& p : revolution.points) p.x_m = 5.0f;  // beyond the own vehicle
   GroundPlane plane;
   plane.valid = false;
   EXPECT_EQ(segment_ground(revolution, plane, {}), std::vector<std::uint8_t>(10, kOtherLabel));
 }
 
+TEST(Segmentation, ReturnsOffThePlaneNearTheSensorAreTheOwnVehicle) {
+  // A roof 0.28 m below the head, points 1.4-2.9 m away; the ground 2 m below at 2.5 m (a tilted
+  // head sees it that near); a pole at 3.5 m.
+  sensor::Revolution revolution;
+  const auto add = [&](float x, float z) { revolution.points.push_back({x, 0.0f, z, 10.0f}); };
+  add(1.4f, -0.28f);
+  add(2.9f, -0.28f);
+  add(1.5f, -2.0f);
+  add(3.5f, -0.28f);
+  GroundPlane plane;  // z = -2 in the sensor frame
+  plane.valid = true;
+  plane.height_m = 2.0;
+  SegmentationConfig config;
+  const std::vector<std::uint8_t> expected = {kOwnVehicleLabel, kOwnVehicleLabel, kGroundLabel,
+                                              kOtherLabel};
+  EXPECT_EQ(segment_ground(revolution, plane, config), expected);
+  config.own_vehicle_range_m = 0.0;  // a head that sees no vehicle
+  EXPECT_EQ(segment_ground(revolution, plane, config),
+            (std::vector<std::uint8_t>{kOtherLabel, kOtherLabel, kGroundLabel, kOtherLabel}));
+}
+
 TEST(Segmentation, ConfigValidation) {
   SegmentationConfig config;
   config.ground_threshold_m = 0.0;
+  EXPECT_THROW(segment_ground({}, {}, config), ConfigError);
+  config = {};
+  config.own_vehicle_range_m = -1.0;
   EXPECT_THROW(segment_ground({}, {}, config), ConfigError);
 }
 

@@ -35,22 +35,25 @@ inline void PrintTo(const ScenarioThresholds& thresholds, std::ostream* out) {
 
 // clang-format off
 inline const std::vector<ScenarioThresholds> kScenarioThresholds = {
-    // measured: paper 0 / 0.559 deg / 2.1 cm / F1 0.740 / IoU 0.084 / ATE 0.050 m / 0.015 m
-    //           refined 0 / 0.532 deg / 5.4 cm / F1 0.989 / IoU 0.096 / ATE 0.021 m / 0.010 m
-    {"plaza_loop", "--revolutions 10",
-     {{"paper", 0, 0.75, 0.03, 0.70, 0.08, 0.10, 0.04},
-      {"refined", 0, 0.70, 0.08, 0.95, 0.08, 0.05, 0.04}}},
-    // The paper's tilted stop-and-go; registration over its 2.7 m steps fails (ATE tens of m).
-    // measured: paper 0 / 0.472 deg / 2.7 cm / F1 0.813 / IoU 0.064 / ATE 33.4 m / 0.029 m
-    //           refined 0 / 0.516 deg / 5.7 cm / F1 0.984 / IoU 0.060 / ATE 42.2 m / 0.022 m
+    // 4 s: 1.2 s at rest, then accelerating to 3.7 m/s (6 m driven).
+    // measured: paper 0 / 0.581 deg / 2.5 cm / F1 0.783 / IoU 0.085 / ATE 0.659 m / 0.056 m
+    //           refined 0 / 0.532 deg / 5.2 cm / F1 0.965 / IoU 0.085 / ATE 0.091 m / 0.025 m
+    {"plaza_loop", "--duration 4",
+     {{"paper", 0, 0.75, 0.03, 0.70, 0.08, 0.85, 0.07},
+      {"refined", 0, 0.70, 0.08, 0.95, 0.08, 0.15, 0.04}}},
+    // The paper's tilted stop-and-go, 4 acquisitions 2.7 m apart.
+    // measured: paper 0 / 0.472 deg / 2.7 cm / F1 0.813 / IoU 0.066 / ATE 4.642 m / 0.037 m
+    //           refined 0 / 0.514 deg / 6.5 cm / F1 0.967 / IoU 0.063 / ATE 1.787 m / 0.050 m
     {"paper_zenea", "--acquisitions 4",
-     {{"paper", 0, 1.0, 0.05, 0.75, 0.03, 60.0, 0.40},
-      {"refined", 0, 1.0, 0.10, 0.95, 0.03, 55.0, 0.65}}},
-    // measured: paper 0 / 1.160 deg / 6.1 cm / F1 0.829 / IoU 0.201 / ATE 0.038 m / 0.012 m
-    //           refined 0 / 0.202 deg / 15.4 cm / F1 0.872 / IoU 0.202 / ATE 0.033 m / 0.008 m
-    {"street_canyon", "--revolutions 10",
-     {{"paper", 0, 1.5, 0.08, 0.78, 0.18, 0.35, 0.03},
-      {"refined", 0, 0.30, 0.20, 0.85, 0.18, 0.06, 0.03}}},
+     {{"paper", 0, 1.0, 0.05, 0.75, 0.03, 7.0, 0.06},
+      {"refined", 0, 1.0, 0.10, 0.95, 0.03, 3.0, 0.08}}},
+    // 4 s as plaza_loop; at rest ICP creeps ~2 cm per revolution along the street (its walls
+    // constrain only across it), most of the refined ATE.
+    // measured: paper 0 / 1.129 deg / 6.5 cm / F1 0.844 / IoU 0.202 / ATE 0.720 m / 0.050 m
+    //           refined 0 / 0.162 deg / 15.4 cm / F1 0.895 / IoU 0.202 / ATE 0.226 m / 0.017 m
+    {"street_canyon", "--duration 4",
+     {{"paper", 0, 1.5, 0.08, 0.78, 0.18, 0.95, 0.07},
+      {"refined", 0, 0.30, 0.20, 0.85, 0.18, 0.30, 0.03}}},
 };
 // clang-format on
 

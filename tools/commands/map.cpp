@@ -170,6 +170,11 @@ const CommandRegistration registration([](CLI::App& app) {
   command->add_option("--half-extent", options->config.grids.half_extent_m, "ROI Delta [m]")
       ->capture_default_str();
   command
+      ->add_option("--own-vehicle-range", options->config.segmentation.own_vehicle_range_m,
+                   "returns nearer than this [m] are the car's own body, left out of the maps "
+                   "(0 = keep every return)")
+      ->capture_default_str();
+  command
       ->add_option("--min-inliers", options->config.registration.min_inliers,
                    "registration needs this many consistent matches")
       ->capture_default_str();
