@@ -19,14 +19,16 @@ configure_and_build() {
   cmake --build "$dir" -j "$jobs"
 }
 
+# -g1 (line tables only) in both builds: stack traces and sanitizer reports keep file:line, and
+# the compile is about a third faster than with -g's full debug information.
 echo "== build and test (RelWithDebInfo)"
-configure_and_build "$root/build"
+configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
 ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
-configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
+configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" \
   -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
