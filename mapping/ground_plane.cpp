@@ -104,32 +104,59 @@ BinFit solve_equation_1(const std::vector<Row>& rows, const std::vector<int>& se
   return fit;
 }
 
+bool by_phi(const Row& a, const Row& b) { return a.phi_rad < b.phi_rad; }
+
+/// Sorts by phi. Scans without ring ids (KITTI) arrive ring by ring from the top beam down, so
+/// reversed they are nearly in phi order and an insertion sort takes ~1.4 moves per row; it
+/// hands over to std::sort if the order is far from that.
+void sort_by_phi(std::vector<Row>& rows) {
+  if (rows.size() < 2) return;
+  if (rows.front().phi_rad > rows.back().phi_rad) std::reverse(rows.begin(), rows.end());
+  std::size_t budget = 8 * rows.size();
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const Row row = rows[i];
+    std::size_t j = i;
+    for (; j > 0 && by_phi(row, rows[j - 1]) && budget > 0; --j, --budget) rows[j] = rows[j - 1];
+    rows[j] = row;
+    if (budget == 0) {
+      std::sort(rows.begin(), rows.end(), by_phi);
+      return;
+    }
+  }
+}
+
 /// Rows of one bin, sorted by phi (lowest beam first), one return per laser: the paper's one
 /// firing per theta. Known rings keep the return nearest the bin centre; without ring ids
 /// (KITTI) returns closer than merge_rad in phi are taken as one laser's (HDL-64E beams are
-/// >= 0.33 deg apart).
-void prepare_rows(std::vector<Row>& rows, double merge_rad) {
-  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) {
-    if (a.ring != b.ring) return a.ring < b.ring;
-    return a.ring == sensor::kUnknownLaser ? a.phi_rad < b.phi_rad : a.offset_rad < b.offset_rad;
-  });
+/// >= 0.33 deg apart). `nearest_of_ring` is scratch.
+void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& nearest_of_ring) {
+  if (rows.empty()) return;
+  if (rows.front().ring != sensor::kUnknownLaser) {
+    nearest_of_ring.clear();
+    for (int k = 0; k < static_cast<int>(rows.size()); ++k) {
+      const std::uint16_t ring = rows[k].ring;
+      if (ring >= nearest_of_ring.size()) nearest_of_ring.resize(ring + 1u, -1);
+      int& nearest = nearest_of_ring[ring];
+      if (nearest < 0 || rows[k].offset_rad < rows[nearest].offset_rad) nearest = k;
+    }
+    std::vector<Row> kept;
+    kept.reserve(nearest_of_ring.size());
+    for (const int k : nearest_of_ring)
+      if (k >= 0) kept.push_back(rows[k]);
+    std::sort(kept.begin(), kept.end(), by_phi);
+    rows = std::move(kept);
+    return;
+  }
+  sort_by_phi(rows);
   std::size_t kept = 0;  // rows[0, kept) are kept, in place
   for (const Row& row : rows) {
-    if (kept > 0 && rows[kept - 1].ring == row.ring) {
-      if (row.ring != sensor::kUnknownLaser) continue;  // same laser, farther from the centre
-      if (row.phi_rad - rows[kept - 1].phi_rad < merge_rad) {
-        if (row.offset_rad < rows[kept - 1].offset_rad) rows[kept - 1] = row;
-        continue;
-      }
+    if (kept > 0 && row.phi_rad - rows[kept - 1].phi_rad < merge_rad) {
+      if (row.offset_rad < rows[kept - 1].offset_rad) rows[kept - 1] = row;
+      continue;
     }
     rows[kept++] = row;
   }
   rows.resize(kept);
-  // Without ring ids the rows are in phi order already.
-  if (!rows.empty() && rows.front().ring != sensor::kUnknownLaser) {
-    std::sort(rows.begin(), rows.end(),
-              [](const Row& a, const Row& b) { return a.phi_rad < b.phi_rad; });
-  }
 }
 
 /// The section of a plane in the vertical plane at theta, as eq. (1)'s (h, phi_0).
@@ -440,9 +467,9 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   plane.profile.resize(bins);
   int best = -1;
   int valid_bins = 0;
-  std::vector<int> selected, inliers;
+  std::vector<int> selected, inliers, nearest_of_ring;
   for (int bin = 0; bin < bins; ++bin) {
-    prepare_rows(rows[bin], config.same_laser_deg * kDeg);
+    prepare_rows(rows[bin], config.same_laser_deg * kDeg, nearest_of_ring);
     plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config, selected, inliers);
     const PlaneProfileSample& s = plane.profile[bin];
     if (!s.valid) continue;

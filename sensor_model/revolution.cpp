@@ -50,6 +50,9 @@ void RevolutionConfig::validate() const {
   if (!(gap_tolerance >= 1.05 && gap_tolerance <= 10.0))
     throw ConfigError("RevolutionConfig.gap_tolerance: must be in [1.05, 10], got " +
                       std::to_string(gap_tolerance));
+  if (!(split_gap_s > 0.0))
+    throw ConfigError("RevolutionConfig.split_gap_s: must be > 0, got " +
+                      std::to_string(split_gap_s));
 }
 
 double HourClock::unwrap(std::uint32_t stamp_us_since_hour) {
@@ -95,6 +98,10 @@ void RevolutionAssembler::add(const DataPacket& packet) {
   const ReturnMode mode = detect_return_mode(packet, converter_.model());
   const double stamp_s = clock_.unwrap(packet.stamp_us_since_hour);
   check_gaps(packet, mode, stamp_s);
+  if (last_stamp_s_ && stamp_s - *last_stamp_s_ > config_.split_gap_s) {
+    close_current(false);
+    last_rotation_.reset();  // the cut is searched for afresh after the gap
+  }
 
   // Encoder advance first block to first block: the RPM estimate (gaps shorter than half a
   // turn included, since both the angle and the time span them).
@@ -145,7 +152,8 @@ void RevolutionAssembler::convert_blocks(const DataPacket& packet, std::size_t f
   const std::size_t converted = current_.points.size();
   convert_block_range(packet, first, end, stamp_s);
   const auto packet_index = static_cast<std::uint32_t>(stats_.packets - 1);
-  for (std::size_t i = converted; i < current_.points.size(); ++i) current_.points[i].packet = packet_index;
+  for (std::size_t i = converted; i < current_.points.size(); ++i)
+    current_.points[i].packet = packet_index;
 }
 
 void RevolutionAssembler::convert_block_range(const DataPacket& packet, std::size_t first,

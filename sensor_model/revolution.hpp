@@ -29,10 +29,15 @@ struct RevolutionConfig {
   /// A packet interval longer than gap_tolerance x the model's packet period is a gap; an
   /// encoder step longer than gap_tolerance x the packet's own step is an azimuth jump.
   double gap_tolerance = 1.5;
+  /// A stamp interval longer than this ends the revolution in progress (partial) and starts a
+  /// new one: a stop-and-go capture, recorded only while stopped, would otherwise join the end
+  /// of one stop and the start of the next, metres apart, into one revolution. 0.05 s is half
+  /// a turn at 600 RPM.
+  double split_gap_s = 0.05;
   /// The first revolution (started mid-turn) and the last (ended by the stream) are partial;
   /// they are counted, and emitted only if this is set.
   bool keep_partial_revolutions = false;
-  void validate() const;  // cut in [0, 360), gap_tolerance in [1.05, 10]
+  void validate() const;  // cut in [0, 360), gap_tolerance in [1.05, 10], split_gap_s > 0
 };
 
 struct AssemblyStats {

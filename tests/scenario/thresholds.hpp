@@ -41,12 +41,12 @@ inline const std::vector<ScenarioThresholds> kScenarioThresholds = {
     {"plaza_loop", "--duration 4",
      {{"paper", 0, 0.75, 0.03, 0.70, 0.08, 0.85, 0.07},
       {"refined", 0, 0.70, 0.08, 0.95, 0.08, 0.15, 0.04}}},
-    // The paper's tilted stop-and-go, 4 acquisitions 2.7 m apart.
-    // measured: paper 0 / 0.472 deg / 2.7 cm / F1 0.813 / IoU 0.066 / ATE 4.642 m / 0.037 m
-    //           refined 0 / 0.514 deg / 6.5 cm / F1 0.967 / IoU 0.063 / ATE 1.787 m / 0.050 m
+    // The paper's tilted stop-and-go, 4 acquisitions 2.7 m apart (6 whole revolutions).
+    // measured: paper 0 / 0.479 deg / 2.8 cm / F1 0.805 / IoU 0.067 / ATE 0.302 m / 0.023 m
+    //           refined 0 / 0.521 deg / 5.7 cm / F1 0.985 / IoU 0.064 / ATE 0.039 m / 0.011 m
     {"paper_zenea", "--acquisitions 4",
-     {{"paper", 0, 1.0, 0.05, 0.75, 0.03, 7.0, 0.06},
-      {"refined", 0, 1.0, 0.10, 0.95, 0.03, 3.0, 0.08}}},
+     {{"paper", 0, 1.0, 0.05, 0.75, 0.03, 0.45, 0.04},
+      {"refined", 0, 1.0, 0.10, 0.95, 0.03, 0.08, 0.03}}},
     // 4 s as plaza_loop; at rest ICP creeps ~2 cm per revolution along the street (its walls
     // constrain only across it), most of the refined ATE.
     // measured: paper 0 / 1.129 deg / 6.5 cm / F1 0.844 / IoU 0.202 / ATE 0.720 m / 0.050 m

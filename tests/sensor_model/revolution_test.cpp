@@ -154,6 +154,31 @@ TEST(RevolutionAssembler, ReportsDroppedPacketsAndAzimuthJumps) {
   EXPECT_EQ(dropped_in_revolutions, 1u);
 }
 
+TEST(RevolutionAssembler, ALongGapEndsTheRevolutionInProgress) {
+  // Two stops of a stop-and-go capture, 0.3 s of packets each, 4 s apart: no revolution may
+  // join the end of the first stop to the start of the second.
+  auto a = assembler();
+  Stream s;
+  s.rotation = 5000.0;  // each stop starts mid-turn
+  for (int i = 0; i < 2 * 1042; ++i) {
+    if (i == 1042) {
+      s.stamp_us += 4'000'000;
+      s.rotation = std::fmod(s.rotation + 12345.0, 36000.0);
+    }
+    a.add(s.next());
+  }
+  a.finish();
+  const auto revolutions = drain(a);
+  ASSERT_EQ(revolutions.size(), 4u);  // 2 whole turns in each stop; the pieces are partial
+  for (const auto& revolution : revolutions) {
+    EXPECT_LT(revolution.end_stamp_s - revolution.start_stamp_s, 0.101)
+        << revolution.index;  // one turn
+    EXPECT_GT(revolution.points.size(), 100000u) << revolution.index;
+  }
+  EXPECT_EQ(a.stats().partial_revolutions, 4u);
+  EXPECT_EQ(a.stats().gaps, 1u);
+}
+
 TEST(RevolutionAssembler, UnwrapsTheHourlyClock) {
   HourClock clock(7200.0);
   EXPECT_DOUBLE_EQ(clock.unwrap(3'599'999'800), 7200.0 + 3599.9998);
