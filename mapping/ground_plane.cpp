@@ -128,8 +128,9 @@ void sort_by_phi(std::vector<Row>& rows) {
 /// Rows of one bin, sorted by phi (lowest beam first), one return per laser: the paper's one
 /// firing per theta. Known rings keep the return nearest the bin centre; without ring ids
 /// (KITTI) returns closer than merge_rad in phi are taken as one laser's (HDL-64E beams are
-/// >= 0.33 deg apart). `nearest_of_ring` is scratch.
-void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& nearest_of_ring) {
+/// >= 0.33 deg apart). `nearest_of_ring` and `nearest_rows` are scratch, reused from bin to bin.
+void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& nearest_of_ring,
+                  std::vector<Row>& nearest_rows) {
   if (rows.empty()) return;
   if (rows.front().ring != sensor::kUnknownLaser) {
     nearest_of_ring.clear();
@@ -139,12 +140,11 @@ void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& ne
       int& nearest = nearest_of_ring[ring];
       if (nearest < 0 || rows[k].offset_rad < rows[nearest].offset_rad) nearest = k;
     }
-    std::vector<Row> kept;
-    kept.reserve(nearest_of_ring.size());
+    nearest_rows.clear();
     for (const int k : nearest_of_ring)
-      if (k >= 0) kept.push_back(rows[k]);
-    std::sort(kept.begin(), kept.end(), by_phi);
-    rows = std::move(kept);
+      if (k >= 0) nearest_rows.push_back(rows[k]);
+    std::sort(nearest_rows.begin(), nearest_rows.end(), by_phi);
+    rows.swap(nearest_rows);
     return;
   }
   sort_by_phi(rows);
@@ -468,8 +468,9 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   int best = -1;
   int valid_bins = 0;
   std::vector<int> selected, inliers, nearest_of_ring;
+  std::vector<Row> nearest_rows;
   for (int bin = 0; bin < bins; ++bin) {
-    prepare_rows(rows[bin], config.same_laser_deg * kDeg, nearest_of_ring);
+    prepare_rows(rows[bin], config.same_laser_deg * kDeg, nearest_of_ring, nearest_rows);
     plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config, selected, inliers);
     const PlaneProfileSample& s = plane.profile[bin];
     if (!s.valid) continue;

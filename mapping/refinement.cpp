@@ -49,24 +49,15 @@ class GridIndex {
   }
   /// Index of the nearest point within `radius` (<= cell), or -1.
   int nearest(const Eigen::Vector2d& q, double radius) const {
-    const double cx = std::floor(q.x() / cell_);
-    const double cy = std::floor(q.y() / cell_);
     int best = -1;
     double best2 = radius * radius;
-    for (int dx = -1; dx <= 1; ++dx) {
-      for (int dy = -1; dy <= 1; ++dy) {
-        const auto it =
-            cells_.find(cell_key((cx + dx + 0.5) * cell_, (cy + dy + 0.5) * cell_, cell_));
-        if (it == cells_.end()) continue;
-        for (const std::uint32_t k : it->second) {
-          const double d2 = (points_[k] - q).squaredNorm();
-          if (d2 < best2) {
-            best2 = d2;
-            best = int(k);
-          }
-        }
+    for_each_within(q, radius, [&](std::uint32_t k) {
+      const double d2 = (points_[k] - q).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        best = int(k);
       }
-    }
+    });
     return best;
   }
 
