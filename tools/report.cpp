@@ -1,5 +1,6 @@
 // report.md, report.json and the plots of `zenea eval` (tools/evaluation.hpp).
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -63,11 +64,16 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
 }
 
 void write_plots(const RunEvaluation& run, const std::filesystem::path& out) {
-  // Estimated and true trajectories over the global 2D map (the first method's occupied cells).
+  // Estimated and true trajectories over the global 2D map of the method with the smallest ATE
+  // (its map is the one least smeared by registration errors).
   std::vector<mapping::PlotSeries> series;
   if (!run.methods.empty()) {
-    mapping::PlotSeries cells{"obstacles (global M_BI)", {}, {}, {170, 170, 170}, true, 1};
-    for (const auto& p : run.methods.front().occupied_world_xy) {
+    const auto& best =
+        *std::min_element(run.methods.begin(), run.methods.end(), [](const auto& a, const auto& b) {
+          return a.trajectory.ate_first_pose_m.rmse < b.trajectory.ate_first_pose_m.rmse;
+        });
+    mapping::PlotSeries cells{"obstacles (" + best.name + ")", {}, {}, {170, 170, 170}, true, 1};
+    for (const auto& p : best.occupied_world_xy) {
       cells.x.push_back(p.x());
       cells.y.push_back(p.y());
     }
