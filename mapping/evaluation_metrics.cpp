@@ -158,6 +158,7 @@ TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
   std::vector<double> unaligned;
   std::vector<double> rpe_t;
   std::vector<double> rpe_r;
+  std::vector<double> step_scale;
   double travelled = 0.0;
   for (std::size_t i = 0; i < est.size(); ++i) {
     if (i > 0) travelled += (gt[i].translation() - gt[i - 1].translation()).norm();
@@ -170,6 +171,10 @@ TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
           (est[i - 1].inverse() * est[i]).inverse() * (gt[i - 1].inverse() * gt[i]);
       rpe_t.push_back(step_error.translation().norm());
       rpe_r.push_back(rotation_angle_deg(step_error.rotation()));
+      const double true_step_m = (gt[i].translation() - gt[i - 1].translation()).norm();
+      if (true_step_m > TrajectoryErrors::kScaleMinStep_m)
+        step_scale.push_back((est[i].translation() - est[i - 1].translation()).norm() /
+                             true_step_m);
     }
   }
   errors.path_length_m = travelled;
@@ -178,6 +183,7 @@ TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
   errors.ate_best_fit_m = summarize(best_fit_errors(est, gt));
   errors.rpe_translation_m = summarize(rpe_t);
   errors.rpe_rotation_deg = summarize(rpe_r);
+  errors.step_scale = summarize(step_scale);
 
   // KITTI devkit drift: for every start pose and segment length, the relative pose error over the
   // first pose at least that far along the true path, per metre of the segment.

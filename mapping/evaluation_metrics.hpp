@@ -54,6 +54,11 @@ struct TrajectoryErrors {
   Summary ate_best_fit_m;     // after the least-squares rigid alignment (Umeyama, no scale)
   Summary rpe_translation_m;  // per consecutive step
   Summary rpe_rotation_deg;   // per consecutive step
+  // Estimated over true step length, per step whose true length exceeds kScaleMinStep_m: the
+  // registration's scale error (1 = none; 0.8 = it reads 80 % of the motion). 0 if no step is
+  // that long.
+  Summary step_scale;
+  static constexpr double kScaleMinStep_m = 0.2;
   double drift_translation_percent = 0.0;  // KITTI-style, averaged over the segment lengths
   double drift_rotation_deg_per_100m = 0.0;
   std::vector<double> segment_lengths_m;     // those used for the drift

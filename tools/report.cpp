@@ -189,15 +189,17 @@ std::string markdown(const RunEvaluation& run) {
     md << "![overlay " << m.name << "](grid_overlay_" << m.name << ".png)\n";
 
   md << "\n## Trajectory\n\n| method | ATE first pose RMSE / median / max [m] | ATE best fit RMSE "
-        "[m] | RPE median [m, deg] | drift [%, deg/100 m] | registration failures |\n"
-     << "| --- | --- | --- | --- | --- | --- |\n";
+        "[m] | RPE median [m, deg] | step scale median | drift [%, deg/100 m] | registration "
+        "failures |\n"
+     << "| --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& m : run.methods) {
     const auto& t = m.trajectory;
     md << "| " << m.name << " | " << fixed(t.ate_first_pose_m.rmse) << " / "
        << fixed(t.ate_first_pose_m.median) << " / " << fixed(t.ate_first_pose_m.max) << " | "
        << fixed(t.ate_best_fit_m.rmse) << " | " << fixed(t.rpe_translation_m.median) << ", "
-       << fixed(t.rpe_rotation_deg.median) << " | " << drift_text(t, false) << ", "
-       << drift_text(t, true) << " | " << m.registration_failures << " |\n";
+       << fixed(t.rpe_rotation_deg.median) << " | " << fixed(t.step_scale.median) << " | "
+       << drift_text(t, false) << ", " << drift_text(t, true) << " | " << m.registration_failures
+       << " |\n";
   }
   if (!run.methods.empty()) {
     md << "\nDrift segment lengths [m]:";

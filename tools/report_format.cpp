@@ -21,6 +21,7 @@ nlohmann::json trajectory_json(const mapping::TrajectoryErrors& t) {
           {"ate_best_fit_m", summary_json(t.ate_best_fit_m)},
           {"rpe_translation_m", summary_json(t.rpe_translation_m)},
           {"rpe_rotation_deg", summary_json(t.rpe_rotation_deg)},
+          {"step_scale", summary_json(t.step_scale)},
           {"drift_translation_percent", t.drift_translation_percent},
           {"drift_rotation_deg_per_100m", t.drift_rotation_deg_per_100m},
           {"segment_lengths_m", t.segment_lengths_m},

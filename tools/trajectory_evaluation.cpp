@@ -123,7 +123,11 @@ std::string markdown(const TrajectoryEvaluation& evaluation) {
      << summary_row("ATE first-pose aligned [m]", t.ate_first_pose_m, 3)
      << summary_row("ATE best fit (Umeyama, no scale) [m]", t.ate_best_fit_m, 3)
      << summary_row("RPE per step, translation [m]", t.rpe_translation_m, 4)
-     << summary_row("RPE per step, rotation [deg]", t.rpe_rotation_deg, 4) << "\n"
+     << summary_row("RPE per step, rotation [deg]", t.rpe_rotation_deg, 4)
+     << summary_row("step scale (estimated / true length, steps > " +
+                        fixed(mapping::TrajectoryErrors::kScaleMinStep_m, 1) + " m)",
+                    t.step_scale, 3)
+     << "\n"
      << "KITTI-style drift over segments of";
   for (double length : t.segment_lengths_m) md << ' ' << fixed(length, 0);
   md << " m: translation " << drift_text(t, false) << " %, rotation " << drift_text(t, true)

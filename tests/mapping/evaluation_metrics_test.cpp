@@ -95,6 +95,24 @@ TEST(TrajectoryErrors, ScaleErrorShowsAsTranslationDrift) {
   EXPECT_NEAR(errors.drift_translation_percent, 10.0, 1e-6);
   EXPECT_NEAR(errors.drift_rotation_deg_per_100m, 0.0, 1e-9);
   EXPECT_NEAR(errors.rpe_translation_m.median, 0.1, 1e-9);
+  EXPECT_NEAR(errors.step_scale.median, 1.1, 1e-9);
+}
+
+TEST(TrajectoryErrors, StepScaleIsTheShareOfEachStepTheEstimateReads) {
+  // A registration that reads 80 % of every 0.5 m step; steps of a stationary start (0.1 m
+  // true, shorter than kScaleMinStep_m) are left out.
+  sensor::Trajectory truth, estimate;
+  double true_x = 0.0;
+  for (int i = 0; i < 30; ++i) {
+    const double step_m = i < 10 ? 0.1 : 0.5;
+    true_x += i == 0 ? 0.0 : step_m;
+    truth.append(planar_pose(i, true_x, 0.0, 0.0));
+    estimate.append(planar_pose(i, 0.8 * true_x, 0.0, 0.0));
+  }
+  const auto errors = trajectory_errors(estimate, truth);
+  EXPECT_EQ(errors.step_scale.count, 20u);
+  EXPECT_NEAR(errors.step_scale.median, 0.8, 1e-9);
+  EXPECT_NEAR(errors.step_scale.max, 0.8, 1e-9);
 }
 
 TEST(TrajectoryErrors, HeadingErrorShowsAsRotationPerStep) {
