@@ -20,35 +20,6 @@ Transform2d scaled(const Transform2d& T, double factor) {
   return {T.x_m * factor, T.y_m * factor, T.yaw_rad * factor};
 }
 
-bool better_icp(const IcpResult& a, const IcpResult& b) {
-  if (!b.ok) return a.ok;
-  if (!a.ok) return false;
-  // Comparable support (within 10 %): the tighter fit; otherwise the larger support.
-  if (10 * a.correspondences >= 9 * b.correspondences &&
-      10 * b.correspondences >= 9 * a.correspondences) {
-    return a.rms_m < b.rms_m;
-  }
-  return a.correspondences > b.correspondences;
-}
-
-/// ICP from the Harris estimate and from the constant-velocity prediction when they differ:
-/// the Harris estimate can sit in the wrong basin (it is pulled towards zero motion by the
-/// sensor-fixed ring pattern of M_INT, see docs/mapping.md), the prediction after a turn.
-IcpResult refine_from_seeds(const std::vector<Eigen::Vector2d>& previous,
-                            const std::vector<Eigen::Vector2d>& current,
-                            const std::vector<Transform2d>& seeds, const IcpConfig& config) {
-  IcpResult best;
-  for (std::size_t k = 0; k < seeds.size(); ++k) {
-    const bool repeated =
-        k > 0 && std::hypot(seeds[k].x_m - seeds[0].x_m, seeds[k].y_m - seeds[0].y_m) < 0.05 &&
-        std::abs(seeds[k].yaw_rad - seeds[0].yaw_rad) < 0.005;
-    if (repeated) continue;
-    IcpResult result = refine_icp(previous, current, seeds[k], config);
-    if (k == 0 || better_icp(result, best)) best = std::move(result);
-  }
-  return best;
-}
-
 }  // namespace
 
 void MapperConfig::validate() const {
@@ -132,7 +103,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
       std::vector<Transform2d> seeds;
       if (result.registered) seeds.push_back(result.T_reference_current);
       seeds.push_back(predicted);
-      result.icp = refine_from_seeds(reference_icp_points_, icp_samples, seeds, config_.icp);
+      result.icp = refine_icp_from_seeds(reference_icp_points_, icp_samples, seeds, config_.icp);
       if (result.icp.ok) {
         result.T_reference_current = result.icp.T_previous_current;
         result.registered = true;

@@ -220,6 +220,38 @@ IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
   return result;
 }
 
+namespace {
+
+bool better_icp(const IcpResult& a, const IcpResult& b) {
+  if (!b.ok) return a.ok;
+  if (!a.ok) return false;
+  // Comparable support (within 10 %): the tighter fit; otherwise the larger support.
+  if (10 * a.correspondences >= 9 * b.correspondences &&
+      10 * b.correspondences >= 9 * a.correspondences) {
+    return a.rms_m < b.rms_m;
+  }
+  return a.correspondences > b.correspondences;
+}
+
+}  // namespace
+
+IcpResult refine_icp_from_seeds(const std::vector<Eigen::Vector2d>& previous,
+                                const std::vector<Eigen::Vector2d>& current,
+                                const std::vector<Transform2d>& seeds, const IcpConfig& config) {
+  IcpResult best;
+  if (seeds.empty()) best.failure = "ICP: no seed";
+  for (std::size_t k = 0; k < seeds.size(); ++k) {
+    // A seed within 5 cm and 0.3 deg of the first lands in the same basin.
+    const bool repeated =
+        k > 0 && std::hypot(seeds[k].x_m - seeds[0].x_m, seeds[k].y_m - seeds[0].y_m) < 0.05 &&
+        std::abs(seeds[k].yaw_rad - seeds[0].yaw_rad) < 0.005;
+    if (repeated) continue;
+    IcpResult result = refine_icp(previous, current, seeds[k], config);
+    if (k == 0 || better_icp(result, best)) best = std::move(result);
+  }
+  return best;
+}
+
 void deskew(sensor::Revolution& revolution, const Eigen::Isometry3d& T_plane_sensor,
             const Transform2d& velocity, double reference_stamp_s) {
   const Eigen::Isometry3d T_sensor_plane = T_plane_sensor.inverse();

@@ -66,6 +66,15 @@ IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
                      const std::vector<Eigen::Vector2d>& current, const Transform2d& guess,
                      const IcpConfig& config);
 
+/// ICP from each seed (the first, then those not within 5 cm and 0.3 deg of it); keeps the
+/// result with the larger support, or the tighter fit when the supports are within 10 %. The
+/// mapper seeds it with the Harris estimate, which can sit in the wrong basin (it is pulled
+/// towards zero motion by M_INT's sensor-fixed ring pattern, docs/mapping.md), and with the
+/// constant-velocity prediction, which is wrong after a change of speed or heading.
+IcpResult refine_icp_from_seeds(const std::vector<Eigen::Vector2d>& previous,
+                                const std::vector<Eigen::Vector2d>& current,
+                                const std::vector<Transform2d>& seeds, const IcpConfig& config);
+
 /// Moves every point to where it would have been measured at `reference_stamp_s`, assuming the
 /// sensor moved in its plane at constant `velocity` (x, y per second and yaw per second, in the
 /// plane frame given by T_plane_sensor) during the revolution.

@@ -43,6 +43,20 @@ TEST(Icp, RecoversTheMotionAlongACorridorWhoseWallSamplesSitOnTheSensorGrid) {
   EXPECT_LT(result.rms_m, 0.02);
 }
 
+TEST(Icp, FromSeedsKeepsTheSeedThatConverges) {
+  // The first seed is 6 m off (no correspondence within 1 m: ICP fails), the second converges.
+  const double step_m = 0.37;
+  IcpConfig config;
+  config.min_correspondences = 10;
+  const IcpResult result =
+      refine_icp_from_seeds(corridor_samples(0.0), corridor_samples(step_m),
+                            {Transform2d{6.0, 3.0, 0.0}, Transform2d{0.2, 0.0, 0.0}}, config);
+  ASSERT_TRUE(result.ok) << result.failure;
+  EXPECT_NEAR(result.T_previous_current.x_m, step_m, 0.01);
+  EXPECT_FALSE(
+      refine_icp_from_seeds(corridor_samples(0.0), corridor_samples(step_m), {}, config).ok);
+}
+
 TEST(Icp, TooFewSamplesAreFlaggedAndKeepTheGuess) {
   const Transform2d guess{0.4, 0.0, 0.0};
   const IcpResult result = refine_icp({{1.0, 2.0}}, {{1.0, 2.0}}, guess, {});
