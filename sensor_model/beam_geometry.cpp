@@ -106,16 +106,18 @@ BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
   std::size_t n = 0;
   cuts[n++] = min_d;
   for (double k : kinks) {
-    if (std::isfinite(k) && k > min_d && k < max_d) cuts[n++] = k;
+    if (std::isfinite(k) && k > min_d && k < max_d && k > cuts[n - 1]) cuts[n++] = k;
   }
   cuts[n++] = max_d;
+  // The pieces share their ends: the decoder's point is evaluated once per cut.
+  Eigen::Vector3d start = m.ros(cuts[0]);
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    if (!(cuts[i + 1] > cuts[i])) continue;  // coinciding kinks
     BeamSegment& segment = locus.segments[locus.count++];
     segment.start_distance_m = cuts[i];
     segment.end_distance_m = cuts[i + 1];
-    segment.start_m = m.ros(cuts[i]);
+    segment.start_m = start;
     segment.end_m = m.ros(cuts[i + 1]);
+    start = segment.end_m;
   }
   return locus;
 }
@@ -207,9 +209,10 @@ BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_ra
 std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,
                                                         double decoded_distance_m) const {
   const double offset = corrections_[laser_index].dist_correction;
-  const double raw = std::round((decoded_distance_m - offset) / resolution_m_);
-  if (!(raw >= 1.0 && raw <= 65535.0)) return std::nullopt;
-  return static_cast<std::uint16_t>(raw);
+  const double quanta = (decoded_distance_m - offset) / resolution_m_;
+  if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
+  // Rounds half away from zero like std::round, without its libm call (the simulator's hot path).
+  return static_cast<std::uint16_t>(quanta + 0.5);
 }
 
 double BeamGeometry::min_encodable_m(std::size_t laser_index) const {

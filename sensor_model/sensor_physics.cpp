@@ -96,8 +96,9 @@ std::uint8_t SensorPhysics::raw_intensity_for(const LaserCorrectionF& c, std::ui
   const float focal_offset = 256 * (1 - c.focal_distance / 13100) * (1 - c.focal_distance / 13100);
   const float t = 1 - static_cast<float>(distance_raw) / 65535;
   const float correction = c.focal_slope * std::fabs(focal_offset - 256 * (t * t));
-  const double raw = std::round(calibrated_intensity - static_cast<double>(correction));
-  return static_cast<std::uint8_t>(std::clamp(raw, 0.0, 255.0));
+  // Clamped, then rounded half up: std::round's result for every value, without its libm call.
+  const double raw = std::clamp(calibrated_intensity - static_cast<double>(correction), 0.0, 255.0);
+  return static_cast<std::uint8_t>(raw + 0.5);
 }
 
 }  // namespace zenea::sensor

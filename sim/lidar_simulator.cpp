@@ -37,6 +37,35 @@ void require(bool ok, const std::string& field, const std::string& range) {
   if (!ok) throw ConfigError("simulator." + field + ": must be " + range);
 }
 
+// acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
+// |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the simulator.
+float acos_of_unit_interval(double x) {
+  constexpr double a[8] = {1.5707963050, -0.2145988016, 0.0889789874, -0.0501743046,
+                           0.0308918810, -0.0170881256, 0.0066700901, -0.0012624911};
+  double p = a[7];
+  for (int i = 6; i >= 0; --i) p = p * x + a[i];
+  return static_cast<float>(std::sqrt(1.0 - x) * p);
+}
+
+// Whether the segment o + t d, t in [0, t_far], meets the box (slab test).
+bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
+                       const Eigen::Vector3d& d, double t_far) {
+  double t0 = 0.0, t1 = t_far;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (std::abs(d[axis]) < 1e-12) {
+      if (o[axis] < box.min()[axis] || o[axis] > box.max()[axis]) return false;
+      continue;
+    }
+    double enter = (box.min()[axis] - o[axis]) / d[axis];
+    double leave = (box.max()[axis] - o[axis]) / d[axis];
+    if (enter > leave) std::swap(enter, leave);
+    t0 = std::max(t0, enter);
+    t1 = std::min(t1, leave);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
 // One surface struck by one (sub-)ray.
 struct RayHit {
   double distance_m = 0.0;  // decoded distance on the locus (the sensor's measured quantity)
@@ -88,6 +117,10 @@ struct LidarSimulator::Impl {
     for (const auto& object : scene.objects) semantic.push_back(object.semantic);
     if (vehicle_body) {
       vehicle = std::make_unique<EmbreeScene>(vehicle_body->scene);
+      // 1 cm of margin: the box only spares Embree the rays that cannot come near the body.
+      vehicle_bounds_m = scenes::world_bounds(vehicle_body->scene);
+      vehicle_bounds_m.min().array() -= 0.01;
+      vehicle_bounds_m.max().array() += 0.01;
       vehicle_materials = vehicle_body->scene.materials;
       T_vehicle_sensor = vehicle_body->T_vehicle_sensor;
     }
@@ -127,6 +160,7 @@ struct LidarSimulator::Impl {
 
   EmbreeScene world;
   std::unique_ptr<EmbreeScene> vehicle;
+  Eigen::AlignedBox3d vehicle_bounds_m;  // vehicle frame
   std::vector<scenes::Material> vehicle_materials;
   Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();
   sensor::BeamGeometry geometry;
@@ -198,12 +232,16 @@ class ChunkSimulator {
         const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
         for (int laser = 0; laser < kLasers; ++laser) {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
-          std::size_t hit_count = 0;
-          hits_.resize(n);
+          RayHit* hits = &ray_hits_[pulse * n];
+          const std::uint8_t* found = &found_[pulse * n];
+          std::size_t hit_count = 0;  // the sub-rays that hit, moved to the front
           for (std::size_t k = 0; k < n; ++k)
-            if (found_[pulse * n + k]) hits_[hit_count++] = ray_hits_[pulse * n + k];
-          simulate_laser(laser, hit_count, random, pulses_[pulse].time_offset_s, firing.firing,
-                         data_[firing.packet], truth);
+            if (found[k]) {
+              if (hit_count != k) hits[hit_count] = hits[k];
+              ++hit_count;
+            }
+          simulate_laser(laser, hits, hit_count, random, pulses_[pulse].time_offset_s,
+                         firing.firing, data_[firing.packet], truth);
         }
       }
     }
@@ -225,10 +263,13 @@ class ChunkSimulator {
     const Eigen::Isometry3d* pose = nullptr;  // pose[0] at the start, pose[1] at the next
   };
 
-  // One laser of one firing: pose at the laser's own time and the decoder's locus.
+  // One laser of one firing: pose at the laser's own time, the decoder's locus, and the unit
+  // direction and length of its first piece (the one almost every ray is cast along).
   struct Pulse {
     Eigen::Isometry3d T_world_sensor;
     sensor::BeamLocus locus;
+    Eigen::Vector3d first_dir_sensor;
+    double first_length_m = 0.0;
     float time_offset_s = 0.0f;  // relative to the packet stamp
   };
 
@@ -324,6 +365,10 @@ class ChunkSimulator {
         pulse.locus = s_.geometry.locus(index, firing.rotation_raw,
                                         std::min(kBlockingStartM, config_.min_range_m),
                                         s_.geometry.max_encodable_m(index));
+        const sensor::BeamSegment& first = pulse.locus.segments[0];
+        pulse.first_dir_sensor = first.end_m - first.start_m;
+        pulse.first_length_m = pulse.first_dir_sensor.norm();
+        pulse.first_dir_sensor /= pulse.first_length_m;
       }
     }
   }
@@ -344,17 +389,19 @@ class ChunkSimulator {
           std::array<bool, kPacketRays> own{};
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            double length = 0;
-            dir[j] = piece_direction(pulse.locus.segments[0], s_.sub_ray_offsets[k], length);
-            t_far[j] = static_cast<float>(length);
+            dir[j] = sub_ray_direction(pulse.first_dir_sensor, s_.sub_ray_offsets[k]);
+            t_far[j] = static_cast<float>(pulse.first_length_m);
           }
           if (s_.vehicle) {
+            bool near_body = false;  // most beams point away from the car: no vehicle cast
             for (std::size_t j = 0; j < m; ++j) {
               const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
               packet_origin_[j] = s_.T_vehicle_sensor * pulse.locus.segments[0].start_m;
               packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
+              near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
+                                                         packet_direction_[j], t_far[j]);
             }
-            intersect_packet(*s_.vehicle, m, t_far, vehicle_hit);
+            if (near_body) intersect_packet(*s_.vehicle, m, t_far, vehicle_hit);
             for (std::size_t j = 0; j < m; ++j)
               if (vehicle_hit[j].hit()) {
                 own[j] = true;
@@ -381,8 +428,9 @@ class ChunkSimulator {
               hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
             }
             if (hit.hit()) {
-              finish_hit(pulse.locus, pulse.locus.segments[0], pulse.T_world_sensor, dir[j], hit,
-                         hit.distance_m, own_vehicle, ray_hits_[slot]);
+              finish_hit(pulse.locus, pulse.locus.segments[0], pulse.first_length_m,
+                         pulse.T_world_sensor, dir[j], packet_direction_[j], hit, own_vehicle,
+                         ray_hits_[slot]);
               found_[slot] = 1;
             } else if (cast_locus(pulse.locus, 1, pulse.T_world_sensor, s_.sub_ray_offsets[k],
                                   ray_hits_[slot])) {
@@ -404,18 +452,13 @@ class ChunkSimulator {
     return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
   }
 
-  // Unit direction of a (sub-)ray along one straight locus piece; `length` of the piece.
-  static Eigen::Vector3d piece_direction(const sensor::BeamSegment& seg,
-                                         const Eigen::Vector2d& offset, double& length) {
-    Eigen::Vector3d dir = seg.end_m - seg.start_m;
-    length = dir.norm();
-    dir /= length;
-    if (offset.x() != 0.0 || offset.y() != 0.0) {
-      const Eigen::Vector3d u = dir.unitOrthogonal();
-      const Eigen::Vector3d v = dir.cross(u);
-      dir = (dir + offset.x() * u + offset.y() * v).normalized();
-    }
-    return dir;
+  // Unit direction of a sub-ray `offset` (radians) off the beam's unit direction `dir`.
+  static Eigen::Vector3d sub_ray_direction(const Eigen::Vector3d& dir,
+                                           const Eigen::Vector2d& offset) {
+    if (offset.x() == 0.0 && offset.y() == 0.0) return dir;
+    const Eigen::Vector3d u = dir.unitOrthogonal();
+    const Eigen::Vector3d v = dir.cross(u);
+    return (dir + offset.x() * u + offset.y() * v).normalized();
   }
 
   // The vehicle's normal is in the vehicle frame: bring it to the world frame.
@@ -517,22 +560,23 @@ class ChunkSimulator {
     }
   }
 
-  // The measured quantities of a hit at t_m along `dir` from the start of locus piece `seg`.
+  // The measured quantities of `hit`, hit.distance_m along `dir_sensor` (`dir_world` in the
+  // world frame) from the start of locus piece `seg` of length `length_m`.
   static void finish_hit(const sensor::BeamLocus& locus, const sensor::BeamSegment& seg,
-                         const Eigen::Isometry3d& T, const Eigen::Vector3d& dir,
-                         const SurfaceHit& hit, double t_m, bool own_vehicle, RayHit& out) {
-    const double length = (seg.end_m - seg.start_m).norm();
+                         double length_m, const Eigen::Isometry3d& T,
+                         const Eigen::Vector3d& dir_sensor, const Eigen::Vector3d& dir_world,
+                         const SurfaceHit& hit, bool own_vehicle, RayHit& out) {
+    const double t_m = hit.distance_m;
     out.surface = hit;
     out.own_vehicle = own_vehicle;
     out.distance_m =
-        seg.start_distance_m + t_m / length * (seg.end_distance_m - seg.start_distance_m);
-    out.hit_sensor = seg.start_m + t_m * dir;
+        seg.start_distance_m + t_m / length_m * (seg.end_distance_m - seg.start_distance_m);
+    out.hit_sensor = seg.start_m + t_m * dir_sensor;
     out.hit_world = T * out.hit_sensor;
     out.range_m = (out.hit_sensor - locus.origin_m).norm();
-    const Eigen::Vector3d dir_world = T.linear() * dir;
     out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
     // float: the truth records it as float, and the physics needs it only for retroreflectors
-    out.incidence_rad = std::acos(static_cast<float>(out.cos_incidence));
+    out.incidence_rad = acos_of_unit_interval(out.cos_incidence);
   }
 
   // Casts one (sub-)ray along the locus pieces from `first_piece` on; false if nothing was hit.
@@ -540,12 +584,12 @@ class ChunkSimulator {
                   const Eigen::Isometry3d& T, const Eigen::Vector2d& offset, RayHit& out) {
     for (std::size_t i = first_piece; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
-      double length = 0;
-      const Eigen::Vector3d dir = piece_direction(seg, offset, length);
+      const double length = (seg.end_m - seg.start_m).norm();
+      const Eigen::Vector3d dir = sub_ray_direction((seg.end_m - seg.start_m) / length, offset);
       SurfaceHit hit;
       bool own = false;
       if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
-      finish_hit(locus, seg, T, dir, hit, hit.distance_m, own, out);
+      finish_hit(locus, seg, length, T, dir, T.linear() * dir, hit, own, out);
       return true;
     }
     return false;
@@ -578,20 +622,20 @@ class ChunkSimulator {
     }
   }
 
-  // The echoes of one pulse from the hits_[0, hit_count) of its sub-rays, the returns the mode
+  // The echoes of one pulse from the hits[0, hit_count) of its sub-rays, the returns the mode
   // reports, their raw distance and intensity, and the truth records.
-  void simulate_laser(int laser, std::size_t hit_count, const FiringRandom& random,
+  void simulate_laser(int laser, RayHit* hits, std::size_t hit_count, const FiringRandom& random,
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                       PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const std::size_t n = s_.sub_ray_offsets.size();
     echoes_.clear();
     if (hit_count > 0) {
-      std::sort(hits_.begin(), hits_.begin() + hit_count,
+      std::sort(hits, hits + hit_count,
                 [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
       const double weight = 1.0 / static_cast<double>(n);
       for (std::size_t k = 0; k < hit_count; ++k) {
-        const RayHit& hit = hits_[k];
+        const RayHit& hit = hits[k];
         const scenes::Material& material = material_of(hit);
         const sensor::EchoPhysics physics =
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
@@ -653,12 +697,12 @@ class ChunkSimulator {
       if (chosen[r] < 0) {
         // No detectable echo: say why, from the nearest surface hit.
         if (hit_count > 0) {
-          fill_truth(hits_[0], t);
+          fill_truth(hits[0], t);
           reason = ReturnReason::kTooWeak;
         }
       } else {
         const Echo& echo = echoes_[chosen[r]];
-        fill_truth(hits_[echo.representative], t);
+        fill_truth(hits[echo.representative], t);
         double distance_m = echo.distance_m;
         const auto echo_stream = 16 * static_cast<std::uint32_t>(chosen[r]);
         const auto id = static_cast<std::uint32_t>(laser);
@@ -681,7 +725,7 @@ class ChunkSimulator {
         }
       }
       // A surface inside the blocking zone that the sensor cannot range is out of range, not weak.
-      if (reason == ReturnReason::kTooWeak && hits_[0].distance_m < config_.min_range_m)
+      if (reason == ReturnReason::kTooWeak && hits[0].distance_m < config_.min_range_m)
         reason = ReturnReason::kOutOfRange;
       t.reason = reason;
       const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
@@ -702,7 +746,6 @@ class ChunkSimulator {
   std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
-  std::vector<RayHit> hits_;
   std::vector<Echo> echoes_;
   std::uint64_t rays_ = 0;
 };
