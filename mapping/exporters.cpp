@@ -199,6 +199,7 @@ void write_summary_json(const Mapper& mapper, const std::filesystem::path& path)
         {"in_global_map", r.in_global_map},
         {"failure", r.failure},
         {"T_reference_current", to_json(r.T_reference_current)},
+        {"T_reference_predicted", to_json(r.T_reference_predicted)},
         {"T_map_plane", to_json(r.T_map_plane)},
         {"position_world_m", {t.x(), t.y(), t.z()}},
         {"times", to_json(r.times)},

@@ -1,6 +1,8 @@
 #include "mapping/mapper.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "sensor_model/errors.hpp"
 
@@ -15,6 +17,9 @@ double seconds_since(Clock::time_point& start) {
   start = now;
   return s;
 }
+
+// The reference is across a gap when it lies more than this many revolution periods back.
+constexpr double kGapPeriods = 1.5;
 
 Transform2d scaled(const Transform2d& T, double factor) {
   return {T.x_m * factor, T.y_m * factor, T.yaw_rad * factor};
@@ -50,9 +55,13 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     result.stamp_s = results_.back().stamp_s + config_.nominal_period_s;
   }
   const double dt_s = have_reference_ ? result.stamp_s - reference_stamp_s_ : 0.0;
-  // The constant-velocity prediction of the motion since the reference.
-  const Transform2d predicted =
-      have_velocity_ && config_.predict_motion ? scaled(velocity_, dt_s) : Transform2d{};
+  // A gap in the capture (stop-and-go acquisitions, lost packets) separates the reference from
+  // this revolution: the motion across it says nothing about the motion during a revolution.
+  const double period_s =
+      std::max(config_.nominal_period_s, input.end_stamp_s - input.start_stamp_s);
+  const bool across_gap = have_reference_ && dt_s > kGapPeriods * period_s;
+  const Transform2d predicted = predicted_motion(dt_s, across_gap, result.stamp_s);
+  result.T_reference_predicted = predicted;
 
   // Motion compensation (beyond the paper): points moved to the revolution's middle.
   const sensor::Revolution* revolution = &input;
@@ -103,6 +112,18 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
       std::vector<Transform2d> seeds;
       if (result.registered) seeds.push_back(result.T_reference_current);
       seeds.push_back(predicted);
+      // Across a gap the heading may have turned far from the prediction (a corner between
+      // two stops): ICP also starts from headings around it.
+      if (across_gap) {
+        const double step = config_.icp.gap_yaw_step_deg * std::numbers::pi / 180.0;
+        const double search = config_.icp.gap_yaw_search_deg * std::numbers::pi / 180.0;
+        for (double offset = step; offset <= search + 1e-9; offset += step)
+          for (const double sign : {-1.0, 1.0}) {
+            Transform2d seed = predicted;
+            seed.yaw_rad += sign * offset;
+            seeds.push_back(seed);
+          }
+      }
       result.icp = refine_icp_from_seeds(reference_icp_points_, icp_samples, seeds, config_.icp);
       if (result.icp.ok) {
         result.T_reference_current = result.icp.T_previous_current;
@@ -128,7 +149,12 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   if (maps.valid && result.registered) {
     result.in_global_map =
         global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution, labels);
-    if (have_reference_ && dt_s > 0.0) {
+    if (have_reference_ && dt_s > 0.0 && across_gap) {
+      gap_step_ = result.T_reference_current;
+      gap_step_dt_s_ = dt_s;
+      gap_step_stamp_s_ = result.stamp_s;
+      have_gap_step_ = true;
+    } else if (have_reference_ && dt_s > 0.0) {
       velocity_ = scaled(result.T_reference_current, 1.0 / dt_s);
       have_velocity_ = true;
     }
@@ -148,6 +174,15 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
   results_.push_back(std::move(result));
   return results_.back();
+}
+
+Transform2d Mapper::predicted_motion(double dt_s, bool across_gap, double stamp_s) const {
+  if (!config_.predict_motion) return {};
+  // Stop-and-go: the car rests at each stop (velocity ~0) and drives about the same step
+  // between stops, so the last gap's step, if recent, predicts this one.
+  if (across_gap && have_gap_step_ && stamp_s - gap_step_stamp_s_ < 3.0 * dt_s)
+    return scaled(gap_step_, dt_s / gap_step_dt_s_);
+  return have_velocity_ ? scaled(velocity_, dt_s) : Transform2d{};
 }
 
 sensor::Trajectory Mapper::trajectory() const {

@@ -6,7 +6,9 @@
 // Failures never stop the mapper nor produce a NaN pose: a revolution without a plane, or whose
 // registration fails, is flagged (RevolutionResult::failure), gets the motion predicted from
 // the previous step (constant velocity) and is not added to the global maps; the next revolution
-// registers against the last one that had local maps.
+// registers against the last one that had local maps. Across a gap in the capture (stop-and-go
+// acquisitions) the prediction is the last step across a gap, and the velocity that motion
+// compensation uses comes only from steps without a gap.
 
 #include <chrono>
 #include <memory>
@@ -65,7 +67,8 @@ struct RevolutionResult {
   bool in_global_map = false;       // its maps and points were accumulated
   std::string failure;              // empty when the revolution was mapped normally
   Transform2d T_reference_current;
-  Transform2d T_map_plane;  // eq. (5): plane frame -> first plane frame
+  Transform2d T_reference_predicted;  // the motion model's guess, before registration
+  Transform2d T_map_plane;            // eq. (5): plane frame -> first plane frame
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   StageTimes times;
 };
@@ -102,8 +105,13 @@ class Mapper {
   double reference_stamp_s_ = 0.0;
   Eigen::Isometry3d T_plane_sensor_first_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d last_T_plane_sensor_ = Eigen::Isometry3d::Identity();
-  Transform2d velocity_;  // per second, from the last registered step
+  Transform2d velocity_;  // per second, from the last registered step without a gap
   bool have_velocity_ = false;
+  Transform2d gap_step_;  // the last registered step across a gap, its duration and stamp
+  double gap_step_dt_s_ = 0.0, gap_step_stamp_s_ = 0.0;
+  bool have_gap_step_ = false;
+
+  Transform2d predicted_motion(double dt_s, bool across_gap, double stamp_s) const;
 };
 
 }  // namespace zenea::mapping

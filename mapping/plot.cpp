@@ -6,7 +6,6 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
-
 namespace zenea::mapping {
 
 namespace {

@@ -119,6 +119,9 @@ void IcpConfig::validate() const {
   require(normal_radius_m > 0.0 && normal_radius_m <= max_correspondence_m, "normal_radius_m",
           "in (0, max_correspondence_m]");
   require(line_eigen_ratio > 0.0 && line_eigen_ratio < 1.0, "line_eigen_ratio", "in (0, 1)");
+  require(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0, "gap_yaw_search_deg",
+          "in [0, 90]");
+  require(gap_yaw_step_deg > 0.0, "gap_yaw_step_deg", "> 0");
 }
 
 std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,

@@ -41,6 +41,11 @@ struct IcpConfig {
   // the smaller eigenvalue of their scatter is below line_eigen_ratio times the larger one.
   double normal_radius_m = 0.6;
   double line_eigen_ratio = 0.1;
+  // Across a gap in the capture (the mapper's stop-and-go case) ICP also starts from the
+  // predicted heading +- multiples of gap_yaw_step_deg up to gap_yaw_search_deg: the paper's
+  // acquisitions 2-3 m apart turn up to ~26 deg in a corner.
+  double gap_yaw_search_deg = 24.0;
+  double gap_yaw_step_deg = 6.0;
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 

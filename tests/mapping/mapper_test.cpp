@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "mapping/kitti_scan.hpp"
+#include "tests/mapping/synthetic_revolution.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::mapping {
@@ -166,6 +167,68 @@ TEST(MapperDegenerate, TooFewCornersFallBackToThePrediction) {
   EXPECT_NE(second.failure.find("registration failed"), std::string::npos) << second.failure;
   EXPECT_TRUE(second.T_world_sensor.matrix().allFinite());
   EXPECT_FALSE(second.in_global_map);
+}
+
+// Stop-and-go, as in the paper's acquisitions: the car rests for two revolutions at each stop
+// and drives 2.5 m between stops, 4 s apart, in the synthetic plaza.
+sensor::Revolution revolution_at_stop(double x_m, double y_m, double yaw_deg, double start_s,
+                                      unsigned seed) {
+  test::SyntheticSensor sensor;
+  sensor.T_world_sensor = test::sensor_pose_over_ground(Eigen::Vector3d::UnitZ(), 1.75, x_m, y_m,
+                                                        yaw_deg * std::numbers::pi / 180.0);
+  sensor.seed = seed;
+  static const test::SyntheticScene scene = test::plaza_scene();
+  sensor::Revolution revolution = test::make_revolution(scene, sensor);
+  for (auto& point : revolution.points) point.stamp_s += start_s;
+  revolution.start_stamp_s = start_s;
+  revolution.end_stamp_s = start_s + 0.1;
+  return revolution;
+}
+
+struct Stop {
+  double x_m, y_m, yaw_deg;
+};
+
+std::vector<RevolutionResult> map_stops(const MapperConfig& config,
+                                        const std::vector<Stop>& stops) {
+  Mapper mapper(config);
+  unsigned seed = 1;
+  for (std::size_t k = 0; k < stops.size(); ++k)
+    for (int r = 0; r < 2; ++r)
+      mapper.add(revolution_at_stop(stops[k].x_m, stops[k].y_m, stops[k].yaw_deg,
+                                    4.0 * static_cast<double>(k) + 0.1 * r, seed++));
+  return mapper.results();
+}
+
+TEST(MapperStopAndGo, TheStepAcrossAGapIsPredictedFromTheLastGap) {
+  // At rest the velocity is zero; predicting the next stop from it would put the corner
+  // search 2.5 m off. (ICP registers the synthetic plaza's steps: its M_INT has too few corners
+  // for Harris.)
+  const auto results = map_stops(robust_config(RefineMethod::kIcp),
+                                 {{0.0, 0.0, 0.0}, {2.5, 0.0, 0.0}, {5.0, 0.0, 0.0}});
+  ASSERT_EQ(results.size(), 6u);
+  const RevolutionResult& first_at_third_stop = results[4];
+  EXPECT_NEAR(first_at_third_stop.T_reference_predicted.x_m, 2.5, 0.2);
+  EXPECT_NEAR(first_at_third_stop.T_reference_predicted.y_m, 0.0, 0.2);
+  // The second revolution at a stop is predicted at rest.
+  EXPECT_NEAR(results[5].T_reference_predicted.x_m, 0.0, 0.05);
+  for (const auto& result : results) EXPECT_TRUE(result.registered) << result.failure;
+}
+
+TEST(MapperStopAndGo, IcpFindsATurnBetweenTwoStops) {
+  // A corner between two stops: 30 deg of heading the last gap's step did not have (ICP from the
+  // prediction alone loses it in this scene; the paper_zenea corners turn up to 26 deg).
+  const double heading = 10.0 * std::numbers::pi / 180.0;
+  const auto results = map_stops(robust_config(RefineMethod::kIcp),
+                                 {{0.0, 0.0, 0.0},
+                                  {2.5, 0.0, 0.0},
+                                  {2.5 + 2.5 * std::cos(heading), 2.5 * std::sin(heading), 30.0}});
+  ASSERT_EQ(results.size(), 6u);
+  const RevolutionResult& after_turn = results[4];
+  ASSERT_TRUE(after_turn.registered) << after_turn.failure;
+  EXPECT_NEAR(degrees(after_turn.T_reference_current.yaw_rad), 30.0, 0.5);
+  EXPECT_NEAR(after_turn.T_reference_current.x_m, 2.5 * std::cos(heading), 0.1);
+  EXPECT_NEAR(after_turn.T_reference_current.y_m, 2.5 * std::sin(heading), 0.1);
 }
 
 }  // namespace
