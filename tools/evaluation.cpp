@@ -224,14 +224,19 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
     std::vector<std::uint8_t> true_ground;
     std::vector<Eigen::Vector3d> ground_hits_world;
     std::optional<sim::PacketTruth> packet;
+    // Truth records match the capture's packets by position: their packet_index restarts at
+    // every stop of an acquisitions capture.
+    std::uint32_t packet_in_capture = 0;
     for (std::size_t i = 0; i < revolution.points.size(); ++i) {
       const auto& point = revolution.points[i];
       if (point.packet >= inputs.truth.packet_count()) {
         throw InputError("ground_truth.bin: " + std::to_string(inputs.truth.packet_count()) +
                          " packets, but capture.pcap has more: they are not from the same run");
       }
-      if (!packet || packet->header.packet_index != point.packet)
+      if (!packet || packet_in_capture != point.packet) {
         packet = inputs.truth.packet(point.packet);
+        packet_in_capture = point.packet;
+      }
       const auto& truth = truth_of(*packet, point, firings);
       // The capture's clock (Unix seconds from the pcap's hour) against the trajectory clock:
       // the truth holds the firing time of every return.
