@@ -23,11 +23,11 @@ double open_uniform_of(std::uint64_t bits) {
   return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;
 }
 
-// Horner evaluation of c[0] + c[1] x + ... + c[7] x^7.
+// Horner evaluation of c[0] + c[1] x + ... + c[7] x^7, written out: GCC -O2 keeps the loop, which
+// was 40 % of a normal draw's instructions.
 double poly7(const double (&c)[8], double x) {
-  double y = c[7];
-  for (int i = 6; i >= 0; --i) y = y * x + c[i];
-  return y;
+  return ((((((c[7] * x + c[6]) * x + c[5]) * x + c[4]) * x + c[3]) * x + c[2]) * x + c[1]) * x +
+         c[0];
 }
 
 }  // namespace

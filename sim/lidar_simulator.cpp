@@ -40,10 +40,13 @@ void require(bool ok, const std::string& field, const std::string& range) {
 // acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
 // |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the simulator.
 float acos_of_unit_interval(double x) {
-  constexpr double a[8] = {1.5707963050, -0.2145988016, 0.0889789874, -0.0501743046,
-                           0.0308918810, -0.0170881256, 0.0066700901, -0.0012624911};
-  double p = a[7];
-  for (int i = 6; i >= 0; --i) p = p * x + a[i];
+  const double p =
+      1.5707963050 +
+      x * (-0.2145988016 +
+           x * (0.0889789874 +
+                x * (-0.0501743046 +
+                     x * (0.0308918810 +
+                          x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
   return static_cast<float>(std::sqrt(1.0 - x) * p);
 }
 
