@@ -156,20 +156,42 @@ std::vector<Eigen::Vector2d> icp_points(const sensor::Revolution& revolution,
   return points;
 }
 
-IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
-                     const std::vector<Eigen::Vector2d>& current, const Transform2d& guess,
-                     const IcpConfig& config) {
-  config.validate();
+namespace {
+
+/// The previous revolution's samples prepared for ICP: grid index and line normals, built once
+/// for all seeds.
+struct IcpReference {
+  IcpReference(const std::vector<Eigen::Vector2d>& samples, const IcpConfig& config)
+      : points(samples),
+        index(samples, config.max_correspondence_m),
+        normals(line_normals(samples, index, config)) {}
+  const std::vector<Eigen::Vector2d>& points;
+  GridIndex index;
+  std::vector<Eigen::Vector2d> normals;
+};
+
+IcpResult too_few_points(const std::vector<Eigen::Vector2d>& previous,
+                         const std::vector<Eigen::Vector2d>& current, const Transform2d& guess) {
   IcpResult result;
   result.T_previous_current = guess;
-  if (int(previous.size()) < config.min_correspondences ||
-      int(current.size()) < config.min_correspondences) {
-    result.failure = "too few points for ICP (" + std::to_string(previous.size()) + " previous, " +
-                     std::to_string(current.size()) + " current)";
-    return result;
-  }
-  const GridIndex index(previous, config.max_correspondence_m);
-  const std::vector<Eigen::Vector2d> normals = line_normals(previous, index, config);
+  result.failure = "too few points for ICP (" + std::to_string(previous.size()) + " previous, " +
+                   std::to_string(current.size()) + " current)";
+  return result;
+}
+
+bool enough_points(const std::vector<Eigen::Vector2d>& previous,
+                   const std::vector<Eigen::Vector2d>& current, const IcpConfig& config) {
+  return int(previous.size()) >= config.min_correspondences &&
+         int(current.size()) >= config.min_correspondences;
+}
+
+IcpResult refine_icp(const IcpReference& reference, const std::vector<Eigen::Vector2d>& current,
+                     const Transform2d& guess, const IcpConfig& config) {
+  IcpResult result;
+  result.T_previous_current = guess;
+  const std::vector<Eigen::Vector2d>& previous = reference.points;
+  const GridIndex& index = reference.index;
+  const std::vector<Eigen::Vector2d>& normals = reference.normals;
   Transform2d T = guess;
   double radius = config.max_correspondence_m;
   double sum2 = 0.0;  // squared residuals at the last correspondences
@@ -223,8 +245,6 @@ IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
   return result;
 }
 
-namespace {
-
 bool better_icp(const IcpResult& a, const IcpResult& b) {
   if (!b.ok) return a.ok;
   if (!a.ok) return false;
@@ -238,18 +258,32 @@ bool better_icp(const IcpResult& a, const IcpResult& b) {
 
 }  // namespace
 
+IcpResult refine_icp(const std::vector<Eigen::Vector2d>& previous,
+                     const std::vector<Eigen::Vector2d>& current, const Transform2d& guess,
+                     const IcpConfig& config) {
+  config.validate();
+  if (!enough_points(previous, current, config)) return too_few_points(previous, current, guess);
+  return refine_icp(IcpReference(previous, config), current, guess, config);
+}
+
 IcpResult refine_icp_from_seeds(const std::vector<Eigen::Vector2d>& previous,
                                 const std::vector<Eigen::Vector2d>& current,
                                 const std::vector<Transform2d>& seeds, const IcpConfig& config) {
+  config.validate();
   IcpResult best;
-  if (seeds.empty()) best.failure = "ICP: no seed";
+  if (seeds.empty()) {
+    best.failure = "ICP: no seed";
+    return best;
+  }
+  if (!enough_points(previous, current, config)) return too_few_points(previous, current, seeds[0]);
+  const IcpReference reference(previous, config);  // shared by every seed
   for (std::size_t k = 0; k < seeds.size(); ++k) {
     // A seed within 5 cm and 0.3 deg of the first lands in the same basin.
     const bool repeated =
         k > 0 && std::hypot(seeds[k].x_m - seeds[0].x_m, seeds[k].y_m - seeds[0].y_m) < 0.05 &&
         std::abs(seeds[k].yaw_rad - seeds[0].yaw_rad) < 0.005;
     if (repeated) continue;
-    IcpResult result = refine_icp(previous, current, seeds[k], config);
+    IcpResult result = refine_icp(reference, current, seeds[k], config);
     if (k == 0 || better_icp(result, best)) best = std::move(result);
   }
   return best;
