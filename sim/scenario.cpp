@@ -670,6 +670,10 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
     const sensor::Calibration calibration = scenario.calibration.empty()
                                                 ? sensor::default_hdl64e_calibration()
                                                 : sensor::load_calibration(scenario.calibration);
+    // The unit's calibration file, as a real unit ships with one: a capture of stops holds no
+    // complete status-byte cycle, so `zenea map` needs it (--calib).
+    sensor::write_ros_yaml(calibration, out_dir / "calibration.yaml");
+    written(out_dir / "calibration.yaml");
     VehicleBody body{vehicle_body_scene(scenario.vehicle), T_vehicle_sensor};
     const LidarSimulator simulator(scene, calibration, scenario.sensor,
                                    scenario.vehicle_body ? &body : nullptr);

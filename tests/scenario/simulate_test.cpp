@@ -92,6 +92,12 @@ TEST(Simulate, PaperScenarioReproducesThePlaneInTheSimulatedGeometry) {
   const auto packets = packets_in(dir / "capture.pcap");
   EXPECT_NEAR(static_cast<double>(packets), 3 * 0.2 * 3472, 30);
   EXPECT_GT(manifest_of(dir)["drive"]["max_abs_pitch_deg"].get<double>(), 0.1);
+  // Beside the capture, the calibration it was simulated with (here the built-in one): a
+  // capture of stops holds no complete status-byte cycle, so mapping it needs this file.
+  const auto compare =
+      test::run_cli("calib compare '" + (dir / "calibration.yaml").string() + "' '" +
+                    test::source_dir("sensor_model/data/hdl64e_s2.1-sztaki.xml").string() + "'");
+  EXPECT_EQ(compare.exit_code, 0) << compare.output;
 }
 
 TEST(Simulate, ContinuousLoopIsDeterministicAtAnyThreadCount) {
