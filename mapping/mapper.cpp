@@ -25,6 +25,21 @@ Transform2d scaled(const Transform2d& T, double factor) {
   return {T.x_m * factor, T.y_m * factor, T.yaw_rad * factor};
 }
 
+/// Across a gap the heading may have turned far from the prediction (a corner between two
+/// stops): the predicted step turned by +-1, 2, ... gap_yaw_step_deg up to gap_yaw_search_deg.
+std::vector<Transform2d> turned_seeds(const Transform2d& predicted, const IcpConfig& icp) {
+  const double step = icp.gap_yaw_step_deg * std::numbers::pi / 180.0;
+  const double search = icp.gap_yaw_search_deg * std::numbers::pi / 180.0;
+  std::vector<Transform2d> seeds;
+  for (double offset = step; offset <= search + 1e-9; offset += step)
+    for (const double sign : {-1.0, 1.0}) {
+      Transform2d seed = predicted;
+      seed.yaw_rad += sign * offset;
+      seeds.push_back(seed);
+    }
+  return seeds;
+}
+
 }  // namespace
 
 void MapperConfig::validate() const {
@@ -112,17 +127,9 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
       std::vector<Transform2d> seeds;
       if (result.registered) seeds.push_back(result.T_reference_current);
       seeds.push_back(predicted);
-      // Across a gap the heading may have turned far from the prediction (a corner between
-      // two stops): ICP also starts from headings around it.
       if (across_gap) {
-        const double step = config_.icp.gap_yaw_step_deg * std::numbers::pi / 180.0;
-        const double search = config_.icp.gap_yaw_search_deg * std::numbers::pi / 180.0;
-        for (double offset = step; offset <= search + 1e-9; offset += step)
-          for (const double sign : {-1.0, 1.0}) {
-            Transform2d seed = predicted;
-            seed.yaw_rad += sign * offset;
-            seeds.push_back(seed);
-          }
+        const auto turned = turned_seeds(predicted, config_.icp);
+        seeds.insert(seeds.end(), turned.begin(), turned.end());
       }
       result.icp = refine_icp_from_seeds(reference_icp_points_, icp_samples, seeds, config_.icp);
       if (result.icp.ok) {
