@@ -13,10 +13,6 @@
 namespace zenea::mapping {
 namespace {
 
-void require(bool ok, const std::string& field, const std::string& range) {
-  if (!ok) throw ConfigError("registration." + field + ": must be " + range);
-}
-
 void require_intensity_map(const cv::Mat& intensity) {
   if (intensity.empty() || intensity.channels() != 1) {
     throw ConfigError("registration: intensity map must be a non-empty single-channel image");
@@ -315,6 +311,9 @@ RegistrationResult failed(RegistrationResult result, const Transform2d& fallback
 }  // namespace
 
 void RegistrationConfig::validate() const {
+  const auto require = [](bool ok, const char* field, const char* range) {
+    require_config(ok, std::string("registration.") + field, range);
+  };
   require(harris_block_size >= 2 && harris_block_size <= 31, "harris_block_size", "in [2, 31]");
   require(harris_k > 0.0 && harris_k < 0.25, "harris_k", "in (0, 0.25)");
   require(harris_quality > 0.0 && harris_quality < 1.0, "harris_quality", "in (0, 1)");

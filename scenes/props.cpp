@@ -10,7 +10,6 @@ namespace zenea::scenes {
 
 namespace {
 using V = Eigen::Vector3d;
-constexpr double kPi = std::numbers::pi;
 }  // namespace
 
 SplitMix::SplitMix(std::uint64_t seed, std::uint64_t stream)
@@ -171,13 +170,13 @@ void Props::kiosk(const Eigen::Isometry3d& T_world_kiosk) {
   m.frustum({0, 0, 0}, {0, 0, 0.8}, 5.0, 5.0, 8, stone);
   m.box({4.4, -1.2, 0}, {5.6, 1.2, 0.4}, stone);  // a step up to the platform
   for (int k = 0; k < 8; ++k) {
-    const double a = kPi / 4 * k + kPi / 8;
+    const double a = std::numbers::pi / 4 * k + std::numbers::pi / 8;
     const V base(4.4 * std::cos(a), 4.4 * std::sin(a), 0.8);
     m.frustum(base, base + V(0, 0, 3.0), 0.12, 0.12, 8, metal);
     if (k == 7) continue;  // the entrance (towards +x) has no balustrade
-    const double b = a + kPi / 8;
+    const double b = a + std::numbers::pi / 8;
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::AngleAxisd(b + kPi / 2, V::UnitZ()).toRotationMatrix();
+    T.linear() = Eigen::AngleAxisd(b + std::numbers::pi / 2, V::UnitZ()).toRotationMatrix();
     T.translation() = V(4.2 * std::cos(b), 4.2 * std::sin(b), 1.3);
     m.oriented_box(T, {1.5, 0.04, 0.5}, builder_.material("white_paint"));
   }

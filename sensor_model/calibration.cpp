@@ -50,6 +50,12 @@ bool parse_finite_number(std::string_view text, double& value) {
   return error == std::errc() && end == text.data() + text.size() && std::isfinite(value);
 }
 
+std::string exact(double value) {
+  char buffer[32];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  return std::string(buffer, result.ptr);
+}
+
 namespace {
 
 // "0..5,9,12..63": ids in ascending order, runs written as ranges.

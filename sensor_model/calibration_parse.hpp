@@ -29,4 +29,7 @@ std::string laser_context(const std::string& source, int line, int laser_id);
 /// including nan and inf.
 bool parse_finite_number(std::string_view text, double& value);
 
+/// The shortest text that reads back as the same double (what both writers store).
+std::string exact(double value);
+
 }  // namespace zenea::sensor::detail

@@ -5,7 +5,6 @@
 #include <pugixml.hpp>
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <numbers>
 
@@ -17,6 +16,7 @@
 namespace zenea::sensor {
 namespace {
 
+using detail::exact;
 using detail::laser_context;
 using detail::ParsedLaser;
 
@@ -142,12 +142,6 @@ class Reader {
   const std::string& source_;
   const Lines& lines_;
 };
-
-std::string exact(double value) {
-  char buffer[32];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
-}
 
 void add_text(pugi::xml_node parent, const char* name, const std::string& value) {
   parent.append_child(name).append_child(pugi::node_pcdata).set_value(value.c_str());

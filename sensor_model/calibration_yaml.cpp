@@ -3,7 +3,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <charconv>
 #include <cmath>
 #include <set>
 
@@ -15,6 +14,7 @@
 namespace zenea::sensor {
 namespace {
 
+using detail::exact;
 using detail::laser_context;
 using detail::ParsedLaser;
 
@@ -151,13 +151,6 @@ ParsedLaser parse_laser(const YAML::Node& node, std::size_t index, const std::st
   l.min_intensity = f.intensity_or("min_intensity", 0);
   l.max_intensity = f.intensity_or("max_intensity", 255);
   return entry;
-}
-
-// Shortest text that reads back as the same double.
-std::string exact(double value) {
-  char buffer[32];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
-  return std::string(buffer, result.ptr);
 }
 
 }  // namespace

@@ -19,4 +19,9 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The check of a Config::validate(): throws ConfigError("<field>: must be <range>") unless `ok`.
+inline void require_config(bool ok, const std::string& field, const std::string& range) {
+  if (!ok) throw ConfigError(field + ": must be " + range);
+}
+
 }  // namespace zenea

@@ -40,4 +40,11 @@ struct DataPacket {
 enum class SensorModel { kHdl64e, kHdl32e, kVlp16, kUnknown };
 enum class ReturnMode { kStrongest, kLast, kDual };
 
+namespace detail {
+/// The little-endian 16-bit field at `at` (the codec and the status-byte decoder read these).
+inline std::uint16_t get_u16(const std::uint8_t* at) {
+  return static_cast<std::uint16_t>(at[0] | (at[1] << 8));
+}
+}  // namespace detail
+
 }  // namespace zenea::sensor

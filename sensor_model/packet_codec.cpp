@@ -25,9 +25,7 @@ void put_u16(std::uint8_t* at, std::uint16_t value) {
   at[1] = static_cast<std::uint8_t>(value >> 8);
 }
 
-std::uint16_t get_u16(const std::uint8_t* at) {
-  return static_cast<std::uint16_t>(at[0] | (at[1] << 8));
-}
+using detail::get_u16;
 
 std::string hex16(unsigned value) {
   char text[8];

@@ -8,37 +8,29 @@
 
 namespace zenea::sensor {
 
-namespace {
-
-void require(bool ok, const std::string& field, const std::string& range) {
-  if (!ok) throw ConfigError(field + ": must be " + range);
-}
-
-}  // namespace
-
 void RangeNoiseConfig::validate() const {
-  require(sigma_m >= 0.0 && sigma_m <= 1.0, "noise.sigma_m", "in [0, 1] m");
-  require(std::abs(bias_m) <= 1.0, "noise.bias_m", "in [-1, 1] m");
+  require_config(sigma_m >= 0.0 && sigma_m <= 1.0, "noise.sigma_m", "in [0, 1] m");
+  require_config(std::abs(bias_m) <= 1.0, "noise.bias_m", "in [-1, 1] m");
 }
 
 void IntensityModelConfig::validate() const {
-  require(threshold_reflectivity > 0.0 && threshold_reflectivity <= 1.0,
-          "intensity.threshold_reflectivity", "in (0, 1]");
-  require(threshold_range_m >= 1.0 && threshold_range_m <= 1000.0, "intensity.threshold_range_m",
-          "in [1, 1000] m");
-  require(visibility_km >= 0.05 && visibility_km <= 1000.0, "intensity.visibility_km",
-          "in [0.05, 1000] km");
-  require(retroreflective_gain >= 1.0 && retroreflective_gain <= 1000.0,
-          "intensity.retroreflective_gain", "in [1, 1000]");
-  require(retroreflective_lobe_rad > 0.0 && retroreflective_lobe_rad <= 1.6,
-          "intensity.retroreflective_lobe_rad", "in (0, 1.6] rad");
-  require(full_scale_reflectivity > 0.0 && full_scale_reflectivity <= 100.0,
-          "intensity.full_scale_reflectivity", "in (0, 100]");
-  require(dropout_probability >= 0.0 && dropout_probability <= 1.0, "intensity.dropout_probability",
-          "in [0, 1]");
+  require_config(threshold_reflectivity > 0.0 && threshold_reflectivity <= 1.0,
+                 "intensity.threshold_reflectivity", "in (0, 1]");
+  require_config(threshold_range_m >= 1.0 && threshold_range_m <= 1000.0,
+                 "intensity.threshold_range_m", "in [1, 1000] m");
+  require_config(visibility_km >= 0.05 && visibility_km <= 1000.0, "intensity.visibility_km",
+                 "in [0.05, 1000] km");
+  require_config(retroreflective_gain >= 1.0 && retroreflective_gain <= 1000.0,
+                 "intensity.retroreflective_gain", "in [1, 1000]");
+  require_config(retroreflective_lobe_rad > 0.0 && retroreflective_lobe_rad <= 1.6,
+                 "intensity.retroreflective_lobe_rad", "in (0, 1.6] rad");
+  require_config(full_scale_reflectivity > 0.0 && full_scale_reflectivity <= 100.0,
+                 "intensity.full_scale_reflectivity", "in (0, 100]");
+  require_config(dropout_probability >= 0.0 && dropout_probability <= 1.0,
+                 "intensity.dropout_probability", "in [0, 1]");
   for (std::size_t i = 0; i < laser_gain.size(); ++i)
-    require(laser_gain[i] > 0.0 && laser_gain[i] <= 10.0,
-            "intensity.laser_gain[" + std::to_string(i) + "]", "in (0, 10]");
+    require_config(laser_gain[i] > 0.0 && laser_gain[i] <= 10.0,
+                   "intensity.laser_gain[" + std::to_string(i) + "]", "in (0, 10]");
 }
 
 double atmospheric_extinction_per_m(double visibility_km) {

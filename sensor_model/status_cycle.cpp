@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 
 #include "sensor_model/errors.hpp"
@@ -9,7 +10,6 @@
 namespace zenea::sensor {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr std::array<std::uint8_t, kStatusFixedEntries> kFixedTypes{'H', 'M', 'S', 'D', 'N',
                                                                     'Y', 'G', 'T', 'V'};
 constexpr std::array<std::uint8_t, kStatusRollingBytes> kDigitTypes{'1', '2', '3', '4',
@@ -89,9 +89,7 @@ std::uint16_t crc16(const std::vector<std::uint8_t>& bytes) {
   return crc;
 }
 
-std::uint16_t get_u16(const std::uint8_t* at) {
-  return static_cast<std::uint16_t>(at[0] | (at[1] << 8));
-}
+using detail::get_u16;
 std::int16_t get_i16(const std::uint8_t* at) { return static_cast<std::int16_t>(get_u16(at)); }
 
 void check_time(const StatusTime& t, const std::string& field) {
@@ -153,7 +151,7 @@ StatusCycleWriter::StatusCycleWriter(const Calibration& calibration, StatusConfi
     }
     by_id[laser.laser_id] = &laser;
   }
-  constexpr double kCentiDeg = 100.0 * 180.0 / kPi;  // rad -> 0.01 deg
+  constexpr double kCentiDeg = 100.0 * 180.0 / std::numbers::pi;  // rad -> 0.01 deg
   RollingBuilder b;
   for (std::size_t id = 0; id < kStatusCalibratedLasers; ++id) {
     const LaserCalibration& l = *by_id[id];
@@ -319,7 +317,7 @@ void StatusCycleReader::end_of_cycle() {
   if (rolling_.size() < kStatusCyclesPerSequence * kStatusRollingBytes) return;
 
   // A full sequence: decode it (VeloView HDL64LoadCorrectionsFromStreamData layout).
-  constexpr double kRadPerCentiDeg = kPi / 180.0 / 100.0;
+  constexpr double kRadPerCentiDeg = std::numbers::pi / 180.0 / 100.0;
   StatusUnitInfo info;
   info.calibration.source = "status cycle";
   info.calibration.distance_resolution_m = 0.002;

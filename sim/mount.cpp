@@ -11,21 +11,17 @@ namespace zenea::sim {
 namespace {
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 constexpr double kChassisClearanceM = 0.25;  // as in vehicle_dynamics.cpp's collision box
-
-void require(bool ok, const char* field, const char* range) {
-  if (!ok) throw ConfigError(std::string(field) + ": must be " + range);
-}
 }  // namespace
 
 void MountConfig::validate() const {
-  require(std::isfinite(x_m) && std::abs(x_m) <= 10, "mount.x_m", "in [-10, 10] m");
-  require(std::isfinite(y_m) && std::abs(y_m) <= 5, "mount.y_m", "in [-5, 5] m");
-  require(height_m >= 0.2 && height_m <= 10, "mount.height_m", "in [0.2, 10] m");
-  require(tilt_deg >= 0 && tilt_deg <= 60, "mount.tilt_deg", "in [0, 60] deg");
-  require(std::isfinite(tilt_azimuth_deg) && std::abs(tilt_azimuth_deg) <= 360,
-          "mount.tilt_azimuth_deg", "in [-360, 360] deg");
-  require(std::isfinite(yaw_deg) && std::abs(yaw_deg) <= 360, "mount.yaw_deg",
-          "in [-360, 360] deg");
+  require_config(std::isfinite(x_m) && std::abs(x_m) <= 10, "mount.x_m", "in [-10, 10] m");
+  require_config(std::isfinite(y_m) && std::abs(y_m) <= 5, "mount.y_m", "in [-5, 5] m");
+  require_config(height_m >= 0.2 && height_m <= 10, "mount.height_m", "in [0.2, 10] m");
+  require_config(tilt_deg >= 0 && tilt_deg <= 60, "mount.tilt_deg", "in [0, 60] deg");
+  require_config(std::isfinite(tilt_azimuth_deg) && std::abs(tilt_azimuth_deg) <= 360,
+                 "mount.tilt_azimuth_deg", "in [-360, 360] deg");
+  require_config(std::isfinite(yaw_deg) && std::abs(yaw_deg) <= 360, "mount.yaw_deg",
+                 "in [-360, 360] deg");
 }
 
 Eigen::Isometry3d mount_transform(const MountConfig& mount) {

@@ -18,10 +18,6 @@ constexpr double kGravity_mps2 = 9.81;
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr double kCrawlMps = 0.5;  // slowest target speed between stops
 
-void require(bool ok, const std::string& field, const std::string& range) {
-  if (!ok) throw ConfigError(field + ": must be " + range);
-}
-
 /// The Bullet objects of one simulation; members in construction order (destroyed in reverse).
 struct PhysicsWorld {
   btDefaultCollisionConfiguration collision_configuration;
@@ -275,64 +271,68 @@ double roll_deg_of(const Eigen::Matrix3d& R) {
 }  // namespace
 
 void VehicleConfig::validate() const {
-  require(mass_kg >= 100 && mass_kg <= 50000, "vehicle.mass_kg", "in [100, 50000]");
-  require((chassis_size_m.array() > 0.2).all() && (chassis_size_m.array() < 30).all(),
-          "vehicle.chassis_size_m", "three sizes in (0.2, 30) m");
-  require(centre_of_mass_height_m > 0.1 && centre_of_mass_height_m < 3,
-          "vehicle.centre_of_mass_height_m", "in (0.1, 3) m");
-  require(wheelbase_m > 0.5 && wheelbase_m < chassis_size_m.x() + 1, "vehicle.wheelbase_m",
-          "in (0.5, chassis length + 1) m");
-  require(track_m > 0.3 && track_m < chassis_size_m.y() + 1, "vehicle.track_m",
-          "in (0.3, chassis width + 1) m");
-  require(wheel_radius_m > 0.05 && wheel_radius_m < 1.5, "vehicle.wheel_radius_m",
-          "in (0.05, 1.5) m");
-  require(suspension_rest_length_m > 0.05 && suspension_rest_length_m < 1.5,
-          "vehicle.suspension_rest_length_m", "in (0.05, 1.5) m");
-  require(suspension_travel_m > 0.01 && suspension_travel_m <= suspension_rest_length_m,
-          "vehicle.suspension_travel_m", "in (0.01, suspension_rest_length_m] m");
-  require(suspension_stiffness_n_per_m > 0, "vehicle.suspension_stiffness_n_per_m", "> 0");
+  require_config(mass_kg >= 100 && mass_kg <= 50000, "vehicle.mass_kg", "in [100, 50000]");
+  require_config((chassis_size_m.array() > 0.2).all() && (chassis_size_m.array() < 30).all(),
+                 "vehicle.chassis_size_m", "three sizes in (0.2, 30) m");
+  require_config(centre_of_mass_height_m > 0.1 && centre_of_mass_height_m < 3,
+                 "vehicle.centre_of_mass_height_m", "in (0.1, 3) m");
+  require_config(wheelbase_m > 0.5 && wheelbase_m < chassis_size_m.x() + 1, "vehicle.wheelbase_m",
+                 "in (0.5, chassis length + 1) m");
+  require_config(track_m > 0.3 && track_m < chassis_size_m.y() + 1, "vehicle.track_m",
+                 "in (0.3, chassis width + 1) m");
+  require_config(wheel_radius_m > 0.05 && wheel_radius_m < 1.5, "vehicle.wheel_radius_m",
+                 "in (0.05, 1.5) m");
+  require_config(suspension_rest_length_m > 0.05 && suspension_rest_length_m < 1.5,
+                 "vehicle.suspension_rest_length_m", "in (0.05, 1.5) m");
+  require_config(suspension_travel_m > 0.01 && suspension_travel_m <= suspension_rest_length_m,
+                 "vehicle.suspension_travel_m", "in (0.01, suspension_rest_length_m] m");
+  require_config(suspension_stiffness_n_per_m > 0, "vehicle.suspension_stiffness_n_per_m", "> 0");
   const double sag_m = mass_kg * kGravity_mps2 / (4.0 * suspension_stiffness_n_per_m);
-  require(sag_m < suspension_travel_m, "vehicle.suspension_stiffness_n_per_m",
-          "stiff enough that the static sag (" + std::to_string(sag_m) +
-              " m) is below suspension_travel_m");
-  require(suspension_compression_damping_ns_per_m >= 0,
-          "vehicle.suspension_compression_damping_ns_per_m", ">= 0");
-  require(suspension_relaxation_damping_ns_per_m >= 0,
-          "vehicle.suspension_relaxation_damping_ns_per_m", ">= 0");
-  require(tyre_friction > 0 && tyre_friction <= 3, "vehicle.tyre_friction", "in (0, 3]");
-  require(roll_influence >= 0 && roll_influence <= 1, "vehicle.roll_influence", "in [0, 1]");
-  require(max_engine_force_n > 0, "vehicle.max_engine_force_n", "> 0");
-  require(max_brake_force_n > 0, "vehicle.max_brake_force_n", "> 0");
-  require(max_steer_deg > 1 && max_steer_deg < 60, "vehicle.max_steer_deg", "in (1, 60) deg");
-  require(physics_rate_hz >= 60 && physics_rate_hz <= 2000, "vehicle.physics_rate_hz",
-          "in [60, 2000] Hz");
+  require_config(sag_m < suspension_travel_m, "vehicle.suspension_stiffness_n_per_m",
+                 "stiff enough that the static sag (" + std::to_string(sag_m) +
+                     " m) is below suspension_travel_m");
+  require_config(suspension_compression_damping_ns_per_m >= 0,
+                 "vehicle.suspension_compression_damping_ns_per_m", ">= 0");
+  require_config(suspension_relaxation_damping_ns_per_m >= 0,
+                 "vehicle.suspension_relaxation_damping_ns_per_m", ">= 0");
+  require_config(tyre_friction > 0 && tyre_friction <= 3, "vehicle.tyre_friction", "in (0, 3]");
+  require_config(roll_influence >= 0 && roll_influence <= 1, "vehicle.roll_influence", "in [0, 1]");
+  require_config(max_engine_force_n > 0, "vehicle.max_engine_force_n", "> 0");
+  require_config(max_brake_force_n > 0, "vehicle.max_brake_force_n", "> 0");
+  require_config(max_steer_deg > 1 && max_steer_deg < 60, "vehicle.max_steer_deg",
+                 "in (1, 60) deg");
+  require_config(physics_rate_hz >= 60 && physics_rate_hz <= 2000, "vehicle.physics_rate_hz",
+                 "in [60, 2000] Hz");
 }
 
 void ControllerConfig::validate() const {
-  require(lookahead_min_m > 0.5 && lookahead_min_m < 50, "controller.lookahead_min_m",
-          "in (0.5, 50) m");
-  require(lookahead_time_s >= 0 && lookahead_time_s < 10, "controller.lookahead_time_s",
-          "in [0, 10) s");
-  require(speed_kp > 0 && speed_kp < 100, "controller.speed_kp", "in (0, 100) 1/s");
-  require(speed_ki >= 0 && speed_ki < 100, "controller.speed_ki", "in [0, 100) 1/s^2");
-  require(max_accel_mps2 > 0 && max_accel_mps2 < 10, "controller.max_accel_mps2", "in (0, 10)");
-  require(max_decel_mps2 > 0 && max_decel_mps2 < 10, "controller.max_decel_mps2", "in (0, 10)");
-  require(max_lateral_accel_mps2 > 0 && max_lateral_accel_mps2 < 10,
-          "controller.max_lateral_accel_mps2", "in (0, 10)");
-  require(settle_time_s >= 0 && settle_time_s < 60, "controller.settle_time_s", "in [0, 60) s");
+  require_config(lookahead_min_m > 0.5 && lookahead_min_m < 50, "controller.lookahead_min_m",
+                 "in (0.5, 50) m");
+  require_config(lookahead_time_s >= 0 && lookahead_time_s < 10, "controller.lookahead_time_s",
+                 "in [0, 10) s");
+  require_config(speed_kp > 0 && speed_kp < 100, "controller.speed_kp", "in (0, 100) 1/s");
+  require_config(speed_ki >= 0 && speed_ki < 100, "controller.speed_ki", "in [0, 100) 1/s^2");
+  require_config(max_accel_mps2 > 0 && max_accel_mps2 < 10, "controller.max_accel_mps2",
+                 "in (0, 10)");
+  require_config(max_decel_mps2 > 0 && max_decel_mps2 < 10, "controller.max_decel_mps2",
+                 "in (0, 10)");
+  require_config(max_lateral_accel_mps2 > 0 && max_lateral_accel_mps2 < 10,
+                 "controller.max_lateral_accel_mps2", "in (0, 10)");
+  require_config(settle_time_s >= 0 && settle_time_s < 60, "controller.settle_time_s",
+                 "in [0, 60) s");
 }
 
 void DrivePath::validate() const {
-  require(points_m.size() >= 2, "route.waypoints", "at least 2 points");
-  require(speeds_mps.size() == points_m.size(), "route.speeds", "one per waypoint");
+  require_config(points_m.size() >= 2, "route.waypoints", "at least 2 points");
+  require_config(speeds_mps.size() == points_m.size(), "route.speeds", "one per waypoint");
   for (std::size_t i = 0; i < speeds_mps.size(); ++i)
-    require(std::isfinite(speeds_mps[i]) && speeds_mps[i] >= 0 && speeds_mps[i] <= 40,
-            "route.waypoints[" + std::to_string(i) + "].speed_mps", "in [0, 40] m/s");
-  require(std::any_of(speeds_mps.begin(), speeds_mps.end(), [](double v) { return v > 0; }),
-          "route.waypoints", "not all at speed 0");
+    require_config(std::isfinite(speeds_mps[i]) && speeds_mps[i] >= 0 && speeds_mps[i] <= 40,
+                   "route.waypoints[" + std::to_string(i) + "].speed_mps", "in [0, 40] m/s");
+  require_config(std::any_of(speeds_mps.begin(), speeds_mps.end(), [](double v) { return v > 0; }),
+                 "route.waypoints", "not all at speed 0");
   for (std::size_t i = 1; i < stops_at_m.size(); ++i)
-    require(stops_at_m[i] > stops_at_m[i - 1], "route.stops", "increasing arc lengths");
-  require(dwell_s >= 0 && dwell_s < 600, "route.dwell_s", "in [0, 600) s");
+    require_config(stops_at_m[i] > stops_at_m[i - 1], "route.stops", "increasing arc lengths");
+  require_config(dwell_s >= 0 && dwell_s < 600, "route.dwell_s", "in [0, 600) s");
 }
 
 double settled_rest_height_m(const VehicleConfig& vehicle) {
