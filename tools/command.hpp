@@ -4,17 +4,20 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
-#include <vector>
+#include <map>
+#include <string>
 
 namespace zenea::cli {
 
 using CommandSetup = std::function<void(CLI::App& app)>;
 
-std::vector<CommandSetup>& registered_commands();
+/// By subcommand name: `zenea --help` lists them in this order, whatever the link order of the
+/// files (and so the order of their static initialisers) is.
+std::map<std::string, CommandSetup>& registered_commands();
 
 struct CommandRegistration {
-  explicit CommandRegistration(CommandSetup setup) {
-    registered_commands().push_back(std::move(setup));
+  CommandRegistration(const std::string& name, CommandSetup setup) {
+    registered_commands().emplace(name, std::move(setup));
   }
 };
 

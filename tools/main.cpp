@@ -6,8 +6,8 @@
 #include "tools/command.hpp"
 
 namespace zenea::cli {
-std::vector<CommandSetup>& registered_commands() {
-  static std::vector<CommandSetup> commands;
+std::map<std::string, CommandSetup>& registered_commands() {
+  static std::map<std::string, CommandSetup> commands;
   return commands;
 }
 }  // namespace zenea::cli
@@ -15,7 +15,7 @@ std::vector<CommandSetup>& registered_commands() {
 int main(int argc, char** argv) {
   CLI::App app{"zenea: Velodyne HDL-64E simulation and map building"};
   app.require_subcommand(1);
-  for (const auto& setup : zenea::cli::registered_commands()) setup(app);
+  for (const auto& [name, setup] : zenea::cli::registered_commands()) setup(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

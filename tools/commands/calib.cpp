@@ -66,7 +66,7 @@ void compare(const std::string& first, const std::string& second) {
   if (!differences.empty()) throw CLI::RuntimeError(3);
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration calib_registration("calib", [](CLI::App& app) {
   CLI::App* calib = app.add_subcommand("calib",
                                        "Convert, show and compare laser calibrations "
                                        "(ROS velodyne YAML and Velodyne db.xml)");

@@ -36,7 +36,7 @@ void run_eval(const EvalOptions& options) {
   std::cout << headline_table(evaluation) << "report: " << (out / "report.md").string() << "\n";
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration eval_registration("eval", [](CLI::App& app) {
   auto options = std::make_shared<EvalOptions>();
   auto* command = app.add_subcommand("eval",
                                      "Map a simulated run (output of `zenea simulate`) with each "
@@ -58,7 +58,7 @@ struct AccuracyOptions {
   std::string command = "tools/accuracy.sh";
 };
 
-const CommandRegistration accuracy_registration([](CLI::App& app) {
+const CommandRegistration accuracy_registration("accuracy", [](CLI::App& app) {
   auto options = std::make_shared<AccuracyOptions>();
   auto* command = app.add_subcommand(
       "accuracy", "Tabulate report.json files of `zenea eval` as docs/accuracy.md");

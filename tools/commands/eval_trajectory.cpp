@@ -14,7 +14,7 @@ struct EvalTrajectoryOptions {
   std::string out_dir = "trajectory_report";
 };
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration eval_trajectory_registration("eval-trajectory", [](CLI::App& app) {
   auto options = std::make_shared<EvalTrajectoryOptions>();
   auto* command = app.add_subcommand(
       "eval-trajectory",

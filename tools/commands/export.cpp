@@ -67,7 +67,7 @@ void export_capture(const ExportOptions& options) {
       static_cast<unsigned long long>(s.assembly.dropped_packets));
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration export_registration("export", [](CLI::App& app) {
   auto options = std::make_shared<ExportOptions>();
   CLI::App* command = app.add_subcommand(
       "export",

@@ -77,7 +77,7 @@ void info(const InfoOptions& options) {
   std::fflush(stdout);
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration info_registration("info", [](CLI::App& app) {
   auto options = std::make_shared<InfoOptions>();
   CLI::App* command = app.add_subcommand(
       "info",

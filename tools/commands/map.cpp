@@ -140,7 +140,7 @@ void map(MapOptions options) {
   std::fflush(stdout);
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration map_registration("map", [](CLI::App& app) {
   auto options = std::make_shared<MapOptions>();
   CLI::App* command = app.add_subcommand(
       "map",

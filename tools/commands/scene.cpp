@@ -125,7 +125,7 @@ void setup_info(CLI::App& parent) {
   });
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration scene_registration("scene", [](CLI::App& app) {
   auto* scene = app.add_subcommand("scene", "Generate and inspect scenes");
   scene->require_subcommand(1);
   setup_generate(*scene);

@@ -72,7 +72,7 @@ void run(const SimulateOptions& options) {
               result.wall_s);
 }
 
-const CommandRegistration registration([](CLI::App& app) {
+const CommandRegistration simulate_registration("simulate", [](CLI::App& app) {
   auto options = std::make_shared<SimulateOptions>();
   auto* cmd = app.add_subcommand(
       "simulate", "Run a scenario file: drive, ray-cast, write capture and ground truth");
