@@ -6,6 +6,12 @@
 
 namespace zenea::test {
 
+/// Real captures in shared_data(): VeloView's HDL-32E and VLP-16 samples.
+inline constexpr const char* kHdl32eCapture =
+    "pcap_hdl32e_vlp16/veloview_monterey-first-100-packets_HDL-32E.pcap";
+inline constexpr const char* kVlp16Capture =
+    "pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap";
+
 /// ../shared/data beside the checkout (real calibrations, captures and scans).
 std::filesystem::path shared_data(const std::string& relative = "");
 /// The project's source tree (for tests/data, shipped scenes and calibrations).

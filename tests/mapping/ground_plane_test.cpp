@@ -5,18 +5,20 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
-#include <numbers>
 #include <random>
 
 #include "mapping/kitti_scan.hpp"
 #include "sensor_model/errors.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 #include "tests/mapping/synthetic_revolution.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::mapping {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
+using test::kitti_scans;
+
 // The paper's example revolution: theta = 130.7 deg, phi = 18.82 deg, h = 174.5 cm.
 constexpr double kPaperTheta = 130.7 * kDeg;
 constexpr double kPaperPhi = 18.82 * kDeg;
@@ -336,13 +338,6 @@ TEST(GroundPlaneConfig, ValidateNamesTheField) {
 }
 
 // --- The acceptance figure on real data: KITTI's sensor height 1.73 m within 5 cm ---
-
-std::vector<sensor::Revolution> kitti_scans() {
-  std::vector<sensor::Revolution> scans;
-  for (const auto& path : list_kitti_scans(test::shared_data("kitti_hdl64e_scans")))
-    scans.push_back(read_kitti_scan(path));
-  return scans;
-}
 
 TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
   const GroundPlaneConfig config;

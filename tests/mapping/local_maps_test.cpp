@@ -2,17 +2,17 @@
 
 #include <gtest/gtest.h>
 
-#include <numbers>
 #include <stdexcept>
 
 #include "mapping/segmentation.hpp"
 #include "sensor_model/errors.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 #include "tests/mapping/synthetic_revolution.hpp"
 
 namespace zenea::mapping {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 GroundPlane level_plane(double h_m) {
   GroundPlane plane;

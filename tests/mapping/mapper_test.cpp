@@ -4,29 +4,19 @@
 
 #include <cmath>
 #include <iostream>
-#include <numbers>
 
-#include "mapping/kitti_scan.hpp"
-#include "tests/test_support.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 
 namespace zenea::mapping {
 namespace {
 
-std::vector<sensor::Revolution> kitti_scans() {
-  std::vector<sensor::Revolution> scans;
-  for (const auto& path : list_kitti_scans(test::shared_data("kitti_hdl64e_scans"))) {
-    scans.push_back(read_kitti_scan(path));
-    scans.back().index = scans.size() - 1;
-  }
-  return scans;
-}
+using test::degrees;
+using test::kitti_scans;
 
 const std::vector<sensor::Revolution>& scans() {
   static const auto loaded = kitti_scans();
   return loaded;
 }
-
-double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
 
 std::vector<RevolutionResult> run(const MapperConfig& config) {
   Mapper mapper(config);

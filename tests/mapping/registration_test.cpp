@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sensor_model/errors.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 
 namespace zenea::mapping {
 namespace {
@@ -68,7 +69,7 @@ struct World {
   }
 };
 
-double degrees(double radians) { return radians * 180.0 / std::numbers::pi; }
+using test::degrees;
 
 // Tolerances: corners are located to a fraction of a cell (0.2 m) and the least-squares fit
 // averages dozens of inliers, so the transform should be good to a quarter of a cell (5 cm)

@@ -2,15 +2,14 @@
 
 #include <gtest/gtest.h>
 
-#include <numbers>
-
 #include "sensor_model/errors.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 #include "tests/mapping/synthetic_revolution.hpp"
 
 namespace zenea::mapping {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+using test::kDeg;
 
 TEST(Segmentation, LabelsTheGroundAndOnlyTheGroundOnASyntheticPlaza) {
   test::SyntheticSensor sensor;

@@ -9,11 +9,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <numbers>
 #include <random>
 #include <vector>
 
 #include "sensor_model/point.hpp"
+#include "tests/mapping/mapping_test_support.hpp"
 
 namespace zenea::test {
 
@@ -109,7 +109,6 @@ inline sensor::Revolution make_revolution(const SyntheticScene& scene,
   std::uniform_real_distribution<double> noise(-sensor.noise_m, sensor.noise_m);
   const Eigen::Vector3d o = sensor.T_world_sensor.translation();
   const Eigen::Matrix3d R = sensor.T_world_sensor.linear();
-  constexpr double kDeg = std::numbers::pi / 180.0;
   sensor::Revolution revolution;
   const int firings = static_cast<int>(std::lround(360.0 / sensor.azimuth_step_deg));
   for (int f = 0; f < firings; ++f) {

@@ -18,10 +18,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const char* const kHdl32eCapture =
-    "pcap_hdl32e_vlp16/veloview_monterey-first-100-packets_HDL-32E.pcap";
-const char* const kVlp16Capture =
-    "pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap";
+using test::kHdl32eCapture;
+using test::kVlp16Capture;
 
 std::filesystem::path bad(const std::string& name) {
   return test::source_dir("tests/data/pcap/" + name);

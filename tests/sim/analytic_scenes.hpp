@@ -9,9 +9,13 @@
 #include <vector>
 
 #include "scenes/scene.hpp"
+#include "sensor_model/calibration.hpp"
 #include "sim/lidar_simulator.hpp"
 
 namespace zenea::test {
+
+/// The shipped HDL-64E calibration, which the simulator tests cast with.
+inline const sensor::Calibration& calibration() { return sensor::default_hdl64e_calibration(); }
 
 inline scenes::Scene empty_scene() {
   scenes::Scene scene;
@@ -56,6 +60,22 @@ inline scenes::Scene box_room(const Eigen::Vector3d& lo, const Eigen::Vector3d& 
                 axis == 2 && side < 0 ? scenes::SemanticClass::kGround
                                       : scenes::SemanticClass::kBuilding);
     }
+  return scene;
+}
+
+/// A flat drivable square of side `size_m` centred on the origin, at height `z_m`.
+inline scenes::Scene flat_ground(double size_m, double z_m = 0.0) {
+  scenes::Scene scene;
+  scenes::Mesh mesh;
+  const auto h = static_cast<float>(size_m / 2);
+  const auto z = static_cast<float>(z_m);
+  mesh.vertices_m = {{-h, -h, z}, {h, -h, z}, {h, h, z}, {-h, h, z}};
+  mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+  mesh.material_of_triangle = {0, 0};
+  scene.materials.push_back({"asphalt", 0.2, false});
+  scene.objects.push_back({"ground.road.drivable", scenes::SemanticClass::kGround, true});
+  scene.meshes.push_back(mesh);
+  scene.instances.push_back({0, 0, Eigen::Isometry3d::Identity()});
   return scene;
 }
 

@@ -15,7 +15,7 @@
 namespace zenea::sim {
 namespace {
 
-const sensor::Calibration& calibration() { return sensor::default_hdl64e_calibration(); }
+using test::calibration;
 
 std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -17,7 +17,7 @@ namespace {
 
 using test::simulate;
 
-const sensor::Calibration& calibration() { return sensor::default_hdl64e_calibration(); }
+using test::calibration;
 
 struct DecodedReturn {
   sensor::Point point;

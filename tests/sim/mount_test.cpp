@@ -3,22 +3,12 @@
 #include <gtest/gtest.h>
 
 #include "sensor_model/errors.hpp"
+#include "tests/sim/analytic_scenes.hpp"
 
 namespace zenea::sim {
 namespace {
 
-scenes::Scene flat_ground() {
-  scenes::Scene scene;
-  scenes::Mesh mesh;
-  mesh.vertices_m = {{-100, -100, 0}, {100, -100, 0}, {100, 100, 0}, {-100, 100, 0}};
-  mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
-  mesh.material_of_triangle = {0, 0};
-  scene.materials.push_back({"asphalt", 0.2, false});
-  scene.objects.push_back({"ground.road.drivable", scenes::SemanticClass::kGround, true});
-  scene.meshes.push_back(mesh);
-  scene.instances.push_back({0, 0, Eigen::Isometry3d::Identity()});
-  return scene;
-}
+using test::flat_ground;
 
 TEST(Mount, LevelMountPutsTheSensorAtItsHeight) {
   MountConfig mount;
@@ -42,7 +32,7 @@ TEST(Mount, TiltPutsTheUpAxisAtTheRequestedAngleAndAzimuth) {
 // and settles on its suspension; from the sensor pose of the stop, a ray down to the scene's
 // ground gives h and phi_0.
 TEST(Mount, PaperConfigurationHoldsInTheSimulatedGeometry) {
-  const auto scene = flat_ground();
+  const auto scene = flat_ground(200);
   DrivePath path;
   path.points_m = {{0, 0}, {30, 0}};
   path.speeds_mps = {3.0, 3.0};

@@ -7,25 +7,12 @@
 #include <numbers>
 
 #include "sensor_model/errors.hpp"
+#include "tests/sim/analytic_scenes.hpp"
 
 namespace zenea::sim {
 namespace {
 
-/// A flat drivable square of side `size_m` centred on the origin, at height `z_m`.
-scenes::Scene flat_ground(double size_m, double z_m = 0.0) {
-  scenes::Scene scene;
-  scenes::Mesh mesh;
-  const auto h = static_cast<float>(size_m / 2);
-  const auto z = static_cast<float>(z_m);
-  mesh.vertices_m = {{-h, -h, z}, {h, -h, z}, {h, h, z}, {-h, h, z}};
-  mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
-  mesh.material_of_triangle = {0, 0};
-  scene.materials.push_back({"asphalt", 0.2, false});
-  scene.objects.push_back({"ground.road.drivable", scenes::SemanticClass::kGround, true});
-  scene.meshes.push_back(mesh);
-  scene.instances.push_back({0, 0, Eigen::Isometry3d::Identity()});
-  return scene;
-}
+using test::flat_ground;
 
 /// A rounded rectangle loop (corner radius 6 m), sampled every ~1 m, counter-clockwise.
 DrivePath rounded_loop(double speed_mps) {
