@@ -1,4 +1,5 @@
-# Test suites mirror the source tree: tests/<module>/<unit>_test.cpp -> zenea_<module>_tests.
+# Test suites mirror the source tree: tests/<module>/<unit>_test.cpp -> zenea_<module>_tests, with
+# any other .cpp of the folder (shared test code such as mapping/synthetic_revolution.cpp).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -6,7 +7,7 @@ set(ZENEA_SHARED_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/data
     CACHE PATH "Real test data that is not ours (calibrations, captures, KITTI scans)")
 
 function(zenea_add_test_suite module)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT sources)
     return()
   endif()
