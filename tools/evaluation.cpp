@@ -223,15 +223,21 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
     std::vector<std::uint8_t> estimated_ground;
     std::vector<std::uint8_t> true_ground;
     std::vector<Eigen::Vector3d> ground_hits_world;
+    // The truth of the packet of the last point, by its record number in the file (the header's
+    // packet_index is the sensor's packet count, which runs on between the acquisitions of a
+    // stop-and-go capture).
     std::optional<sim::PacketTruth> packet;
+    std::uint64_t packet_record = 0;
     for (std::size_t i = 0; i < revolution.points.size(); ++i) {
       const auto& point = revolution.points[i];
       if (point.packet >= inputs.truth.packet_count()) {
         throw InputError("ground_truth.bin: " + std::to_string(inputs.truth.packet_count()) +
                          " packets, but capture.pcap has more: they are not from the same run");
       }
-      if (!packet || packet->header.packet_index != point.packet)
+      if (!packet || packet_record != point.packet) {
         packet = inputs.truth.packet(point.packet);
+        packet_record = point.packet;
+      }
       const auto& truth = truth_of(*packet, point, firings);
       // The capture's clock (Unix seconds from the pcap's hour) against the trajectory clock:
       // the truth holds the firing time of every return.
