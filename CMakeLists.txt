@@ -11,6 +11,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# The static libraries need none of each other to compile: let make build them side by side.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 
 option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
@@ -18,6 +20,13 @@ option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(ZENEA_BUILD_TESTS "Build the test suite" ON)
 option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(ZENEA_FUZZ "Build only the sensor model and the libFuzzer targets (needs clang)" OFF)
+# A unity build compiles each target's sources a few at a time in one unit, parsing the shared
+# headers (Eigen, OpenCV, gtest, CLI11) once per unit instead of once per file: a full build
+# takes far less CPU, a rebuild after editing one file recompiles its whole unit. tools/test.sh
+# turns it on.
+option(ZENEA_UNITY_BUILD "Unity build: each target in ZENEA_UNITY_BATCHES units" OFF)
+set(ZENEA_UNITY_BATCHES 2 CACHE STRING "Unity units per target (zenea_target_defaults)")
+set(CMAKE_UNITY_BUILD ${ZENEA_UNITY_BUILD})
 
 include(ZeneaWarnings)
 if(ZENEA_SANITIZE)

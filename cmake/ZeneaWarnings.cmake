@@ -1,10 +1,16 @@
-# zenea_target_defaults(target): warnings for every project target, -Werror when ZENEA_WERROR.
+# zenea_target_defaults(target): warnings for every project target, -Werror when ZENEA_WERROR;
+# in a unity build (ZENEA_UNITY_BUILD), the target's sources in ZENEA_UNITY_BATCHES units of
+# equal size, so that `make -j2` keeps both cores busy even when one target builds alone.
 function(zenea_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wno-sign-conversion -Wnon-virtual-dtor)
   if(ZENEA_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  get_target_property(sources ${target} SOURCES)
+  list(LENGTH sources count)
+  math(EXPR batch_size "(${count} + ${ZENEA_UNITY_BATCHES} - 1) / ${ZENEA_UNITY_BATCHES}")
+  set_target_properties(${target} PROPERTIES UNITY_BUILD_BATCH_SIZE ${batch_size})
 endfunction()
 
 # zenea_add_library(name folder SOURCES ...): the library target of one source folder, with its

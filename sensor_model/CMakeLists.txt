@@ -1,8 +1,6 @@
 # zenea::sensor: see ../shared/design/architecture.md (the dependency wall) for what it may use.
 file(GLOB sensor_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB sensor_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
-zenea_add_library(sensor sensor_model SOURCES ${sensor_sources} HEADERS ${sensor_headers})
-target_link_libraries(zenea_sensor PUBLIC Eigen3::Eigen PRIVATE yaml-cpp pugixml::pugixml PkgConfig::PCAP)
 
 # The shipped default calibration (data/README.md), embedded so that no file is needed at run time.
 set(default_calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/hdl64e_s2.1-sztaki.xml)
@@ -18,4 +16,6 @@ const std::string_view kDefaultCalibrationXml = R"zenea_xml(@default_calibration
 const std::string_view kDefaultCalibrationName = "sensor_model/data/hdl64e_s2.1-sztaki.xml";
 }  // namespace zenea::sensor::detail
 ]=])
-target_sources(zenea_sensor PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/default_calibration_data.cpp)
+zenea_add_library(sensor sensor_model HEADERS ${sensor_headers}
+                  SOURCES ${sensor_sources} ${CMAKE_CURRENT_BINARY_DIR}/default_calibration_data.cpp)
+target_link_libraries(zenea_sensor PUBLIC Eigen3::Eigen PRIVATE yaml-cpp pugixml::pugixml PkgConfig::PCAP)
