@@ -24,8 +24,17 @@ function(zenea_add_test_suite module)
     add_dependencies(${target} zenea)  # these suites run the real command line
   endif()
   zenea_target_defaults(${target})
+  # ctest -j starts the costliest tests first (until it has timings of its own): the end-to-end
+  # runs of the command line, up to minutes each under the sanitisers, start at once instead of
+  # last, and the short unit tests fill the other core meanwhile.
+  set(cost 0)
+  if(module STREQUAL "scenario")
+    set(cost 100)
+  elseif(module STREQUAL "tools")
+    set(cost 10)
+  endif()
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 900 LABELS ${module})
+                       PROPERTIES TIMEOUT 900 LABELS ${module} COST ${cost})
 endfunction()
 
 zenea_add_test_suite(sensor_model zenea::sensor)

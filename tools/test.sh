@@ -8,13 +8,25 @@ quick=false
 [ "${1:-}" = "--quick" ] && quick=true
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
+# Unity build (each target in 2 units: far less compile CPU, docs/performance.md "The test
+# suite"); ZENEA_UNITY=OFF builds file by file, as a developer's incremental build does.
+unity=${ZENEA_UNITY:-ON}
 
 "$root/tools/install-deps.sh"
+
+# Runs a step and prints its wall time ("-- build: 312 s"), as docs/performance.md quotes them.
+timed() {
+  local label=$1 start=$SECONDS
+  shift
+  "$@"
+  echo "-- $label: $((SECONDS - start)) s"
+}
 
 configure_and_build() {
   local dir=$1
   shift
-  cmake -S "$root" -B "$dir" -DZENEA_WERROR=$werror "$@" >"$dir.configure.log" 2>&1 ||
+  cmake -S "$root" -B "$dir" -DZENEA_WERROR=$werror -DZENEA_UNITY_BUILD=$unity "$@" \
+    >"$dir.configure.log" 2>&1 ||
     { cat "$dir.configure.log"; exit 1; }
   cmake --build "$dir" -j "$jobs"
 }
@@ -22,19 +34,21 @@ configure_and_build() {
 # -g1 (line tables only) in both builds: stack traces and sanitizer reports keep file:line, and
 # the compile is about a third faster than with -g's full debug information.
 echo "== build and test (RelWithDebInfo)"
-configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
-ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
+timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
+timed tests ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
-configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" \
-  -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF
-ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+timed "sanitizer build" configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug \
+  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF
+timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
 
 echo "== fuzz targets (libFuzzer, ${ZENEA_FUZZ_SECONDS:-20} s each)"
-CXX=clang++ CC=clang configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo
+fuzz_start=$SECONDS
 for corpus in "$root"/tests/fuzz/corpus/*/; do
   name=$(basename "$corpus")
   work=$(mktemp -d)
@@ -43,4 +57,5 @@ for corpus in "$root"/tests/fuzz/corpus/*/; do
     "$work" 2>&1 | tail -n 3
   rm -rf "$work"
 done
-echo "fuzz: all targets ran without a crash"
+echo "-- fuzz runs: $((SECONDS - fuzz_start)) s"
+echo "fuzz: all targets ran without a crash (total $SECONDS s)"
