@@ -1,4 +1,5 @@
-# Test suites mirror the source tree: tests/<module>/<unit>_test.cpp -> zenea_<module>_tests.
+# Test suites mirror the source tree: tests/<module>/<unit>_test.cpp -> zenea_<module>_tests, with
+# any other .cpp of the folder (shared test code such as mapping/synthetic_revolution.cpp).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -6,7 +7,7 @@ set(ZENEA_SHARED_DATA_DIR ${PROJECT_SOURCE_DIR}/../shared/data
     CACHE PATH "Real test data that is not ours (calibrations, captures, KITTI scans)")
 
 function(zenea_add_test_suite module)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT sources)
     return()
   endif()
@@ -23,8 +24,17 @@ function(zenea_add_test_suite module)
     add_dependencies(${target} zenea)  # these suites run the real command line
   endif()
   zenea_target_defaults(${target})
+  # ctest -j starts the costliest tests first (until it has timings of its own): the end-to-end
+  # runs of the command line, up to minutes each under the sanitisers, start at once instead of
+  # last, and the short unit tests fill the other core meanwhile.
+  set(cost 0)
+  if(module STREQUAL "scenario")
+    set(cost 100)
+  elseif(module STREQUAL "tools")
+    set(cost 10)
+  endif()
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 900 LABELS ${module})
+                       PROPERTIES TIMEOUT 900 LABELS ${module} COST ${cost})
 endfunction()
 
 zenea_add_test_suite(sensor_model zenea::sensor)
