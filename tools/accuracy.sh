@@ -12,7 +12,7 @@ out=${1:-$root/run/accuracy}
 zenea=${ZENEA_BIN:-}
 if [ -z "$zenea" ]; then
   "$root/tools/install-deps.sh"
-  cmake -S "$root" -B "$root/build-release" -DCMAKE_BUILD_TYPE=Release -DZENEA_BUILD_TESTS=OFF \
+  cmake -S "$root" -B "$root/build-release" -DCMAKE_BUILD_TYPE=Release -DZENEA_UNITY_BUILD=ON -DZENEA_BUILD_TESTS=OFF \
     -DZENEA_BUILD_BENCHMARKS=OFF >/dev/null
   cmake --build "$root/build-release" -j "${ZENEA_JOBS:-2}" --target zenea
   zenea="$root/build-release/tools/zenea"

@@ -12,7 +12,7 @@ jobs=${ZENEA_JOBS:-2}
 
 "$root/tools/install-deps.sh"
 echo "== build"
-cmake -S "$root" -B "$root/build-release" -DCMAKE_BUILD_TYPE=Release -DZENEA_BUILD_TESTS=OFF \
+cmake -S "$root" -B "$root/build-release" -DCMAKE_BUILD_TYPE=Release -DZENEA_UNITY_BUILD=ON -DZENEA_BUILD_TESTS=OFF \
   -DZENEA_BUILD_BENCHMARKS=OFF >"$root/build-release.configure.log" 2>&1 || { cat "$root/build-release.configure.log"; exit 1; }
 cmake --build "$root/build-release" -j "$jobs" --target zenea
 zenea="$root/build-release/tools/zenea"
