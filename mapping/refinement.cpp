@@ -104,7 +104,7 @@ void add_row(const Eigen::Vector2d& direction, const Eigen::Vector2d& q, double 
 
 void IcpConfig::validate() const {
   const auto require = [](bool ok, const char* field, const char* range) {
-    if (!ok) throw ConfigError(std::string("icp.") + field + ": must be " + range);
+    require_config(ok, std::string("icp.") + field, range);
   };
   require(sample_cell_m > 0.0, "sample_cell_m", "> 0");
   require(max_height_m > min_height_m, "max_height_m", "> min_height_m");

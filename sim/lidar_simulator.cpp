@@ -34,7 +34,7 @@ constexpr std::uint32_t kStreamDropout = 1;
 constexpr double kBlockingStartM = 0.3;  // HDL-64E head radius ~0.1 m (housing 203 mm wide)
 
 void require(bool ok, const std::string& field, const std::string& range) {
-  if (!ok) throw ConfigError("simulator." + field + ": must be " + range);
+  require_config(ok, "simulator." + field, range);
 }
 
 // acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
