@@ -156,14 +156,16 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   if (maps.valid && result.registered) {
     result.in_global_map =
         global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution, labels);
-    if (have_reference_ && dt_s > 0.0 && across_gap) {
-      gap_step_ = result.T_reference_current;
-      gap_step_dt_s_ = dt_s;
-      gap_step_stamp_s_ = result.stamp_s;
-      have_gap_step_ = true;
-    } else if (have_reference_ && dt_s > 0.0) {
-      velocity_ = scaled(result.T_reference_current, 1.0 / dt_s);
-      have_velocity_ = true;
+    if (have_reference_ && dt_s > 0.0) {
+      if (across_gap) {
+        gap_step_ = result.T_reference_current;
+        gap_step_dt_s_ = dt_s;
+        gap_step_stamp_s_ = result.stamp_s;
+        have_gap_step_ = true;
+      } else {
+        velocity_ = scaled(result.T_reference_current, 1.0 / dt_s);
+        have_velocity_ = true;
+      }
     }
   }
   result.times.global_map_s = seconds_since(start);
