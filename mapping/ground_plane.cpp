@@ -159,48 +159,13 @@ void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& ne
   rows.resize(kept);
 }
 
-/// The section of a plane in the vertical plane at theta, as eq. (1)'s (h, phi_0).
-struct Section {
-  double h_m, phi0_rad;
-};
-
-/// Which lasers see the plane. Without a `plane` section: start from the seed_rows lowest
-/// beams (the nearest ground), then alternately solve eq. (1) and keep every row within
-/// row_inlier_m of the fitted line. With one (the plane estimated so far): the rows within
-/// plane_rows_band_m of it.
-PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
-                           const GroundPlaneConfig& config, std::vector<int>& selected,
-                           std::vector<int>& inliers, const Section* plane = nullptr) {
+/// Eq. (1) on the selected rows of a bin, as its profile sample.
+PlaneProfileSample sample_of(const BinFit& fit, int rows, double theta_rad,
+                             const GroundPlaneConfig& config) {
   PlaneProfileSample sample;
   sample.theta_rad = theta_rad;
-  selected.clear();
-  int iterations = config.row_iterations;
-  if (plane != nullptr) {
-    const double c = std::cos(plane->phi0_rad), s = std::sin(plane->phi0_rad);
-    for (int k = 0; k < static_cast<int>(rows.size()); ++k)
-      if (std::abs(row_distance(rows[k], plane->h_m, c, s)) <= config.plane_rows_band_m)
-        selected.push_back(k);
-    iterations = 0;
-  } else {
-    for (int k = 0; k < std::min<int>(config.seed_rows, static_cast<int>(rows.size())); ++k)
-      selected.push_back(k);
-  }
-  BinFit fit;
-  for (int iteration = 0; iteration < iterations; ++iteration) {
-    fit = solve_equation_1(rows, selected);
-    if (!fit.solved) return sample;
-    const double c = std::cos(fit.phi0_rad), s = std::sin(fit.phi0_rad);
-    inliers.clear();
-    for (int k = 0; k < static_cast<int>(rows.size()); ++k) {
-      if (std::abs(row_distance(rows[k], fit.h_m, c, s)) <= config.row_inlier_m)
-        inliers.push_back(k);
-    }
-    if (inliers == selected) break;
-    std::swap(selected, inliers);
-  }
-  fit = solve_equation_1(rows, selected);
   if (!fit.solved) return sample;
-  sample.rows = static_cast<int>(selected.size());
+  sample.rows = rows;
   sample.sigma1 = fit.sigma1;
   sample.score = config.residual_per_row ? fit.sigma1 / std::sqrt(sample.rows) : fit.sigma1;
   sample.phi_rad = fit.phi0_rad;
@@ -208,6 +173,38 @@ PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
   sample.valid = sample.rows >= config.min_rows &&
                  std::abs(fit.phi0_rad) <= config.max_tilt_deg * kDeg && fit.h_m > 0.0;
   return sample;
+}
+
+/// The rows within `band_m` of the line (h_m, phi0_rad) of a bin's vertical plane.
+void rows_near(const std::vector<Row>& rows, double h_m, double phi0_rad, double band_m,
+               std::vector<int>& selected) {
+  const double c = std::cos(phi0_rad), s = std::sin(phi0_rad);
+  selected.resize(rows.size());
+  std::size_t kept = 0;  // without a branch: which rows are near is unpredictable
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    selected[kept] = static_cast<int>(k);
+    kept += std::abs(row_distance(rows[k], h_m, c, s)) <= band_m;
+  }
+  selected.resize(kept);
+}
+
+/// Which lasers see the ground in a bin, before any plane is known: start from the seed_rows
+/// lowest beams (the nearest ground), then alternately solve eq. (1) and keep every row within
+/// row_inlier_m of the fitted line. `selected` ends as the rows the sample was fitted on.
+PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
+                           const GroundPlaneConfig& config, std::vector<int>& selected,
+                           std::vector<int>& inliers) {
+  selected.clear();
+  for (int k = 0; k < std::min<int>(config.seed_rows, static_cast<int>(rows.size())); ++k)
+    selected.push_back(k);
+  BinFit fit = solve_equation_1(rows, selected);
+  for (int iteration = 0; iteration < config.row_iterations && fit.solved; ++iteration) {
+    rows_near(rows, fit.h_m, fit.phi0_rad, config.row_inlier_m, inliers);
+    if (inliers == selected) break;  // converged: `fit` is already the fit of these rows
+    std::swap(selected, inliers);
+    fit = solve_equation_1(rows, selected);
+  }
+  return sample_of(fit, static_cast<int>(selected.size()), theta_rad, config);
 }
 
 /// Least-squares polynomial of `degree` through (u, y); false if underdetermined.
@@ -381,6 +378,76 @@ void fit_profile(const GroundPlaneConfig& config, GroundPlane& plane) {
   if (!plane.valid) plane.failure = "paper plane: fitted plane too steep or not below the sensor";
 }
 
+/// The paper method's buffers, kept per thread between calls: ~5 MB of bin rows freed at the
+/// end of every call let glibc trim its heap, and the next call page-faulted them back
+/// (~1400 faults, 3x the arithmetic on the KITTI scans, measured).
+struct PaperScratch {
+  std::vector<std::vector<Row>> rows;         // per azimuth bin, see prepare_rows
+  std::vector<std::vector<int>> fitted_rows;  // per bin: the rows its sample was fitted on
+  std::vector<int> selected, inliers, nearest_of_ring;
+  std::vector<Row> nearest_rows;
+};
+
+PaperScratch& paper_scratch() {
+  thread_local PaperScratch scratch;
+  return scratch;
+}
+
+struct BinnedRows {
+  std::size_t in_range = 0;
+  int rings = 0;  // 0: ring ids unknown
+};
+
+/// The candidate rows of eq. (1), by azimuth bin (cleared first).
+BinnedRows bin_rows(const sensor::Revolution& revolution, const GroundPlaneConfig& config,
+                    std::vector<std::vector<Row>>& rows) {
+  const int bins = config.azimuth_bins;
+  const double bin_width = kTwoPi / bins;
+  rows.resize(bins);
+  for (std::vector<Row>& bin : rows) bin.clear();
+  BinnedRows binned;
+  const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
+  for (const sensor::Point& p : revolution.points) {
+    const double x = p.x_m, y = p.y_m, z = p.z_m;
+    const double rho = std::sqrt(x * x + y * y);
+    const double r = std::sqrt(rho * rho + z * z);
+    if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
+    ++binned.in_range;
+    if (p.ring != sensor::kUnknownLaser) binned.rings = std::max(binned.rings, p.ring + 1);
+    const double phi = fast_atan2(rho, -z);  // from -z: 90 deg + elevation
+    if (phi > max_row_angle_rad) continue;
+    double theta = fast_atan2(y, x);  // in [-pi, pi]
+    if (theta < 0.0) theta += kTwoPi;
+    const int bin = std::min(static_cast<int>(theta / bin_width), bins - 1);
+    const double offset = std::abs(theta - (bin + 0.5) * bin_width);
+    rows[bin].push_back({static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
+                         static_cast<float>(offset), p.ring});
+  }
+  return binned;
+}
+
+/// One round of kProfileFit: each bin's rows = the returns within plane_rows_band_m of the
+/// plane's section in its vertical plane, eq. (1) on them. A bin whose rows did not change
+/// keeps its sample (most bins, from the second round on).
+void refit_bins_on_plane(const GroundPlaneConfig& config, PaperScratch& scratch,
+                         GroundPlane& plane) {
+  const int bins = config.azimuth_bins;
+  const double bin_width = kTwoPi / bins;
+  const double a = -plane.normal_sensor.x() / plane.normal_sensor.z();
+  const double b = -plane.normal_sensor.y() / plane.normal_sensor.z();
+  const double axis_m = plane.height_m / plane.normal_sensor.z();
+  for (int bin = 0; bin < bins; ++bin) {
+    const double theta = (bin + 0.5) * bin_width;
+    const double phi0 = std::atan(a * std::cos(theta) + b * std::sin(theta));
+    const std::vector<Row>& rows = scratch.rows[bin];
+    rows_near(rows, axis_m * std::cos(phi0), phi0, config.plane_rows_band_m, scratch.selected);
+    if (scratch.selected == scratch.fitted_rows[bin]) continue;
+    plane.profile[bin] = sample_of(solve_equation_1(rows, scratch.selected),
+                                   static_cast<int>(scratch.selected.size()), theta, config);
+    std::swap(scratch.fitted_rows[bin], scratch.selected);
+  }
+}
+
 }  // namespace
 
 void GroundPlaneConfig::validate() const {
@@ -434,44 +501,26 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   GroundPlaneConfig config = user_config;
   const int bins = config.azimuth_bins;
   const double bin_width = kTwoPi / bins;
-  std::vector<std::vector<Row>> rows(bins);
-  for (std::vector<Row>& bin_rows : rows) bin_rows.reserve(2 * revolution.points.size() / bins);
-  std::size_t in_range = 0;
-  int rings = 0;  // 0: ring ids unknown
-  const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
-  for (const sensor::Point& p : revolution.points) {
-    const double x = p.x_m, y = p.y_m, z = p.z_m;
-    const double rho = std::sqrt(x * x + y * y);
-    const double r = std::sqrt(rho * rho + z * z);
-    if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
-    ++in_range;
-    if (p.ring != sensor::kUnknownLaser) rings = std::max(rings, p.ring + 1);
-    const double phi = fast_atan2(rho, -z);  // from -z: 90 deg + elevation
-    if (phi > max_row_angle_rad) continue;
-    double theta = fast_atan2(y, x);  // in [-pi, pi]
-    if (theta < 0.0) theta += kTwoPi;
-    const int bin = std::min(static_cast<int>(theta / bin_width), bins - 1);
-    const double offset = std::abs(theta - (bin + 0.5) * bin_width);
-    rows[bin].push_back({static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
-                         static_cast<float>(offset), p.ring});
-  }
-  if (in_range == 0) {
+  PaperScratch& scratch = paper_scratch();
+  const BinnedRows binned = bin_rows(revolution, config, scratch.rows);
+  if (binned.in_range == 0) {
     return invalid_plane("paper plane: no return between " + std::to_string(config.min_range_m) +
                          " and " + std::to_string(config.max_range_m) + " m");
   }
 
   // A 16- or 32-laser head has half its beams or fewer below the horizon (VLP-16: 8, 2 deg
   // apart): a bin needs a third of the rings, at least 3 (eq. (1) has 3 unknowns).
-  if (rings > 0) config.min_rows = std::clamp(rings / 3, 3, user_config.min_rows);
+  if (binned.rings > 0) config.min_rows = std::clamp(binned.rings / 3, 3, user_config.min_rows);
   GroundPlane plane;
   plane.profile.resize(bins);
+  scratch.fitted_rows.resize(bins);
   int best = -1;
   int valid_bins = 0;
-  std::vector<int> selected, inliers, nearest_of_ring;
-  std::vector<Row> nearest_rows;
   for (int bin = 0; bin < bins; ++bin) {
-    prepare_rows(rows[bin], config.same_laser_deg * kDeg, nearest_of_ring, nearest_rows);
-    plane.profile[bin] = fit_bin(rows[bin], (bin + 0.5) * bin_width, config, selected, inliers);
+    std::vector<Row>& rows = scratch.rows[bin];
+    prepare_rows(rows, config.same_laser_deg * kDeg, scratch.nearest_of_ring, scratch.nearest_rows);
+    plane.profile[bin] =
+        fit_bin(rows, (bin + 0.5) * bin_width, config, scratch.fitted_rows[bin], scratch.inliers);
     const PlaneProfileSample& s = plane.profile[bin];
     if (!s.valid) continue;
     ++valid_bins;
@@ -488,15 +537,7 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
     fit_profile(config, plane);
     // The rows of the lasers that see this plane, eq. (1) again, and the profile again.
     for (int round = 0; round < config.plane_rows_rounds && plane.valid; ++round) {
-      const double a = -plane.normal_sensor.x() / plane.normal_sensor.z();
-      const double b = -plane.normal_sensor.y() / plane.normal_sensor.z();
-      const double axis_m = plane.height_m / plane.normal_sensor.z();
-      for (int bin = 0; bin < bins; ++bin) {
-        const double theta = (bin + 0.5) * bin_width;
-        const double phi0 = std::atan(a * std::cos(theta) + b * std::sin(theta));
-        const Section section{axis_m * std::cos(phi0), phi0};
-        plane.profile[bin] = fit_bin(rows[bin], theta, config, selected, inliers, &section);
-      }
+      refit_bins_on_plane(config, scratch, plane);
       plane.valid = false;
       fit_profile(config, plane);
     }

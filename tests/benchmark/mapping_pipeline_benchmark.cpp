@@ -47,6 +47,7 @@ LocalMaps local_maps(const sensor::Revolution& scan, const GroundPlaneConfig& pl
 
 void BM_GroundPlane(benchmark::State& state) {
   const auto config = plane_config(PlaneMethod(state.range(0)));
+  scans();  // loaded before the clock starts
   std::size_t k = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(estimate_ground_plane(scans()[k++ % scans().size()], config));
