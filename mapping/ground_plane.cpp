@@ -125,6 +125,20 @@ void sort_by_phi(std::vector<Row>& rows) {
   }
 }
 
+/// Each row merged into the last kept one when their phi differ by less than merge_rad (one
+/// laser's returns), keeping the return nearest the bin centre. In place.
+void merge_same_laser(std::vector<Row>& rows, double merge_rad) {
+  std::size_t kept = 0;  // rows[0, kept) are kept
+  for (const Row& row : rows) {
+    if (kept > 0 && std::abs(row.phi_rad - rows[kept - 1].phi_rad) < merge_rad) {
+      if (row.offset_rad < rows[kept - 1].offset_rad) rows[kept - 1] = row;
+      continue;
+    }
+    rows[kept++] = row;
+  }
+  rows.resize(kept);
+}
+
 /// Rows of one bin, sorted by phi (lowest beam first), one return per laser: the paper's one
 /// firing per theta. Known rings keep the return nearest the bin centre; without ring ids
 /// (KITTI) returns closer than merge_rad in phi are taken as one laser's (HDL-64E beams are
@@ -147,16 +161,9 @@ void prepare_rows(std::vector<Row>& rows, double merge_rad, std::vector<int>& ne
     rows.swap(nearest_rows);
     return;
   }
+  // bin_rows has merged the rows that arrived one after the other; this joins the rest.
   sort_by_phi(rows);
-  std::size_t kept = 0;  // rows[0, kept) are kept, in place
-  for (const Row& row : rows) {
-    if (kept > 0 && row.phi_rad - rows[kept - 1].phi_rad < merge_rad) {
-      if (row.offset_rad < rows[kept - 1].offset_rad) rows[kept - 1] = row;
-      continue;
-    }
-    rows[kept++] = row;
-  }
-  rows.resize(kept);
+  merge_same_laser(rows, merge_rad);
 }
 
 /// Eq. (1) on the selected rows of a bin, as its profile sample.
@@ -407,6 +414,7 @@ BinnedRows bin_rows(const sensor::Revolution& revolution, const GroundPlaneConfi
   for (std::vector<Row>& bin : rows) bin.clear();
   BinnedRows binned;
   const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
+  const double merge_rad = config.same_laser_deg * kDeg;
   for (const sensor::Point& p : revolution.points) {
     const double x = p.x_m, y = p.y_m, z = p.z_m;
     const double rho = std::sqrt(x * x + y * y);
@@ -420,8 +428,17 @@ BinnedRows bin_rows(const sensor::Revolution& revolution, const GroundPlaneConfi
     if (theta < 0.0) theta += kTwoPi;
     const int bin = std::min(static_cast<int>(theta / bin_width), bins - 1);
     const double offset = std::abs(theta - (bin + 0.5) * bin_width);
-    rows[bin].push_back({static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
-                         static_cast<float>(offset), p.ring});
+    const Row row{static_cast<float>(rho), static_cast<float>(-z), static_cast<float>(phi),
+                  static_cast<float>(offset), p.ring};
+    std::vector<Row>& bin_rows = rows[bin];
+    // Without ring ids (KITTI: ring by ring), one laser's returns in a bin arrive one after the
+    // other: merged on arrival (see merge_same_laser), a bin holds ~64 rows instead of ~250.
+    if (p.ring == sensor::kUnknownLaser && !bin_rows.empty() &&
+        std::abs(row.phi_rad - bin_rows.back().phi_rad) < merge_rad) {
+      if (row.offset_rad < bin_rows.back().offset_rad) bin_rows.back() = row;
+      continue;
+    }
+    bin_rows.push_back(row);
   }
   return binned;
 }

@@ -104,6 +104,25 @@ TEST(GroundPlanePaper, LevelSensorWithObstaclesAndNoise) {
   }
 }
 
+// Without ring ids, one laser's returns in a bin are one row (the one nearest the bin centre),
+// whether they arrive one after the other (KITTI: ring by ring, merged on arrival) or between
+// the other lasers' returns (firing by firing, merged after sorting): the same plane.
+TEST(GroundPlanePaper, RowsWithoutRingIdsMergeTheSameInEitherOrder) {
+  sensor::Revolution by_firing = tilted_revolution(test::plaza_scene(), 0.02, true);
+  sensor::Revolution by_ring = by_firing;
+  std::stable_sort(by_ring.points.begin(), by_ring.points.end(),
+                   [](const sensor::Point& a, const sensor::Point& b) { return a.ring < b.ring; });
+  for (sensor::Revolution* revolution : {&by_firing, &by_ring})
+    for (sensor::Point& p : revolution->points) p.ring = p.laser = sensor::kUnknownLaser;
+  const GroundPlane a = estimate_ground_plane_paper(by_firing, {});
+  const GroundPlane b = estimate_ground_plane_paper(by_ring, {});
+  ASSERT_TRUE(a.valid) << a.failure;
+  EXPECT_EQ(a.height_m, b.height_m);
+  EXPECT_EQ(a.normal_sensor, b.normal_sensor);
+  for (std::size_t bin = 0; bin < a.profile.size(); ++bin)
+    EXPECT_EQ(a.profile[bin].rows, b.profile[bin].rows) << bin;
+}
+
 // The profile fit reads the normal off every bin's line: on a noise-free tilted plane it is
 // exact up to the bins' own rounding (float rows, bin centres).
 TEST(GroundPlanePaper, ProfileFitIsExactOnANoiseFreeTiltedPlane) {
