@@ -415,11 +415,13 @@ BinnedRows bin_rows(const sensor::Revolution& revolution, const GroundPlaneConfi
   BinnedRows binned;
   const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
   const double merge_rad = config.same_laser_deg * kDeg;
+  const double min_range2 = config.min_range_m * config.min_range_m;
+  const double max_range2 = config.max_range_m * config.max_range_m;
   for (const sensor::Point& p : revolution.points) {
     const double x = p.x_m, y = p.y_m, z = p.z_m;
     const double rho = std::sqrt(x * x + y * y);
-    const double r = std::sqrt(rho * rho + z * z);
-    if (!(r >= config.min_range_m && r <= config.max_range_m)) continue;
+    const double r2 = rho * rho + z * z;
+    if (!(r2 >= min_range2 && r2 <= max_range2)) continue;
     ++binned.in_range;
     if (p.ring != sensor::kUnknownLaser) binned.rings = std::max(binned.rings, p.ring + 1);
     const double phi = fast_atan2(rho, -z);  // from -z: 90 deg + elevation
