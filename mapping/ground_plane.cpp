@@ -183,14 +183,13 @@ PlaneProfileSample sample_of(const BinFit& fit, int rows, double theta_rad,
 }
 
 /// The rows within `band_m` of the line (h_m, phi0_rad) of a bin's vertical plane.
-void rows_near(const std::vector<Row>& rows, double h_m, double phi0_rad, double band_m,
-               std::vector<int>& selected) {
-  const double c = std::cos(phi0_rad), s = std::sin(phi0_rad);
+void rows_near(const std::vector<Row>& rows, double h_m, double cos_phi0, double sin_phi0,
+               double band_m, std::vector<int>& selected) {
   selected.resize(rows.size());
   std::size_t kept = 0;  // without a branch: which rows are near is unpredictable
   for (std::size_t k = 0; k < rows.size(); ++k) {
     selected[kept] = static_cast<int>(k);
-    kept += std::abs(row_distance(rows[k], h_m, c, s)) <= band_m;
+    kept += std::abs(row_distance(rows[k], h_m, cos_phi0, sin_phi0)) <= band_m;
   }
   selected.resize(kept);
 }
@@ -206,7 +205,8 @@ PlaneProfileSample fit_bin(const std::vector<Row>& rows, double theta_rad,
     selected.push_back(k);
   BinFit fit = solve_equation_1(rows, selected);
   for (int iteration = 0; iteration < config.row_iterations && fit.solved; ++iteration) {
-    rows_near(rows, fit.h_m, fit.phi0_rad, config.row_inlier_m, inliers);
+    rows_near(rows, fit.h_m, std::cos(fit.phi0_rad), std::sin(fit.phi0_rad), config.row_inlier_m,
+              inliers);
     if (inliers == selected) break;  // converged: `fit` is already the fit of these rows
     std::swap(selected, inliers);
     fit = solve_equation_1(rows, selected);
@@ -342,15 +342,36 @@ ProfilePlane fit_profile_level(const std::vector<BinLine>& lines, double axis_m,
   return plane;
 }
 
+/// cos and sin of every bin centre's azimuth, (bin + 0.5) 2 pi / bins, kept per thread.
+struct BinAxes {
+  std::vector<double> cos, sin;
+};
+
+const BinAxes& bin_axes(int bins) {
+  thread_local BinAxes axes;
+  if (static_cast<int>(axes.cos.size()) != bins) {
+    axes.cos.resize(bins);
+    axes.sin.resize(bins);
+    for (int bin = 0; bin < bins; ++bin) {
+      const double theta = (bin + 0.5) * (kTwoPi / bins);
+      axes.cos[bin] = std::cos(theta);
+      axes.sin[bin] = std::sin(theta);
+    }
+  }
+  return axes;
+}
+
 /// kProfileFit (see PaperSelection): the plane z = -H + a x + b y that the bins' lines agree
 /// on, dropping bins off it (a kerb, a car's roof, a wall's foot). Starts from the median H
 /// of the bins weighted by their rows (the level most lasers see). Sets valid or failure.
 void fit_profile(const GroundPlaneConfig& config, GroundPlane& plane) {
+  const BinAxes& axes = bin_axes(static_cast<int>(plane.profile.size()));
   std::vector<BinLine> lines;
-  for (const PlaneProfileSample& p : plane.profile) {
+  for (std::size_t bin = 0; bin < plane.profile.size(); ++bin) {
+    const PlaneProfileSample& p = plane.profile[bin];
     if (!p.valid) continue;
-    lines.push_back({std::cos(p.theta_rad), std::sin(p.theta_rad), std::tan(p.phi_rad),
-                     p.h_m / std::cos(p.phi_rad), p.rows});
+    lines.push_back(
+        {axes.cos[bin], axes.sin[bin], std::tan(p.phi_rad), p.h_m / std::cos(p.phi_rad), p.rows});
   }
   // The row-weighted median of the bins' H.
   const auto median_axis = [](std::vector<std::pair<double, int>> axis) {
@@ -455,11 +476,14 @@ void refit_bins_on_plane(const GroundPlaneConfig& config, PaperScratch& scratch,
   const double a = -plane.normal_sensor.x() / plane.normal_sensor.z();
   const double b = -plane.normal_sensor.y() / plane.normal_sensor.z();
   const double axis_m = plane.height_m / plane.normal_sensor.z();
+  const BinAxes& axes = bin_axes(bins);
   for (int bin = 0; bin < bins; ++bin) {
     const double theta = (bin + 0.5) * bin_width;
-    const double phi0 = std::atan(a * std::cos(theta) + b * std::sin(theta));
+    const double phi0 = std::atan(a * axes.cos[bin] + b * axes.sin[bin]);
+    const double cos_phi0 = std::cos(phi0);
     const std::vector<Row>& rows = scratch.rows[bin];
-    rows_near(rows, axis_m * std::cos(phi0), phi0, config.plane_rows_band_m, scratch.selected);
+    rows_near(rows, axis_m * cos_phi0, cos_phi0, std::sin(phi0), config.plane_rows_band_m,
+              scratch.selected);
     if (scratch.selected == scratch.fitted_rows[bin]) continue;
     plane.profile[bin] = sample_of(solve_equation_1(rows, scratch.selected),
                                    static_cast<int>(scratch.selected.size()), theta, config);
