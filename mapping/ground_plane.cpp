@@ -670,6 +670,17 @@ PlaneFit least_squares(const std::vector<Eigen::Vector3d>& points, PlaneFit fit,
   return fit;
 }
 
+/// The robust method's point sets (~3 MB each for an HDL-64E revolution), kept per thread
+/// between calls for the reason given at PaperScratch.
+struct RobustScratch {
+  std::vector<Eigen::Vector3d> points, candidates, below;
+};
+
+RobustScratch& robust_scratch() {
+  thread_local RobustScratch scratch;
+  return scratch;
+}
+
 /// RANSAC + least squares on the candidates of one revolution, then the lowest large plane
 /// (see GroundPlaneConfig::level_min_fraction).
 GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneConfig& config,
@@ -678,8 +689,11 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneCo
   // RANSAC draws and scores its hypotheses on the candidates (with a seed, the points in its
   // band); the least-squares refits take their inliers from every point in range, so that a
   // seed a little off does not truncate the plane.
-  std::vector<Eigen::Vector3d> points, candidates;
-  points.reserve(revolution.points.size());
+  RobustScratch& scratch = robust_scratch();
+  std::vector<Eigen::Vector3d>& points = scratch.points;
+  std::vector<Eigen::Vector3d>& candidates = scratch.candidates;
+  points.clear();
+  candidates.clear();
   for (const sensor::Point& p : revolution.points) {
     const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
     const double r = q.norm();
@@ -703,7 +717,7 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const GroundPlaneCo
 
   // A large plane below this one is the road beside a pavement: take it, and look again.
   const double cos_max_tilt = std::cos(config.max_tilt_deg * kDeg);
-  std::vector<Eigen::Vector3d> below;
+  std::vector<Eigen::Vector3d>& below = scratch.below;
   for (int level = 0; level < 4 && fit.inliers >= 3; ++level) {
     below.clear();
     for (const Eigen::Vector3d& q : points)

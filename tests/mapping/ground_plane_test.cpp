@@ -291,22 +291,28 @@ TEST(GroundPlane, DeterministicForTheSameInput) {
   EXPECT_EQ(a.normal_sensor, b.normal_sensor);
 }
 
-// The paper method keeps its buffers per thread between calls: nothing of one call may reach the
+// Both methods keep their buffers per thread between calls: nothing of one call may reach the
 // next. The plane of a scan, computed after the other scans on this thread, equals the plane
-// computed on a fresh thread, bin by bin.
-TEST(GroundPlanePaper, CallsOnOneThreadDoNotAffectEachOther) {
+// computed on a fresh thread (the paper's bin by bin).
+TEST(GroundPlane, CallsOnOneThreadDoNotAffectEachOther) {
   const auto& scans = kitti_scans();
   ASSERT_GE(scans.size(), 2u);
-  GroundPlane fresh;
-  std::thread([&] { fresh = estimate_ground_plane_paper(scans.front(), {}); }).join();
-  for (const sensor::Revolution& scan : scans) estimate_ground_plane_paper(scan, {});
-  const GroundPlane after_others = estimate_ground_plane_paper(scans.front(), {});
-  EXPECT_EQ(after_others.height_m, fresh.height_m);
-  EXPECT_EQ(after_others.normal_sensor, fresh.normal_sensor);
-  ASSERT_EQ(after_others.profile.size(), fresh.profile.size());
-  for (std::size_t bin = 0; bin < fresh.profile.size(); ++bin) {
-    EXPECT_EQ(after_others.profile[bin].rows, fresh.profile[bin].rows) << bin;
-    EXPECT_EQ(after_others.profile[bin].sigma1, fresh.profile[bin].sigma1) << bin;
+  for (const PlaneMethod method : {PlaneMethod::kPaper, PlaneMethod::kRobust}) {
+    GroundPlaneConfig config;
+    config.method = method;
+    GroundPlane fresh;
+    std::thread([&] { fresh = estimate_ground_plane(scans.front(), config); }).join();
+    for (const sensor::Revolution& scan : scans) estimate_ground_plane(scan, config);
+    const GroundPlane after_others = estimate_ground_plane(scans.front(), config);
+    ASSERT_TRUE(fresh.valid) << fresh.failure;
+    EXPECT_EQ(after_others.height_m, fresh.height_m);
+    EXPECT_EQ(after_others.normal_sensor, fresh.normal_sensor);
+    EXPECT_EQ(after_others.support, fresh.support);
+    ASSERT_EQ(after_others.profile.size(), fresh.profile.size());
+    for (std::size_t bin = 0; bin < fresh.profile.size(); ++bin) {
+      EXPECT_EQ(after_others.profile[bin].rows, fresh.profile[bin].rows) << bin;
+      EXPECT_EQ(after_others.profile[bin].sigma1, fresh.profile[bin].sigma1) << bin;
+    }
   }
 }
 
