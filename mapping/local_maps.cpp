@@ -102,18 +102,23 @@ LocalMaps build_local_maps(const sensor::Revolution& revolution, const GroundPla
   }
 
   double largest_mean = 0.0;
-  cv::Mat mean(config.cells_x, config.cells_y, CV_64F, cv::Scalar(0.0));
   for (int row = 0; row < config.cells_x; ++row) {
     for (int col = 0; col < config.cells_y; ++col) {
       maps.binary.at<std::uint8_t>(row, col) = maps.count.at<int>(row, col) >= config.tau;  // (2)
       const int n = maps.intensity_count.at<int>(row, col);
-      if (n == 0) continue;  // eq. (4): 0 where no point
-      mean.at<double>(row, col) = maps.intensity_sum.at<double>(row, col) / n;
-      largest_mean = std::max(largest_mean, mean.at<double>(row, col));
+      if (n > 0) largest_mean = std::max(largest_mean, maps.intensity_sum.at<double>(row, col) / n);
     }
   }
   const double scale = config.stretch_intensity && largest_mean > 0.0 ? 255.0 / largest_mean : 1.0;
-  mean.convertTo(maps.intensity, CV_8U, scale);  // rounds and saturates to 0..255
+  for (int row = 0; row < config.cells_x; ++row) {
+    for (int col = 0; col < config.cells_y; ++col) {
+      const int n = maps.intensity_count.at<int>(row, col);
+      if (n == 0) continue;  // eq. (4): 0 where no point
+      // Rounded and saturated to 0..255 as cv::Mat::convertTo does.
+      maps.intensity.at<std::uint8_t>(row, col) =
+          cv::saturate_cast<std::uint8_t>(maps.intensity_sum.at<double>(row, col) / n * scale);
+    }
+  }
   return maps;
 }
 
