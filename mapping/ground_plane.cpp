@@ -34,7 +34,7 @@ double wrap_two_pi(double angle_rad) {
 /// atan2 to |error| <= 1e-5 rad (Abramowitz & Stegun 4.4.49 on [0, 1], then the octants):
 /// the bins (0.5 deg) and the same-laser merge (0.15 deg) need far less, and libm's atan2 was
 /// a third of the paper method's time.
-double fast_atan2(double y, double x) {
+inline double fast_atan2(double y, double x) {
   const double ax = std::abs(x), ay = std::abs(y);
   const double largest = std::max(ax, ay);
   if (!(largest > 0.0)) return 0.0;
