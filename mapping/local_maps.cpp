@@ -29,15 +29,6 @@ Eigen::Vector2d LocalMaps::cell_center_m(int row, int col) const {
   return {half_extent_m - (row + 0.5) * cell_size_x_m, half_extent_m - (col + 0.5) * cell_size_y_m};
 }
 
-bool LocalMaps::cell_of(double x_m, double y_m, int& row, int& col) const {
-  const double u = (half_extent_m - x_m) / cell_size_x_m;
-  const double v = (half_extent_m - y_m) / cell_size_y_m;
-  if (!(u >= 0.0 && v >= 0.0 && u < rows() && v < cols())) return false;
-  row = static_cast<int>(u);
-  col = static_cast<int>(v);
-  return true;
-}
-
 Eigen::Affine2d LocalMaps::metres_from_cell() const {
   // x' = Delta - (row + 0.5) dx, y' = Delta - (col + 0.5) dy, input (col, row).
   Eigen::Affine2d T = Eigen::Affine2d::Identity();

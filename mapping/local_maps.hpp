@@ -68,8 +68,16 @@ struct LocalMaps {
   int cols() const { return count.cols; }
   /// Plane-frame (x', y') of the centre of cell (row, col).
   Eigen::Vector2d cell_center_m(int row, int col) const;
-  /// The cell containing plane-frame (x', y'); false if outside the ROI.
-  bool cell_of(double x_m, double y_m, int& row, int& col) const;
+  /// The cell containing plane-frame (x', y'); false if outside the ROI. Inline: it runs once
+  /// per point of every revolution.
+  bool cell_of(double x_m, double y_m, int& row, int& col) const {
+    const double u = (half_extent_m - x_m) / cell_size_x_m;
+    const double v = (half_extent_m - y_m) / cell_size_y_m;
+    if (!(u >= 0.0 && v >= 0.0 && u < rows() && v < cols())) return false;
+    row = static_cast<int>(u);
+    col = static_cast<int>(v);
+    return true;
+  }
   /// (col, row) with cell centres at integer positions -> plane-frame (x', y') metres.
   Eigen::Affine2d metres_from_cell() const;
 };
