@@ -13,12 +13,8 @@ namespace {
 
 // The decoder's quantities for one laser and encoder angle, promoted from the float values the
 // decoder computes (rawdata.cc) to double.
-struct BeamModel {
-  double s = 0, c = 0;    // sin/cos of (encoder angle - rot_correction), as the decoder's floats
-  double cv = 1, sv = 0;  // cos/sin of vert_correction
-  double vo = 0, ho = 0;  // vertical / horizontal offsets
-  double d0 = 0, dx = 0, dy = 0;
-  bool two_pt = false;
+struct BeamModel : BeamLaser {
+  double s = 0, c = 0;  // sin/cos of (encoder angle - rot_correction), as the decoder's floats
   double resolution = 0.002;
 
   // Velodyne-native x, y, z of the decoded point at distance d (rawdata.cc, in double).
@@ -67,56 +63,75 @@ const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
                     calibration.source + "'");
 }
 
-BeamModel make_model(const LaserCorrectionF& f, double resolution_m, std::uint16_t rotation_raw) {
+BeamLaser beam_laser(const LaserCorrectionF& f) {
+  BeamLaser laser;
+  laser.cos_rot = f.cos_rot_correction;
+  laser.sin_rot = f.sin_rot_correction;
+  laser.cv = f.cos_vert_correction;
+  laser.sv = f.sin_vert_correction;
+  laser.vo = f.vert_offset_correction;
+  laser.ho = f.horiz_offset_correction;
+  laser.d0 = f.dist_correction;
+  laser.dx = f.dist_correction_x;
+  laser.dy = f.dist_correction_y;
+  laser.two_pt = f.two_pt_correction_available;
+  return laser;
+}
+
+BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
   if (rotation_raw >= kRotationUnitsPerTurn) {
     throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
                       " out of range 0..35999");
   }
   const RotationTables& tables = RotationTables::instance();
-  const float cos_rot = tables.cos_rot[rotation_raw] * f.cos_rot_correction +
-                        tables.sin_rot[rotation_raw] * f.sin_rot_correction;
-  const float sin_rot = tables.sin_rot[rotation_raw] * f.cos_rot_correction -
-                        tables.cos_rot[rotation_raw] * f.sin_rot_correction;
+  const float cos_rot =
+      tables.cos_rot[rotation_raw] * laser.cos_rot + tables.sin_rot[rotation_raw] * laser.sin_rot;
+  const float sin_rot =
+      tables.sin_rot[rotation_raw] * laser.cos_rot - tables.cos_rot[rotation_raw] * laser.sin_rot;
   BeamModel m;
+  static_cast<BeamLaser&>(m) = laser;
   m.s = sin_rot;
   m.c = cos_rot;
-  m.cv = f.cos_vert_correction;
-  m.sv = f.sin_vert_correction;
-  m.vo = f.vert_offset_correction;
-  m.ho = f.horiz_offset_correction;
-  m.d0 = f.dist_correction;
-  m.dx = f.dist_correction_x;
-  m.dy = f.dist_correction_y;
-  m.two_pt = f.two_pt_correction_available;
   m.resolution = static_cast<float>(resolution_m);
   return m;
 }
 
 BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
-  return make_model(make_laser_correction(find_laser(calibration, laser)),
+  return make_model(beam_laser(make_laser_correction(find_laser(calibration, laser))),
                     calibration.distance_resolution_m, rotation_raw);
+}
+
+// The decoded distances where the locus's pieces meet: min_d, the kinks inside, max_d.
+struct Cuts {
+  std::array<double, 4> d{};
+  std::size_t count = 0;
+};
+
+Cuts cuts_of(const BeamModel& m, double min_d, double max_d) {
+  std::array<double, 2> kinks = m.kinks();
+  if (kinks[1] < kinks[0]) std::swap(kinks[0], kinks[1]);  // NaN kinks are skipped below
+  Cuts cuts;
+  cuts.d[cuts.count++] = min_d;
+  for (double k : kinks) {
+    if (std::isfinite(k) && k > min_d && k < max_d && k > cuts.d[cuts.count - 1])
+      cuts.d[cuts.count++] = k;
+  }
+  cuts.d[cuts.count++] = max_d;
+  return cuts;
 }
 
 BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
   BeamLocus locus;
   locus.origin_m = m.origin();
-  std::array<double, 2> kinks = m.kinks();
-  if (kinks[1] < kinks[0]) std::swap(kinks[0], kinks[1]);  // NaN kinks are skipped below
-  std::array<double, 4> cuts{};
-  std::size_t n = 0;
-  cuts[n++] = min_d;
-  for (double k : kinks) {
-    if (std::isfinite(k) && k > min_d && k < max_d && k > cuts[n - 1]) cuts[n++] = k;
-  }
-  cuts[n++] = max_d;
+  const Cuts cuts = cuts_of(m, min_d, max_d);
   // The pieces share their ends: the decoder's point is evaluated once per cut.
-  Eigen::Vector3d start = m.ros(cuts[0]);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
+  Eigen::Vector3d start = m.ros(cuts.d[0]);
+  for (std::size_t i = 0; i + 1 < cuts.count; ++i) {
     BeamSegment& segment = locus.segments[locus.count++];
-    segment.start_distance_m = cuts[i];
-    segment.end_distance_m = cuts[i + 1];
+    segment.start_distance_m = cuts.d[i];
+    segment.end_distance_m = cuts.d[i + 1];
     segment.start_m = start;
-    segment.end_m = m.ros(cuts[i + 1]);
+    segment.end_m = m.ros(cuts.d[i + 1]);
     start = segment.end_m;
   }
   return locus;
@@ -196,14 +211,29 @@ std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibrati
 
 BeamGeometry::BeamGeometry(const Calibration& calibration)
     : resolution_m_(static_cast<float>(calibration.distance_resolution_m)) {
-  for (const LaserCalibration& l : calibration.lasers)
+  for (const LaserCalibration& l : calibration.lasers) {
     corrections_.push_back(make_laser_correction(l));
+    lasers_.push_back(beam_laser(corrections_.back()));
+  }
 }
 
 BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_raw,
                               double min_distance_m, double max_distance_m) const {
-  return locus_of(make_model(corrections_.at(laser_index), resolution_m_, rotation_raw),
-                  min_distance_m, max_distance_m);
+  return locus_of(make_model(lasers_.at(laser_index), resolution_m_, rotation_raw), min_distance_m,
+                  max_distance_m);
+}
+
+BeamFirstPiece BeamGeometry::first_piece(std::size_t laser_index, std::uint16_t rotation_raw,
+                                         double min_distance_m, double max_distance_m) const {
+  const BeamModel m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
+  const Cuts cuts = cuts_of(m, min_distance_m, max_distance_m);
+  BeamFirstPiece piece;
+  piece.origin_m = m.origin();
+  piece.segment.start_distance_m = cuts.d[0];
+  piece.segment.end_distance_m = cuts.d[1];
+  piece.segment.start_m = m.ros(cuts.d[0]);
+  piece.segment.end_m = m.ros(cuts.d[1]);
+  return piece;
 }
 
 std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,

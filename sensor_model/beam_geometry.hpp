@@ -33,6 +33,22 @@ struct BeamLocus {
   Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();  // P without correction at d = 0
 };
 
+/// A locus's first piece and its origin_m: all that a ray hitting the first piece needs.
+struct BeamFirstPiece {
+  BeamSegment segment;
+  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
+};
+
+/// One laser's decoder quantities that do not depend on the encoder angle, promoted from the
+/// decoder's floats to double once (BeamGeometry), not on every locus.
+struct BeamLaser {
+  float cos_rot = 1, sin_rot = 0;  // of rot_correction, the decoder's floats
+  double cv = 1, sv = 0;           // cos/sin of vert_correction
+  double vo = 0, ho = 0;           // vertical / horizontal offsets
+  double d0 = 0, dx = 0, dy = 0;   // dist_correction, _x, _y
+  bool two_pt = false;
+};
+
 /// The decoder's locus for decoded distances in [min_distance_m, max_distance_m] (ordered,
 /// min < max). Throws ConfigError for a laser not in the calibration or bad distances.
 BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
@@ -67,6 +83,10 @@ class BeamGeometry {
   explicit BeamGeometry(const Calibration& calibration);
   BeamLocus locus(std::size_t laser_index, std::uint16_t rotation_raw, double min_distance_m,
                   double max_distance_m) const;
+  /// locus()'s first segment and origin_m, the later pieces left out (the simulator casts them
+  /// only for the few rays that miss the first).
+  BeamFirstPiece first_piece(std::size_t laser_index, std::uint16_t rotation_raw,
+                             double min_distance_m, double max_distance_m) const;
   /// As raw_distance_for_distance().
   std::optional<std::uint16_t> raw_distance(std::size_t laser_index,
                                             double decoded_distance_m) const;
@@ -80,7 +100,8 @@ class BeamGeometry {
 
  private:
   std::vector<LaserCorrectionF> corrections_;
-  double resolution_m_ = 0.002;  // float(resolution), as the decoder
+  std::vector<BeamLaser> lasers_;  // corrections_ in double
+  double resolution_m_ = 0.002;    // float(resolution), as the decoder
 };
 
 }  // namespace zenea::sensor

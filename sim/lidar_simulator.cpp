@@ -266,14 +266,16 @@ class ChunkSimulator {
     const Eigen::Isometry3d* pose = nullptr;  // pose[0] at the start, pose[1] at the next
   };
 
-  // One laser of one firing: pose at the laser's own time, the decoder's locus, and the unit
-  // direction and length of its first piece (the one almost every ray is cast along).
+  // One laser of one firing: pose at the laser's own time, the first piece of the decoder's
+  // locus (the one almost every ray is cast along) with its unit direction and length. The later
+  // pieces are computed from the encoder angle for the few rays that miss the first.
   struct Pulse {
     Eigen::Isometry3d T_world_sensor;
-    sensor::BeamLocus locus;
+    sensor::BeamFirstPiece first;
     Eigen::Vector3d first_dir_sensor;
     double first_length_m = 0.0;
     float time_offset_s = 0.0f;  // relative to the packet stamp
+    std::uint16_t rotation_raw = 0;
   };
 
   void begin_packet(std::uint64_t packet_index, std::size_t chunk_index, SimulatedPacket& out) {
@@ -365,10 +367,10 @@ class ChunkSimulator {
         // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
         // ray.
         const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-        pulse.locus = s_.geometry.locus(index, firing.rotation_raw,
-                                        std::min(kBlockingStartM, config_.min_range_m),
-                                        s_.geometry.max_encodable_m(index));
-        const sensor::BeamSegment& first = pulse.locus.segments[0];
+        pulse.rotation_raw = firing.rotation_raw;
+        pulse.first = s_.geometry.first_piece(index, firing.rotation_raw, locus_start_m(),
+                                              s_.geometry.max_encodable_m(index));
+        const sensor::BeamSegment& first = pulse.first.segment;
         pulse.first_dir_sensor = first.end_m - first.start_m;
         pulse.first_length_m = pulse.first_dir_sensor.norm();
         pulse.first_dir_sensor /= pulse.first_length_m;
@@ -399,7 +401,7 @@ class ChunkSimulator {
             bool near_body = false;  // most beams point away from the car: no vehicle cast
             for (std::size_t j = 0; j < m; ++j) {
               const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = s_.T_vehicle_sensor * pulse.locus.segments[0].start_m;
+              packet_origin_[j] = s_.T_vehicle_sensor * pulse.first.segment.start_m;
               packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
               near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
                                                          packet_direction_[j], t_far[j]);
@@ -413,7 +415,7 @@ class ChunkSimulator {
           }
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            packet_origin_[j] = pulse.T_world_sensor * pulse.locus.segments[0].start_m;
+            packet_origin_[j] = pulse.T_world_sensor * pulse.first.segment.start_m;
             packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
           }
           intersect_packet(s_.world, m, t_far, world_hit);
@@ -431,12 +433,11 @@ class ChunkSimulator {
               hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
             }
             if (hit.hit()) {
-              finish_hit(pulse.locus, pulse.locus.segments[0], pulse.first_length_m,
+              finish_hit(pulse.first.origin_m, pulse.first.segment, pulse.first_length_m,
                          pulse.T_world_sensor, dir[j], packet_direction_[j], hit, own_vehicle,
                          ray_hits_[slot]);
               found_[slot] = 1;
-            } else if (cast_locus(pulse.locus, 1, pulse.T_world_sensor, s_.sub_ray_offsets[k],
-                                  ray_hits_[slot])) {
+            } else if (cast_later_pieces(pulse, laser, s_.sub_ray_offsets[k], ray_hits_[slot])) {
               found_[slot] = 1;
             }
           }
@@ -565,7 +566,7 @@ class ChunkSimulator {
 
   // The measured quantities of `hit`, hit.distance_m along `dir_sensor` (`dir_world` in the
   // world frame) from the start of locus piece `seg` of length `length_m`.
-  static void finish_hit(const sensor::BeamLocus& locus, const sensor::BeamSegment& seg,
+  static void finish_hit(const Eigen::Vector3d& origin_m, const sensor::BeamSegment& seg,
                          double length_m, const Eigen::Isometry3d& T,
                          const Eigen::Vector3d& dir_sensor, const Eigen::Vector3d& dir_world,
                          const SurfaceHit& hit, bool own_vehicle, RayHit& out) {
@@ -576,23 +577,31 @@ class ChunkSimulator {
         seg.start_distance_m + t_m / length_m * (seg.end_distance_m - seg.start_distance_m);
     out.hit_sensor = seg.start_m + t_m * dir_sensor;
     out.hit_world = T * out.hit_sensor;
-    out.range_m = (out.hit_sensor - locus.origin_m).norm();
+    out.range_m = (out.hit_sensor - origin_m).norm();
     out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
     // float: the truth records it as float, and the physics needs it only for retroreflectors
     out.incidence_rad = acos_of_unit_interval(out.cos_incidence);
   }
 
-  // Casts one (sub-)ray along the locus pieces from `first_piece` on; false if nothing was hit.
-  bool cast_locus(const sensor::BeamLocus& locus, std::size_t first_piece,
-                  const Eigen::Isometry3d& T, const Eigen::Vector2d& offset, RayHit& out) {
-    for (std::size_t i = first_piece; i < locus.count; ++i) {
+  // The decoder's locus is followed from here (see prepare_pulses).
+  double locus_start_m() const { return std::min(kBlockingStartM, config_.min_range_m); }
+
+  // Casts one (sub-)ray of `pulse` along its locus pieces after the first; false if nothing was
+  // hit.
+  bool cast_later_pieces(const Pulse& pulse, int laser, const Eigen::Vector2d& offset,
+                         RayHit& out) {
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    const sensor::BeamLocus locus = s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(),
+                                                      s_.geometry.max_encodable_m(index));
+    const Eigen::Isometry3d& T = pulse.T_world_sensor;
+    for (std::size_t i = 1; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
       const double length = (seg.end_m - seg.start_m).norm();
       const Eigen::Vector3d dir = sub_ray_direction((seg.end_m - seg.start_m) / length, offset);
       SurfaceHit hit;
       bool own = false;
       if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
-      finish_hit(locus, seg, length, T, dir, T.linear() * dir, hit, own, out);
+      finish_hit(locus.origin_m, seg, length, T, dir, T.linear() * dir, hit, own, out);
       return true;
     }
     return false;
