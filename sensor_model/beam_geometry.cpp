@@ -11,49 +11,56 @@
 namespace zenea::sensor {
 namespace {
 
-// The decoder's quantities for one laser and encoder angle, promoted from the float values the
-// decoder computes (rawdata.cc) to double.
-struct BeamModel : BeamLaser {
-  double s = 0, c = 0;  // sin/cos of (encoder angle - rot_correction), as the decoder's floats
+double magnitude(double x) { return std::fabs(x); }
+BeamLanes magnitude(const BeamLanes& x) { return x.abs(); }
+double filled(double, double value) { return value; }
+BeamLanes filled(const BeamLanes&, double value) { return BeamLanes::Constant(value); }
+
+// The decoder's quantities for one laser and encoder angle (T = double), or for up to 16 angles
+// of one laser (T = BeamLanes, an angle per lane: the same IEEE operations in Eigen's packets),
+// promoted from the float values the decoder computes (rawdata.cc) to double.
+template <class T>
+struct BeamModelOf : BeamLaser {
+  T s{}, c{};  // sin/cos of (encoder angle - rot_correction), as the decoder's floats
   double resolution = 0.002;
 
   // Velodyne-native x, y, z of the decoded point at distance d (rawdata.cc, in double).
-  Eigen::Vector3d native(double d) const {
-    double dcx = 0, dcy = 0;
+  std::array<T, 3> native(const T& d) const {
+    T dcx = filled(d, 0.0), dcy = filled(d, 0.0);
     if (two_pt) {
-      const double xy = d * cv - vo * sv;
-      const double xx = std::fabs(xy * s - ho * c);
-      const double yy = std::fabs(xy * c + ho * s);
+      const T xy = d * cv - vo * sv;
+      const T xx = magnitude(xy * s - ho * c);
+      const T yy = magnitude(xy * c + ho * s);
       dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
       dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
     }
-    const double x = ((d + dcx) * cv - vo * sv) * s - ho * c;
-    const double y = ((d + dcy) * cv - vo * sv) * c + ho * s;
-    const double z = (d + dcy) * sv + vo * cv;
-    return {x, y, z};
+    return {((d + dcx) * cv - vo * sv) * s - ho * c, ((d + dcy) * cv - vo * sv) * c + ho * s,
+            (d + dcy) * sv + vo * cv};
   }
   // ROS frame: X = y, Y = -x, Z = z.
-  Eigen::Vector3d ros(double d) const {
-    const Eigen::Vector3d p = native(d);
-    return {p.y(), -p.x(), p.z()};
+  std::array<T, 3> ros(const T& d) const {
+    const std::array<T, 3> p = native(d);
+    return {p[1], -p[0], p[2]};
   }
-  Eigen::Vector3d origin() const {
-    const double x = -vo * sv * s - ho * c;
-    const double y = -vo * sv * c + ho * s;
-    return {y, -x, vo * cv};
+  std::array<T, 3> origin() const {
+    const T x = -vo * sv * s - ho * c;
+    const T y = -vo * sv * c + ho * s;
+    return {y, -x, filled(s, vo * cv)};
   }
-  // Distances where |xx| or |yy| of the two-point correction changes sign: the kinks.
-  std::array<double, 2> kinks() const {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    std::array<double, 2> k{nan, nan};
-    if (!two_pt) return k;
-    if (cv * s != 0) k[0] = (vo * sv * s + ho * c) / (cv * s);
-    if (cv * c != 0) k[1] = (vo * sv * c - ho * s) / (cv * c);
-    return k;
+  // Distances where |xx| or |yy| of the two-point correction changes sign: the kinks (not
+  // finite where there is none).
+  std::array<T, 2> kinks() const {
+    if (!two_pt) return {filled(s, kNaN), filled(s, kNaN)};
+    return {(vo * sv * s + ho * c) / (cv * s), (vo * sv * c - ho * s) / (cv * c)};
   }
   double min_encodable() const { return 1 * resolution + d0; }
   double max_encodable() const { return 65535 * resolution + d0; }
+
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 };
+using BeamModel = BeamModelOf<double>;
+
+Eigen::Vector3d vector_of(const std::array<double, 3>& p) { return {p[0], p[1], p[2]}; }
 
 const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
   for (const LaserCalibration& l : calibration.lasers) {
@@ -78,7 +85,8 @@ BeamLaser beam_laser(const LaserCorrectionF& f) {
   return laser;
 }
 
-BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
+// The decoder's sin/cos of (encoder angle - rot_correction), in its float arithmetic.
+std::array<float, 2> sin_cos_of(const BeamLaser& laser, std::uint16_t rotation_raw) {
   if (rotation_raw >= kRotationUnitsPerTurn) {
     throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
                       " out of range 0..35999");
@@ -88,10 +96,28 @@ BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t 
       tables.cos_rot[rotation_raw] * laser.cos_rot + tables.sin_rot[rotation_raw] * laser.sin_rot;
   const float sin_rot =
       tables.sin_rot[rotation_raw] * laser.cos_rot - tables.cos_rot[rotation_raw] * laser.sin_rot;
+  return {sin_rot, cos_rot};
+}
+
+BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
+  const std::array<float, 2> sin_cos = sin_cos_of(laser, rotation_raw);
   BeamModel m;
   static_cast<BeamLaser&>(m) = laser;
-  m.s = sin_rot;
-  m.c = cos_rot;
+  m.s = sin_cos[0];
+  m.c = sin_cos[1];
+  m.resolution = static_cast<float>(resolution_m);
+  return m;
+}
+
+BeamModelOf<BeamLanes> make_model(const BeamLaser& laser, double resolution_m,
+                                  const std::array<std::uint16_t, kBeamLanes>& rotation_raw) {
+  BeamModelOf<BeamLanes> m;
+  static_cast<BeamLaser&>(m) = laser;
+  for (std::size_t j = 0; j < kBeamLanes; ++j) {
+    const std::array<float, 2> sin_cos = sin_cos_of(laser, rotation_raw[j]);
+    m.s[static_cast<Eigen::Index>(j)] = sin_cos[0];
+    m.c[static_cast<Eigen::Index>(j)] = sin_cos[1];
+  }
   m.resolution = static_cast<float>(resolution_m);
   return m;
 }
@@ -122,16 +148,16 @@ Cuts cuts_of(const BeamModel& m, double min_d, double max_d) {
 
 BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
   BeamLocus locus;
-  locus.origin_m = m.origin();
+  locus.origin_m = vector_of(m.origin());
   const Cuts cuts = cuts_of(m, min_d, max_d);
   // The pieces share their ends: the decoder's point is evaluated once per cut.
-  Eigen::Vector3d start = m.ros(cuts.d[0]);
+  Eigen::Vector3d start = vector_of(m.ros(cuts.d[0]));
   for (std::size_t i = 0; i + 1 < cuts.count; ++i) {
     BeamSegment& segment = locus.segments[locus.count++];
     segment.start_distance_m = cuts.d[i];
     segment.end_distance_m = cuts.d[i + 1];
     segment.start_m = start;
-    segment.end_m = m.ros(cuts.d[i + 1]);
+    segment.end_m = vector_of(m.ros(cuts.d[i + 1]));
     start = segment.end_m;
   }
   return locus;
@@ -151,11 +177,11 @@ BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t ro
 
 Eigen::Vector3d decoded_point(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
                               double decoded_distance_m) {
-  return make_model(calibration, laser, rotation_raw).ros(decoded_distance_m);
+  return vector_of(make_model(calibration, laser, rotation_raw).ros(decoded_distance_m));
 }
 
 Eigen::Vector3d beam_origin(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
-  return make_model(calibration, laser, rotation_raw).origin();
+  return vector_of(make_model(calibration, laser, rotation_raw).origin());
 }
 
 std::optional<std::uint16_t> raw_distance_for_distance(const Calibration& calibration, int laser,
@@ -223,17 +249,27 @@ BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_ra
                   max_distance_m);
 }
 
-BeamFirstPiece BeamGeometry::first_piece(std::size_t laser_index, std::uint16_t rotation_raw,
-                                         double min_distance_m, double max_distance_m) const {
-  const BeamModel m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
-  const Cuts cuts = cuts_of(m, min_distance_m, max_distance_m);
-  BeamFirstPiece piece;
-  piece.origin_m = m.origin();
-  piece.segment.start_distance_m = cuts.d[0];
-  piece.segment.end_distance_m = cuts.d[1];
-  piece.segment.start_m = m.ros(cuts.d[0]);
-  piece.segment.end_m = m.ros(cuts.d[1]);
-  return piece;
+void BeamGeometry::first_pieces(std::size_t laser_index,
+                                const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
+                                double min_distance_m, double max_distance_m,
+                                BeamFirstPieces& out) const {
+  const BeamModelOf<BeamLanes> m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
+  // cuts_of() per lane: the second cut is the nearest kink inside the window, else its end.
+  const std::array<BeamLanes, 2> kinks = m.kinks();
+  const auto inside = [&](const BeamLanes& k) {
+    return k.isFinite() && k > min_distance_m && k < max_distance_m;
+  };
+  out.end_distance_m = inside(kinks[0])
+                           .select(kinks[0], max_distance_m)
+                           .min(inside(kinks[1]).select(kinks[1], max_distance_m));
+  const std::array<BeamLanes, 3> start = m.ros(BeamLanes::Constant(min_distance_m));
+  const std::array<BeamLanes, 3> end = m.ros(out.end_distance_m);
+  const std::array<BeamLanes, 3> origin = m.origin();
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    out.start_m.col(a) = start[a];
+    out.end_m.col(a) = end[a];
+    out.origin_m.col(a) = origin[a];
+  }
 }
 
 std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,

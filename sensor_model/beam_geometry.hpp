@@ -39,6 +39,18 @@ struct BeamFirstPiece {
   Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
 };
 
+/// Up to 16 values of one laser, one per encoder angle (structure of arrays in Eigen's packets).
+inline constexpr std::size_t kBeamLanes = 16;
+using BeamLanes = Eigen::Array<double, kBeamLanes, 1>;
+
+using BeamLanes3 = Eigen::Array<double, kBeamLanes, 3>;  // columns x, y, z
+
+/// First pieces (as BeamFirstPiece) of one laser's loci at 16 encoder angles, one per lane.
+struct BeamFirstPieces {
+  BeamLanes3 start_m, end_m, origin_m;
+  BeamLanes end_distance_m;  // the start distance is the window's
+};
+
 /// One laser's decoder quantities that do not depend on the encoder angle, promoted from the
 /// decoder's floats to double once (BeamGeometry), not on every locus.
 struct BeamLaser {
@@ -83,10 +95,12 @@ class BeamGeometry {
   explicit BeamGeometry(const Calibration& calibration);
   BeamLocus locus(std::size_t laser_index, std::uint16_t rotation_raw, double min_distance_m,
                   double max_distance_m) const;
-  /// locus()'s first segment and origin_m, the later pieces left out (the simulator casts them
-  /// only for the few rays that miss the first).
-  BeamFirstPiece first_piece(std::size_t laser_index, std::uint16_t rotation_raw,
-                             double min_distance_m, double max_distance_m) const;
+  /// locus()'s first segment and origin_m at 16 encoder angles at once, the later pieces left
+  /// out (the simulator casts them only for the few rays that miss the first): every lane
+  /// bit-identical to the locus() of its angle.
+  void first_pieces(std::size_t laser_index,
+                    const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
+                    double min_distance_m, double max_distance_m, BeamFirstPieces& out) const;
   /// As raw_distance_for_distance().
   std::optional<std::uint16_t> raw_distance(std::size_t laser_index,
                                             double decoded_distance_m) const;

@@ -253,6 +253,7 @@ class ChunkSimulator {
 
  private:
   static constexpr std::size_t kWindowFirings = 16;  // one Embree packet per laser: fits L2
+  static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_pulses: a firing per lane");
   static constexpr std::size_t kPacketRays = 16;
 
   // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
@@ -346,34 +347,58 @@ class ChunkSimulator {
     return pose;
   }
 
-  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and its locus.
+  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and the first
+  // piece of its locus. Computed per laser over the window's firings in lanes (one firing per
+  // lane, Eigen's packets): the same IEEE operations as one pulse at a time.
   void prepare_pulses(std::size_t first_firing, std::size_t count) {
+    using Lanes = sensor::BeamLanes;
     pulses_.resize(count * kLasers);
-    for (std::size_t j = 0; j < count; ++j) {
-      const Firing& firing = firings_[first_firing + j];
-      const Eigen::Isometry3d& p0 = firing.pose[0];
-      const Eigen::Isometry3d& p1 = firing.pose[1];
-      for (int laser = 0; laser < kLasers; ++laser) {
+    Lanes stamp_s, firing_s;
+    std::array<std::size_t, kWindowFirings> firing_in_packet;
+    std::array<std::uint16_t, kWindowFirings> rotation_raw;
+    for (std::size_t j = 0; j < kWindowFirings; ++j) {
+      const auto lane = static_cast<Eigen::Index>(j);
+      const Firing& firing = firings_[first_firing + std::min(j, count - 1)];  // spare lanes: last
+      stamp_s[lane] = firing.stamp_s;
+      firing_s[lane] = firing.firing_s;
+      firing_in_packet[j] = firing.firing;
+      rotation_raw[j] = firing.rotation_raw;
+      const auto p0 = firing.pose[0].matrix().topRows<3>().reshaped();
+      pose0_.row(lane) = p0.transpose().array();
+      pose_step_.row(lane) =
+          (firing.pose[1].matrix().topRows<3>().reshaped() - p0).transpose().array();
+    }
+    for (int laser = 0; laser < kLasers; ++laser) {
+      Lanes offset_s;
+      for (std::size_t j = 0; j < kWindowFirings; ++j)
+        offset_s[static_cast<Eigen::Index>(j)] =
+            s_.laser_offset_s[firing_in_packet[j] * kLasers + laser];
+      const Lanes blend = ((stamp_s + offset_s) - firing_s) / s_.firing_period_s;
+      pose_ = pose0_ + pose_step_.colwise() * blend;
+      // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
+      // surfaces than that cannot exist) to the largest encodable distance; starting there
+      // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
+      // ray.
+      const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+      s_.geometry.first_pieces(index, rotation_raw, locus_start_m(),
+                               s_.geometry.max_encodable_m(index), pieces_);
+      const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
+      const Lanes length =
+          (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
+      for (std::size_t j = 0; j < count; ++j) {
+        const auto lane = static_cast<Eigen::Index>(j);
         Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
-        const double offset_s = s_.laser_offset_s[firing.firing * kLasers + laser];
-        const double laser_s = firing.stamp_s + offset_s;
-        const double blend = (laser_s - firing.firing_s) / s_.firing_period_s;
-        pulse.T_world_sensor.linear() = p0.linear() + blend * (p1.linear() - p0.linear());
-        pulse.T_world_sensor.translation() =
-            p0.translation() + blend * (p1.translation() - p0.translation());
-        pulse.time_offset_s = static_cast<float>(offset_s);
-        // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
-        // surfaces than that cannot exist) to the largest encodable distance; starting there
-        // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
-        // ray.
-        const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-        pulse.rotation_raw = firing.rotation_raw;
-        pulse.first = s_.geometry.first_piece(index, firing.rotation_raw, locus_start_m(),
-                                              s_.geometry.max_encodable_m(index));
-        const sensor::BeamSegment& first = pulse.first.segment;
-        pulse.first_dir_sensor = first.end_m - first.start_m;
-        pulse.first_length_m = pulse.first_dir_sensor.norm();
-        pulse.first_dir_sensor /= pulse.first_length_m;
+        pulse.T_world_sensor.matrix().topRows<3>().reshaped() = pose_.row(lane).transpose();
+        pulse.time_offset_s = static_cast<float>(offset_s[lane]);
+        pulse.rotation_raw = rotation_raw[j];
+        sensor::BeamSegment& first = pulse.first.segment;
+        first.start_distance_m = locus_start_m();
+        first.end_distance_m = pieces_.end_distance_m[lane];
+        first.start_m = pieces_.start_m.row(lane).transpose();
+        first.end_m = pieces_.end_m.row(lane).transpose();
+        pulse.first.origin_m = pieces_.origin_m.row(lane).transpose();
+        pulse.first_dir_sensor = (dir.row(lane) / length[lane]).transpose();
+        pulse.first_length_m = length[lane];
       }
     }
   }
@@ -754,7 +779,10 @@ class ChunkSimulator {
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
   std::vector<sensor::DataPacket> data_;
-  std::vector<Pulse> pulses_;        // the window's [firing][laser]
+  std::vector<Pulse> pulses_;       // the window's [firing][laser]
+  sensor::BeamFirstPieces pieces_;  // one laser's over the window
+  // prepare_pulses' firing poses as lanes, Isometry3d::matrix()'s top 3 rows column by column.
+  Eigen::Array<double, kWindowFirings, 12> pose0_, pose_step_, pose_;
   std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;

@@ -105,6 +105,38 @@ TEST(BeamGeometry, InverseRoundTripsThroughTheDecoderForEveryShippedLaser) {
   EXPECT_GT(checked, 5u * 64 * 29 * 8 - 1);
 }
 
+// The simulator's 16-lane first pieces are the scalar locus's, bit for bit (capture bytes
+// depend on every bit of the rays), near the axes and kinks too.
+TEST(BeamGeometry, FirstPiecesInLanesAreTheLocusFirstPiecesBitForBit) {
+  for (const Calibration& calibration : shipped_calibrations()) {
+    const BeamGeometry geometry(calibration);
+    for (std::size_t l = 0; l < geometry.laser_count(); ++l) {
+      for (const double min_d : {0.0, 0.3}) {
+        const double max_d = geometry.max_encodable_m(l);
+        for (std::uint16_t first = 0; first < 36000; first += 1499) {
+          std::array<std::uint16_t, kBeamLanes> rotations{};
+          for (std::size_t j = 0; j < kBeamLanes; ++j)  // some lanes on the axes
+            rotations[j] =
+                static_cast<std::uint16_t>(j % 5 == 4 ? j / 5 * 9000 : (first + 17 * j) % 36000);
+          BeamFirstPieces pieces;
+          geometry.first_pieces(l, rotations, min_d, max_d, pieces);
+          for (std::size_t j = 0; j < kBeamLanes; ++j) {
+            const BeamLocus locus = geometry.locus(l, rotations[j], min_d, max_d);
+            const auto lane = static_cast<Eigen::Index>(j);
+            const BeamSegment& seg = locus.segments[0];
+            ASSERT_EQ(pieces.end_distance_m[lane], seg.end_distance_m) << l << " " << rotations[j];
+            for (Eigen::Index a = 0; a < 3; ++a) {
+              ASSERT_EQ(pieces.start_m(lane, a), seg.start_m[a]);
+              ASSERT_EQ(pieces.end_m(lane, a), seg.end_m[a]);
+              ASSERT_EQ(pieces.origin_m(lane, a), locus.origin_m[a]);
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(BeamGeometry, OutOfTheEncodableWindowGivesNothing) {
   const Calibration& calibration = default_hdl64e_calibration();
   const LaserCalibration& laser = calibration.lasers[10];
