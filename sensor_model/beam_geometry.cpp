@@ -85,13 +85,16 @@ BeamLaser beam_laser(const LaserCorrectionF& f) {
   return laser;
 }
 
-// The decoder's sin/cos of (encoder angle - rot_correction), in its float arithmetic.
-std::array<float, 2> sin_cos_of(const BeamLaser& laser, std::uint16_t rotation_raw) {
+void check_rotation(std::uint16_t rotation_raw) {
   if (rotation_raw >= kRotationUnitsPerTurn) {
     throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
                       " out of range 0..35999");
   }
-  const RotationTables& tables = RotationTables::instance();
+}
+
+// The decoder's sin/cos of (encoder angle - rot_correction), in its float arithmetic.
+std::array<float, 2> sin_cos_of(const RotationTables& tables, const BeamLaser& laser,
+                                std::uint16_t rotation_raw) {
   const float cos_rot =
       tables.cos_rot[rotation_raw] * laser.cos_rot + tables.sin_rot[rotation_raw] * laser.sin_rot;
   const float sin_rot =
@@ -100,7 +103,8 @@ std::array<float, 2> sin_cos_of(const BeamLaser& laser, std::uint16_t rotation_r
 }
 
 BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
-  const std::array<float, 2> sin_cos = sin_cos_of(laser, rotation_raw);
+  check_rotation(rotation_raw);
+  const std::array<float, 2> sin_cos = sin_cos_of(RotationTables::instance(), laser, rotation_raw);
   BeamModel m;
   static_cast<BeamLaser&>(m) = laser;
   m.s = sin_cos[0];
@@ -111,10 +115,12 @@ BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t 
 
 BeamModelOf<BeamLanes> make_model(const BeamLaser& laser, double resolution_m,
                                   const std::array<std::uint16_t, kBeamLanes>& rotation_raw) {
+  check_rotation(*std::max_element(rotation_raw.begin(), rotation_raw.end()));
+  const RotationTables& tables = RotationTables::instance();
   BeamModelOf<BeamLanes> m;
   static_cast<BeamLaser&>(m) = laser;
   for (std::size_t j = 0; j < kBeamLanes; ++j) {
-    const std::array<float, 2> sin_cos = sin_cos_of(laser, rotation_raw[j]);
+    const std::array<float, 2> sin_cos = sin_cos_of(tables, laser, rotation_raw[j]);
     m.s[static_cast<Eigen::Index>(j)] = sin_cos[0];
     m.c[static_cast<Eigen::Index>(j)] = sin_cos[1];
   }

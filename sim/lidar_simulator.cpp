@@ -50,6 +50,12 @@ float acos_of_unit_interval(double x) {
   return static_cast<float>(std::sqrt(1.0 - x) * p);
 }
 
+// T * p as Eigen computes it (translation + linear * p), inlined: GCC -O2 keeps Eigen's
+// Isometry3d * vector product out of line.
+Eigen::Vector3d transformed(const Eigen::Isometry3d& T, const Eigen::Vector3d& p) {
+  return T.translation() + T.linear() * p;
+}
+
 // Whether the segment o + t d, t in [0, t_far], meets the box (slab test).
 bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
                        const Eigen::Vector3d& d, double t_far) {
@@ -426,7 +432,7 @@ class ChunkSimulator {
             bool near_body = false;  // most beams point away from the car: no vehicle cast
             for (std::size_t j = 0; j < m; ++j) {
               const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = s_.T_vehicle_sensor * pulse.first.segment.start_m;
+              packet_origin_[j] = transformed(s_.T_vehicle_sensor, pulse.first.segment.start_m);
               packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
               near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
                                                          packet_direction_[j], t_far[j]);
@@ -440,7 +446,7 @@ class ChunkSimulator {
           }
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            packet_origin_[j] = pulse.T_world_sensor * pulse.first.segment.start_m;
+            packet_origin_[j] = transformed(pulse.T_world_sensor, pulse.first.segment.start_m);
             packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
           }
           intersect_packet(s_.world, m, t_far, world_hit);
@@ -505,14 +511,14 @@ class ChunkSimulator {
     own_vehicle = false;
     hit = SurfaceHit{};
     if (s_.vehicle) {
-      const Eigen::Vector3d o = s_.T_vehicle_sensor * start_sensor;
+      const Eigen::Vector3d o = transformed(s_.T_vehicle_sensor, start_sensor);
       const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * dir;
       if (intersect(*s_.vehicle, o, d, t_far, hit)) {
         own_vehicle = true;
         t_far = hit.distance_m;
       }
     }
-    const Eigen::Vector3d o = T_world_sensor * start_sensor;
+    const Eigen::Vector3d o = transformed(T_world_sensor, start_sensor);
     const Eigen::Vector3d d = T_world_sensor.linear() * dir;
     SurfaceHit world_hit;
     if (intersect(s_.world, o, d, t_far, world_hit)) {
@@ -601,7 +607,7 @@ class ChunkSimulator {
     out.distance_m =
         seg.start_distance_m + t_m / length_m * (seg.end_distance_m - seg.start_distance_m);
     out.hit_sensor = seg.start_m + t_m * dir_sensor;
-    out.hit_world = T * out.hit_sensor;
+    out.hit_world = transformed(T, out.hit_sensor);
     out.range_m = (out.hit_sensor - origin_m).norm();
     out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
     // float: the truth records it as float, and the physics needs it only for retroreflectors
@@ -668,8 +674,9 @@ class ChunkSimulator {
     const std::size_t n = s_.sub_ray_offsets.size();
     echoes_.clear();
     if (hit_count > 0) {
-      std::sort(hits, hits + hit_count,
-                [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
+      if (hit_count > 1)  // one sub-ray (the default): nothing to sort
+        std::sort(hits, hits + hit_count,
+                  [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
       const double weight = 1.0 / static_cast<double>(n);
       for (std::size_t k = 0; k < hit_count; ++k) {
         const RayHit& hit = hits[k];
