@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -74,6 +75,17 @@ bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
   }
   return true;
 }
+
+// A return's truth before anything is known: no surface, NaN geometry.
+constexpr ReturnTruth kNoSurfaceTruth = [] {
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  ReturnTruth t;
+  t.true_range_m = nan;
+  t.incidence_rad = nan;
+  t.hit_sensor_m = {nan, nan, nan};
+  t.hit_world_m = {nan, nan, nan};
+  return t;
+}();
 
 // One surface struck by one (sub-)ray.
 struct RayHit {
@@ -671,20 +683,18 @@ class ChunkSimulator {
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                       PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const std::size_t n = s_.sub_ray_offsets.size();
     echoes_.clear();
     if (hit_count > 0) {
       if (hit_count > 1)  // one sub-ray (the default): nothing to sort
         std::sort(hits, hits + hit_count,
                   [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
-      const double weight = 1.0 / static_cast<double>(n);
       for (std::size_t k = 0; k < hit_count; ++k) {
         const RayHit& hit = hits[k];
         const scenes::Material& material = material_of(hit);
         const sensor::EchoPhysics physics =
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
                             hit.incidence_rad, hit.cos_incidence, hit.range_m, laser);
-        const double power = weight * physics.relative_power;
+        const double power = sub_ray_weight_ * physics.relative_power;
         if (echoes_.empty() ||
             hit.distance_m - echoes_.back().distance_m > config_.echo_separation_m) {
           echoes_.push_back({hit.distance_m, 0.0, 0.0, static_cast<int>(k)});
@@ -693,7 +703,7 @@ class ChunkSimulator {
         const double total = echo.power + power;
         if (total > 0)
           echo.distance_m = (echo.distance_m * echo.power + hit.distance_m * power) / total;
-        echo.intensity += weight * s_.physics.calibrated_intensity(physics);
+        echo.intensity += sub_ray_weight_ * s_.physics.calibrated_intensity(physics);
         if (power > echo.power) echo.representative = static_cast<int>(k);
         echo.power = total;
       }
@@ -726,16 +736,11 @@ class ChunkSimulator {
 
     for (std::size_t r = 0; r < s_.returns; ++r) {
       ReturnTruth& t = truth.returns[(firing * s_.returns + r) * kLasers + laser];
-      t = ReturnTruth{};
+      t = kNoSurfaceTruth;
       t.firing = static_cast<std::uint8_t>(firing);
       t.laser = static_cast<std::uint8_t>(laser);
       t.return_index = static_cast<std::uint8_t>(r);
       t.time_offset_s = time_offset_s;
-      t.true_range_m = std::numeric_limits<float>::quiet_NaN();
-      t.incidence_rad = std::numeric_limits<float>::quiet_NaN();
-      const float nan = std::numeric_limits<float>::quiet_NaN();
-      t.hit_sensor_m = {nan, nan, nan};
-      t.hit_world_m = {nan, nan, nan};
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (chosen[r] < 0) {
@@ -782,6 +787,7 @@ class ChunkSimulator {
   const sensor::Trajectory& trajectory_;
   double start_s_;
   const bool dropouts_ = s_.physics.intensity_config().dropout_probability > 0.0;
+  const double sub_ray_weight_ = 1.0 / static_cast<double>(s_.sub_ray_offsets.size());
   RTCIntersectContext context_, coherent_context_;
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
