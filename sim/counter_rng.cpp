@@ -6,22 +6,10 @@ namespace zenea::sim {
 
 namespace {
 
-std::uint64_t mix(std::uint64_t z) {  // SplitMix64 finaliser (Steele, Lea, Flood 2014)
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-std::uint64_t absorb(std::uint64_t state, std::uint64_t word) {
-  return mix(state + 0x9e3779b97f4a7c15ULL + word);
-}
-
-double uniform_of(std::uint64_t bits) { return static_cast<double>(bits >> 11) * 0x1.0p-53; }
-
-// Open interval (0, 1): the 53-bit grid shifted by half a step, so the quantile stays finite.
-double open_uniform_of(std::uint64_t bits) {
-  return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53;
-}
+using random_detail::absorb;
+using random_detail::mix;
+using random_detail::open_uniform_of;
+using random_detail::uniform_of;
 
 // Horner evaluation of c[0] + c[1] x + ... + c[7] x^7, written out: GCC -O2 keeps the loop, which
 // was 40 % of a normal draw's instructions.
@@ -46,18 +34,6 @@ FiringRandom::FiringRandom(const RandomKey& key) {
   state_ = mix(key.seed);
   state_ = absorb(state_, key.revolution);
   state_ = absorb(state_, key.firing);
-}
-
-std::uint64_t FiringRandom::bits(std::uint32_t laser, std::uint32_t stream) const {
-  return absorb(state_, (static_cast<std::uint64_t>(laser) << 32) | stream);
-}
-
-double FiringRandom::uniform(std::uint32_t laser, std::uint32_t stream) const {
-  return uniform_of(bits(laser, stream));
-}
-
-double FiringRandom::gaussian(std::uint32_t laser, std::uint32_t stream) const {
-  return inverse_normal_cdf(open_uniform_of(bits(laser, stream)));
 }
 
 double inverse_normal_cdf(double p) {

@@ -159,20 +159,7 @@ EmbreeScene::~EmbreeScene() = default;
 
 RTCSceneTy* EmbreeScene::rtc_scene() const { return embree_->top; }
 
-SurfaceHit EmbreeScene::resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
-                                const Eigen::Vector3f& ng) const {
-  SurfaceHit hit;
-  const std::uint32_t top_id = inst_id == RTC_INVALID_GEOMETRY_ID ? geom_id : inst_id;
-  const TopGeometry& top = top_[top_id];
-  hit.instance = top.instance;
-  hit.object = top.object;
-  hit.triangle = prim_id;
-  hit.material = top.material_of_triangle[prim_id];
-  // Embree returns Ng in the instance's object space; rigid transforms rotate normals like
-  // vectors.
-  hit.normal = (top.instanced ? Eigen::Vector3f(top.R_scene_mesh * ng) : ng).normalized();
-  return hit;
-}
+static_assert(kNoIndex == RTC_INVALID_GEOMETRY_ID, "EmbreeScene::resolve tests inst_id with it");
 
 SurfaceHit EmbreeScene::intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& direction,
                                   float t_near, float t_far) const {

@@ -44,9 +44,22 @@ class EmbreeScene {
                        float t_near = 0.0f,
                        float t_far = std::numeric_limits<float>::infinity()) const;
 
-  /// Maps Embree's (geomID, instID[0], primID) and object-space Ng to a SurfaceHit.
+  /// Maps Embree's (geomID, instID[0], primID) and object-space Ng to a SurfaceHit (inline:
+  /// the simulator resolves every hit).
   SurfaceHit resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
-                     const Eigen::Vector3f& ng) const;
+                     const Eigen::Vector3f& ng) const {
+    SurfaceHit hit;
+    const std::uint32_t top_id = inst_id == kNoIndex ? geom_id : inst_id;  // kNoIndex: no instance
+    const TopGeometry& top = top_[top_id];
+    hit.instance = top.instance;
+    hit.object = top.object;
+    hit.triangle = prim_id;
+    hit.material = top.material_of_triangle[prim_id];
+    // Embree returns Ng in the instance's object space; rigid transforms rotate normals like
+    // vectors.
+    hit.normal = (top.instanced ? Eigen::Vector3f(top.R_scene_mesh * ng) : ng).normalized();
+    return hit;
+  }
 
   RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams
   std::size_t triangle_count() const { return triangle_count_; }
