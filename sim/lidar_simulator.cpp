@@ -403,6 +403,9 @@ class ChunkSimulator {
       const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
       const Lanes length =
           (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
+      const sensor::BeamLanes3 first_dir = dir.colwise() / length;
+      world_rays(first_dir, origin_world_[static_cast<std::size_t>(laser)],
+                 axis_world_[static_cast<std::size_t>(laser)]);
       for (std::size_t j = 0; j < count; ++j) {
         const auto lane = static_cast<Eigen::Index>(j);
         Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
@@ -415,9 +418,23 @@ class ChunkSimulator {
         first.start_m = pieces_.start_m.row(lane).transpose();
         first.end_m = pieces_.end_m.row(lane).transpose();
         pulse.first.origin_m = pieces_.origin_m.row(lane).transpose();
-        pulse.first_dir_sensor = (dir.row(lane) / length[lane]).transpose();
+        pulse.first_dir_sensor = first_dir.row(lane).transpose();
         pulse.first_length_m = length[lane];
       }
+    }
+  }
+
+  // The beam axes' rays along their first pieces in the world frame, from pose_ and pieces_ in
+  // lanes: per lane what transformed(T, start) and T.linear() * dir give per pulse.
+  void world_rays(const sensor::BeamLanes3& dir_sensor, sensor::BeamLanes3& origin_world,
+                  sensor::BeamLanes3& dir_world) const {
+    const sensor::BeamLanes3& start = pieces_.start_m;
+    for (Eigen::Index row = 0; row < 3; ++row) {
+      // R(row, col) is pose_.col(3 col + row), t(row) pose_.col(9 + row).
+      const auto r0 = pose_.col(row), r1 = pose_.col(3 + row), r2 = pose_.col(6 + row);
+      origin_world.col(row) =
+          pose_.col(9 + row) + (r0 * start.col(0) + r1 * start.col(1) + r2 * start.col(2));
+      dir_world.col(row) = r0 * dir_sensor.col(0) + r1 * dir_sensor.col(1) + r2 * dir_sensor.col(2);
     }
   }
 
@@ -456,10 +473,16 @@ class ChunkSimulator {
                 t_far[j] = vehicle_hit[j].distance_m;
               }
           }
+          const bool axis = on_axis(s_.sub_ray_offsets[k]);
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            packet_origin_[j] = transformed(pulse.T_world_sensor, pulse.first.segment.start_m);
-            packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
+            const auto lane = static_cast<Eigen::Index>(j0 + j);
+            packet_origin_[j] =
+                axis ? Eigen::Vector3d(origin_world_[static_cast<std::size_t>(laser)].row(lane))
+                     : transformed(pulse.T_world_sensor, pulse.first.segment.start_m);
+            packet_direction_[j] =
+                axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(lane))
+                     : Eigen::Vector3d(pulse.T_world_sensor.linear() * dir[j]);
           }
           intersect_packet(s_.world, m, t_far, world_hit);
           for (std::size_t j = 0; j < m; ++j) {
@@ -499,10 +522,14 @@ class ChunkSimulator {
     return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
   }
 
+  static bool on_axis(const Eigen::Vector2d& offset) {
+    return offset.x() == 0.0 && offset.y() == 0.0;
+  }
+
   // Unit direction of a sub-ray `offset` (radians) off the beam's unit direction `dir`.
   static Eigen::Vector3d sub_ray_direction(const Eigen::Vector3d& dir,
                                            const Eigen::Vector2d& offset) {
-    if (offset.x() == 0.0 && offset.y() == 0.0) return dir;
+    if (on_axis(offset)) return dir;
     const Eigen::Vector3d u = dir.unitOrthogonal();
     const Eigen::Vector3d v = dir.cross(u);
     return (dir + offset.x() * u + offset.y() * v).normalized();
@@ -796,8 +823,9 @@ class ChunkSimulator {
   sensor::BeamFirstPieces pieces_;  // one laser's over the window
   // prepare_pulses' firing poses as lanes, Isometry3d::matrix()'s top 3 rows column by column.
   Eigen::Array<double, kWindowFirings, 12> pose0_, pose_step_, pose_;
-  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
-  std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
+  std::array<sensor::BeamLanes3, kLasers> origin_world_, axis_world_;  // world_rays() per laser
+  std::vector<RayHit> ray_hits_;                                       // [firing][laser][sub-ray]
+  std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   std::vector<Echo> echoes_;
   std::uint64_t rays_ = 0;
