@@ -278,15 +278,6 @@ void BeamGeometry::first_pieces(std::size_t laser_index,
   }
 }
 
-std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,
-                                                        double decoded_distance_m) const {
-  const double offset = corrections_[laser_index].dist_correction;
-  const double quanta = (decoded_distance_m - offset) / resolution_m_;
-  if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
-  // Rounds half away from zero like std::round, without its libm call (the simulator's hot path).
-  return static_cast<std::uint16_t>(quanta + 0.5);
-}
-
 double BeamGeometry::min_encodable_m(std::size_t laser_index) const {
   return 1 * resolution_m_ + corrections_[laser_index].dist_correction;
 }

@@ -101,9 +101,15 @@ class BeamGeometry {
   void first_pieces(std::size_t laser_index,
                     const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
                     double min_distance_m, double max_distance_m, BeamFirstPieces& out) const;
-  /// As raw_distance_for_distance().
+  /// As raw_distance_for_distance() (inline: once per simulated return).
   std::optional<std::uint16_t> raw_distance(std::size_t laser_index,
-                                            double decoded_distance_m) const;
+                                            double decoded_distance_m) const {
+    const double offset = corrections_[laser_index].dist_correction;
+    const double quanta = (decoded_distance_m - offset) / resolution_m_;
+    if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
+    // Rounds half away from zero like std::round, without its libm call.
+    return static_cast<std::uint16_t>(quanta + 0.5);
+  }
   /// Decoded distances a raw value 1..65535 can express for this laser.
   double min_encodable_m(std::size_t laser_index) const;
   double max_encodable_m(std::size_t laser_index) const;

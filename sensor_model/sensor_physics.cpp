@@ -62,25 +62,6 @@ EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, doubl
               laser);
 }
 
-EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, double incidence_rad,
-                                double cos_incidence, double range_m, int laser) const {
-  double response = std::max(0.0, cos_incidence);  // Lambert
-  if (retroreflective) {
-    const double x = incidence_rad / intensity_.retroreflective_lobe_rad;
-    response += intensity_.retroreflective_gain * std::exp(-x * x);
-  }
-  EchoPhysics echo;
-  echo.apparent_reflectivity = reflectivity * response * gain_[static_cast<std::size_t>(laser)];
-  const double r = std::max(range_m, 1.0e-3);
-  echo.relative_power = echo.apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) /
-                        (r * r) / threshold_power_;
-  return echo;
-}
-
-double SensorPhysics::calibrated_intensity(const EchoPhysics& echo) const {
-  return 255.0 * std::min(1.0, echo.apparent_reflectivity / intensity_.full_scale_reflectivity);
-}
-
 std::uint8_t SensorPhysics::raw_intensity_for(const LaserCorrectionF& c, std::uint16_t distance_raw,
                                               double calibrated_intensity) {
   // Inverse of the ROS correction (point_conversion.cpp, format reference section 2.5), in the

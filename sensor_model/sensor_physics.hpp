@@ -5,6 +5,8 @@
 // focal intensity correction (point_conversion.hpp) yields the modelled calibrated intensity.
 // Model, figures and sources: docs/simulator.md, section "Sensor physics".
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -66,13 +68,28 @@ class SensorPhysics {
   /// extended Lambertian target; the receiver sees the target fill the beam).
   EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad, double range_m,
                    int laser) const;
-  /// As echo(), given also cos(incidence_rad) (the simulator has it from a dot product).
+  /// As echo(), given also cos(incidence_rad) (the simulator has it from a dot product; inline:
+  /// once per simulated echo).
   EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad,
-                   double cos_incidence, double range_m, int laser) const;
+                   double cos_incidence, double range_m, int laser) const {
+    double response = std::max(0.0, cos_incidence);  // Lambert
+    if (retroreflective) {
+      const double x = incidence_rad / intensity_.retroreflective_lobe_rad;
+      response += intensity_.retroreflective_gain * std::exp(-x * x);
+    }
+    EchoPhysics echo;
+    echo.apparent_reflectivity = reflectivity * response * gain_[static_cast<std::size_t>(laser)];
+    const double r = std::max(range_m, 1.0e-3);
+    echo.relative_power = echo.apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) /
+                          (r * r) / threshold_power_;
+    return echo;
+  }
 
   /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
   /// 255 * min(1, rho_app / full_scale_reflectivity).
-  double calibrated_intensity(const EchoPhysics& echo) const;
+  double calibrated_intensity(const EchoPhysics& echo) const {
+    return 255.0 * std::min(1.0, echo.apparent_reflectivity / intensity_.full_scale_reflectivity);
+  }
 
   /// The raw intensity byte whose ROS focal correction at `distance_raw` gives
   /// `calibrated_intensity` (clamped to 0..255 where the correction alone overshoots).
