@@ -661,8 +661,10 @@ class ChunkSimulator {
   bool cast_later_pieces(const Pulse& pulse, int laser, const Eigen::Vector2d& offset,
                          RayHit& out) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const sensor::BeamLocus locus = s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(),
-                                                      s_.geometry.max_encodable_m(index));
+    const double max_d = s_.geometry.max_encodable_m(index);
+    if (pulse.first.segment.end_distance_m == max_d) return false;  // one piece: no more
+    const sensor::BeamLocus locus =
+        s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(), max_d);
     const Eigen::Isometry3d& T = pulse.T_world_sensor;
     for (std::size_t i = 1; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
