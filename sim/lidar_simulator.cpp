@@ -450,7 +450,6 @@ class ChunkSimulator {
           const std::size_t m = std::min(kPacketRays, count - j0);
           std::array<Eigen::Vector3d, kPacketRays> dir;
           std::array<float, kPacketRays> t_far;
-          std::array<SurfaceHit, kPacketRays> vehicle_hit, world_hit;
           std::array<bool, kPacketRays> own{};
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
@@ -466,12 +465,14 @@ class ChunkSimulator {
               near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
                                                          packet_direction_[j], t_far[j]);
             }
-            if (near_body) intersect_packet(*s_.vehicle, m, t_far, vehicle_hit);
-            for (std::size_t j = 0; j < m; ++j)
-              if (vehicle_hit[j].hit()) {
-                own[j] = true;
-                t_far[j] = vehicle_hit[j].distance_m;
-              }
+            if (near_body) {
+              intersect_packet(*s_.vehicle, m, t_far, vehicle_hit_);
+              for (std::size_t j = 0; j < m; ++j)
+                if (vehicle_hit_[j].hit()) {
+                  own[j] = true;
+                  t_far[j] = vehicle_hit_[j].distance_m;
+                }
+            }
           }
           const bool axis = on_axis(s_.sub_ray_offsets[k]);
           for (std::size_t j = 0; j < m; ++j) {
@@ -484,20 +485,14 @@ class ChunkSimulator {
                 axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(lane))
                      : Eigen::Vector3d(pulse.T_world_sensor.linear() * dir[j]);
           }
-          intersect_packet(s_.world, m, t_far, world_hit);
+          intersect_packet(s_.world, m, t_far, world_hit_);
           for (std::size_t j = 0; j < m; ++j) {
             const std::size_t pulse_index = (j0 + j) * kLasers + static_cast<std::size_t>(laser);
             const Pulse& pulse = pulses_[pulse_index];
             const std::size_t slot = pulse_index * n + k;
-            SurfaceHit hit;
-            bool own_vehicle = false;
-            if (world_hit[j].hit()) {
-              hit = world_hit[j];
-            } else if (own[j]) {
-              hit = vehicle_hit[j];
-              own_vehicle = true;
-              hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
-            }
+            const bool own_vehicle = !world_hit_[j].hit() && own[j];
+            SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
+            if (own_vehicle) hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
             if (hit.hit()) {
               finish_hit(pulse.first.origin_m, pulse.first.segment, pulse.first_length_m,
                          pulse.T_world_sensor, dir[j], packet_direction_[j], hit, own_vehicle,
@@ -829,6 +824,7 @@ class ChunkSimulator {
   std::vector<RayHit> ray_hits_;                                       // [firing][laser][sub-ray]
   std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
+  std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
   std::vector<Echo> echoes_;
   std::uint64_t rays_ = 0;
 };
