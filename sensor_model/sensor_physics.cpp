@@ -62,16 +62,10 @@ EchoPhysics SensorPhysics::echo(double reflectivity, bool retroreflective, doubl
               laser);
 }
 
-std::uint8_t SensorPhysics::raw_intensity_for(const LaserCorrectionF& c, std::uint16_t distance_raw,
-                                              double calibrated_intensity) {
-  // Inverse of the ROS correction (point_conversion.cpp, format reference section 2.5), in the
-  // same float arithmetic: I = raw + slope * |focal_offset - 256 (1 - raw_d / 65535)^2|.
-  const float focal_offset = 256 * (1 - c.focal_distance / 13100) * (1 - c.focal_distance / 13100);
-  const float t = 1 - static_cast<float>(distance_raw) / 65535;
-  const float correction = c.focal_slope * std::fabs(focal_offset - 256 * (t * t));
-  // Clamped, then rounded half up: std::round's result for every value, without its libm call.
-  const double raw = std::clamp(calibrated_intensity - static_cast<double>(correction), 0.0, 255.0);
-  return static_cast<std::uint8_t>(raw + 0.5);
+FocalCorrection focal_correction(const LaserCorrectionF& c) {
+  // ROS's focal offset (point_conversion.cpp, format reference section 2.5), in its float
+  // arithmetic.
+  return {256 * (1 - c.focal_distance / 13100) * (1 - c.focal_distance / 13100), c.focal_slope};
 }
 
 }  // namespace zenea::sensor

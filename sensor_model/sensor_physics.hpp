@@ -58,6 +58,13 @@ struct EchoPhysics {
   bool detected() const { return relative_power >= 1.0; }
 };
 
+/// A laser's constants in the ROS focal intensity correction (point_conversion.cpp).
+struct FocalCorrection {
+  float offset = 0.0f;  // 256 (1 - focal_distance / 13100)^2
+  float slope = 0.0f;
+};
+FocalCorrection focal_correction(const LaserCorrectionF& correction);
+
 class SensorPhysics {
  public:
   SensorPhysics(IntensityModelConfig intensity, RangeNoiseConfig noise, std::size_t lasers = 64);
@@ -92,9 +99,19 @@ class SensorPhysics {
   }
 
   /// The raw intensity byte whose ROS focal correction at `distance_raw` gives
-  /// `calibrated_intensity` (clamped to 0..255 where the correction alone overshoots).
-  static std::uint8_t raw_intensity_for(const LaserCorrectionF& correction,
-                                        std::uint16_t distance_raw, double calibrated_intensity);
+  /// `calibrated_intensity` (clamped to 0..255 where the correction alone overshoots); inline,
+  /// with the laser's focal constants computed once: once per simulated return.
+  static std::uint8_t raw_intensity_for(const FocalCorrection& focal, std::uint16_t distance_raw,
+                                        double calibrated_intensity) {
+    // Inverse of the ROS correction in the same float arithmetic:
+    // I = raw + slope * |focal_offset - 256 (1 - raw_d / 65535)^2|.
+    const float t = 1 - static_cast<float>(distance_raw) / 65535;
+    const float correction = focal.slope * std::fabs(focal.offset - 256 * (t * t));
+    // Clamped, then rounded half up: std::round's result for every value, without its libm call.
+    const double raw =
+        std::clamp(calibrated_intensity - static_cast<double>(correction), 0.0, 255.0);
+    return static_cast<std::uint8_t>(raw + 0.5);
+  }
 
   /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
   double noisy_distance(double distance_m, double standard_normal) const {

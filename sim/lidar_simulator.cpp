@@ -154,6 +154,8 @@ struct LidarSimulator::Impl {
     for (std::size_t f = 0; f < firings; ++f)
       for (int l = 0; l < kLasers; ++l)
         laser_offset_s[f * kLasers + l] = sensor::hdl64e_laser_time_offset_s(mode, f, l);
+    for (std::size_t i = 0; i < geometry.laser_count(); ++i)
+      focal.push_back(sensor::focal_correction(geometry.correction(i)));
     laser_index.assign(kLasers, -1);
     for (std::size_t i = 0; i < calibration.lasers.size(); ++i)
       laser_index[static_cast<std::size_t>(calibration.lasers[i].laser_id)] = static_cast<int>(i);
@@ -185,6 +187,7 @@ struct LidarSimulator::Impl {
   std::vector<scenes::Material> vehicle_materials;
   Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();
   sensor::BeamGeometry geometry;
+  std::vector<sensor::FocalCorrection> focal;  // by calibration index
   sensor::SensorPhysics physics;
   sensor::StatusCycleWriter status;
   std::vector<scenes::Material> materials;
@@ -794,7 +797,7 @@ class ChunkSimulator {
           reason = ReturnReason::kReturned;
           raw.distance_raw = *distance_raw;
           raw.intensity_raw = sensor::SensorPhysics::raw_intensity_for(
-              s_.geometry.correction(index), raw.distance_raw, echo.intensity);
+              s_.focal[index], raw.distance_raw, echo.intensity);
         }
       }
       // A surface inside the blocking zone that the sensor cannot range is out of range, not weak.
