@@ -1,6 +1,7 @@
 #include "sim/lidar_simulator.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/concurrent_queue.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_pipeline.h>
@@ -838,6 +839,31 @@ struct Chunk {
   std::uint64_t rays = 0;
 };
 
+// Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
+// (ChunkSimulator rewrites every byte of a packet and of its truth).
+class ChunkPool {
+ public:
+  struct GiveBack {
+    ChunkPool* pool;
+    void operator()(Chunk* chunk) const { pool->spare_.push(chunk); }
+  };
+  using Lease = std::unique_ptr<Chunk, GiveBack>;
+
+  ChunkPool() = default;
+  ChunkPool(const ChunkPool&) = delete;
+  ChunkPool& operator=(const ChunkPool&) = delete;
+  ~ChunkPool() {
+    for (Chunk* chunk = nullptr; spare_.try_pop(chunk);) delete chunk;
+  }
+  Chunk* take() {
+    Chunk* chunk = nullptr;
+    return spare_.try_pop(chunk) ? chunk : new Chunk;
+  }
+
+ private:
+  tbb::concurrent_queue<Chunk*> spare_;
+};
+
 }  // namespace
 
 SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, double start_s,
@@ -858,6 +884,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
   // One simulator per worker thread, reused from chunk to chunk (its buffers stay allocated).
   tbb::enumerable_thread_specific<ChunkSimulator> workers(
       [&] { return ChunkSimulator(*impl_, config_, trajectory, start_s); });
+  ChunkPool pool;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_pipeline(
@@ -868,7 +895,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                            control.stop();
                                            return nullptr;
                                          }
-                                         auto* chunk = new Chunk;
+                                         Chunk* chunk = pool.take();
                                          chunk->first = next;
                                          chunk->packets.resize(
                                              std::min(kChunkPackets, total - next));
@@ -884,7 +911,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                                return chunk;
                                              }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
-              std::unique_ptr<Chunk> owned(chunk);
+              const ChunkPool::Lease lease(chunk, ChunkPool::GiveBack{&pool});
               for (const auto& packet : chunk->packets) {
                 for (const auto& t : packet.truth.returns)
                   ++report.returns_by_reason[static_cast<std::size_t>(t.reason)];
