@@ -33,6 +33,7 @@ namespace {
 constexpr int kLasers = 64;
 constexpr std::uint32_t kStreamNoise = 0;
 constexpr std::uint32_t kStreamDropout = 1;
+constexpr std::size_t kMaxSubRays = 64;  // SimulatorConfig::sub_rays' upper bound
 constexpr double kBlockingStartM = 0.3;  // HDL-64E head radius ~0.1 m (housing 203 mm wide)
 
 void require(bool ok, const std::string& field, const std::string& range) {
@@ -116,7 +117,7 @@ void SimulatorConfig::validate() const {
   require(max_range_m <= 131.0, "max_range_m", "at most 131 m (65535 x 2 mm)");
   noise.validate();
   intensity.validate();
-  require(sub_rays >= 1 && sub_rays <= 64, "sub_rays", "in [1, 64]");
+  require(sub_rays >= 1 && sub_rays <= static_cast<int>(kMaxSubRays), "sub_rays", "in [1, 64]");
   require(beam_divergence_rad >= 0.0 && beam_divergence_rad <= 0.05, "beam_divergence_rad",
           "in [0, 0.05] rad");
   require(echo_separation_m > 0.0 && echo_separation_m <= 10.0, "echo_separation_m",
@@ -711,7 +712,7 @@ class ChunkSimulator {
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                       PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    echoes_.clear();
+    std::size_t echo_count = 0;
     if (hit_count > 0) {
       if (hit_count > 1)  // one sub-ray (the default): nothing to sort
         std::sort(hits, hits + hit_count,
@@ -723,11 +724,11 @@ class ChunkSimulator {
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
                             hit.incidence_rad, hit.cos_incidence, hit.range_m, laser);
         const double power = sub_ray_weight_ * physics.relative_power;
-        if (echoes_.empty() ||
-            hit.distance_m - echoes_.back().distance_m > config_.echo_separation_m) {
-          echoes_.push_back({hit.distance_m, 0.0, 0.0, static_cast<int>(k)});
+        if (echo_count == 0 ||
+            hit.distance_m - echoes_[echo_count - 1].distance_m > config_.echo_separation_m) {
+          echoes_[echo_count++] = {hit.distance_m, 0.0, 0.0, static_cast<int>(k)};
         }
-        Echo& echo = echoes_.back();
+        Echo& echo = echoes_[echo_count - 1];
         const double total = echo.power + power;
         if (total > 0)
           echo.distance_m = (echo.distance_m * echo.power + hit.distance_m * power) / total;
@@ -740,7 +741,7 @@ class ChunkSimulator {
     // The echoes this mode reports: strongest, last, or both.
     std::array<int, 2> chosen{-1, -1};
     int strongest = -1, last = -1;
-    for (std::size_t e = 0; e < echoes_.size(); ++e) {
+    for (std::size_t e = 0; e < echo_count; ++e) {
       if (echoes_[e].power < 1.0) continue;  // below the detection threshold
       if (strongest < 0 || echoes_[e].power > echoes_[strongest].power)
         strongest = static_cast<int>(e);
@@ -754,7 +755,7 @@ class ChunkSimulator {
       chosen[1] = last;
       if (last == strongest) {  // the second strongest stands in (HDL-32E/VLP manuals)
         int second = -1;
-        for (std::size_t e = 0; e < echoes_.size(); ++e)
+        for (std::size_t e = 0; e < echo_count; ++e)
           if (static_cast<int>(e) != strongest && echoes_[e].power >= 1.0 &&
               (second < 0 || echoes_[e].power > echoes_[second].power))
             second = static_cast<int>(e);
@@ -829,7 +830,7 @@ class ChunkSimulator {
   std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
-  std::vector<Echo> echoes_;
+  std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
   std::uint64_t rays_ = 0;
 };
 
