@@ -33,19 +33,14 @@ struct BeamLocus {
   Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();  // P without correction at d = 0
 };
 
-/// A locus's first piece and its origin_m: all that a ray hitting the first piece needs.
-struct BeamFirstPiece {
-  BeamSegment segment;
-  Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();
-};
-
 /// Up to 16 values of one laser, one per encoder angle (structure of arrays in Eigen's packets).
 inline constexpr std::size_t kBeamLanes = 16;
 using BeamLanes = Eigen::Array<double, kBeamLanes, 1>;
 
 using BeamLanes3 = Eigen::Array<double, kBeamLanes, 3>;  // columns x, y, z
 
-/// First pieces (as BeamFirstPiece) of one laser's loci at 16 encoder angles, one per lane.
+/// The first pieces of one laser's loci (BeamLocus::segments[0] and origin_m) at 16 encoder
+/// angles, one per lane.
 struct BeamFirstPieces {
   BeamLanes3 start_m, end_m, origin_m;
   BeamLanes end_distance_m;  // the start distance is the window's

@@ -295,9 +295,11 @@ class ChunkSimulator {
   // pieces are computed from the encoder angle for the few rays that miss the first.
   struct Pulse {
     Eigen::Isometry3d T_world_sensor;
-    sensor::BeamFirstPiece first;
+    Eigen::Vector3d origin_sensor;       // the beam origin, ranges are measured from it
+    Eigen::Vector3d first_start_sensor;  // at decoded distance locus_start_m()
     Eigen::Vector3d first_dir_sensor;
     double first_length_m = 0.0;
+    double first_end_distance_m = 0.0;
     float time_offset_s = 0.0f;  // relative to the packet stamp
     std::uint16_t rotation_raw = 0;
   };
@@ -417,12 +419,9 @@ class ChunkSimulator {
         pulse.T_world_sensor.matrix().topRows<3>().reshaped() = pose_.row(lane).transpose();
         pulse.time_offset_s = static_cast<float>(offset_s[lane]);
         pulse.rotation_raw = rotation_raw[j];
-        sensor::BeamSegment& first = pulse.first.segment;
-        first.start_distance_m = locus_start_m();
-        first.end_distance_m = pieces_.end_distance_m[lane];
-        first.start_m = pieces_.start_m.row(lane).transpose();
-        first.end_m = pieces_.end_m.row(lane).transpose();
-        pulse.first.origin_m = pieces_.origin_m.row(lane).transpose();
+        pulse.origin_sensor = pieces_.origin_m.row(lane).transpose();
+        pulse.first_start_sensor = pieces_.start_m.row(lane).transpose();
+        pulse.first_end_distance_m = pieces_.end_distance_m[lane];
         pulse.first_dir_sensor = first_dir.row(lane).transpose();
         pulse.first_length_m = length[lane];
       }
@@ -465,7 +464,7 @@ class ChunkSimulator {
             bool near_body = false;  // most beams point away from the car: no vehicle cast
             for (std::size_t j = 0; j < m; ++j) {
               const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = transformed(s_.T_vehicle_sensor, pulse.first.segment.start_m);
+              packet_origin_[j] = transformed(s_.T_vehicle_sensor, pulse.first_start_sensor);
               packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
               near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
                                                          packet_direction_[j], t_far[j]);
@@ -485,7 +484,7 @@ class ChunkSimulator {
             const auto lane = static_cast<Eigen::Index>(j0 + j);
             packet_origin_[j] =
                 axis ? Eigen::Vector3d(origin_world_[static_cast<std::size_t>(laser)].row(lane))
-                     : transformed(pulse.T_world_sensor, pulse.first.segment.start_m);
+                     : transformed(pulse.T_world_sensor, pulse.first_start_sensor);
             packet_direction_[j] =
                 axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(lane))
                      : Eigen::Vector3d(pulse.T_world_sensor.linear() * dir[j]);
@@ -499,9 +498,9 @@ class ChunkSimulator {
             SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
             if (own_vehicle) hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
             if (hit.hit()) {
-              finish_hit(pulse.first.origin_m, pulse.first.segment, pulse.first_length_m,
-                         pulse.T_world_sensor, dir[j], packet_direction_[j], hit, own_vehicle,
-                         ray_hits_[slot]);
+              finish_hit(pulse.origin_sensor, pulse.first_start_sensor, locus_start_m(),
+                         pulse.first_end_distance_m, pulse.first_length_m, pulse.T_world_sensor,
+                         dir[j], packet_direction_[j], hit, own_vehicle, ray_hits_[slot]);
               found_[slot] = 1;
             } else if (cast_later_pieces(pulse, laser, s_.sub_ray_offsets[k], ray_hits_[slot])) {
               found_[slot] = 1;
@@ -635,17 +634,18 @@ class ChunkSimulator {
   }
 
   // The measured quantities of `hit`, hit.distance_m along `dir_sensor` (`dir_world` in the
-  // world frame) from the start of locus piece `seg` of length `length_m`.
-  static void finish_hit(const Eigen::Vector3d& origin_m, const sensor::BeamSegment& seg,
-                         double length_m, const Eigen::Isometry3d& T,
-                         const Eigen::Vector3d& dir_sensor, const Eigen::Vector3d& dir_world,
-                         const SurfaceHit& hit, bool own_vehicle, RayHit& out) {
+  // world frame) from `start_m` of a locus piece of length `length_m` that spans the decoded
+  // distances [start_distance_m, end_distance_m].
+  static void finish_hit(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& start_m,
+                         double start_distance_m, double end_distance_m, double length_m,
+                         const Eigen::Isometry3d& T, const Eigen::Vector3d& dir_sensor,
+                         const Eigen::Vector3d& dir_world, const SurfaceHit& hit, bool own_vehicle,
+                         RayHit& out) {
     const double t_m = hit.distance_m;
     out.surface = hit;
     out.own_vehicle = own_vehicle;
-    out.distance_m =
-        seg.start_distance_m + t_m / length_m * (seg.end_distance_m - seg.start_distance_m);
-    out.hit_sensor = seg.start_m + t_m * dir_sensor;
+    out.distance_m = start_distance_m + t_m / length_m * (end_distance_m - start_distance_m);
+    out.hit_sensor = start_m + t_m * dir_sensor;
     out.hit_world = transformed(T, out.hit_sensor);
     out.range_m = (out.hit_sensor - origin_m).norm();
     out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
@@ -662,7 +662,7 @@ class ChunkSimulator {
                          RayHit& out) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const double max_d = s_.geometry.max_encodable_m(index);
-    if (pulse.first.segment.end_distance_m == max_d) return false;  // one piece: no more
+    if (pulse.first_end_distance_m == max_d) return false;  // one piece: no more
     const sensor::BeamLocus locus =
         s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(), max_d);
     const Eigen::Isometry3d& T = pulse.T_world_sensor;
@@ -673,7 +673,8 @@ class ChunkSimulator {
       SurfaceHit hit;
       bool own = false;
       if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
-      finish_hit(locus.origin_m, seg, length, T, dir, T.linear() * dir, hit, own, out);
+      finish_hit(locus.origin_m, seg.start_m, seg.start_distance_m, seg.end_distance_m, length, T,
+                 dir, T.linear() * dir, hit, own, out);
       return true;
     }
     return false;
