@@ -470,6 +470,7 @@ class ChunkSimulator {
                                                          packet_direction_[j], t_far[j]);
             }
             if (near_body) {
+              load_packet(m);
               intersect_packet(*s_.vehicle, m, t_far, vehicle_hit_);
               for (std::size_t j = 0; j < m; ++j)
                 if (vehicle_hit_[j].hit()) {
@@ -479,15 +480,16 @@ class ChunkSimulator {
             }
           }
           const bool axis = on_axis(s_.sub_ray_offsets[k]);
-          for (std::size_t j = 0; j < m; ++j) {
-            const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            const auto lane = static_cast<Eigen::Index>(j0 + j);
-            packet_origin_[j] =
-                axis ? Eigen::Vector3d(origin_world_[static_cast<std::size_t>(laser)].row(lane))
-                     : transformed(pulse.T_world_sensor, pulse.first_start_sensor);
-            packet_direction_[j] =
-                axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(lane))
-                     : Eigen::Vector3d(pulse.T_world_sensor.linear() * dir[j]);
+          if (axis) {
+            load_packet(origin_world_[static_cast<std::size_t>(laser)],
+                        axis_world_[static_cast<std::size_t>(laser)]);
+          } else {
+            for (std::size_t j = 0; j < m; ++j) {
+              const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
+              packet_origin_[j] = transformed(pulse.T_world_sensor, pulse.first_start_sensor);
+              packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
+            }
+            load_packet(m);
           }
           intersect_packet(s_.world, m, t_far, world_hit_);
           for (std::size_t j = 0; j < m; ++j) {
@@ -500,7 +502,11 @@ class ChunkSimulator {
             if (hit.hit()) {
               finish_hit(pulse.origin_sensor, pulse.first_start_sensor, locus_start_m(),
                          pulse.first_end_distance_m, pulse.first_length_m, pulse.T_world_sensor,
-                         dir[j], packet_direction_[j], hit, own_vehicle, ray_hits_[slot]);
+                         dir[j],
+                         axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(
+                                    static_cast<Eigen::Index>(j0 + j)))
+                              : packet_direction_[j],
+                         hit, own_vehicle, ray_hits_[slot]);
               found_[slot] = 1;
             } else if (cast_later_pieces(pulse, laser, s_.sub_ray_offsets[k], ray_hits_[slot])) {
               found_[slot] = 1;
@@ -594,23 +600,42 @@ class ChunkSimulator {
     return true;
   }
 
-  // The first `count` rays of packet_origin_ / packet_direction_ (up to 16) as one packet.
+  // packet_'s rays from packet_origin_ / packet_direction_ (the first `count`; unused lanes
+  // repeat ray 0).
+  void load_packet(std::size_t count) {
+    for (std::size_t j = 0; j < kPacketRays; ++j) {
+      const Eigen::Vector3d& o = packet_origin_[j < count ? j : 0];
+      const Eigen::Vector3d& d = packet_direction_[j < count ? j : 0];
+      packet_.ray.org_x[j] = static_cast<float>(o.x());
+      packet_.ray.org_y[j] = static_cast<float>(o.y());
+      packet_.ray.org_z[j] = static_cast<float>(o.z());
+      packet_.ray.dir_x[j] = static_cast<float>(d.x());
+      packet_.ray.dir_y[j] = static_cast<float>(d.y());
+      packet_.ray.dir_z[j] = static_cast<float>(d.z());
+    }
+  }
+
+  // packet_'s rays from lanes (a ray per lane; spare lanes repeat the window's last firing).
+  void load_packet(const sensor::BeamLanes3& origin, const sensor::BeamLanes3& direction) {
+    static_assert(sensor::kBeamLanes == kPacketRays);
+    using Floats = Eigen::Map<Eigen::Array<float, kPacketRays, 1>>;
+    Floats(packet_.ray.org_x) = origin.col(0).cast<float>();
+    Floats(packet_.ray.org_y) = origin.col(1).cast<float>();
+    Floats(packet_.ray.org_z) = origin.col(2).cast<float>();
+    Floats(packet_.ray.dir_x) = direction.col(0).cast<float>();
+    Floats(packet_.ray.dir_y) = direction.col(1).cast<float>();
+    Floats(packet_.ray.dir_z) = direction.col(2).cast<float>();
+  }
+
+  // The first `count` rays of packet_ (up to 16, loaded by load_packet) as one Embree packet.
   void intersect_packet(const EmbreeScene& scene, std::size_t count,
                         const std::array<float, kPacketRays>& t_far,
                         std::array<SurfaceHit, kPacketRays>& out) {
     alignas(64) int valid[kPacketRays];
-    alignas(64) RTCRayHit16 rays;
+    RTCRayHit16& rays = packet_;
     for (std::size_t j = 0; j < kPacketRays; ++j) {
       const bool active = j < count;
       valid[j] = active ? -1 : 0;
-      const Eigen::Vector3d& o = packet_origin_[active ? j : 0];
-      const Eigen::Vector3d& d = packet_direction_[active ? j : 0];
-      rays.ray.org_x[j] = static_cast<float>(o.x());
-      rays.ray.org_y[j] = static_cast<float>(o.y());
-      rays.ray.org_z[j] = static_cast<float>(o.z());
-      rays.ray.dir_x[j] = static_cast<float>(d.x());
-      rays.ray.dir_y[j] = static_cast<float>(d.y());
-      rays.ray.dir_z[j] = static_cast<float>(d.z());
       rays.ray.tnear[j] = 0.0f;
       rays.ray.tfar[j] = t_far[active ? j : 0];
       rays.ray.time[j] = 0.0f;
@@ -830,6 +855,7 @@ class ChunkSimulator {
   std::vector<RayHit> ray_hits_;                                       // [firing][laser][sub-ray]
   std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
+  alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
   std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
   std::uint64_t rays_ = 0;
