@@ -399,7 +399,8 @@ class ChunkSimulator {
         offset_s[static_cast<Eigen::Index>(j)] =
             s_.laser_offset_s[firing_in_packet[j] * kLasers + laser];
       const Lanes blend = ((stamp_s + offset_s) - firing_s) / s_.firing_period_s;
-      pose_ = pose0_ + pose_step_.colwise() * blend;
+      for (Eigen::Index e = 0; e < 12; ++e)  // per column, see first_dir
+        pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
       // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
       // surfaces than that cannot exist) to the largest encodable distance; starting there
       // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
@@ -410,7 +411,8 @@ class ChunkSimulator {
       const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
       const Lanes length =
           (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
-      const sensor::BeamLanes3 first_dir = dir.colwise() / length;
+      sensor::BeamLanes3 first_dir;  // per column: Eigen does not vectorise colwise() broadcasts
+      for (Eigen::Index a = 0; a < 3; ++a) first_dir.col(a) = dir.col(a) / length;
       world_rays(first_dir, origin_world_[static_cast<std::size_t>(laser)],
                  axis_world_[static_cast<std::size_t>(laser)]);
       for (std::size_t j = 0; j < count; ++j) {
