@@ -12,7 +12,10 @@ namespace zenea::sensor {
 namespace {
 
 double magnitude(double x) { return std::fabs(x); }
-BeamLanes magnitude(const BeamLanes& x) { return x.abs(); }
+template <class Lanes>
+auto magnitude(const Eigen::ArrayBase<Lanes>& x) {
+  return x.abs();
+}
 double filled(double, double value) { return value; }
 BeamLanes filled(const BeamLanes&, double value) { return BeamLanes::Constant(value); }
 
@@ -24,23 +27,23 @@ struct BeamModelOf : BeamLaser {
   T s{}, c{};  // sin/cos of (encoder angle - rot_correction), as the decoder's floats
   double resolution = 0.002;
 
-  // Velodyne-native x, y, z of the decoded point at distance d (rawdata.cc, in double).
-  std::array<T, 3> native(const T& d) const {
-    T dcx = filled(d, 0.0), dcy = filled(d, 0.0);
-    if (two_pt) {
-      const T xy = d * cv - vo * sv;
-      const T xx = magnitude(xy * s - ho * c);
-      const T yy = magnitude(xy * c + ho * s);
-      dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
-      dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
-    }
-    return {((d + dcx) * cv - vo * sv) * s - ho * c, ((d + dcy) * cv - vo * sv) * c + ho * s,
-            (d + dcy) * sv + vo * cv};
-  }
-  // ROS frame: X = y, Y = -x, Z = z.
+  // The decoded point at distance d (rawdata.cc, in double) in the ROS frame: X = native y,
+  // Y = -native x, Z = native z. For lanes each coordinate is one fused Eigen expression: no
+  // intermediate lanes are stored.
   std::array<T, 3> ros(const T& d) const {
-    const std::array<T, 3> p = native(d);
-    return {p[1], -p[0], p[2]};
+    if (!two_pt) return ros_of(d + 0.0, d + 0.0);
+    const auto xy = d * cv - vo * sv;
+    const auto xx = magnitude(xy * s - ho * c);
+    const auto yy = magnitude(xy * c + ho * s);
+    const auto dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
+    const auto dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
+    return ros_of(d + dcx, d + dcy);
+  }
+  // ros() from the two-point corrected distances d + dcx, d + dcy.
+  template <class X, class Y>
+  std::array<T, 3> ros_of(const X& d_x, const Y& d_y) const {
+    return {(d_y * cv - vo * sv) * c + ho * s, -((d_x * cv - vo * sv) * s - ho * c),
+            d_y * sv + vo * cv};
   }
   std::array<T, 3> origin() const {
     const T x = -vo * sv * s - ho * c;
