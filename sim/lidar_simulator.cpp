@@ -42,7 +42,8 @@ void require(bool ok, const std::string& field, const std::string& range) {
 
 // acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
 // |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the simulator.
-float acos_of_unit_interval(double x) {
+// inline: GCC -O2 kept it out of line, once per hit.
+inline float acos_of_unit_interval(double x) {
   const double p =
       1.5707963050 +
       x * (-0.2145988016 +
