@@ -56,7 +56,7 @@ inline float acos_of_unit_interval(double x) {
 
 // T * p as Eigen computes it (translation + linear * p), inlined: GCC -O2 keeps Eigen's
 // Isometry3d * vector product out of line.
-Eigen::Vector3d transformed(const Eigen::Isometry3d& T, const Eigen::Vector3d& p) {
+inline Eigen::Vector3d transformed(const Eigen::Isometry3d& T, const Eigen::Vector3d& p) {
   return T.translation() + T.linear() * p;
 }
 
