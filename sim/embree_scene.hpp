@@ -56,8 +56,9 @@ class EmbreeScene {
     hit.triangle = prim_id;
     hit.material = top.material_of_triangle[prim_id];
     // Embree returns Ng in the instance's object space; rigid transforms rotate normals like
-    // vectors.
-    hit.normal = (top.instanced ? Eigen::Vector3f(top.R_scene_mesh * ng) : ng).normalized();
+    // vectors (lazyProduct: the product Eigen would evaluate, inline instead of a call).
+    hit.normal =
+        (top.instanced ? Eigen::Vector3f(top.R_scene_mesh.lazyProduct(ng)) : ng).normalized();
     return hit;
   }
 
