@@ -279,6 +279,7 @@ class ChunkSimulator {
   static constexpr std::size_t kWindowFirings = 16;  // one Embree packet per laser: fits L2
   static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_pulses: a firing per lane");
   static constexpr std::size_t kPacketRays = 16;
+  static_assert(kWindowFirings == kPacketRays, "cast_pulses: a laser's window is one packet");
 
   // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
   // next firing's start.
@@ -453,7 +454,7 @@ class ChunkSimulator {
     found_.assign(count * kLasers * n, 0);
     for (int laser = 0; laser < kLasers; ++laser)
       for (std::size_t k = 0; k < n; ++k)
-        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {
+        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {  // once: j0 = 0 (lanes)
           const std::size_t m = std::min(kPacketRays, count - j0);
           std::array<Eigen::Vector3d, kPacketRays> dir;
           std::array<float, kPacketRays> t_far;
