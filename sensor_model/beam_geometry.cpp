@@ -11,53 +11,59 @@
 namespace zenea::sensor {
 namespace {
 
-// The decoder's quantities for one laser and encoder angle, promoted from the float values the
-// decoder computes (rawdata.cc) to double.
-struct BeamModel {
-  double s = 0, c = 0;    // sin/cos of (encoder angle - rot_correction), as the decoder's floats
-  double cv = 1, sv = 0;  // cos/sin of vert_correction
-  double vo = 0, ho = 0;  // vertical / horizontal offsets
-  double d0 = 0, dx = 0, dy = 0;
-  bool two_pt = false;
+double magnitude(double x) { return std::fabs(x); }
+template <class Lanes>
+auto magnitude(const Eigen::ArrayBase<Lanes>& x) {
+  return x.abs();
+}
+double filled(double, double value) { return value; }
+BeamLanes filled(const BeamLanes&, double value) { return BeamLanes::Constant(value); }
+
+// The decoder's quantities for one laser and encoder angle (T = double), or for up to 16 angles
+// of one laser (T = BeamLanes, an angle per lane: the same IEEE operations in Eigen's packets),
+// promoted from the float values the decoder computes (rawdata.cc) to double.
+template <class T>
+struct BeamModelOf : BeamLaser {
+  T s{}, c{};  // sin/cos of (encoder angle - rot_correction), as the decoder's floats
   double resolution = 0.002;
 
-  // Velodyne-native x, y, z of the decoded point at distance d (rawdata.cc, in double).
-  Eigen::Vector3d native(double d) const {
-    double dcx = 0, dcy = 0;
-    if (two_pt) {
-      const double xy = d * cv - vo * sv;
-      const double xx = std::fabs(xy * s - ho * c);
-      const double yy = std::fabs(xy * c + ho * s);
-      dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
-      dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
-    }
-    const double x = ((d + dcx) * cv - vo * sv) * s - ho * c;
-    const double y = ((d + dcy) * cv - vo * sv) * c + ho * s;
-    const double z = (d + dcy) * sv + vo * cv;
-    return {x, y, z};
+  // The decoded point at distance d (rawdata.cc, in double) in the ROS frame: X = native y,
+  // Y = -native x, Z = native z. For lanes each coordinate is one fused Eigen expression: no
+  // intermediate lanes are stored.
+  std::array<T, 3> ros(const T& d) const {
+    if (!two_pt) return ros_of(d + 0.0, d + 0.0);
+    const auto xy = d * cv - vo * sv;
+    const auto xx = magnitude(xy * s - ho * c);
+    const auto yy = magnitude(xy * c + ho * s);
+    const auto dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
+    const auto dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
+    return ros_of(d + dcx, d + dcy);
   }
-  // ROS frame: X = y, Y = -x, Z = z.
-  Eigen::Vector3d ros(double d) const {
-    const Eigen::Vector3d p = native(d);
-    return {p.y(), -p.x(), p.z()};
+  // ros() from the two-point corrected distances d + dcx, d + dcy.
+  template <class X, class Y>
+  std::array<T, 3> ros_of(const X& d_x, const Y& d_y) const {
+    return {(d_y * cv - vo * sv) * c + ho * s, -((d_x * cv - vo * sv) * s - ho * c),
+            d_y * sv + vo * cv};
   }
-  Eigen::Vector3d origin() const {
-    const double x = -vo * sv * s - ho * c;
-    const double y = -vo * sv * c + ho * s;
-    return {y, -x, vo * cv};
+  std::array<T, 3> origin() const {
+    const T x = -vo * sv * s - ho * c;
+    const T y = -vo * sv * c + ho * s;
+    return {y, -x, filled(s, vo * cv)};
   }
-  // Distances where |xx| or |yy| of the two-point correction changes sign: the kinks.
-  std::array<double, 2> kinks() const {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    std::array<double, 2> k{nan, nan};
-    if (!two_pt) return k;
-    if (cv * s != 0) k[0] = (vo * sv * s + ho * c) / (cv * s);
-    if (cv * c != 0) k[1] = (vo * sv * c - ho * s) / (cv * c);
-    return k;
+  // Distances where |xx| or |yy| of the two-point correction changes sign: the kinks (not
+  // finite where there is none).
+  std::array<T, 2> kinks() const {
+    if (!two_pt) return {filled(s, kNaN), filled(s, kNaN)};
+    return {(vo * sv * s + ho * c) / (cv * s), (vo * sv * c - ho * s) / (cv * c)};
   }
   double min_encodable() const { return 1 * resolution + d0; }
   double max_encodable() const { return 65535 * resolution + d0; }
+
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 };
+using BeamModel = BeamModelOf<double>;
+
+Eigen::Vector3d vector_of(const std::array<double, 3>& p) { return {p[0], p[1], p[2]}; }
 
 const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
   for (const LaserCalibration& l : calibration.lasers) {
@@ -67,56 +73,100 @@ const LaserCalibration& find_laser(const Calibration& calibration, int laser) {
                     calibration.source + "'");
 }
 
-BeamModel make_model(const LaserCorrectionF& f, double resolution_m, std::uint16_t rotation_raw) {
+BeamLaser beam_laser(const LaserCorrectionF& f) {
+  BeamLaser laser;
+  laser.cos_rot = f.cos_rot_correction;
+  laser.sin_rot = f.sin_rot_correction;
+  laser.cv = f.cos_vert_correction;
+  laser.sv = f.sin_vert_correction;
+  laser.vo = f.vert_offset_correction;
+  laser.ho = f.horiz_offset_correction;
+  laser.d0 = f.dist_correction;
+  laser.dx = f.dist_correction_x;
+  laser.dy = f.dist_correction_y;
+  laser.two_pt = f.two_pt_correction_available;
+  return laser;
+}
+
+void check_rotation(std::uint16_t rotation_raw) {
   if (rotation_raw >= kRotationUnitsPerTurn) {
     throw ConfigError("beam geometry: rotation " + std::to_string(rotation_raw) +
                       " out of range 0..35999");
   }
-  const RotationTables& tables = RotationTables::instance();
-  const float cos_rot = tables.cos_rot[rotation_raw] * f.cos_rot_correction +
-                        tables.sin_rot[rotation_raw] * f.sin_rot_correction;
-  const float sin_rot = tables.sin_rot[rotation_raw] * f.cos_rot_correction -
-                        tables.cos_rot[rotation_raw] * f.sin_rot_correction;
+}
+
+// The decoder's sin/cos of (encoder angle - rot_correction), in its float arithmetic.
+std::array<float, 2> sin_cos_of(const RotationTables& tables, const BeamLaser& laser,
+                                std::uint16_t rotation_raw) {
+  const float cos_rot =
+      tables.cos_rot[rotation_raw] * laser.cos_rot + tables.sin_rot[rotation_raw] * laser.sin_rot;
+  const float sin_rot =
+      tables.sin_rot[rotation_raw] * laser.cos_rot - tables.cos_rot[rotation_raw] * laser.sin_rot;
+  return {sin_rot, cos_rot};
+}
+
+BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
+  check_rotation(rotation_raw);
+  const std::array<float, 2> sin_cos = sin_cos_of(RotationTables::instance(), laser, rotation_raw);
   BeamModel m;
-  m.s = sin_rot;
-  m.c = cos_rot;
-  m.cv = f.cos_vert_correction;
-  m.sv = f.sin_vert_correction;
-  m.vo = f.vert_offset_correction;
-  m.ho = f.horiz_offset_correction;
-  m.d0 = f.dist_correction;
-  m.dx = f.dist_correction_x;
-  m.dy = f.dist_correction_y;
-  m.two_pt = f.two_pt_correction_available;
+  static_cast<BeamLaser&>(m) = laser;
+  m.s = sin_cos[0];
+  m.c = sin_cos[1];
+  m.resolution = static_cast<float>(resolution_m);
+  return m;
+}
+
+BeamModelOf<BeamLanes> make_model(const BeamLaser& laser, double resolution_m,
+                                  const std::array<std::uint16_t, kBeamLanes>& rotation_raw) {
+  check_rotation(*std::max_element(rotation_raw.begin(), rotation_raw.end()));
+  const RotationTables& tables = RotationTables::instance();
+  BeamModelOf<BeamLanes> m;
+  static_cast<BeamLaser&>(m) = laser;
+  for (std::size_t j = 0; j < kBeamLanes; ++j) {
+    const std::array<float, 2> sin_cos = sin_cos_of(tables, laser, rotation_raw[j]);
+    m.s[static_cast<Eigen::Index>(j)] = sin_cos[0];
+    m.c[static_cast<Eigen::Index>(j)] = sin_cos[1];
+  }
   m.resolution = static_cast<float>(resolution_m);
   return m;
 }
 
 BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
-  return make_model(make_laser_correction(find_laser(calibration, laser)),
+  return make_model(beam_laser(make_laser_correction(find_laser(calibration, laser))),
                     calibration.distance_resolution_m, rotation_raw);
+}
+
+// The decoded distances where the locus's pieces meet: min_d, the kinks inside, max_d.
+struct Cuts {
+  std::array<double, 4> d{};
+  std::size_t count = 0;
+};
+
+Cuts cuts_of(const BeamModel& m, double min_d, double max_d) {
+  std::array<double, 2> kinks = m.kinks();
+  if (kinks[1] < kinks[0]) std::swap(kinks[0], kinks[1]);  // NaN kinks are skipped below
+  Cuts cuts;
+  cuts.d[cuts.count++] = min_d;
+  for (double k : kinks) {
+    if (std::isfinite(k) && k > min_d && k < max_d && k > cuts.d[cuts.count - 1])
+      cuts.d[cuts.count++] = k;
+  }
+  cuts.d[cuts.count++] = max_d;
+  return cuts;
 }
 
 BeamLocus locus_of(const BeamModel& m, double min_d, double max_d) {
   BeamLocus locus;
-  locus.origin_m = m.origin();
-  std::array<double, 2> kinks = m.kinks();
-  if (kinks[1] < kinks[0]) std::swap(kinks[0], kinks[1]);  // NaN kinks are skipped below
-  std::array<double, 4> cuts{};
-  std::size_t n = 0;
-  cuts[n++] = min_d;
-  for (double k : kinks) {
-    if (std::isfinite(k) && k > min_d && k < max_d && k > cuts[n - 1]) cuts[n++] = k;
-  }
-  cuts[n++] = max_d;
+  locus.origin_m = vector_of(m.origin());
+  const Cuts cuts = cuts_of(m, min_d, max_d);
   // The pieces share their ends: the decoder's point is evaluated once per cut.
-  Eigen::Vector3d start = m.ros(cuts[0]);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
+  Eigen::Vector3d start = vector_of(m.ros(cuts.d[0]));
+  for (std::size_t i = 0; i + 1 < cuts.count; ++i) {
     BeamSegment& segment = locus.segments[locus.count++];
-    segment.start_distance_m = cuts[i];
-    segment.end_distance_m = cuts[i + 1];
+    segment.start_distance_m = cuts.d[i];
+    segment.end_distance_m = cuts.d[i + 1];
     segment.start_m = start;
-    segment.end_m = m.ros(cuts[i + 1]);
+    segment.end_m = vector_of(m.ros(cuts.d[i + 1]));
     start = segment.end_m;
   }
   return locus;
@@ -136,11 +186,11 @@ BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t ro
 
 Eigen::Vector3d decoded_point(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
                               double decoded_distance_m) {
-  return make_model(calibration, laser, rotation_raw).ros(decoded_distance_m);
+  return vector_of(make_model(calibration, laser, rotation_raw).ros(decoded_distance_m));
 }
 
 Eigen::Vector3d beam_origin(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
-  return make_model(calibration, laser, rotation_raw).origin();
+  return vector_of(make_model(calibration, laser, rotation_raw).origin());
 }
 
 std::optional<std::uint16_t> raw_distance_for_distance(const Calibration& calibration, int laser,
@@ -196,23 +246,39 @@ std::optional<std::uint16_t> raw_distance_for_range(const Calibration& calibrati
 
 BeamGeometry::BeamGeometry(const Calibration& calibration)
     : resolution_m_(static_cast<float>(calibration.distance_resolution_m)) {
-  for (const LaserCalibration& l : calibration.lasers)
+  for (const LaserCalibration& l : calibration.lasers) {
     corrections_.push_back(make_laser_correction(l));
+    lasers_.push_back(beam_laser(corrections_.back()));
+  }
 }
 
 BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_raw,
                               double min_distance_m, double max_distance_m) const {
-  return locus_of(make_model(corrections_.at(laser_index), resolution_m_, rotation_raw),
-                  min_distance_m, max_distance_m);
+  return locus_of(make_model(lasers_.at(laser_index), resolution_m_, rotation_raw), min_distance_m,
+                  max_distance_m);
 }
 
-std::optional<std::uint16_t> BeamGeometry::raw_distance(std::size_t laser_index,
-                                                        double decoded_distance_m) const {
-  const double offset = corrections_[laser_index].dist_correction;
-  const double quanta = (decoded_distance_m - offset) / resolution_m_;
-  if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
-  // Rounds half away from zero like std::round, without its libm call (the simulator's hot path).
-  return static_cast<std::uint16_t>(quanta + 0.5);
+void BeamGeometry::first_pieces(std::size_t laser_index,
+                                const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
+                                double min_distance_m, double max_distance_m,
+                                BeamFirstPieces& out) const {
+  const BeamModelOf<BeamLanes> m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
+  // cuts_of() per lane: the second cut is the nearest kink inside the window, else its end.
+  const std::array<BeamLanes, 2> kinks = m.kinks();
+  const auto inside = [&](const BeamLanes& k) {
+    return k.isFinite() && k > min_distance_m && k < max_distance_m;
+  };
+  out.end_distance_m = inside(kinks[0])
+                           .select(kinks[0], max_distance_m)
+                           .min(inside(kinks[1]).select(kinks[1], max_distance_m));
+  const std::array<BeamLanes, 3> start = m.ros(BeamLanes::Constant(min_distance_m));
+  const std::array<BeamLanes, 3> end = m.ros(out.end_distance_m);
+  const std::array<BeamLanes, 3> origin = m.origin();
+  for (Eigen::Index a = 0; a < 3; ++a) {
+    out.start_m.col(a) = start[a];
+    out.end_m.col(a) = end[a];
+    out.origin_m.col(a) = origin[a];
+  }
 }
 
 double BeamGeometry::min_encodable_m(std::size_t laser_index) const {

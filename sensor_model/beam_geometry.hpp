@@ -33,6 +33,29 @@ struct BeamLocus {
   Eigen::Vector3d origin_m = Eigen::Vector3d::Zero();  // P without correction at d = 0
 };
 
+/// Up to 16 values of one laser, one per encoder angle (structure of arrays in Eigen's packets).
+inline constexpr std::size_t kBeamLanes = 16;
+using BeamLanes = Eigen::Array<double, kBeamLanes, 1>;
+
+using BeamLanes3 = Eigen::Array<double, kBeamLanes, 3>;  // columns x, y, z
+
+/// The first pieces of one laser's loci (BeamLocus::segments[0] and origin_m) at 16 encoder
+/// angles, one per lane.
+struct BeamFirstPieces {
+  BeamLanes3 start_m, end_m, origin_m;
+  BeamLanes end_distance_m;  // the start distance is the window's
+};
+
+/// One laser's decoder quantities that do not depend on the encoder angle, promoted from the
+/// decoder's floats to double once (BeamGeometry), not on every locus.
+struct BeamLaser {
+  float cos_rot = 1, sin_rot = 0;  // of rot_correction, the decoder's floats
+  double cv = 1, sv = 0;           // cos/sin of vert_correction
+  double vo = 0, ho = 0;           // vertical / horizontal offsets
+  double d0 = 0, dx = 0, dy = 0;   // dist_correction, _x, _y
+  bool two_pt = false;
+};
+
 /// The decoder's locus for decoded distances in [min_distance_m, max_distance_m] (ordered,
 /// min < max). Throws ConfigError for a laser not in the calibration or bad distances.
 BeamLocus beam_locus(const Calibration& calibration, int laser, std::uint16_t rotation_raw,
@@ -67,9 +90,21 @@ class BeamGeometry {
   explicit BeamGeometry(const Calibration& calibration);
   BeamLocus locus(std::size_t laser_index, std::uint16_t rotation_raw, double min_distance_m,
                   double max_distance_m) const;
-  /// As raw_distance_for_distance().
+  /// locus()'s first segment and origin_m at 16 encoder angles at once, the later pieces left
+  /// out (the simulator casts them only for the few rays that miss the first): every lane
+  /// bit-identical to the locus() of its angle.
+  void first_pieces(std::size_t laser_index,
+                    const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
+                    double min_distance_m, double max_distance_m, BeamFirstPieces& out) const;
+  /// As raw_distance_for_distance() (inline: once per simulated return).
   std::optional<std::uint16_t> raw_distance(std::size_t laser_index,
-                                            double decoded_distance_m) const;
+                                            double decoded_distance_m) const {
+    const double offset = corrections_[laser_index].dist_correction;
+    const double quanta = (decoded_distance_m - offset) / resolution_m_;
+    if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
+    // Rounds half away from zero like std::round, without its libm call.
+    return static_cast<std::uint16_t>(quanta + 0.5);
+  }
   /// Decoded distances a raw value 1..65535 can express for this laser.
   double min_encodable_m(std::size_t laser_index) const;
   double max_encodable_m(std::size_t laser_index) const;
@@ -80,7 +115,8 @@ class BeamGeometry {
 
  private:
   std::vector<LaserCorrectionF> corrections_;
-  double resolution_m_ = 0.002;  // float(resolution), as the decoder
+  std::vector<BeamLaser> lasers_;  // corrections_ in double
+  double resolution_m_ = 0.002;    // float(resolution), as the decoder
 };
 
 }  // namespace zenea::sensor

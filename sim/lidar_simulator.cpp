@@ -1,6 +1,7 @@
 #include "sim/lidar_simulator.hpp"
 
 #include <embree3/rtcore.h>
+#include <tbb/concurrent_queue.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_pipeline.h>
@@ -10,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -31,6 +33,7 @@ namespace {
 constexpr int kLasers = 64;
 constexpr std::uint32_t kStreamNoise = 0;
 constexpr std::uint32_t kStreamDropout = 1;
+constexpr std::size_t kMaxSubRays = 64;  // SimulatorConfig::sub_rays' upper bound
 constexpr double kBlockingStartM = 0.3;  // HDL-64E head radius ~0.1 m (housing 203 mm wide)
 
 void require(bool ok, const std::string& field, const std::string& range) {
@@ -39,7 +42,8 @@ void require(bool ok, const std::string& field, const std::string& range) {
 
 // acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
 // |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the simulator.
-float acos_of_unit_interval(double x) {
+// inline: GCC -O2 kept it out of line, once per hit.
+inline float acos_of_unit_interval(double x) {
   const double p =
       1.5707963050 +
       x * (-0.2145988016 +
@@ -48,6 +52,12 @@ float acos_of_unit_interval(double x) {
                      x * (0.0308918810 +
                           x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
   return static_cast<float>(std::sqrt(1.0 - x) * p);
+}
+
+// T * p as Eigen computes it (translation + linear * p), inlined: GCC -O2 keeps Eigen's
+// Isometry3d * vector product out of line.
+inline Eigen::Vector3d transformed(const Eigen::Isometry3d& T, const Eigen::Vector3d& p) {
+  return T.translation() + T.linear() * p;
 }
 
 // Whether the segment o + t d, t in [0, t_far], meets the box (slab test).
@@ -68,6 +78,17 @@ bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
   }
   return true;
 }
+
+// A return's truth before anything is known: no surface, NaN geometry.
+constexpr ReturnTruth kNoSurfaceTruth = [] {
+  constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+  ReturnTruth t;
+  t.true_range_m = nan;
+  t.incidence_rad = nan;
+  t.hit_sensor_m = {nan, nan, nan};
+  t.hit_world_m = {nan, nan, nan};
+  return t;
+}();
 
 // One surface struck by one (sub-)ray.
 struct RayHit {
@@ -97,7 +118,7 @@ void SimulatorConfig::validate() const {
   require(max_range_m <= 131.0, "max_range_m", "at most 131 m (65535 x 2 mm)");
   noise.validate();
   intensity.validate();
-  require(sub_rays >= 1 && sub_rays <= 64, "sub_rays", "in [1, 64]");
+  require(sub_rays >= 1 && sub_rays <= static_cast<int>(kMaxSubRays), "sub_rays", "in [1, 64]");
   require(beam_divergence_rad >= 0.0 && beam_divergence_rad <= 0.05, "beam_divergence_rad",
           "in [0, 0.05] rad");
   require(echo_separation_m > 0.0 && echo_separation_m <= 10.0, "echo_separation_m",
@@ -136,6 +157,8 @@ struct LidarSimulator::Impl {
     for (std::size_t f = 0; f < firings; ++f)
       for (int l = 0; l < kLasers; ++l)
         laser_offset_s[f * kLasers + l] = sensor::hdl64e_laser_time_offset_s(mode, f, l);
+    for (std::size_t i = 0; i < geometry.laser_count(); ++i)
+      focal.push_back(sensor::focal_correction(geometry.correction(i)));
     laser_index.assign(kLasers, -1);
     for (std::size_t i = 0; i < calibration.lasers.size(); ++i)
       laser_index[static_cast<std::size_t>(calibration.lasers[i].laser_id)] = static_cast<int>(i);
@@ -167,6 +190,7 @@ struct LidarSimulator::Impl {
   std::vector<scenes::Material> vehicle_materials;
   Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();
   sensor::BeamGeometry geometry;
+  std::vector<sensor::FocalCorrection> focal;  // by calibration index
   sensor::SensorPhysics physics;
   sensor::StatusCycleWriter status;
   std::vector<scenes::Material> materials;
@@ -253,7 +277,9 @@ class ChunkSimulator {
 
  private:
   static constexpr std::size_t kWindowFirings = 16;  // one Embree packet per laser: fits L2
+  static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_pulses: a firing per lane");
   static constexpr std::size_t kPacketRays = 16;
+  static_assert(kWindowFirings == kPacketRays, "cast_pulses: a laser's window is one packet");
 
   // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
   // next firing's start.
@@ -266,14 +292,18 @@ class ChunkSimulator {
     const Eigen::Isometry3d* pose = nullptr;  // pose[0] at the start, pose[1] at the next
   };
 
-  // One laser of one firing: pose at the laser's own time, the decoder's locus, and the unit
-  // direction and length of its first piece (the one almost every ray is cast along).
+  // One laser of one firing: pose at the laser's own time, the first piece of the decoder's
+  // locus (the one almost every ray is cast along) with its unit direction and length. The later
+  // pieces are computed from the encoder angle for the few rays that miss the first.
   struct Pulse {
     Eigen::Isometry3d T_world_sensor;
-    sensor::BeamLocus locus;
+    Eigen::Vector3d origin_sensor;       // the beam origin, ranges are measured from it
+    Eigen::Vector3d first_start_sensor;  // at decoded distance locus_start_m()
     Eigen::Vector3d first_dir_sensor;
     double first_length_m = 0.0;
+    double first_end_distance_m = 0.0;
     float time_offset_s = 0.0f;  // relative to the packet stamp
+    std::uint16_t rotation_raw = 0;
   };
 
   void begin_packet(std::uint64_t packet_index, std::size_t chunk_index, SimulatedPacket& out) {
@@ -344,35 +374,75 @@ class ChunkSimulator {
     return pose;
   }
 
-  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and its locus.
+  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and the first
+  // piece of its locus. Computed per laser over the window's firings in lanes (one firing per
+  // lane, Eigen's packets): the same IEEE operations as one pulse at a time.
   void prepare_pulses(std::size_t first_firing, std::size_t count) {
+    using Lanes = sensor::BeamLanes;
     pulses_.resize(count * kLasers);
-    for (std::size_t j = 0; j < count; ++j) {
-      const Firing& firing = firings_[first_firing + j];
-      const Eigen::Isometry3d& p0 = firing.pose[0];
-      const Eigen::Isometry3d& p1 = firing.pose[1];
-      for (int laser = 0; laser < kLasers; ++laser) {
+    Lanes stamp_s, firing_s;
+    std::array<std::size_t, kWindowFirings> firing_in_packet;
+    std::array<std::uint16_t, kWindowFirings> rotation_raw;
+    for (std::size_t j = 0; j < kWindowFirings; ++j) {
+      const auto lane = static_cast<Eigen::Index>(j);
+      const Firing& firing = firings_[first_firing + std::min(j, count - 1)];  // spare lanes: last
+      stamp_s[lane] = firing.stamp_s;
+      firing_s[lane] = firing.firing_s;
+      firing_in_packet[j] = firing.firing;
+      rotation_raw[j] = firing.rotation_raw;
+      const auto p0 = firing.pose[0].matrix().topRows<3>().reshaped();
+      pose0_.row(lane) = p0.transpose().array();
+      pose_step_.row(lane) =
+          (firing.pose[1].matrix().topRows<3>().reshaped() - p0).transpose().array();
+    }
+    for (int laser = 0; laser < kLasers; ++laser) {
+      Lanes offset_s;
+      for (std::size_t j = 0; j < kWindowFirings; ++j)
+        offset_s[static_cast<Eigen::Index>(j)] =
+            s_.laser_offset_s[firing_in_packet[j] * kLasers + laser];
+      const Lanes blend = ((stamp_s + offset_s) - firing_s) / s_.firing_period_s;
+      for (Eigen::Index e = 0; e < 12; ++e)  // per column, see first_dir
+        pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
+      // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
+      // surfaces than that cannot exist) to the largest encodable distance; starting there
+      // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
+      // ray.
+      const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+      s_.geometry.first_pieces(index, rotation_raw, locus_start_m(),
+                               s_.geometry.max_encodable_m(index), pieces_);
+      const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
+      const Lanes length =
+          (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
+      sensor::BeamLanes3 first_dir;  // per column: Eigen does not vectorise colwise() broadcasts
+      for (Eigen::Index a = 0; a < 3; ++a) first_dir.col(a) = dir.col(a) / length;
+      world_rays(first_dir, origin_world_[static_cast<std::size_t>(laser)],
+                 axis_world_[static_cast<std::size_t>(laser)]);
+      for (std::size_t j = 0; j < count; ++j) {
+        const auto lane = static_cast<Eigen::Index>(j);
         Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
-        const double offset_s = s_.laser_offset_s[firing.firing * kLasers + laser];
-        const double laser_s = firing.stamp_s + offset_s;
-        const double blend = (laser_s - firing.firing_s) / s_.firing_period_s;
-        pulse.T_world_sensor.linear() = p0.linear() + blend * (p1.linear() - p0.linear());
-        pulse.T_world_sensor.translation() =
-            p0.translation() + blend * (p1.translation() - p0.translation());
-        pulse.time_offset_s = static_cast<float>(offset_s);
-        // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
-        // surfaces than that cannot exist) to the largest encodable distance; starting there
-        // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
-        // ray.
-        const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-        pulse.locus = s_.geometry.locus(index, firing.rotation_raw,
-                                        std::min(kBlockingStartM, config_.min_range_m),
-                                        s_.geometry.max_encodable_m(index));
-        const sensor::BeamSegment& first = pulse.locus.segments[0];
-        pulse.first_dir_sensor = first.end_m - first.start_m;
-        pulse.first_length_m = pulse.first_dir_sensor.norm();
-        pulse.first_dir_sensor /= pulse.first_length_m;
+        pulse.T_world_sensor.matrix().topRows<3>().reshaped() = pose_.row(lane).transpose();
+        pulse.time_offset_s = static_cast<float>(offset_s[lane]);
+        pulse.rotation_raw = rotation_raw[j];
+        pulse.origin_sensor = pieces_.origin_m.row(lane).transpose();
+        pulse.first_start_sensor = pieces_.start_m.row(lane).transpose();
+        pulse.first_end_distance_m = pieces_.end_distance_m[lane];
+        pulse.first_dir_sensor = first_dir.row(lane).transpose();
+        pulse.first_length_m = length[lane];
       }
+    }
+  }
+
+  // The beam axes' rays along their first pieces in the world frame, from pose_ and pieces_ in
+  // lanes: per lane what transformed(T, start) and T.linear() * dir give per pulse.
+  void world_rays(const sensor::BeamLanes3& dir_sensor, sensor::BeamLanes3& origin_world,
+                  sensor::BeamLanes3& dir_world) const {
+    const sensor::BeamLanes3& start = pieces_.start_m;
+    for (Eigen::Index row = 0; row < 3; ++row) {
+      // R(row, col) is pose_.col(3 col + row), t(row) pose_.col(9 + row).
+      const auto r0 = pose_.col(row), r1 = pose_.col(3 + row), r2 = pose_.col(6 + row);
+      origin_world.col(row) =
+          pose_.col(9 + row) + (r0 * start.col(0) + r1 * start.col(1) + r2 * start.col(2));
+      dir_world.col(row) = r0 * dir_sensor.col(0) + r1 * dir_sensor.col(1) + r2 * dir_sensor.col(2);
     }
   }
 
@@ -384,11 +454,10 @@ class ChunkSimulator {
     found_.assign(count * kLasers * n, 0);
     for (int laser = 0; laser < kLasers; ++laser)
       for (std::size_t k = 0; k < n; ++k)
-        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {
+        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {  // once: j0 = 0 (lanes)
           const std::size_t m = std::min(kPacketRays, count - j0);
           std::array<Eigen::Vector3d, kPacketRays> dir;
           std::array<float, kPacketRays> t_far;
-          std::array<SurfaceHit, kPacketRays> vehicle_hit, world_hit;
           std::array<bool, kPacketRays> own{};
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
@@ -399,44 +468,51 @@ class ChunkSimulator {
             bool near_body = false;  // most beams point away from the car: no vehicle cast
             for (std::size_t j = 0; j < m; ++j) {
               const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = s_.T_vehicle_sensor * pulse.locus.segments[0].start_m;
+              packet_origin_[j] = transformed(s_.T_vehicle_sensor, pulse.first_start_sensor);
               packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
               near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
                                                          packet_direction_[j], t_far[j]);
             }
-            if (near_body) intersect_packet(*s_.vehicle, m, t_far, vehicle_hit);
-            for (std::size_t j = 0; j < m; ++j)
-              if (vehicle_hit[j].hit()) {
-                own[j] = true;
-                t_far[j] = vehicle_hit[j].distance_m;
-              }
+            if (near_body) {
+              load_packet(m);
+              intersect_packet(*s_.vehicle, m, t_far, vehicle_hit_);
+              for (std::size_t j = 0; j < m; ++j)
+                if (vehicle_hit_[j].hit()) {
+                  own[j] = true;
+                  t_far[j] = vehicle_hit_[j].distance_m;
+                }
+            }
           }
-          for (std::size_t j = 0; j < m; ++j) {
-            const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            packet_origin_[j] = pulse.T_world_sensor * pulse.locus.segments[0].start_m;
-            packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
+          const bool axis = on_axis(s_.sub_ray_offsets[k]);
+          if (axis) {
+            load_packet(origin_world_[static_cast<std::size_t>(laser)],
+                        axis_world_[static_cast<std::size_t>(laser)]);
+          } else {
+            for (std::size_t j = 0; j < m; ++j) {
+              const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
+              packet_origin_[j] = transformed(pulse.T_world_sensor, pulse.first_start_sensor);
+              packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
+            }
+            load_packet(m);
           }
-          intersect_packet(s_.world, m, t_far, world_hit);
+          intersect_packet(s_.world, m, t_far, world_hit_);
           for (std::size_t j = 0; j < m; ++j) {
             const std::size_t pulse_index = (j0 + j) * kLasers + static_cast<std::size_t>(laser);
             const Pulse& pulse = pulses_[pulse_index];
             const std::size_t slot = pulse_index * n + k;
-            SurfaceHit hit;
-            bool own_vehicle = false;
-            if (world_hit[j].hit()) {
-              hit = world_hit[j];
-            } else if (own[j]) {
-              hit = vehicle_hit[j];
-              own_vehicle = true;
-              hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
-            }
+            const bool own_vehicle = !world_hit_[j].hit() && own[j];
+            SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
+            if (own_vehicle) hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
             if (hit.hit()) {
-              finish_hit(pulse.locus, pulse.locus.segments[0], pulse.first_length_m,
-                         pulse.T_world_sensor, dir[j], packet_direction_[j], hit, own_vehicle,
-                         ray_hits_[slot]);
+              finish_hit(pulse.origin_sensor, pulse.first_start_sensor, locus_start_m(),
+                         pulse.first_end_distance_m, pulse.first_length_m, pulse.T_world_sensor,
+                         dir[j],
+                         axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(
+                                    static_cast<Eigen::Index>(j0 + j)))
+                              : packet_direction_[j],
+                         hit, own_vehicle, ray_hits_[slot]);
               found_[slot] = 1;
-            } else if (cast_locus(pulse.locus, 1, pulse.T_world_sensor, s_.sub_ray_offsets[k],
-                                  ray_hits_[slot])) {
+            } else if (cast_later_pieces(pulse, laser, s_.sub_ray_offsets[k], ray_hits_[slot])) {
               found_[slot] = 1;
             }
           }
@@ -455,10 +531,14 @@ class ChunkSimulator {
     return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
   }
 
+  static bool on_axis(const Eigen::Vector2d& offset) {
+    return offset.x() == 0.0 && offset.y() == 0.0;
+  }
+
   // Unit direction of a sub-ray `offset` (radians) off the beam's unit direction `dir`.
   static Eigen::Vector3d sub_ray_direction(const Eigen::Vector3d& dir,
                                            const Eigen::Vector2d& offset) {
-    if (offset.x() == 0.0 && offset.y() == 0.0) return dir;
+    if (on_axis(offset)) return dir;
     const Eigen::Vector3d u = dir.unitOrthogonal();
     const Eigen::Vector3d v = dir.cross(u);
     return (dir + offset.x() * u + offset.y() * v).normalized();
@@ -479,14 +559,14 @@ class ChunkSimulator {
     own_vehicle = false;
     hit = SurfaceHit{};
     if (s_.vehicle) {
-      const Eigen::Vector3d o = s_.T_vehicle_sensor * start_sensor;
+      const Eigen::Vector3d o = transformed(s_.T_vehicle_sensor, start_sensor);
       const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * dir;
       if (intersect(*s_.vehicle, o, d, t_far, hit)) {
         own_vehicle = true;
         t_far = hit.distance_m;
       }
     }
-    const Eigen::Vector3d o = T_world_sensor * start_sensor;
+    const Eigen::Vector3d o = transformed(T_world_sensor, start_sensor);
     const Eigen::Vector3d d = T_world_sensor.linear() * dir;
     SurfaceHit world_hit;
     if (intersect(s_.world, o, d, t_far, world_hit)) {
@@ -524,23 +604,42 @@ class ChunkSimulator {
     return true;
   }
 
-  // The first `count` rays of packet_origin_ / packet_direction_ (up to 16) as one packet.
+  // packet_'s rays from packet_origin_ / packet_direction_ (the first `count`; unused lanes
+  // repeat ray 0).
+  void load_packet(std::size_t count) {
+    for (std::size_t j = 0; j < kPacketRays; ++j) {
+      const Eigen::Vector3d& o = packet_origin_[j < count ? j : 0];
+      const Eigen::Vector3d& d = packet_direction_[j < count ? j : 0];
+      packet_.ray.org_x[j] = static_cast<float>(o.x());
+      packet_.ray.org_y[j] = static_cast<float>(o.y());
+      packet_.ray.org_z[j] = static_cast<float>(o.z());
+      packet_.ray.dir_x[j] = static_cast<float>(d.x());
+      packet_.ray.dir_y[j] = static_cast<float>(d.y());
+      packet_.ray.dir_z[j] = static_cast<float>(d.z());
+    }
+  }
+
+  // packet_'s rays from lanes (a ray per lane; spare lanes repeat the window's last firing).
+  void load_packet(const sensor::BeamLanes3& origin, const sensor::BeamLanes3& direction) {
+    static_assert(sensor::kBeamLanes == kPacketRays);
+    using Floats = Eigen::Map<Eigen::Array<float, kPacketRays, 1>>;
+    Floats(packet_.ray.org_x) = origin.col(0).cast<float>();
+    Floats(packet_.ray.org_y) = origin.col(1).cast<float>();
+    Floats(packet_.ray.org_z) = origin.col(2).cast<float>();
+    Floats(packet_.ray.dir_x) = direction.col(0).cast<float>();
+    Floats(packet_.ray.dir_y) = direction.col(1).cast<float>();
+    Floats(packet_.ray.dir_z) = direction.col(2).cast<float>();
+  }
+
+  // The first `count` rays of packet_ (up to 16, loaded by load_packet) as one Embree packet.
   void intersect_packet(const EmbreeScene& scene, std::size_t count,
                         const std::array<float, kPacketRays>& t_far,
                         std::array<SurfaceHit, kPacketRays>& out) {
     alignas(64) int valid[kPacketRays];
-    alignas(64) RTCRayHit16 rays;
+    RTCRayHit16& rays = packet_;
     for (std::size_t j = 0; j < kPacketRays; ++j) {
       const bool active = j < count;
       valid[j] = active ? -1 : 0;
-      const Eigen::Vector3d& o = packet_origin_[active ? j : 0];
-      const Eigen::Vector3d& d = packet_direction_[active ? j : 0];
-      rays.ray.org_x[j] = static_cast<float>(o.x());
-      rays.ray.org_y[j] = static_cast<float>(o.y());
-      rays.ray.org_z[j] = static_cast<float>(o.z());
-      rays.ray.dir_x[j] = static_cast<float>(d.x());
-      rays.ray.dir_y[j] = static_cast<float>(d.y());
-      rays.ray.dir_z[j] = static_cast<float>(d.z());
       rays.ray.tnear[j] = 0.0f;
       rays.ray.tfar[j] = t_far[active ? j : 0];
       rays.ray.time[j] = 0.0f;
@@ -564,35 +663,47 @@ class ChunkSimulator {
   }
 
   // The measured quantities of `hit`, hit.distance_m along `dir_sensor` (`dir_world` in the
-  // world frame) from the start of locus piece `seg` of length `length_m`.
-  static void finish_hit(const sensor::BeamLocus& locus, const sensor::BeamSegment& seg,
-                         double length_m, const Eigen::Isometry3d& T,
-                         const Eigen::Vector3d& dir_sensor, const Eigen::Vector3d& dir_world,
-                         const SurfaceHit& hit, bool own_vehicle, RayHit& out) {
+  // world frame) from `start_m` of a locus piece of length `length_m` that spans the decoded
+  // distances [start_distance_m, end_distance_m].
+  static void finish_hit(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& start_m,
+                         double start_distance_m, double end_distance_m, double length_m,
+                         const Eigen::Isometry3d& T, const Eigen::Vector3d& dir_sensor,
+                         const Eigen::Vector3d& dir_world, const SurfaceHit& hit, bool own_vehicle,
+                         RayHit& out) {
     const double t_m = hit.distance_m;
     out.surface = hit;
     out.own_vehicle = own_vehicle;
-    out.distance_m =
-        seg.start_distance_m + t_m / length_m * (seg.end_distance_m - seg.start_distance_m);
-    out.hit_sensor = seg.start_m + t_m * dir_sensor;
-    out.hit_world = T * out.hit_sensor;
-    out.range_m = (out.hit_sensor - locus.origin_m).norm();
+    out.distance_m = start_distance_m + t_m / length_m * (end_distance_m - start_distance_m);
+    out.hit_sensor = start_m + t_m * dir_sensor;
+    out.hit_world = transformed(T, out.hit_sensor);
+    out.range_m = (out.hit_sensor - origin_m).norm();
     out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
     // float: the truth records it as float, and the physics needs it only for retroreflectors
     out.incidence_rad = acos_of_unit_interval(out.cos_incidence);
   }
 
-  // Casts one (sub-)ray along the locus pieces from `first_piece` on; false if nothing was hit.
-  bool cast_locus(const sensor::BeamLocus& locus, std::size_t first_piece,
-                  const Eigen::Isometry3d& T, const Eigen::Vector2d& offset, RayHit& out) {
-    for (std::size_t i = first_piece; i < locus.count; ++i) {
+  // The decoder's locus is followed from here (see prepare_pulses).
+  double locus_start_m() const { return std::min(kBlockingStartM, config_.min_range_m); }
+
+  // Casts one (sub-)ray of `pulse` along its locus pieces after the first; false if nothing was
+  // hit.
+  bool cast_later_pieces(const Pulse& pulse, int laser, const Eigen::Vector2d& offset,
+                         RayHit& out) {
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    const double max_d = s_.geometry.max_encodable_m(index);
+    if (pulse.first_end_distance_m == max_d) return false;  // one piece: no more
+    const sensor::BeamLocus locus =
+        s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(), max_d);
+    const Eigen::Isometry3d& T = pulse.T_world_sensor;
+    for (std::size_t i = 1; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
       const double length = (seg.end_m - seg.start_m).norm();
       const Eigen::Vector3d dir = sub_ray_direction((seg.end_m - seg.start_m) / length, offset);
       SurfaceHit hit;
       bool own = false;
       if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
-      finish_hit(locus, seg, length, T, dir, T.linear() * dir, hit, own, out);
+      finish_hit(locus.origin_m, seg.start_m, seg.start_distance_m, seg.end_distance_m, length, T,
+                 dir, T.linear() * dir, hit, own, out);
       return true;
     }
     return false;
@@ -631,28 +742,27 @@ class ChunkSimulator {
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                       PacketTruth& truth) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const std::size_t n = s_.sub_ray_offsets.size();
-    echoes_.clear();
+    std::size_t echo_count = 0;
     if (hit_count > 0) {
-      std::sort(hits, hits + hit_count,
-                [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
-      const double weight = 1.0 / static_cast<double>(n);
+      if (hit_count > 1)  // one sub-ray (the default): nothing to sort
+        std::sort(hits, hits + hit_count,
+                  [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
       for (std::size_t k = 0; k < hit_count; ++k) {
         const RayHit& hit = hits[k];
         const scenes::Material& material = material_of(hit);
         const sensor::EchoPhysics physics =
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
                             hit.incidence_rad, hit.cos_incidence, hit.range_m, laser);
-        const double power = weight * physics.relative_power;
-        if (echoes_.empty() ||
-            hit.distance_m - echoes_.back().distance_m > config_.echo_separation_m) {
-          echoes_.push_back({hit.distance_m, 0.0, 0.0, static_cast<int>(k)});
+        const double power = sub_ray_weight_ * physics.relative_power;
+        if (echo_count == 0 ||
+            hit.distance_m - echoes_[echo_count - 1].distance_m > config_.echo_separation_m) {
+          echoes_[echo_count++] = {hit.distance_m, 0.0, 0.0, static_cast<int>(k)};
         }
-        Echo& echo = echoes_.back();
+        Echo& echo = echoes_[echo_count - 1];
         const double total = echo.power + power;
         if (total > 0)
           echo.distance_m = (echo.distance_m * echo.power + hit.distance_m * power) / total;
-        echo.intensity += weight * s_.physics.calibrated_intensity(physics);
+        echo.intensity += sub_ray_weight_ * s_.physics.calibrated_intensity(physics);
         if (power > echo.power) echo.representative = static_cast<int>(k);
         echo.power = total;
       }
@@ -661,7 +771,7 @@ class ChunkSimulator {
     // The echoes this mode reports: strongest, last, or both.
     std::array<int, 2> chosen{-1, -1};
     int strongest = -1, last = -1;
-    for (std::size_t e = 0; e < echoes_.size(); ++e) {
+    for (std::size_t e = 0; e < echo_count; ++e) {
       if (echoes_[e].power < 1.0) continue;  // below the detection threshold
       if (strongest < 0 || echoes_[e].power > echoes_[strongest].power)
         strongest = static_cast<int>(e);
@@ -675,7 +785,7 @@ class ChunkSimulator {
       chosen[1] = last;
       if (last == strongest) {  // the second strongest stands in (HDL-32E/VLP manuals)
         int second = -1;
-        for (std::size_t e = 0; e < echoes_.size(); ++e)
+        for (std::size_t e = 0; e < echo_count; ++e)
           if (static_cast<int>(e) != strongest && echoes_[e].power >= 1.0 &&
               (second < 0 || echoes_[e].power > echoes_[second].power))
             second = static_cast<int>(e);
@@ -685,16 +795,11 @@ class ChunkSimulator {
 
     for (std::size_t r = 0; r < s_.returns; ++r) {
       ReturnTruth& t = truth.returns[(firing * s_.returns + r) * kLasers + laser];
-      t = ReturnTruth{};
+      t = kNoSurfaceTruth;
       t.firing = static_cast<std::uint8_t>(firing);
       t.laser = static_cast<std::uint8_t>(laser);
       t.return_index = static_cast<std::uint8_t>(r);
       t.time_offset_s = time_offset_s;
-      t.true_range_m = std::numeric_limits<float>::quiet_NaN();
-      t.incidence_rad = std::numeric_limits<float>::quiet_NaN();
-      const float nan = std::numeric_limits<float>::quiet_NaN();
-      t.hit_sensor_m = {nan, nan, nan};
-      t.hit_world_m = {nan, nan, nan};
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (chosen[r] < 0) {
@@ -724,7 +829,7 @@ class ChunkSimulator {
           reason = ReturnReason::kReturned;
           raw.distance_raw = *distance_raw;
           raw.intensity_raw = sensor::SensorPhysics::raw_intensity_for(
-              s_.geometry.correction(index), raw.distance_raw, echo.intensity);
+              s_.focal[index], raw.distance_raw, echo.intensity);
         }
       }
       // A surface inside the blocking zone that the sensor cannot range is out of range, not weak.
@@ -741,15 +846,22 @@ class ChunkSimulator {
   const sensor::Trajectory& trajectory_;
   double start_s_;
   const bool dropouts_ = s_.physics.intensity_config().dropout_probability > 0.0;
+  const double sub_ray_weight_ = 1.0 / static_cast<double>(s_.sub_ray_offsets.size());
   RTCIntersectContext context_, coherent_context_;
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
   std::vector<sensor::DataPacket> data_;
-  std::vector<Pulse> pulses_;        // the window's [firing][laser]
-  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
-  std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
+  std::vector<Pulse> pulses_;       // the window's [firing][laser]
+  sensor::BeamFirstPieces pieces_;  // one laser's over the window
+  // prepare_pulses' firing poses as lanes, Isometry3d::matrix()'s top 3 rows column by column.
+  Eigen::Array<double, kWindowFirings, 12> pose0_, pose_step_, pose_;
+  std::array<sensor::BeamLanes3, kLasers> origin_world_, axis_world_;  // world_rays() per laser
+  std::vector<RayHit> ray_hits_;                                       // [firing][laser][sub-ray]
+  std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
-  std::vector<Echo> echoes_;
+  alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
+  std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
+  std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
   std::uint64_t rays_ = 0;
 };
 
@@ -757,6 +869,31 @@ struct Chunk {
   std::uint64_t first = 0;
   std::vector<SimulatedPacket> packets;
   std::uint64_t rays = 0;
+};
+
+// Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
+// (ChunkSimulator rewrites every byte of a packet and of its truth).
+class ChunkPool {
+ public:
+  struct GiveBack {
+    ChunkPool* pool;
+    void operator()(Chunk* chunk) const { pool->spare_.push(chunk); }
+  };
+  using Lease = std::unique_ptr<Chunk, GiveBack>;
+
+  ChunkPool() = default;
+  ChunkPool(const ChunkPool&) = delete;
+  ChunkPool& operator=(const ChunkPool&) = delete;
+  ~ChunkPool() {
+    for (Chunk* chunk = nullptr; spare_.try_pop(chunk);) delete chunk;
+  }
+  Chunk* take() {
+    Chunk* chunk = nullptr;
+    return spare_.try_pop(chunk) ? chunk : new Chunk;
+  }
+
+ private:
+  tbb::concurrent_queue<Chunk*> spare_;
 };
 
 }  // namespace
@@ -779,6 +916,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
   // One simulator per worker thread, reused from chunk to chunk (its buffers stay allocated).
   tbb::enumerable_thread_specific<ChunkSimulator> workers(
       [&] { return ChunkSimulator(*impl_, config_, trajectory, start_s); });
+  ChunkPool pool;
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_pipeline(
@@ -789,7 +927,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                            control.stop();
                                            return nullptr;
                                          }
-                                         auto* chunk = new Chunk;
+                                         Chunk* chunk = pool.take();
                                          chunk->first = next;
                                          chunk->packets.resize(
                                              std::min(kChunkPackets, total - next));
@@ -805,7 +943,7 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                                return chunk;
                                              }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
-              std::unique_ptr<Chunk> owned(chunk);
+              const ChunkPool::Lease lease(chunk, ChunkPool::GiveBack{&pool});
               for (const auto& packet : chunk->packets) {
                 for (const auto& t : packet.truth.returns)
                   ++report.returns_by_reason[static_cast<std::size_t>(t.reason)];
