@@ -714,6 +714,7 @@ class ChunkSimulator {
                            : s_.materials[hit.surface.material];
   }
 
+  // Every field of `t` but its position (firing, laser, return index, time offset) and reason.
   void fill_truth(const RayHit& hit, ReturnTruth& t) const {
     const scenes::Material& material = material_of(hit);
     t.material = static_cast<std::uint16_t>(hit.surface.material);
@@ -795,7 +796,14 @@ class ChunkSimulator {
 
     for (std::size_t r = 0; r < s_.returns; ++r) {
       ReturnTruth& t = truth.returns[(firing * s_.returns + r) * kLasers + laser];
-      t = kNoSurfaceTruth;
+      // The surface fields written once: the echo's representative, else the nearest surface.
+      const RayHit* surface = chosen[r] >= 0  ? &hits[echoes_[chosen[r]].representative]
+                              : hit_count > 0 ? &hits[0]
+                                              : nullptr;
+      if (surface)
+        fill_truth(*surface, t);
+      else
+        t = kNoSurfaceTruth;
       t.firing = static_cast<std::uint8_t>(firing);
       t.laser = static_cast<std::uint8_t>(laser);
       t.return_index = static_cast<std::uint8_t>(r);
@@ -804,13 +812,9 @@ class ChunkSimulator {
       ReturnReason reason = ReturnReason::kNoHit;
       if (chosen[r] < 0) {
         // No detectable echo: say why, from the nearest surface hit.
-        if (hit_count > 0) {
-          fill_truth(hits[0], t);
-          reason = ReturnReason::kTooWeak;
-        }
+        if (hit_count > 0) reason = ReturnReason::kTooWeak;
       } else {
         const Echo& echo = echoes_[chosen[r]];
-        fill_truth(hits[echo.representative], t);
         double distance_m = echo.distance_m;
         const auto echo_stream = 16 * static_cast<std::uint32_t>(chosen[r]);
         const auto id = static_cast<std::uint32_t>(laser);
