@@ -456,12 +456,14 @@ class ChunkSimulator {
       for (std::size_t k = 0; k < n; ++k)
         for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {  // once: j0 = 0 (lanes)
           const std::size_t m = std::min(kPacketRays, count - j0);
+          const bool axis = on_axis(s_.sub_ray_offsets[k]);  // once per packet, not per ray
           std::array<Eigen::Vector3d, kPacketRays> dir;
           std::array<float, kPacketRays> t_far;
           std::array<bool, kPacketRays> own{};
           for (std::size_t j = 0; j < m; ++j) {
             const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            dir[j] = sub_ray_direction(pulse.first_dir_sensor, s_.sub_ray_offsets[k]);
+            dir[j] = axis ? pulse.first_dir_sensor
+                          : sub_ray_direction(pulse.first_dir_sensor, s_.sub_ray_offsets[k]);
             t_far[j] = static_cast<float>(pulse.first_length_m);
           }
           if (s_.vehicle) {
@@ -483,7 +485,6 @@ class ChunkSimulator {
                 }
             }
           }
-          const bool axis = on_axis(s_.sub_ray_offsets[k]);
           if (axis) {
             load_packet(origin_world_[static_cast<std::size_t>(laser)],
                         axis_world_[static_cast<std::size_t>(laser)]);
