@@ -261,8 +261,9 @@ class ChunkSimulator {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
           RayHit* hits = &ray_hits_[pulse * n];
           const std::uint8_t* found = &found_[pulse * n];
-          std::size_t hit_count = 0;  // the sub-rays that hit, moved to the front
-          for (std::size_t k = 0; k < n; ++k)
+          // The sub-rays that hit, moved to the front (sub-ray 0 is in place: found_ holds 0 or 1).
+          std::size_t hit_count = found[0];
+          for (std::size_t k = 1; k < n; ++k)
             if (found[k]) {
               if (hit_count != k) hits[hit_count] = hits[k];
               ++hit_count;
