@@ -239,6 +239,14 @@ class ChunkSimulator {
     rtcInitIntersectContext(&context_);
     rtcInitIntersectContext(&coherent_context_);
     coherent_context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    // packet_'s fields that every cast sets alike, once: Embree writes only tfar and the hits.
+    for (std::size_t j = 0; j < kPacketRays; ++j) {
+      packet_.ray.tnear[j] = 0.0f;
+      packet_.ray.time[j] = 0.0f;
+      packet_.ray.mask[j] = 0xFFFFFFFFu;
+      packet_.ray.id[j] = static_cast<unsigned>(j);
+      packet_.ray.flags[j] = 0;
+    }
   }
 
   std::uint64_t rays() const { return rays_; }
@@ -642,12 +650,7 @@ class ChunkSimulator {
     for (std::size_t j = 0; j < kPacketRays; ++j) {
       const bool active = j < count;
       valid[j] = active ? -1 : 0;
-      rays.ray.tnear[j] = 0.0f;
-      rays.ray.tfar[j] = t_far[active ? j : 0];
-      rays.ray.time[j] = 0.0f;
-      rays.ray.mask[j] = 0xFFFFFFFFu;
-      rays.ray.id[j] = static_cast<unsigned>(j);
-      rays.ray.flags[j] = 0;
+      rays.ray.tfar[j] = t_far[active ? j : 0];  // the other ray fields: see the constructor
       rays.hit.geomID[j] = RTC_INVALID_GEOMETRY_ID;
       rays.hit.instID[0][j] = RTC_INVALID_GEOMETRY_ID;
     }
