@@ -179,9 +179,9 @@ SurfaceHit EmbreeScene::intersect(const Eigen::Vector3f& origin, const Eigen::Ve
   ray.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(embree_->top, &context, &ray);
   if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return {};
-  SurfaceHit hit = resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
-                           {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z});
-  hit.distance_m = ray.ray.tfar * direction.norm();
+  SurfaceHit hit;
+  resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
+          {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z}, ray.ray.tfar * direction.norm(), hit);
   return hit;
 }
 

@@ -44,11 +44,11 @@ class EmbreeScene {
                        float t_near = 0.0f,
                        float t_far = std::numeric_limits<float>::infinity()) const;
 
-  /// Maps Embree's (geomID, instID[0], primID) and object-space Ng to a SurfaceHit (inline:
-  /// the simulator resolves every hit).
-  SurfaceHit resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
-                     const Eigen::Vector3f& ng) const {
-    SurfaceHit hit;
+  /// Maps Embree's (geomID, instID[0], primID), object-space Ng and the hit's distance to `hit`,
+  /// every field written in place (inline: the simulator resolves every hit into its buffers).
+  void resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
+               const Eigen::Vector3f& ng, float distance_m, SurfaceHit& hit) const {
+    hit.distance_m = distance_m;
     const std::uint32_t top_id = inst_id == kNoIndex ? geom_id : inst_id;  // kNoIndex: no instance
     const TopGeometry& top = top_[top_id];
     hit.instance = top.instance;
@@ -59,7 +59,6 @@ class EmbreeScene {
     // vectors (lazyProduct: the product Eigen would evaluate, inline instead of a call).
     hit.normal =
         (top.instanced ? Eigen::Vector3f(top.R_scene_mesh.lazyProduct(ng)) : ng).normalized();
-    return hit;
   }
 
   RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams

@@ -608,9 +608,8 @@ class ChunkSimulator {
     rtcIntersect1(scene.rtc_scene(), &context_, &ray);
     ++rays_;
     if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-    out = scene.resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
-                        {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z});
-    out.distance_m = ray.ray.tfar;
+    scene.resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
+                  {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z}, ray.ray.tfar, out);
     return true;
   }
 
@@ -662,9 +661,9 @@ class ChunkSimulator {
         out[j] = SurfaceHit{};
         continue;
       }
-      out[j] = scene.resolve(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
-                             {rays.hit.Ng_x[j], rays.hit.Ng_y[j], rays.hit.Ng_z[j]});
-      out[j].distance_m = rays.ray.tfar[j];
+      scene.resolve(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
+                    {rays.hit.Ng_x[j], rays.hit.Ng_y[j], rays.hit.Ng_z[j]}, rays.ray.tfar[j],
+                    out[j]);
     }
   }
 
