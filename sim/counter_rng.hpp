@@ -23,8 +23,6 @@ double random_uniform(const RandomKey& key);
 /// relative error ~1e-16) of one uniform in (0, 1) derived from `key`.
 double random_gaussian(const RandomKey& key);
 
-/// The same draws with the (seed, revolution, firing) words absorbed once for all lasers of a
-/// firing: FiringRandom(key).bits(laser, stream) == random_bits(key with that laser, stream).
 /// Inverse of the standard normal CDF for p in (0, 1) (AS 241, PPND16).
 double inverse_normal_cdf(double p);
 
@@ -45,6 +43,8 @@ inline double open_uniform_of(std::uint64_t bits) {
 }
 }  // namespace random_detail
 
+/// The same draws with the (seed, revolution, firing) words absorbed once for all lasers of a
+/// firing: FiringRandom(key).bits(laser, stream) == random_bits(key with that laser, stream).
 class FiringRandom {
  public:
   explicit FiringRandom(const RandomKey& key);  // key.laser and key.stream are ignored
