@@ -12,7 +12,7 @@ namespace zenea::sim {
 struct EmbreeScene::Embree {
   RTCDevice device = nullptr;
   RTCScene top = nullptr;
-  std::vector<RTCScene> children;  // per mesh, only for meshes used by several instances
+  std::vector<RTCScene> children;  // per mesh, only for instanced meshes (see the header)
   ~Embree() {
     for (RTCScene child : children)
       if (child) rtcReleaseScene(child);
@@ -85,7 +85,8 @@ RTCGeometry make_triangles(RTCDevice device, const scenes::Mesh& mesh,
 
 }  // namespace
 
-EmbreeScene::EmbreeScene(const scenes::Scene& scene) : embree_(std::make_unique<Embree>()) {
+EmbreeScene::EmbreeScene(const scenes::Scene& scene, std::size_t max_flattened_triangles)
+    : embree_(std::make_unique<Embree>()) {
   for (std::size_t m = 0; m < scene.meshes.size(); ++m)
     validate_mesh(scene.meshes[m], m, scene.materials.size());
   std::vector<int> uses(scene.meshes.size(), 0);
@@ -116,8 +117,9 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene) : embree_(std::make_unique<
   e.top = rtcNewScene(e.device);
   rtcSetSceneBuildQuality(e.top, RTC_BUILD_QUALITY_HIGH);
   e.children.assign(scene.meshes.size(), nullptr);
+  const bool flatten = triangle_count_ <= max_flattened_triangles;
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
-    if (uses[m] < 2 || scene.meshes[m].triangles.empty()) continue;
+    if (flatten || uses[m] < 2 || scene.meshes[m].triangles.empty()) continue;
     e.children[m] = rtcNewScene(e.device);
     rtcSetSceneBuildQuality(e.children[m], RTC_BUILD_QUALITY_HIGH);
     RTCGeometry geometry = make_triangles(e.device, scene.meshes[m], Eigen::Isometry3d::Identity());
@@ -142,6 +144,7 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene) : embree_(std::make_unique<
       rtcSetGeometryTransform(geometry, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, M.data());
       rtcCommitGeometry(geometry);
       top.instanced = true;
+      ++instance_geometry_count_;
     } else {
       geometry = make_triangles(e.device, mesh, instance.T_world_mesh);
       top.R_scene_mesh.setIdentity();  // vertices already in the scene frame

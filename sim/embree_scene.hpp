@@ -1,8 +1,11 @@
 #pragma once
-// A scenes::Scene in Embree 3: meshes used by one instance are flattened into the top-level
-// scene (fastest traversal), meshes used by several instances become a child scene placed by
-// RTC_GEOMETRY_TYPE_INSTANCE geometries. Hits are mapped back to instance, object, triangle and
-// material. Vertices are stored as float in the frame of the scene (world, metres).
+// A scenes::Scene in Embree 3. A scene of at most max_flattened_triangles placed triangles is
+// flattened: every instance's triangles are copied into the top-level scene, one BVH, the fastest
+// traversal (a third fewer instructions per ray than the two-level BVH on the default plaza). In a
+// larger scene only meshes used by one instance are flattened; meshes used by several become a
+// child scene placed by RTC_GEOMETRY_TYPE_INSTANCE geometries, so that memory grows with the
+// distinct meshes. Hits are mapped back to instance, object, triangle and material. Vertices are
+// stored as float in the frame of the scene (world, metres).
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -17,6 +20,10 @@ struct RTCSceneTy;  // Embree's opaque scene (RTCScene); this header does not ne
 namespace zenea::sim {
 
 inline constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
+
+/// Up to this many placed triangles a scene is flattened (Embree keeps ~100 bytes per triangle:
+/// ~200 MB here).
+inline constexpr std::size_t kMaxFlattenedTriangles = 2'000'000;
 
 struct SurfaceHit {
   float distance_m = std::numeric_limits<float>::infinity();  // along the normalised ray
@@ -33,7 +40,8 @@ class EmbreeScene {
   /// Validates and commits `scene`; throws InputError naming the mesh, instance, vertex or
   /// triangle on NaN/infinite vertices, out-of-range indices, a material table that does not
   /// match the triangles, or a scene without any triangle.
-  explicit EmbreeScene(const scenes::Scene& scene);
+  explicit EmbreeScene(const scenes::Scene& scene,
+                       std::size_t max_flattened_triangles = kMaxFlattenedTriangles);
   EmbreeScene(const EmbreeScene&) = delete;
   EmbreeScene& operator=(const EmbreeScene&) = delete;
   ~EmbreeScene();
@@ -62,7 +70,8 @@ class EmbreeScene {
   }
 
   RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams
-  std::size_t triangle_count() const { return triangle_count_; }
+  std::size_t triangle_count() const { return triangle_count_; }                    // placed
+  std::size_t instance_geometry_count() const { return instance_geometry_count_; }  // not flattened
 
  private:
   struct TopGeometry {
@@ -77,6 +86,7 @@ class EmbreeScene {
   std::vector<TopGeometry> top_;                                  // by top-level geomID
   std::vector<std::vector<std::uint32_t>> material_of_triangle_;  // per mesh
   std::size_t triangle_count_ = 0;
+  std::size_t instance_geometry_count_ = 0;
 };
 
 }  // namespace zenea::sim
