@@ -760,15 +760,18 @@ class ChunkSimulator {
             s_.physics.echo(material.reflectivity_905nm, material.retroreflective,
                             hit.incidence_rad, hit.cos_incidence, hit.range_m, laser);
         const double power = sub_ray_weight_ * physics.relative_power;
+        const double intensity = sub_ray_weight_ * s_.physics.calibrated_intensity(physics);
         if (echo_count == 0 ||
             hit.distance_m - echoes_[echo_count - 1].distance_m > config_.echo_separation_m) {
-          echoes_[echo_count++] = {hit.distance_m, 0.0, 0.0, static_cast<int>(k)};
+          // A new echo: this hit's distance as it is (one sub-ray, the default: no averaging).
+          echoes_[echo_count++] = {hit.distance_m, power, intensity, static_cast<int>(k)};
+          continue;
         }
         Echo& echo = echoes_[echo_count - 1];
         const double total = echo.power + power;
         if (total > 0)
           echo.distance_m = (echo.distance_m * echo.power + hit.distance_m * power) / total;
-        echo.intensity += sub_ray_weight_ * s_.physics.calibrated_intensity(physics);
+        echo.intensity += intensity;
         if (power > echo.power) echo.representative = static_cast<int>(k);
         echo.power = total;
       }
