@@ -1,8 +1,8 @@
-// The HDL-64E simulator on the default plaza (scenes::generate_plaza()): one revolution and a
-// 10-second drive along the default route, everything included (ray casting, physics, packet
-// encoding, status cycle, pcap and ground-truth files), against a bare Embree loop casting the
-// same rays (the first locus piece of every pulse, precomputed) in the same run, one by one and
-// in packets of 16.
+// The HDL-64E simulator on the default plaza (scenes::generate_plaza()): one revolution (also
+// with the car's own body in the scene, as every scenario has it) and a 10-second drive along the
+// default route, everything included (ray casting, physics, packet encoding, status cycle, pcap
+// and ground-truth files), against a bare Embree loop casting the same rays (the first locus
+// piece of every pulse, precomputed) in the same run, one by one and in packets of 16.
 // docs/performance.md, section "Simulator".
 
 #include <benchmark/benchmark.h>
@@ -20,6 +20,7 @@
 #include "sensor_model/firing_timing.hpp"
 #include "sim/embree_scene.hpp"
 #include "sim/lidar_simulator.hpp"
+#include "sim/mount.hpp"
 
 namespace {
 
@@ -78,6 +79,22 @@ void BM_SimulatorRevolution(benchmark::State& state) {
   set_counters(state, report);
 }
 BENCHMARK(BM_SimulatorRevolution)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same with the default car's body in the scene, the sensor at the default mount.
+void BM_SimulatorRevolutionWithBody(benchmark::State& state) {
+  const sim::VehicleBody body{sim::vehicle_body_scene(sim::VehicleConfig{}),
+                              sim::mount_transform(sim::MountConfig{})};
+  const sim::LidarSimulator simulator(plaza(), sensor::default_hdl64e_calibration(),
+                                      config_for(static_cast<int>(state.range(0))), &body);
+  sim::SimulationReport report;
+  for (auto _ : state) {
+    report = simulator.run(drive(), 1.0, 1.1, [](const sim::SimulatedPacket& p) {
+      benchmark::DoNotOptimize(p.bytes[100]);
+    });
+  }
+  set_counters(state, report);
+}
+BENCHMARK(BM_SimulatorRevolutionWithBody)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // A 10 s drive written to files: pcap + ground truth (arg 1) or pcap only (arg 0), 2 threads.
 void BM_SimulatorDrive10s(benchmark::State& state) {
