@@ -267,6 +267,12 @@ class ChunkSimulator {
         const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
         for (int laser = 0; laser < kLasers; ++laser) {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
+          if (n == 1 && s_.returns == 1) {
+            simulate_single(laser, found_[pulse] ? &ray_hits_[pulse] : nullptr, random,
+                            pulses_[pulse].time_offset_s, firing.firing, data_[firing.packet],
+                            truth);
+            continue;
+          }
           RayHit* hits = &ray_hits_[pulse * n];
           const std::uint8_t* found = &found_[pulse * n];
           // The sub-rays that hit, moved to the front (sub-ray 0 is in place: found_ holds 0 or 1).
@@ -743,14 +749,14 @@ class ChunkSimulator {
   }
 
   // The echoes of one pulse from the hits[0, hit_count) of its sub-rays, the returns the mode
-  // reports, their raw distance and intensity, and the truth records.
+  // reports, their raw distance and intensity, and the truth records (simulate_single() for one
+  // sub-ray and one return).
   void simulate_laser(int laser, RayHit* hits, std::size_t hit_count, const FiringRandom& random,
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                       PacketTruth& truth) {
-    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     std::size_t echo_count = 0;
     if (hit_count > 0) {
-      if (hit_count > 1)  // one sub-ray (the default): nothing to sort
+      if (hit_count > 1)  // one sub-ray: nothing to sort
         std::sort(hits, hits + hit_count,
                   [](const RayHit& a, const RayHit& b) { return a.distance_m < b.distance_m; });
       for (std::size_t k = 0; k < hit_count; ++k) {
@@ -781,7 +787,7 @@ class ChunkSimulator {
     std::array<int, 2> chosen{-1, -1};
     int strongest = -1, last = -1;
     for (std::size_t e = 0; e < echo_count; ++e) {
-      if (echoes_[e].power < 1.0) continue;  // below the detection threshold
+      if (!detected(echoes_[e])) continue;
       if (strongest < 0 || echoes_[e].power > echoes_[strongest].power)
         strongest = static_cast<int>(e);
       last = static_cast<int>(e);
@@ -812,45 +818,82 @@ class ChunkSimulator {
         fill_truth(*surface, t);
       else
         t = kNoSurfaceTruth;
-      t.firing = static_cast<std::uint8_t>(firing);
-      t.laser = static_cast<std::uint8_t>(laser);
-      t.return_index = static_cast<std::uint8_t>(r);
-      t.time_offset_s = time_offset_s;
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
-      if (chosen[r] < 0) {
-        // No detectable echo: say why, from the nearest surface hit.
-        if (hit_count > 0) reason = ReturnReason::kTooWeak;
-      } else {
-        const Echo& echo = echoes_[chosen[r]];
-        double distance_m = echo.distance_m;
-        const auto echo_stream = 16 * static_cast<std::uint32_t>(chosen[r]);
-        const auto id = static_cast<std::uint32_t>(laser);
-        if (config_.noise_enabled)
-          distance_m = s_.physics.noisy_distance(distance_m,
-                                                 random.gaussian(id, kStreamNoise + echo_stream));
-        const std::optional<std::uint16_t> distance_raw =
-            s_.geometry.raw_distance(index, distance_m);
-        if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
-            !distance_raw) {
-          reason = ReturnReason::kOutOfRange;
-        } else if (dropouts_ &&
-                   s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream))) {
-          reason = ReturnReason::kDropped;
-        } else {
-          reason = ReturnReason::kReturned;
-          raw.distance_raw = *distance_raw;
-          raw.intensity_raw = sensor::SensorPhysics::raw_intensity_for(
-              s_.focal[index], raw.distance_raw, echo.intensity);
-        }
-      }
-      // A surface inside the blocking zone that the sensor cannot range is out of range, not weak.
-      if (reason == ReturnReason::kTooWeak && hits[0].distance_m < config_.min_range_m)
-        reason = ReturnReason::kOutOfRange;
-      t.reason = reason;
-      const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
-      packet.blocks[block].returns[laser % 32] = raw;
+      if (chosen[r] >= 0)
+        reason = measure(laser, echoes_[chosen[r]], chosen[r], random, raw);
+      else if (hit_count > 0)
+        reason = undetected(hits[0]);
+      finish_return(laser, firing, r, time_offset_s, reason, raw, t, packet);
     }
+  }
+
+  // simulate_laser() for one sub-ray and one return (the defaults): the hit, if any, is the one
+  // echo, whichever the mode. The same bytes, without the echo bookkeeping.
+  void simulate_single(int laser, const RayHit* hit, const FiringRandom& random,
+                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
+                       PacketTruth& truth) {
+    ReturnTruth& t = truth.returns[firing * kLasers + laser];
+    sensor::LaserReturnRaw raw;
+    ReturnReason reason = ReturnReason::kNoHit;
+    if (hit) {
+      fill_truth(*hit, t);
+      const scenes::Material& material = material_of(*hit);
+      const sensor::EchoPhysics physics =
+          s_.physics.echo(material.reflectivity_905nm, material.retroreflective, hit->incidence_rad,
+                          hit->cos_incidence, hit->range_m, laser);
+      const Echo echo{hit->distance_m, physics.relative_power,
+                      s_.physics.calibrated_intensity(physics), 0};
+      reason = detected(echo) ? measure(laser, echo, 0, random, raw) : undetected(*hit);
+    } else {
+      t = kNoSurfaceTruth;
+    }
+    finish_return(laser, firing, 0, time_offset_s, reason, raw, t, packet);
+  }
+
+  static bool detected(const Echo& echo) { return !(echo.power < 1.0); }  // threshold power
+
+  // Why the nearest surface gave no detectable echo: too weak, or inside the blocking zone that
+  // the sensor cannot range (out of range).
+  ReturnReason undetected(const RayHit& nearest) const {
+    return nearest.distance_m < config_.min_range_m ? ReturnReason::kOutOfRange
+                                                    : ReturnReason::kTooWeak;
+  }
+
+  // A detectable echo (the `echo_index`-th of its pulse) measured: range noise, the range window
+  // and encodable distances, dropout, then the raw distance and intensity in `raw`.
+  ReturnReason measure(int laser, const Echo& echo, int echo_index, const FiringRandom& random,
+                       sensor::LaserReturnRaw& raw) const {
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    const auto echo_stream = 16 * static_cast<std::uint32_t>(echo_index);
+    const auto id = static_cast<std::uint32_t>(laser);
+    double distance_m = echo.distance_m;
+    if (config_.noise_enabled)
+      distance_m =
+          s_.physics.noisy_distance(distance_m, random.gaussian(id, kStreamNoise + echo_stream));
+    const std::optional<std::uint16_t> distance_raw = s_.geometry.raw_distance(index, distance_m);
+    if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
+        !distance_raw)
+      return ReturnReason::kOutOfRange;
+    if (dropouts_ && s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream)))
+      return ReturnReason::kDropped;
+    raw.distance_raw = *distance_raw;
+    raw.intensity_raw =
+        sensor::SensorPhysics::raw_intensity_for(s_.focal[index], raw.distance_raw, echo.intensity);
+    return ReturnReason::kReturned;
+  }
+
+  // The fields of return `r` that every return has, and its raw values in the packet.
+  void finish_return(int laser, std::size_t firing, std::size_t r, float time_offset_s,
+                     ReturnReason reason, const sensor::LaserReturnRaw& raw, ReturnTruth& t,
+                     sensor::DataPacket& packet) const {
+    t.firing = static_cast<std::uint8_t>(firing);
+    t.laser = static_cast<std::uint8_t>(laser);
+    t.return_index = static_cast<std::uint8_t>(r);
+    t.time_offset_s = time_offset_s;
+    t.reason = reason;
+    const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
+    packet.blocks[block].returns[laser % 32] = raw;
   }
 
   const LidarSimulator::Impl& s_;
