@@ -21,8 +21,8 @@ namespace zenea::sim {
 
 inline constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
 
-/// Up to this many placed triangles a scene is flattened (Embree keeps ~100 bytes per triangle:
-/// ~200 MB here).
+/// Up to this many placed triangles a scene is flattened: Embree then holds 46-65 bytes per
+/// triangle (measured on plaza scenes of 70 k and 300 k triangles), ~130 MB here.
 inline constexpr std::size_t kMaxFlattenedTriangles = 2'000'000;
 
 struct SurfaceHit {
