@@ -261,16 +261,18 @@ class ChunkSimulator {
       prepare_pulses(w, count);
       cast_pulses(count);
       const std::size_t n = s_.sub_ray_offsets.size();
+      const bool single = n == 1 && s_.returns == 1;
+      if (single && config_.noise_enabled) draw_first_echo_noise(w, count);
       for (std::size_t j = 0; j < count; ++j) {
         const Firing& firing = firings_[w + j];
         PacketTruth& truth = out[firing.packet].truth;
         const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
         for (int laser = 0; laser < kLasers; ++laser) {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
-          if (n == 1 && s_.returns == 1) {
-            simulate_single(laser, found_[pulse] ? &ray_hits_[pulse] : nullptr, random,
-                            pulses_[pulse].time_offset_s, firing.firing, data_[firing.packet],
-                            truth);
+          if (single) {
+            simulate_single(laser, found_[pulse] ? &ray_hits_[pulse] : nullptr,
+                            first_echo_noise_[pulse], random, pulses_[pulse].time_offset_s,
+                            firing.firing, data_[firing.packet], truth);
             continue;
           }
           RayHit* hits = &ray_hits_[pulse * n];
@@ -820,17 +822,36 @@ class ChunkSimulator {
         t = kNoSurfaceTruth;
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
-      if (chosen[r] >= 0)
-        reason = measure(laser, echoes_[chosen[r]], chosen[r], random, raw);
-      else if (hit_count > 0)
+      if (chosen[r] >= 0) {
+        const double noise =
+            config_.noise_enabled
+                ? random.gaussian(static_cast<std::uint32_t>(laser),
+                                  kStreamNoise + 16 * static_cast<std::uint32_t>(chosen[r]))
+                : 0.0;
+        reason = measure(laser, echoes_[chosen[r]], chosen[r], noise, random, raw);
+      } else if (hit_count > 0)
         reason = undetected(hits[0]);
       finish_return(laser, firing, r, time_offset_s, reason, raw, t, packet);
     }
   }
 
+  // The standard normal draw of each pulse's first echo over the window, in one loop: the draws
+  // are independent, so the CPU overlaps their long dependency chains (one at a time in the
+  // middle of a return's logic they were latency-bound: a fifth of the wall time).
+  void draw_first_echo_noise(std::size_t first_firing, std::size_t count) {
+    for (std::size_t j = 0; j < count; ++j) {
+      const Firing& firing = firings_[first_firing + j];
+      const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
+      for (int laser = 0; laser < kLasers; ++laser)
+        first_echo_noise_[j * kLasers + static_cast<std::size_t>(laser)] =
+            random.gaussian(static_cast<std::uint32_t>(laser), kStreamNoise);
+    }
+  }
+
   // simulate_laser() for one sub-ray and one return (the defaults): the hit, if any, is the one
-  // echo, whichever the mode. The same bytes, without the echo bookkeeping.
-  void simulate_single(int laser, const RayHit* hit, const FiringRandom& random,
+  // echo, whichever the mode. The same bytes, without the echo bookkeeping; `noise` is the
+  // pulse's draw from draw_first_echo_noise().
+  void simulate_single(int laser, const RayHit* hit, double noise, const FiringRandom& random,
                        float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
                        PacketTruth& truth) {
     ReturnTruth& t = truth.returns[firing * kLasers + laser];
@@ -844,7 +865,7 @@ class ChunkSimulator {
                           hit->cos_incidence, hit->range_m, laser);
       const Echo echo{hit->distance_m, physics.relative_power,
                       s_.physics.calibrated_intensity(physics), 0};
-      reason = detected(echo) ? measure(laser, echo, 0, random, raw) : undetected(*hit);
+      reason = detected(echo) ? measure(laser, echo, 0, noise, random, raw) : undetected(*hit);
     } else {
       t = kNoSurfaceTruth;
     }
@@ -860,17 +881,16 @@ class ChunkSimulator {
                                                     : ReturnReason::kTooWeak;
   }
 
-  // A detectable echo (the `echo_index`-th of its pulse) measured: range noise, the range window
-  // and encodable distances, dropout, then the raw distance and intensity in `raw`.
-  ReturnReason measure(int laser, const Echo& echo, int echo_index, const FiringRandom& random,
-                       sensor::LaserReturnRaw& raw) const {
+  // A detectable echo (the `echo_index`-th of its pulse) measured: range noise (`noise`: its
+  // standard normal draw), the range window and encodable distances, dropout, then the raw
+  // distance and intensity in `raw`.
+  ReturnReason measure(int laser, const Echo& echo, int echo_index, double noise,
+                       const FiringRandom& random, sensor::LaserReturnRaw& raw) const {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const auto echo_stream = 16 * static_cast<std::uint32_t>(echo_index);
     const auto id = static_cast<std::uint32_t>(laser);
     double distance_m = echo.distance_m;
-    if (config_.noise_enabled)
-      distance_m =
-          s_.physics.noisy_distance(distance_m, random.gaussian(id, kStreamNoise + echo_stream));
+    if (config_.noise_enabled) distance_m = s_.physics.noisy_distance(distance_m, noise);
     const std::optional<std::uint16_t> distance_raw = s_.geometry.raw_distance(index, distance_m);
     if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
         !distance_raw)
@@ -917,6 +937,7 @@ class ChunkSimulator {
   alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
   std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
+  std::array<double, kWindowFirings * kLasers> first_echo_noise_;  // [firing][laser]
   std::uint64_t rays_ = 0;
 };
 
