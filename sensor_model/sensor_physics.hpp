@@ -107,10 +107,12 @@ class SensorPhysics {
     // I = raw + slope * |focal_offset - 256 (1 - raw_d / 65535)^2|.
     const float t = 1 - static_cast<float>(distance_raw) / 65535;
     const float correction = focal.slope * std::fabs(focal.offset - 256 * (t * t));
-    // Clamped, then rounded half up: std::round's result for every value, without its libm call.
-    const double raw =
-        std::clamp(calibrated_intensity - static_cast<double>(correction), 0.0, 255.0);
-    return static_cast<std::uint8_t>(raw + 0.5);
+    // Rounded half up, then clamped to 0..255: std::round of the clamped value for every value,
+    // without its libm call. Clamped as an integer (conditional moves): std::clamp of the double
+    // compiled to branches, which the returns' data made unpredictable. The bound keeps the
+    // conversion defined; it is never reached by a valid calibration.
+    const double raw = std::max(calibrated_intensity - static_cast<double>(correction), -1.0e6);
+    return static_cast<std::uint8_t>(std::clamp(static_cast<int>(raw + 0.5), 0, 255));
   }
 
   /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
