@@ -771,7 +771,7 @@ class ChunkSimulator {
         const double intensity = sub_ray_weight_ * s_.physics.calibrated_intensity(physics);
         if (echo_count == 0 ||
             hit.distance_m - echoes_[echo_count - 1].distance_m > config_.echo_separation_m) {
-          // A new echo: this hit's distance as it is (one sub-ray, the default: no averaging).
+          // A new echo: this hit's values as they are (no weighted average of one value).
           echoes_[echo_count++] = {hit.distance_m, power, intensity, static_cast<int>(k)};
           continue;
         }
@@ -823,11 +823,10 @@ class ChunkSimulator {
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (chosen[r] >= 0) {
-        const double noise =
-            config_.noise_enabled
-                ? random.gaussian(static_cast<std::uint32_t>(laser),
-                                  kStreamNoise + 16 * static_cast<std::uint32_t>(chosen[r]))
-                : 0.0;
+        const double noise = config_.noise_enabled
+                                 ? random.gaussian(static_cast<std::uint32_t>(laser),
+                                                   kStreamNoise + echo_stream(chosen[r]))
+                                 : 0.0;
         reason = measure(laser, echoes_[chosen[r]], chosen[r], noise, random, raw);
       } else if (hit_count > 0)
         reason = undetected(hits[0]);
@@ -844,7 +843,7 @@ class ChunkSimulator {
       const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
       for (int laser = 0; laser < kLasers; ++laser)
         first_echo_noise_[j * kLasers + static_cast<std::size_t>(laser)] =
-            random.gaussian(static_cast<std::uint32_t>(laser), kStreamNoise);
+            random.gaussian(static_cast<std::uint32_t>(laser), kStreamNoise + echo_stream(0));
     }
   }
 
@@ -874,6 +873,12 @@ class ChunkSimulator {
 
   static bool detected(const Echo& echo) { return !(echo.power < 1.0); }  // threshold power
 
+  // The random streams of a pulse's echo `echo_index` start here (kStreamNoise, kStreamDropout
+  // added).
+  static std::uint32_t echo_stream(int echo_index) {
+    return 16 * static_cast<std::uint32_t>(echo_index);
+  }
+
   // Why the nearest surface gave no detectable echo: too weak, or inside the blocking zone that
   // the sensor cannot range (out of range).
   ReturnReason undetected(const RayHit& nearest) const {
@@ -887,7 +892,6 @@ class ChunkSimulator {
   ReturnReason measure(int laser, const Echo& echo, int echo_index, double noise,
                        const FiringRandom& random, sensor::LaserReturnRaw& raw) const {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const auto echo_stream = 16 * static_cast<std::uint32_t>(echo_index);
     const auto id = static_cast<std::uint32_t>(laser);
     double distance_m = echo.distance_m;
     if (config_.noise_enabled) distance_m = s_.physics.noisy_distance(distance_m, noise);
@@ -895,7 +899,8 @@ class ChunkSimulator {
     if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
         !distance_raw)
       return ReturnReason::kOutOfRange;
-    if (dropouts_ && s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream)))
+    if (dropouts_ &&
+        s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream(echo_index))))
       return ReturnReason::kDropped;
     raw.distance_raw = *distance_raw;
     raw.intensity_raw =
@@ -937,7 +942,7 @@ class ChunkSimulator {
   alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
   std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
-  std::array<double, kWindowFirings * kLasers> first_echo_noise_;  // [firing][laser]
+  std::array<double, kWindowFirings * kLasers> first_echo_noise_{};  // [firing][laser]
   std::uint64_t rays_ = 0;
 };
 
