@@ -109,9 +109,10 @@ class SensorPhysics {
     const float correction = focal.slope * std::fabs(focal.offset - 256 * (t * t));
     // Rounded half up, then clamped to 0..255: std::round of the clamped value for every value,
     // without its libm call. Clamped as an integer (conditional moves): std::clamp of the double
-    // compiled to branches, which the returns' data made unpredictable. The bound keeps the
-    // conversion defined; it is never reached by a valid calibration.
-    const double raw = std::max(calibrated_intensity - static_cast<double>(correction), -1.0e6);
+    // compiled to branches, which the returns' data made unpredictable. The bounds keep the
+    // conversion defined; no valid calibration reaches them.
+    const double raw =
+        std::clamp(calibrated_intensity - static_cast<double>(correction), -1.0e6, 1.0e6);
     return static_cast<std::uint8_t>(std::clamp(static_cast<int>(raw + 0.5), 0, 255));
   }
 
