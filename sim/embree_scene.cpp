@@ -2,6 +2,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <string>
 
@@ -12,7 +14,8 @@ namespace zenea::sim {
 struct EmbreeScene::Embree {
   RTCDevice device = nullptr;
   RTCScene top = nullptr;
-  std::vector<RTCScene> children;  // per mesh, only for instanced meshes (see the header)
+  std::vector<RTCScene> children;      // per mesh, only for instanced meshes (see the header)
+  std::atomic<std::int64_t> bytes{0};  // what the device holds, from its memory monitor
   ~Embree() {
     for (RTCScene child : children)
       if (child) rtcReleaseScene(child);
@@ -114,6 +117,14 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene, std::size_t max_flattened_t
   Embree& e = *embree_;
   e.device = rtcNewDevice(nullptr);
   if (!e.device) throw InputError("Embree: rtcNewDevice failed");
+  // Called from the build's threads: allocations positive, frees negative.
+  rtcSetDeviceMemoryMonitorFunction(
+      e.device,
+      [](void* bytes, ssize_t change, bool) {
+        static_cast<std::atomic<std::int64_t>*>(bytes)->fetch_add(change);
+        return true;
+      },
+      &e.bytes);
   e.top = rtcNewScene(e.device);
   rtcSetSceneBuildQuality(e.top, RTC_BUILD_QUALITY_HIGH);
   e.children.assign(scene.meshes.size(), nullptr);
@@ -161,6 +172,10 @@ EmbreeScene::EmbreeScene(const scenes::Scene& scene, std::size_t max_flattened_t
 EmbreeScene::~EmbreeScene() = default;
 
 RTCSceneTy* EmbreeScene::rtc_scene() const { return embree_->top; }
+
+std::size_t EmbreeScene::memory_bytes() const {
+  return static_cast<std::size_t>(std::max<std::int64_t>(0, embree_->bytes.load()));
+}
 
 static_assert(kNoIndex == RTC_INVALID_GEOMETRY_ID, "EmbreeScene::resolve tests inst_id with it");
 

@@ -21,8 +21,8 @@ namespace zenea::sim {
 
 inline constexpr std::uint32_t kNoIndex = std::numeric_limits<std::uint32_t>::max();
 
-/// Up to this many placed triangles a scene is flattened: Embree then holds 46-65 bytes per
-/// triangle (measured on plaza scenes of 70 k and 300 k triangles), ~130 MB here.
+/// Up to this many placed triangles a scene is flattened: memory_bytes() is then 93 bytes per
+/// placed triangle on plaza scenes (66-76 with instances; BM_EmbreeSceneBuild), ~190 MB here.
 inline constexpr std::size_t kMaxFlattenedTriangles = 2'000'000;
 
 struct SurfaceHit {
@@ -72,6 +72,9 @@ class EmbreeScene {
   RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams
   std::size_t triangle_count() const { return triangle_count_; }                    // placed
   std::size_t instance_geometry_count() const { return instance_geometry_count_; }  // not flattened
+  /// What Embree holds for the scene (BVH, triangles, vertex and index buffers), from the
+  /// device's memory monitor.
+  std::size_t memory_bytes() const;
 
  private:
   struct TopGeometry {

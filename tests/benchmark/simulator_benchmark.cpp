@@ -265,6 +265,36 @@ BENCHMARK(BM_BareEmbreeRevolution)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// Building the Embree scene of the default plaza (arg 0 = 0, 69 510 triangles) or of a large one
+// (arg 0 = 1: 300 m x 300 m, 400 trees, ~300 000 triangles), flattened into one BVH (arg 1 = 1,
+// the default) or with shared meshes as instances (arg 1 = 0). bytes_per_triangle: what Embree
+// holds for it (EmbreeScene::memory_bytes()) per placed triangle.
+void BM_EmbreeSceneBuild(benchmark::State& state) {
+  scenes::PlazaConfig config;
+  if (state.range(0) == 1) {
+    config.length_m = config.width_m = 300.0;
+    config.tree_count = 400;
+  }
+  const scenes::Scene scene = scenes::generate_plaza(config);
+  const std::size_t budget = state.range(1) == 1 ? sim::kMaxFlattenedTriangles : 0;
+  std::size_t bytes = 0, triangles = 0;
+  for (auto _ : state) {
+    const sim::EmbreeScene embree(scene, budget);
+    bytes = embree.memory_bytes();
+    triangles = embree.triangle_count();
+  }
+  state.counters["triangles"] = static_cast<double>(triangles);
+  state.counters["bytes_per_triangle"] =
+      static_cast<double>(bytes) / static_cast<double>(triangles);
+}
+BENCHMARK(BM_EmbreeSceneBuild)
+    ->Args({0, 1})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -33,9 +33,13 @@ scenes::Scene room_with_instanced_balls() {
 
 TEST(EmbreeScene, SmallScenesAreFlattenedLargeOnesKeepTheirInstances) {
   const scenes::Scene scene = room_with_instanced_balls();
-  EXPECT_EQ(EmbreeScene(scene).instance_geometry_count(), 0u);
+  const EmbreeScene flat(scene);
+  EXPECT_EQ(flat.instance_geometry_count(), 0u);
   const EmbreeScene instanced(scene, /*max_flattened_triangles=*/0);
   EXPECT_EQ(instanced.instance_geometry_count(), 3u);  // the room's planes are used once each
+  // Embree's memory monitor: at least the 12-byte index triple of every triangle.
+  EXPECT_GT(flat.memory_bytes(), 12 * flat.triangle_count());
+  EXPECT_GT(instanced.memory_bytes(), 12 * (12 + 320));  // the room, and the ball's mesh once
 }
 
 TEST(EmbreeScene, FlattenedAndInstancedScenesGiveTheSameHits) {
