@@ -66,17 +66,24 @@ void set_counters(benchmark::State& state, const sim::SimulationReport& report) 
       static_cast<double>(report.returns_by_reason[0]) / static_cast<double>(report.pulses);
 }
 
-// One revolution (0.1 s at 600 rpm), packets and truth produced in memory, sink discards.
-void BM_SimulatorRevolution(benchmark::State& state) {
+// Simulates [1.0, end_s) s of the drive on `threads` in every iteration, packets and truth
+// produced in memory, the sink discarding them.
+void run_in_memory(benchmark::State& state, int threads, double end_s,
+                   const sim::VehicleBody* body = nullptr) {
   const sim::LidarSimulator simulator(plaza(), sensor::default_hdl64e_calibration(),
-                                      config_for(static_cast<int>(state.range(0))));
+                                      config_for(threads), body);
   sim::SimulationReport report;
   for (auto _ : state) {
-    report = simulator.run(drive(), 1.0, 1.1, [](const sim::SimulatedPacket& p) {
+    report = simulator.run(drive(), 1.0, end_s, [](const sim::SimulatedPacket& p) {
       benchmark::DoNotOptimize(p.bytes[100]);
     });
   }
   set_counters(state, report);
+}
+
+// One revolution (0.1 s at 600 rpm) on arg 0 threads.
+void BM_SimulatorRevolution(benchmark::State& state) {
+  run_in_memory(state, static_cast<int>(state.range(0)), 1.1);
 }
 BENCHMARK(BM_SimulatorRevolution)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -84,17 +91,16 @@ BENCHMARK(BM_SimulatorRevolution)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)
 void BM_SimulatorRevolutionWithBody(benchmark::State& state) {
   const sim::VehicleBody body{sim::vehicle_body_scene(sim::VehicleConfig{}),
                               sim::mount_transform(sim::MountConfig{})};
-  const sim::LidarSimulator simulator(plaza(), sensor::default_hdl64e_calibration(),
-                                      config_for(static_cast<int>(state.range(0))), &body);
-  sim::SimulationReport report;
-  for (auto _ : state) {
-    report = simulator.run(drive(), 1.0, 1.1, [](const sim::SimulatedPacket& p) {
-      benchmark::DoNotOptimize(p.bytes[100]);
-    });
-  }
-  set_counters(state, report);
+  run_in_memory(state, static_cast<int>(state.range(0)), 1.1, &body);
 }
 BENCHMARK(BM_SimulatorRevolutionWithBody)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Ten revolutions per run: against ten times BM_SimulatorRevolution, what a run's start and
+// last chunk cost.
+void BM_SimulatorTenRevolutions(benchmark::State& state) {
+  run_in_memory(state, static_cast<int>(state.range(0)), 2.0);
+}
+BENCHMARK(BM_SimulatorTenRevolutions)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // A 10 s drive written to files: pcap + ground truth (arg 1) or pcap only (arg 0), 2 threads.
 void BM_SimulatorDrive10s(benchmark::State& state) {
