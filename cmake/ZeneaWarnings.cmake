@@ -28,3 +28,12 @@ function(zenea_add_library name folder)
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(FILES ${ARG_HEADERS} DESTINATION ${ZENEA_INSTALL_INCLUDEDIR}/${folder})
 endfunction()
+
+# zenea_hot_path_sources(file ...): sources of the simulator's per-pulse path, built with -O3 in
+# the optimised configurations (GCC vectorises their lane loops and inlines more: -8 % of the
+# simulator's instructions, docs/performance.md) and outside the unity batches, so that the flag
+# applies to them alone. -O3 does not reorder floating-point arithmetic: the output bytes stay.
+function(zenea_hot_path_sources)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
+                              "$<$<CONFIG:Release,RelWithDebInfo>:-O3>" SKIP_UNITY_BUILD_INCLUSION ON)
+endfunction()
