@@ -79,17 +79,33 @@ class SensorPhysics {
   /// once per simulated echo).
   EchoPhysics echo(double reflectivity, bool retroreflective, double incidence_rad,
                    double cos_incidence, double range_m, int laser) const {
+    EchoPhysics echo;
+    echo.apparent_reflectivity =
+        apparent_reflectivity(reflectivity, retroreflective, incidence_rad, cos_incidence, laser);
+    echo.relative_power = relative_power(echo.apparent_reflectivity, range_m);
+    return echo;
+  }
+
+  /// EchoPhysics::apparent_reflectivity of echo() (inline: once per simulated echo).
+  double apparent_reflectivity(double reflectivity, bool retroreflective, double incidence_rad,
+                               double cos_incidence, int laser) const {
     double response = std::max(0.0, cos_incidence);  // Lambert
     if (retroreflective) {
       const double x = incidence_rad / intensity_.retroreflective_lobe_rad;
       response += intensity_.retroreflective_gain * std::exp(-x * x);
     }
-    EchoPhysics echo;
-    echo.apparent_reflectivity = reflectivity * response * gain_[static_cast<std::size_t>(laser)];
+    return reflectivity * response * gain_[static_cast<std::size_t>(laser)];
+  }
+
+  /// echo(...).detected() from its apparent reflectivity, with the same answer, but exp() only
+  /// near the threshold: the attenuation e^-x lies in [1 - x, 1], so most echoes are decided by
+  /// the bounds (the relative margin of 1e-9 is far above the rounding of either side).
+  bool detectable(double apparent_reflectivity, double range_m) const {
     const double r = std::max(range_m, 1.0e-3);
-    echo.relative_power = echo.apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) /
-                          (r * r) / threshold_power_;
-    return echo;
+    const double unattenuated = apparent_reflectivity / (r * r) / threshold_power_;
+    if (unattenuated < 1.0 - 1.0e-9) return false;
+    if (unattenuated * (1.0 - 2.0 * extinction_per_m_ * r) >= 1.0 + 1.0e-9) return true;
+    return !(relative_power(apparent_reflectivity, range_m) < 1.0);  // as the simulator's test
   }
 
   /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
@@ -131,6 +147,13 @@ class SensorPhysics {
   double extinction_per_m_ = 0.0;
   double threshold_power_ = 0.0;  // rho_th * exp(-2 alpha r_th) / r_th^2
   std::vector<double> gain_;
+
+  // Received power relative to the detection threshold: P ~ rho_app exp(-2 alpha r) / r^2.
+  double relative_power(double apparent_reflectivity, double range_m) const {
+    const double r = std::max(range_m, 1.0e-3);
+    return apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) / (r * r) /
+           threshold_power_;
+  }
 };
 
 }  // namespace zenea::sensor

@@ -827,7 +827,8 @@ class ChunkSimulator {
                                  ? random.gaussian(static_cast<std::uint32_t>(laser),
                                                    kStreamNoise + echo_stream(chosen[r]))
                                  : 0.0;
-        reason = measure(laser, echoes_[chosen[r]], chosen[r], noise, random, raw);
+        const Echo& echo = echoes_[chosen[r]];
+        reason = measure(laser, echo.distance_m, echo.intensity, chosen[r], noise, random, raw);
       } else if (hit_count > 0)
         reason = undetected(hits[0]);
       finish_return(laser, firing, r, time_offset_s, reason, raw, t, packet);
@@ -859,12 +860,17 @@ class ChunkSimulator {
     if (hit) {
       fill_truth(*hit, t);
       const scenes::Material& material = material_of(*hit);
-      const sensor::EchoPhysics physics =
-          s_.physics.echo(material.reflectivity_905nm, material.retroreflective, hit->incidence_rad,
-                          hit->cos_incidence, hit->range_m, laser);
-      const Echo echo{hit->distance_m, physics.relative_power,
-                      s_.physics.calibrated_intensity(physics), 0};
-      reason = detected(echo) ? measure(laser, echo, 0, noise, random, raw) : undetected(*hit);
+      sensor::EchoPhysics physics;
+      physics.apparent_reflectivity =
+          s_.physics.apparent_reflectivity(material.reflectivity_905nm, material.retroreflective,
+                                           hit->incidence_rad, hit->cos_incidence, laser);
+      // The power itself is not needed, only whether it reaches the threshold.
+      if (s_.physics.detectable(physics.apparent_reflectivity, hit->range_m)) {
+        reason = measure(laser, hit->distance_m, s_.physics.calibrated_intensity(physics), 0, noise,
+                         random, raw);
+      } else {
+        reason = undetected(*hit);
+      }
     } else {
       t = kNoSurfaceTruth;
     }
@@ -886,17 +892,18 @@ class ChunkSimulator {
                                                     : ReturnReason::kTooWeak;
   }
 
-  // A detectable echo (the `echo_index`-th of its pulse) measured: range noise (`noise`: its
-  // standard normal draw), the range window and encodable distances, dropout, then the raw
-  // distance and intensity in `raw`.
-  ReturnReason measure(int laser, const Echo& echo, int echo_index, double noise,
-                       const FiringRandom& random, sensor::LaserReturnRaw& raw) const {
+  // A detectable echo (the `echo_index`-th of its pulse, at decoded distance `true_distance_m`
+  // with calibrated `intensity`) measured: range noise (`noise`: its standard normal draw), the
+  // range window and encodable distances, dropout, then the raw distance and intensity in `raw`.
+  ReturnReason measure(int laser, double true_distance_m, double intensity, int echo_index,
+                       double noise, const FiringRandom& random,
+                       sensor::LaserReturnRaw& raw) const {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const auto id = static_cast<std::uint32_t>(laser);
-    double distance_m = echo.distance_m;
+    double distance_m = true_distance_m;
     if (config_.noise_enabled) distance_m = s_.physics.noisy_distance(distance_m, noise);
     const std::optional<std::uint16_t> distance_raw = s_.geometry.raw_distance(index, distance_m);
-    if (echo.distance_m < config_.min_range_m || echo.distance_m > config_.max_range_m ||
+    if (true_distance_m < config_.min_range_m || true_distance_m > config_.max_range_m ||
         !distance_raw)
       return ReturnReason::kOutOfRange;
     if (dropouts_ &&
@@ -904,7 +911,7 @@ class ChunkSimulator {
       return ReturnReason::kDropped;
     raw.distance_raw = *distance_raw;
     raw.intensity_raw =
-        sensor::SensorPhysics::raw_intensity_for(s_.focal[index], raw.distance_raw, echo.intensity);
+        sensor::SensorPhysics::raw_intensity_for(s_.focal[index], raw.distance_raw, intensity);
     return ReturnReason::kReturned;
   }
 
