@@ -258,8 +258,13 @@ class ChunkSimulator {
     for (std::size_t i = 0; i < out.size(); ++i) begin_packet(first_packet + i, i, out[i]);
     for (std::size_t w = 0; w < firings_.size(); w += kWindowFirings) {
       const std::size_t count = std::min(kWindowFirings, firings_.size() - w);
-      prepare_pulses(w, count);
-      cast_pulses(count);
+      prepare_window(w, count);
+      ray_hits_.resize(count * kLasers * s_.sub_ray_offsets.size());
+      found_.assign(ray_hits_.size(), 0);
+      for (int laser = 0; laser < kLasers; ++laser) {
+        prepare_laser(laser, count);
+        cast_laser(laser, count);
+      }
       const std::size_t n = s_.sub_ray_offsets.size();
       const bool single = n == 1 && s_.returns == 1;
       if (single && config_.noise_enabled) draw_first_echo_noise(w, count);
@@ -271,8 +276,8 @@ class ChunkSimulator {
           const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
           if (single) {
             simulate_single(laser, found_[pulse] ? &ray_hits_[pulse] : nullptr,
-                            first_echo_noise_[pulse], random, pulses_[pulse].time_offset_s,
-                            firing.firing, data_[firing.packet], truth);
+                            first_echo_noise_[pulse], random, time_offset_s_[pulse], firing.firing,
+                            data_[firing.packet], truth);
             continue;
           }
           RayHit* hits = &ray_hits_[pulse * n];
@@ -284,8 +289,8 @@ class ChunkSimulator {
               if (hit_count != k) hits[hit_count] = hits[k];
               ++hit_count;
             }
-          simulate_laser(laser, hits, hit_count, random, pulses_[pulse].time_offset_s,
-                         firing.firing, data_[firing.packet], truth);
+          simulate_laser(laser, hits, hit_count, random, time_offset_s_[pulse], firing.firing,
+                         data_[firing.packet], truth);
         }
       }
     }
@@ -294,9 +299,9 @@ class ChunkSimulator {
 
  private:
   static constexpr std::size_t kWindowFirings = 16;  // one Embree packet per laser: fits L2
-  static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_pulses: a firing per lane");
+  static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_window: a firing per lane");
   static constexpr std::size_t kPacketRays = 16;
-  static_assert(kWindowFirings == kPacketRays, "cast_pulses: a laser's window is one packet");
+  static_assert(kWindowFirings == kPacketRays, "cast_laser: a laser's window is one packet");
 
   // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
   // next firing's start.
@@ -309,18 +314,12 @@ class ChunkSimulator {
     const Eigen::Isometry3d* pose = nullptr;  // pose[0] at the start, pose[1] at the next
   };
 
-  // One laser of one firing: pose at the laser's own time, the first piece of the decoder's
-  // locus (the one almost every ray is cast along) with its unit direction and length. The later
-  // pieces are computed from the encoder angle for the few rays that miss the first.
-  struct Pulse {
-    Eigen::Isometry3d T_world_sensor;
-    Eigen::Vector3d origin_sensor;       // the beam origin, ranges are measured from it
-    Eigen::Vector3d first_start_sensor;  // at decoded distance locus_start_m()
-    Eigen::Vector3d first_dir_sensor;
-    double first_length_m = 0.0;
-    double first_end_distance_m = 0.0;
-    float time_offset_s = 0.0f;  // relative to the packet stamp
-    std::uint16_t rotation_raw = 0;
+  // A straight piece of the decoder's locus as cast: where it starts and where it goes in the
+  // sensor and world frames, its length and the decoded distances it spans, and the beam origin
+  // that ranges are measured from.
+  struct PieceRay {
+    Eigen::Vector3d origin_sensor, start_sensor, dir_sensor, start_world, dir_world;
+    double length_m = 0.0, start_distance_m = 0.0, end_distance_m = 0.0;
   };
 
   void begin_packet(std::uint64_t packet_index, std::size_t chunk_index, SimulatedPacket& out) {
@@ -391,150 +390,145 @@ class ChunkSimulator {
     return pose;
   }
 
-  // Pose at each laser's own time (linear between the firing's poses, 48 us apart) and the first
-  // piece of its locus. Computed per laser over the window's firings in lanes (one firing per
-  // lane, Eigen's packets): the same IEEE operations as one pulse at a time.
-  void prepare_pulses(std::size_t first_firing, std::size_t count) {
-    using Lanes = sensor::BeamLanes;
-    pulses_.resize(count * kLasers);
-    Lanes stamp_s, firing_s;
-    std::array<std::size_t, kWindowFirings> firing_in_packet;
-    std::array<std::uint16_t, kWindowFirings> rotation_raw;
+  // The window's firings as lanes (one firing per lane; spare lanes repeat the last firing):
+  // encoder angles, and the poses at the firings' starts and their steps to the next firing.
+  void prepare_window(std::size_t first_firing, std::size_t count) {
+    time_offset_s_.resize(count * kLasers);
     for (std::size_t j = 0; j < kWindowFirings; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
-      const Firing& firing = firings_[first_firing + std::min(j, count - 1)];  // spare lanes: last
-      stamp_s[lane] = firing.stamp_s;
-      firing_s[lane] = firing.firing_s;
-      firing_in_packet[j] = firing.firing;
-      rotation_raw[j] = firing.rotation_raw;
+      const Firing& firing = firings_[first_firing + std::min(j, count - 1)];
+      stamp_s_[lane] = firing.stamp_s;
+      firing_s_[lane] = firing.firing_s;
+      firing_in_packet_[j] = firing.firing;
+      rotation_raw_[j] = firing.rotation_raw;
       const auto p0 = firing.pose[0].matrix().topRows<3>().reshaped();
       pose0_.row(lane) = p0.transpose().array();
       pose_step_.row(lane) =
           (firing.pose[1].matrix().topRows<3>().reshaped() - p0).transpose().array();
     }
-    for (int laser = 0; laser < kLasers; ++laser) {
-      Lanes offset_s;
-      for (std::size_t j = 0; j < kWindowFirings; ++j)
-        offset_s[static_cast<Eigen::Index>(j)] =
-            s_.laser_offset_s[firing_in_packet[j] * kLasers + laser];
-      const Lanes blend = ((stamp_s + offset_s) - firing_s) / s_.firing_period_s;
-      for (Eigen::Index e = 0; e < 12; ++e)  // per column, see first_dir
-        pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
-      // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
-      // surfaces than that cannot exist) to the largest encodable distance; starting there
-      // also leaves out the two-point correction's kinks near d = 0, so most pulses need one
-      // ray.
-      const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-      s_.geometry.first_pieces(index, rotation_raw, locus_start_m(),
-                               s_.geometry.max_encodable_m(index), pieces_);
-      const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
-      const Lanes length =
-          (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
-      sensor::BeamLanes3 first_dir;  // per column: Eigen does not vectorise colwise() broadcasts
-      for (Eigen::Index a = 0; a < 3; ++a) first_dir.col(a) = dir.col(a) / length;
-      world_rays(first_dir, origin_world_[static_cast<std::size_t>(laser)],
-                 axis_world_[static_cast<std::size_t>(laser)]);
-      for (std::size_t j = 0; j < count; ++j) {
-        const auto lane = static_cast<Eigen::Index>(j);
-        Pulse& pulse = pulses_[j * kLasers + static_cast<std::size_t>(laser)];
-        pulse.T_world_sensor.matrix().topRows<3>().reshaped() = pose_.row(lane).transpose();
-        pulse.time_offset_s = static_cast<float>(offset_s[lane]);
-        pulse.rotation_raw = rotation_raw[j];
-        pulse.origin_sensor = pieces_.origin_m.row(lane).transpose();
-        pulse.first_start_sensor = pieces_.start_m.row(lane).transpose();
-        pulse.first_end_distance_m = pieces_.end_distance_m[lane];
-        pulse.first_dir_sensor = first_dir.row(lane).transpose();
-        pulse.first_length_m = length[lane];
-      }
-    }
   }
 
-  // The beam axes' rays along their first pieces in the world frame, from pose_ and pieces_ in
-  // lanes: per lane what transformed(T, start) and T.linear() * dir give per pulse.
-  void world_rays(const sensor::BeamLanes3& dir_sensor, sensor::BeamLanes3& origin_world,
-                  sensor::BeamLanes3& dir_world) const {
+  // One laser over the window, in lanes (Eigen's packets; the same IEEE operations as one pulse
+  // at a time): the pose at the laser's own firing time (linear between the firing's poses,
+  // 48 us apart) and the first piece of its locus, in the sensor and the world frame.
+  void prepare_laser(int laser, std::size_t count) {
+    using Lanes = sensor::BeamLanes;
+    Lanes offset_s;
+    for (std::size_t j = 0; j < kWindowFirings; ++j)
+      offset_s[static_cast<Eigen::Index>(j)] =
+          s_.laser_offset_s[firing_in_packet_[j] * kLasers + laser];
+    for (std::size_t j = 0; j < count; ++j)
+      time_offset_s_[j * kLasers + static_cast<std::size_t>(laser)] =
+          static_cast<float>(offset_s[static_cast<Eigen::Index>(j)]);
+    const Lanes blend = ((stamp_s_ + offset_s) - firing_s_) / s_.firing_period_s;
+    for (Eigen::Index e = 0; e < 12; ++e)  // per column, see first_dir_
+      pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
+    // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
+    // surfaces than that cannot exist) to the largest encodable distance; starting there also
+    // leaves out the two-point correction's kinks near d = 0, so most pulses need one ray.
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    s_.geometry.first_pieces(index, rotation_raw_, locus_start_m(),
+                             s_.geometry.max_encodable_m(index), pieces_);
+    const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
+    first_length_m_ =
+        (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
+    // per column: Eigen does not vectorise colwise() broadcasts
+    for (Eigen::Index a = 0; a < 3; ++a) first_dir_.col(a) = dir.col(a) / first_length_m_;
+    // In the world frame: per lane what transformed(T, start) and T.linear() * dir give per
+    // pulse; R(row, col) is pose_.col(3 col + row), t(row) pose_.col(9 + row).
     const sensor::BeamLanes3& start = pieces_.start_m;
     for (Eigen::Index row = 0; row < 3; ++row) {
-      // R(row, col) is pose_.col(3 col + row), t(row) pose_.col(9 + row).
       const auto r0 = pose_.col(row), r1 = pose_.col(3 + row), r2 = pose_.col(6 + row);
-      origin_world.col(row) =
+      start_world_.col(row) =
           pose_.col(9 + row) + (r0 * start.col(0) + r1 * start.col(1) + r2 * start.col(2));
-      dir_world.col(row) = r0 * dir_sensor.col(0) + r1 * dir_sensor.col(1) + r2 * dir_sensor.col(2);
+      dir_world_.col(row) =
+          r0 * first_dir_.col(0) + r1 * first_dir_.col(1) + r2 * first_dir_.col(2);
     }
   }
 
-  // Every sub-ray of every pulse of the window: the first locus piece in packets of 16 firings
-  // per laser, the later pieces (rare) one ray at a time for the rays that missed the first.
-  void cast_pulses(std::size_t count) {
+  // Lane j's sensor pose (prepare_laser()).
+  Eigen::Isometry3d lane_pose(std::size_t j) const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.matrix().topRows<3>().reshaped() = pose_.row(static_cast<Eigen::Index>(j)).transpose();
+    return T;
+  }
+
+  // Lane j's first locus piece, cast along sub-ray direction `dir_sensor`.
+  PieceRay first_piece_ray(std::size_t j, const Eigen::Vector3d& dir_sensor) const {
+    const auto lane = static_cast<Eigen::Index>(j);
+    PieceRay ray;
+    ray.origin_sensor = pieces_.origin_m.row(lane).transpose();
+    ray.start_sensor = pieces_.start_m.row(lane).transpose();
+    ray.dir_sensor = dir_sensor;
+    ray.start_world = start_world_.row(lane).transpose();
+    ray.length_m = first_length_m_[lane];
+    ray.start_distance_m = locus_start_m();
+    ray.end_distance_m = pieces_.end_distance_m[lane];
+    return ray;
+  }
+
+  // Every sub-ray of one laser's pulses over the window (prepare_laser()): the first locus
+  // piece as one Embree packet of the window's firings, the later pieces (rare) one ray at a
+  // time for the rays that missed the first.
+  void cast_laser(int laser, std::size_t count) {
     const std::size_t n = s_.sub_ray_offsets.size();
-    ray_hits_.resize(count * kLasers * n);
-    found_.assign(count * kLasers * n, 0);
-    for (int laser = 0; laser < kLasers; ++laser)
-      for (std::size_t k = 0; k < n; ++k)
-        for (std::size_t j0 = 0; j0 < count; j0 += kPacketRays) {  // once: j0 = 0 (lanes)
-          const std::size_t m = std::min(kPacketRays, count - j0);
-          const bool axis = on_axis(s_.sub_ray_offsets[k]);  // once per packet, not per ray
-          std::array<Eigen::Vector3d, kPacketRays> dir;
-          std::array<float, kPacketRays> t_far;
-          std::array<bool, kPacketRays> own{};
-          for (std::size_t j = 0; j < m; ++j) {
-            const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-            dir[j] = axis ? pulse.first_dir_sensor
-                          : sub_ray_direction(pulse.first_dir_sensor, s_.sub_ray_offsets[k]);
-            t_far[j] = static_cast<float>(pulse.first_length_m);
-          }
-          if (s_.vehicle) {
-            bool near_body = false;  // most beams point away from the car: no vehicle cast
-            for (std::size_t j = 0; j < m; ++j) {
-              const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = transformed(s_.T_vehicle_sensor, pulse.first_start_sensor);
-              packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
-              near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
-                                                         packet_direction_[j], t_far[j]);
-            }
-            if (near_body) {
-              load_packet(m);
-              intersect_packet(*s_.vehicle, m, t_far, vehicle_hit_);
-              for (std::size_t j = 0; j < m; ++j)
-                if (vehicle_hit_[j].hit()) {
-                  own[j] = true;
-                  t_far[j] = vehicle_hit_[j].distance_m;
-                }
-            }
-          }
-          if (axis) {
-            load_packet(origin_world_[static_cast<std::size_t>(laser)],
-                        axis_world_[static_cast<std::size_t>(laser)]);
-          } else {
-            for (std::size_t j = 0; j < m; ++j) {
-              const Pulse& pulse = pulses_[(j0 + j) * kLasers + static_cast<std::size_t>(laser)];
-              packet_origin_[j] = transformed(pulse.T_world_sensor, pulse.first_start_sensor);
-              packet_direction_[j] = pulse.T_world_sensor.linear() * dir[j];
-            }
-            load_packet(m);
-          }
-          intersect_packet(s_.world, m, t_far, world_hit_);
-          for (std::size_t j = 0; j < m; ++j) {
-            const std::size_t pulse_index = (j0 + j) * kLasers + static_cast<std::size_t>(laser);
-            const Pulse& pulse = pulses_[pulse_index];
-            const std::size_t slot = pulse_index * n + k;
-            const bool own_vehicle = !world_hit_[j].hit() && own[j];
-            SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
-            if (own_vehicle) hit.normal = vehicle_normal_in_world(pulse.T_world_sensor, hit.normal);
-            if (hit.hit()) {
-              finish_hit(pulse.origin_sensor, pulse.first_start_sensor, locus_start_m(),
-                         pulse.first_end_distance_m, pulse.first_length_m, pulse.T_world_sensor,
-                         dir[j],
-                         axis ? Eigen::Vector3d(axis_world_[static_cast<std::size_t>(laser)].row(
-                                    static_cast<Eigen::Index>(j0 + j)))
-                              : packet_direction_[j],
-                         hit, own_vehicle, ray_hits_[slot]);
-              found_[slot] = 1;
-            } else if (cast_later_pieces(pulse, laser, s_.sub_ray_offsets[k], ray_hits_[slot])) {
-              found_[slot] = 1;
-            }
-          }
+    for (std::size_t k = 0; k < n; ++k) {
+      const bool axis = on_axis(s_.sub_ray_offsets[k]);  // once per packet, not per ray
+      std::array<Eigen::Vector3d, kPacketRays> dir;
+      std::array<float, kPacketRays> t_far;
+      std::array<bool, kPacketRays> own{};
+      for (std::size_t j = 0; j < count; ++j) {
+        const Eigen::Vector3d axis_dir = first_dir_.row(static_cast<Eigen::Index>(j)).transpose();
+        dir[j] = axis ? axis_dir : sub_ray_direction(axis_dir, s_.sub_ray_offsets[k]);
+        t_far[j] = static_cast<float>(first_length_m_[static_cast<Eigen::Index>(j)]);
+      }
+      if (s_.vehicle) {
+        bool near_body = false;  // most beams point away from the car: no vehicle cast
+        for (std::size_t j = 0; j < count; ++j) {
+          const Eigen::Vector3d start = pieces_.start_m.row(static_cast<Eigen::Index>(j));
+          packet_origin_[j] = transformed(s_.T_vehicle_sensor, start);
+          packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
+          near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
+                                                     packet_direction_[j], t_far[j]);
         }
+        if (near_body) {
+          load_packet(count);
+          intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_);
+          for (std::size_t j = 0; j < count; ++j)
+            if (vehicle_hit_[j].hit()) {
+              own[j] = true;
+              t_far[j] = vehicle_hit_[j].distance_m;
+            }
+        }
+      }
+      if (axis) {
+        load_packet(start_world_, dir_world_);
+      } else {
+        for (std::size_t j = 0; j < count; ++j) {
+          const Eigen::Isometry3d T = lane_pose(j);
+          packet_origin_[j] = transformed(T, pieces_.start_m.row(static_cast<Eigen::Index>(j)));
+          packet_direction_[j] = T.linear() * dir[j];
+        }
+        load_packet(count);
+      }
+      intersect_packet(s_.world, count, t_far, world_hit_);
+      for (std::size_t j = 0; j < count; ++j) {
+        const std::size_t slot = (j * kLasers + static_cast<std::size_t>(laser)) * n + k;
+        const bool own_vehicle = !world_hit_[j].hit() && own[j];
+        SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
+        if (own_vehicle) hit.normal = vehicle_normal_in_world(lane_pose(j), hit.normal);
+        if (hit.hit()) {
+          PieceRay ray = first_piece_ray(j, dir[j]);
+          ray.dir_world = axis ? Eigen::Vector3d(dir_world_.row(static_cast<Eigen::Index>(j)))
+                               : packet_direction_[j];
+          if (!axis) ray.start_world = packet_origin_[j];
+          finish_hit(ray, hit, own_vehicle, ray_hits_[slot]);
+          found_[slot] = 1;
+        } else if (cast_later_pieces(laser, j, s_.sub_ray_offsets[k], ray_hits_[slot])) {
+          found_[slot] = 1;
+        }
+      }
+    }
   }
 
   double firing_start_s(double stamp_s, std::size_t firing) const {
@@ -570,24 +564,22 @@ class ChunkSimulator {
         .cast<float>();
   }
 
-  // Closest hit on one straight piece of the locus, world and own vehicle.
-  bool cast(const Eigen::Vector3d& start_sensor, const Eigen::Vector3d& dir,
-            const Eigen::Isometry3d& T_world_sensor, float t_far, SurfaceHit& hit,
-            bool& own_vehicle) {
+  // Closest hit along `ray` up to t_far, world and own vehicle (T_world_sensor: the pulse's
+  // pose, for the vehicle's normals).
+  bool cast(const PieceRay& ray, const Eigen::Isometry3d& T_world_sensor, float t_far,
+            SurfaceHit& hit, bool& own_vehicle) {
     own_vehicle = false;
     hit = SurfaceHit{};
     if (s_.vehicle) {
-      const Eigen::Vector3d o = transformed(s_.T_vehicle_sensor, start_sensor);
-      const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * dir;
+      const Eigen::Vector3d o = transformed(s_.T_vehicle_sensor, ray.start_sensor);
+      const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * ray.dir_sensor;
       if (intersect(*s_.vehicle, o, d, t_far, hit)) {
         own_vehicle = true;
         t_far = hit.distance_m;
       }
     }
-    const Eigen::Vector3d o = transformed(T_world_sensor, start_sensor);
-    const Eigen::Vector3d d = T_world_sensor.linear() * dir;
     SurfaceHit world_hit;
-    if (intersect(s_.world, o, d, t_far, world_hit)) {
+    if (intersect(s_.world, ray.start_world, ray.dir_world, t_far, world_hit)) {
       hit = world_hit;
       own_vehicle = false;
     } else if (own_vehicle) {
@@ -675,48 +667,50 @@ class ChunkSimulator {
     }
   }
 
-  // The measured quantities of `hit`, hit.distance_m along `dir_sensor` (`dir_world` in the
-  // world frame) from `start_m` of a locus piece of length `length_m` that spans the decoded
-  // distances [start_distance_m, end_distance_m].
-  static void finish_hit(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& start_m,
-                         double start_distance_m, double end_distance_m, double length_m,
-                         const Eigen::Isometry3d& T, const Eigen::Vector3d& dir_sensor,
-                         const Eigen::Vector3d& dir_world, const SurfaceHit& hit, bool own_vehicle,
+  // The measured quantities of `hit`, hit.distance_m along `ray`.
+  static void finish_hit(const PieceRay& ray, const SurfaceHit& hit, bool own_vehicle,
                          RayHit& out) {
     const double t_m = hit.distance_m;
     out.surface = hit;
     out.own_vehicle = own_vehicle;
-    out.distance_m = start_distance_m + t_m / length_m * (end_distance_m - start_distance_m);
-    out.hit_sensor = start_m + t_m * dir_sensor;
-    out.hit_world = transformed(T, out.hit_sensor);
-    out.range_m = (out.hit_sensor - origin_m).norm();
-    out.cos_incidence = std::min(1.0, std::abs(dir_world.dot(hit.normal.cast<double>())));
+    out.distance_m =
+        ray.start_distance_m + t_m / ray.length_m * (ray.end_distance_m - ray.start_distance_m);
+    out.hit_sensor = ray.start_sensor + t_m * ray.dir_sensor;
+    out.hit_world = ray.start_world + t_m * ray.dir_world;
+    out.range_m = (out.hit_sensor - ray.origin_sensor).norm();
+    out.cos_incidence = std::min(1.0, std::abs(ray.dir_world.dot(hit.normal.cast<double>())));
     // float: the truth records it as float, and the physics needs it only for retroreflectors
     out.incidence_rad = acos_of_unit_interval(out.cos_incidence);
   }
 
-  // The decoder's locus is followed from here (see prepare_pulses).
+  // The decoder's locus is followed from here (see prepare_laser).
   double locus_start_m() const { return std::min(kBlockingStartM, config_.min_range_m); }
 
-  // Casts one (sub-)ray of `pulse` along its locus pieces after the first; false if nothing was
-  // hit.
-  bool cast_later_pieces(const Pulse& pulse, int laser, const Eigen::Vector2d& offset,
-                         RayHit& out) {
+  // Casts one (sub-)ray of lane j's pulse (prepare_laser()) along its locus pieces after the
+  // first; false if nothing was hit.
+  bool cast_later_pieces(int laser, std::size_t j, const Eigen::Vector2d& offset, RayHit& out) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const double max_d = s_.geometry.max_encodable_m(index);
-    if (pulse.first_end_distance_m == max_d) return false;  // one piece: no more
+    if (pieces_.end_distance_m[static_cast<Eigen::Index>(j)] == max_d)
+      return false;  // one piece: no more
     const sensor::BeamLocus locus =
-        s_.geometry.locus(index, pulse.rotation_raw, locus_start_m(), max_d);
-    const Eigen::Isometry3d& T = pulse.T_world_sensor;
+        s_.geometry.locus(index, rotation_raw_[j], locus_start_m(), max_d);
+    const Eigen::Isometry3d T = lane_pose(j);
     for (std::size_t i = 1; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
-      const double length = (seg.end_m - seg.start_m).norm();
-      const Eigen::Vector3d dir = sub_ray_direction((seg.end_m - seg.start_m) / length, offset);
+      PieceRay ray;
+      ray.origin_sensor = locus.origin_m;
+      ray.start_sensor = seg.start_m;
+      ray.length_m = (seg.end_m - seg.start_m).norm();
+      ray.dir_sensor = sub_ray_direction((seg.end_m - seg.start_m) / ray.length_m, offset);
+      ray.start_world = transformed(T, seg.start_m);
+      ray.dir_world = T.linear() * ray.dir_sensor;
+      ray.start_distance_m = seg.start_distance_m;
+      ray.end_distance_m = seg.end_distance_m;
       SurfaceHit hit;
       bool own = false;
-      if (!cast(seg.start_m, dir, T, static_cast<float>(length), hit, own)) continue;
-      finish_hit(locus.origin_m, seg.start_m, seg.start_distance_m, seg.end_distance_m, length, T,
-                 dir, T.linear() * dir, hit, own, out);
+      if (!cast(ray, T, static_cast<float>(ray.length_m), hit, own)) continue;
+      finish_hit(ray, hit, own, out);
       return true;
     }
     return false;
@@ -938,16 +932,23 @@ class ChunkSimulator {
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
   std::vector<sensor::DataPacket> data_;
-  std::vector<Pulse> pulses_;       // the window's [firing][laser]
-  sensor::BeamFirstPieces pieces_;  // one laser's over the window
-  // prepare_pulses' firing poses as lanes, Isometry3d::matrix()'s top 3 rows column by column.
-  Eigen::Array<double, kWindowFirings, 12> pose0_, pose_step_, pose_;
-  std::array<sensor::BeamLanes3, kLasers> origin_world_, axis_world_;  // world_rays() per laser
-  std::vector<RayHit> ray_hits_;                                       // [firing][laser][sub-ray]
-  std::vector<std::uint8_t> found_;                                    // ray_hits_ holds a hit
+  // prepare_window()'s firings as lanes; poses as Isometry3d::matrix()'s top 3 rows column by
+  // column.
+  sensor::BeamLanes stamp_s_, firing_s_;
+  std::array<std::size_t, kWindowFirings> firing_in_packet_{};
+  std::array<std::uint16_t, kWindowFirings> rotation_raw_{};
+  Eigen::Array<double, kWindowFirings, 12> pose0_, pose_step_;
+  // prepare_laser()'s laser over the window: poses at its firing times, first locus pieces
+  std::vector<float> time_offset_s_;  // the window's [firing][laser], from the packet stamp
+  Eigen::Array<double, kWindowFirings, 12> pose_;
+  sensor::BeamFirstPieces pieces_;
+  sensor::BeamLanes first_length_m_;
+  sensor::BeamLanes3 first_dir_, start_world_, dir_world_;
+  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
+  std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
-  std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_pulses' current packet
+  std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_laser()'s current packet
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
   std::array<double, kWindowFirings * kLasers> first_echo_noise_{};  // [firing][laser]
   std::uint64_t rays_ = 0;
