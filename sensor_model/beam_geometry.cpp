@@ -28,16 +28,16 @@ struct BeamModelOf : BeamLaser {
   double resolution = 0.002;
 
   // The decoded point at distance d (rawdata.cc, in double) in the ROS frame: X = native y,
-  // Y = -native x, Z = native z. For lanes each coordinate is one fused Eigen expression: no
-  // intermediate lanes are stored.
+  // Y = -native x, Z = native z. For lanes, xy and the corrected distances are evaluated into
+  // lanes once, not again inside each coordinate's fused expression.
   std::array<T, 3> ros(const T& d) const {
     if (!two_pt) return ros_of(d + 0.0, d + 0.0);
-    const auto xy = d * cv - vo * sv;
+    const T xy = d * cv - vo * sv;
     const auto xx = magnitude(xy * s - ho * c);
     const auto yy = magnitude(xy * c + ho * s);
-    const auto dcx = (d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0;
-    const auto dcy = (d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0;
-    return ros_of(d + dcx, d + dcy);
+    const T d_x = d + ((d0 - dx) * (xx - 2.4) / (25.04 - 2.4) + dx - d0);
+    const T d_y = d + ((d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0);
+    return ros_of(d_x, d_y);
   }
   // ros() from the two-point corrected distances d + dcx, d + dcy.
   template <class X, class Y>
