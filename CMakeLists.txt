@@ -28,6 +28,17 @@ option(ZENEA_UNITY_BUILD "Unity build: each target in ZENEA_UNITY_BATCHES units"
 set(ZENEA_UNITY_BATCHES 2 CACHE STRING "Unity units per target (zenea_target_defaults)")
 set(CMAKE_UNITY_BUILD ${ZENEA_UNITY_BUILD})
 
+# The build machine's whole instruction set (-march=native; AVX-512 on this project's machines:
+# the simulator ~10 % faster per revolution, docs/performance.md). Off by default: the binaries
+# then run on any x86-64, and their outputs are the ones the docs quote. Still deterministic when
+# on, but the wider vectorised code rounds a few results differently: captures, truth and
+# trajectories differ from the portable build's in the last bits (~1e-16 relative; FMA
+# contraction, which would change more, stays off).
+option(ZENEA_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
+if(ZENEA_NATIVE_ARCH)
+  add_compile_options(-march=native -ffp-contract=off)
+endif()
+
 include(ZeneaWarnings)
 if(ZENEA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
