@@ -256,17 +256,17 @@ class ChunkSimulator {
     data_.assign(out.size(), sensor::DataPacket{});
     poses_.resize(out.size() * (s_.firings + 1));
     for (std::size_t i = 0; i < out.size(); ++i) begin_packet(first_packet + i, i, out[i]);
+    const std::size_t n = s_.sub_ray_offsets.size();
+    const bool single = n == 1 && s_.returns == 1;
     for (std::size_t w = 0; w < firings_.size(); w += kWindowFirings) {
       const std::size_t count = std::min(kWindowFirings, firings_.size() - w);
       prepare_window(w, count);
-      ray_hits_.resize(count * kLasers * s_.sub_ray_offsets.size());
+      ray_hits_.resize(count * kLasers * n);
       found_.assign(ray_hits_.size(), 0);
       for (int laser = 0; laser < kLasers; ++laser) {
         prepare_laser(laser, count);
         cast_laser(laser, count);
       }
-      const std::size_t n = s_.sub_ray_offsets.size();
-      const bool single = n == 1 && s_.returns == 1;
       if (single && config_.noise_enabled) draw_first_echo_noise(w, count);
       for (std::size_t j = 0; j < count; ++j) {
         const Firing& firing = firings_[w + j];
