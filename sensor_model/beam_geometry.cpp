@@ -39,7 +39,7 @@ struct BeamModelOf : BeamLaser {
     const T d_y = d + ((d0 - dy) * (yy - 1.93) / (25.04 - 1.93) + dy - d0);
     return ros_of(d_x, d_y);
   }
-  // ros() from the two-point corrected distances d + dcx, d + dcy.
+  // ros() from the two-point corrected distances d_x, d_y.
   template <class X, class Y>
   std::array<T, 3> ros_of(const X& d_x, const Y& d_y) const {
     return {(d_y * cv - vo * sv) * c + ho * s, -((d_x * cv - vo * sv) * s - ho * c),
