@@ -38,6 +38,9 @@ inline constexpr std::size_t kBeamLanes = 16;
 using BeamLanes = Eigen::Array<double, kBeamLanes, 1>;
 
 using BeamLanes3 = Eigen::Array<double, kBeamLanes, 3>;  // columns x, y, z
+using BeamLanesF = Eigen::Array<float, kBeamLanes, 1>;
+using BeamLaneInts = Eigen::Array<int, kBeamLanes, 1>;
+using BeamLaneMask = Eigen::Array<bool, kBeamLanes, 1>;
 
 /// The first pieces of one laser's loci (BeamLocus::segments[0] and origin_m) at 16 encoder
 /// angles, one per lane.
@@ -104,6 +107,12 @@ class BeamGeometry {
     if (!(quanta >= 0.5 && quanta < 65535.5)) return std::nullopt;
     // Rounds half away from zero like std::round, without its libm call.
     return static_cast<std::uint16_t>(quanta + 0.5);
+  }
+  /// raw_distance() of 16 decoded distances, 0 where it has none (the raw values are 1..65535).
+  BeamLaneInts raw_distance(std::size_t laser_index, const BeamLanes& decoded_distance_m) const {
+    const double offset = corrections_[laser_index].dist_correction;
+    const BeamLanes quanta = (decoded_distance_m - offset) / resolution_m_;
+    return (quanta >= 0.5 && quanta < 65535.5).select(quanta + 0.5, 0.0).cast<int>();
   }
   /// Decoded distances a raw value 1..65535 can express for this laser.
   double min_encodable_m(std::size_t laser_index) const;

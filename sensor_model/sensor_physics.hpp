@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "sensor_model/beam_geometry.hpp"
 #include "sensor_model/point_conversion.hpp"
 
 namespace zenea::sensor {
@@ -97,23 +98,42 @@ class SensorPhysics {
     return reflectivity * response * gain_[static_cast<std::size_t>(laser)];
   }
 
-  /// echo(...).detected() from its apparent reflectivity, with the same answer, but exp() only
-  /// near the threshold: the attenuation e^-x lies in [1 - x, 1], so most echoes are decided by
-  /// the bounds (the relative margin of 1e-9 is far above the rounding of either side).
-  bool detectable(double apparent_reflectivity, double range_m) const {
-    const double r = std::max(range_m, 1.0e-3);
-    const double unattenuated = apparent_reflectivity / (r * r) / threshold_power_;
-    if (unattenuated < 1.0 - 1.0e-9) return false;
-    if (unattenuated * (1.0 - 2.0 * extinction_per_m_ * r) >= 1.0 + 1.0e-9) return true;
-    return !(relative_power(apparent_reflectivity, range_m) < 1.0);  // as the simulator's test
+  /// apparent_reflectivity() of 16 echoes of one laser, in lanes (the same IEEE operations).
+  BeamLanes apparent_reflectivity(const BeamLanes& reflectivity,
+                                  const BeamLaneMask& retroreflective,
+                                  const BeamLanes& incidence_rad, const BeamLanes& cos_incidence,
+                                  int laser) const {
+    BeamLanes apparent =
+        reflectivity * cos_incidence.max(0.0) * gain_[static_cast<std::size_t>(laser)];
+    for (Eigen::Index j = 0; j < apparent.size(); ++j)  // rare: the retroreflective lobe's exp()
+      if (retroreflective[j])
+        apparent[j] =
+            apparent_reflectivity(reflectivity[j], true, incidence_rad[j], cos_incidence[j], laser);
+    return apparent;
   }
-
+  /// echo(...).detected() of 16 echoes from their apparent reflectivities, with the same answers,
+  /// but exp() only near the threshold: the attenuation e^-x lies in [1 - x, 1], so most echoes
+  /// are decided by the bounds (the relative margin of 1e-9 is far above the rounding of either
+  /// side).
+  BeamLaneMask detectable(const BeamLanes& apparent_reflectivity, const BeamLanes& range_m) const {
+    const BeamLanes r = range_m.max(1.0e-3);
+    const BeamLanes unattenuated = apparent_reflectivity / (r * r) / threshold_power_;
+    BeamLaneMask detectable = unattenuated * (1.0 - 2.0 * extinction_per_m_ * r) >= 1.0 + 1.0e-9;
+    const BeamLaneMask undecided = !detectable && !(unattenuated < 1.0 - 1.0e-9);
+    for (Eigen::Index j = 0; j < r.size(); ++j)
+      if (undecided[j])  // as the simulator's test of echo().relative_power
+        detectable[j] = !(relative_power(apparent_reflectivity[j], range_m[j]) < 1.0);
+    return detectable;
+  }
   /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
   /// 255 * min(1, rho_app / full_scale_reflectivity).
   double calibrated_intensity(const EchoPhysics& echo) const {
     return 255.0 * std::min(1.0, echo.apparent_reflectivity / intensity_.full_scale_reflectivity);
   }
-
+  /// calibrated_intensity() of 16 apparent reflectivities.
+  BeamLanes calibrated_intensity(const BeamLanes& apparent_reflectivity) const {
+    return 255.0 * (apparent_reflectivity / intensity_.full_scale_reflectivity).min(1.0);
+  }
   /// The raw intensity byte whose ROS focal correction at `distance_raw` gives
   /// `calibrated_intensity` (clamped to 0..255 where the correction alone overshoots); inline,
   /// with the laser's focal constants computed once: once per simulated return.
@@ -131,9 +151,23 @@ class SensorPhysics {
         std::clamp(calibrated_intensity - static_cast<double>(correction), -1.0e6, 1.0e6);
     return static_cast<std::uint8_t>(std::clamp(static_cast<int>(raw + 0.5), 0, 255));
   }
+  /// raw_intensity_for() of 16 returns of one laser (the same float and double operations).
+  static BeamLaneInts raw_intensity_for(const FocalCorrection& focal,
+                                        const BeamLaneInts& distance_raw,
+                                        const BeamLanes& calibrated_intensity) {
+    const BeamLanesF t = 1.0f - distance_raw.cast<float>() / 65535.0f;
+    const BeamLanesF correction = focal.slope * (focal.offset - 256.0f * (t * t)).abs();
+    // Clamped before the truncation, which is monotonic: the same integers, in double lanes.
+    return ((calibrated_intensity - correction.cast<double>()) + 0.5)
+        .max(0.0)
+        .min(255.0)
+        .cast<int>();
+  }
 
   /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
-  double noisy_distance(double distance_m, double standard_normal) const {
+  /// (T: double, or BeamLanes for 16 at once.)
+  template <class T>
+  T noisy_distance(const T& distance_m, const T& standard_normal) const {
     return distance_m + noise_.bias_m + noise_.sigma_m * standard_normal;
   }
   bool dropped(double uniform01) const { return uniform01 < intensity_.dropout_probability; }

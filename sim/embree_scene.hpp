@@ -56,17 +56,17 @@ class EmbreeScene {
   /// every field written in place (inline: the simulator resolves every hit into its buffers).
   void resolve(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
                const Eigen::Vector3f& ng, float distance_m, SurfaceHit& hit) const {
-    hit.distance_m = distance_m;
-    const std::uint32_t top_id = inst_id == kNoIndex ? geom_id : inst_id;  // kNoIndex: no instance
-    const TopGeometry& top = top_[top_id];
-    hit.instance = top.instance;
-    hit.object = top.object;
-    hit.triangle = prim_id;
-    hit.material = top.material_of_triangle[prim_id];
+    const TopGeometry& top = resolve_surface(geom_id, inst_id, prim_id, distance_m, hit);
     // Embree returns Ng in the instance's object space; rigid transforms rotate normals like
     // vectors (lazyProduct: the product Eigen would evaluate, inline instead of a call).
     hit.normal =
         (top.instanced ? Eigen::Vector3f(top.R_scene_mesh.lazyProduct(ng)) : ng).normalized();
+  }
+  /// resolve() but the normal (left as it is): for the caller that normalises a flattened
+  /// geometry's Ng itself (an instance's, inst_id != kNoIndex, needs resolve()).
+  void resolve_without_normal(std::uint32_t geom_id, std::uint32_t inst_id, std::uint32_t prim_id,
+                              float distance_m, SurfaceHit& hit) const {
+    resolve_surface(geom_id, inst_id, prim_id, distance_m, hit);
   }
 
   RTCSceneTy* rtc_scene() const;  // the committed top-level scene, for ray streams
@@ -84,6 +84,19 @@ class EmbreeScene {
     Eigen::Matrix3f R_scene_mesh = Eigen::Matrix3f::Identity();  // object -> scene normals
     bool instanced = false;
   };
+  const TopGeometry& resolve_surface(std::uint32_t geom_id, std::uint32_t inst_id,
+                                     std::uint32_t prim_id, float distance_m,
+                                     SurfaceHit& hit) const {
+    hit.distance_m = distance_m;
+    const std::uint32_t top_id = inst_id == kNoIndex ? geom_id : inst_id;  // kNoIndex: no instance
+    const TopGeometry& top = top_[top_id];
+    hit.instance = top.instance;
+    hit.object = top.object;
+    hit.triangle = prim_id;
+    hit.material = top.material_of_triangle[prim_id];
+    return top;
+  }
+
   struct Embree;
   std::unique_ptr<Embree> embree_;
   std::vector<TopGeometry> top_;                                  // by top-level geomID

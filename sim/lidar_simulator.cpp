@@ -40,18 +40,18 @@ void require(bool ok, const std::string& field, const std::string& range) {
   require_config(ok, "simulator." + field, range);
 }
 
-// acos(x) for x in [0, 1]: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7 polynomial,
-// |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the simulator.
-// inline: GCC -O2 kept it out of line, once per hit.
-inline float acos_of_unit_interval(double x) {
-  const double p =
+// acos(x) for x in [0, 1] in lanes: Abramowitz & Stegun 4.4.46, sqrt(1 - x) times a degree-7
+// polynomial, |error| <= 2e-8 rad (below float resolution); the libm acosf call was 4 % of the
+// simulator.
+sensor::BeamLanes acos_of_unit_interval(const sensor::BeamLanes& x) {
+  const sensor::BeamLanes p =
       1.5707963050 +
       x * (-0.2145988016 +
            x * (0.0889789874 +
                 x * (-0.0501743046 +
                      x * (0.0308918810 +
                           x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
-  return static_cast<float>(std::sqrt(1.0 - x) * p);
+  return (1.0 - x).sqrt() * p;
 }
 
 // T * p as Eigen computes it (translation + linear * p), inlined: GCC -O2 keeps Eigen's
@@ -246,6 +246,8 @@ class ChunkSimulator {
       packet_.ray.mask[j] = 0xFFFFFFFFu;
       packet_.ray.id[j] = static_cast<unsigned>(j);
       packet_.ray.flags[j] = 0;
+      // Embree writes Ng for hits only; the other lanes are computed on (finish_hits()).
+      packet_.hit.Ng_x[j] = packet_.hit.Ng_y[j] = packet_.hit.Ng_z[j] = 0.0f;
     }
   }
 
@@ -257,42 +259,23 @@ class ChunkSimulator {
     poses_.resize(out.size() * (s_.firings + 1));
     for (std::size_t i = 0; i < out.size(); ++i) begin_packet(first_packet + i, i, out[i]);
     const std::size_t n = s_.sub_ray_offsets.size();
-    const bool single = n == 1 && s_.returns == 1;
     for (std::size_t w = 0; w < firings_.size(); w += kWindowFirings) {
       const std::size_t count = std::min(kWindowFirings, firings_.size() - w);
       prepare_window(w, count);
-      ray_hits_.resize(count * kLasers * n);
-      found_.assign(ray_hits_.size(), 0);
+      if (single_) {
+        if (config_.noise_enabled) draw_first_echo_noise(w, count);
+      } else {
+        ray_hits_.resize(count * kLasers * n);
+        found_.assign(ray_hits_.size(), 0);
+      }
       for (int laser = 0; laser < kLasers; ++laser) {
         prepare_laser(laser, count);
         cast_laser(laser, count);
       }
-      if (single && config_.noise_enabled) draw_first_echo_noise(w, count);
-      for (std::size_t j = 0; j < count; ++j) {
-        const Firing& firing = firings_[w + j];
-        PacketTruth& truth = out[firing.packet].truth;
-        const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
-        for (int laser = 0; laser < kLasers; ++laser) {
-          const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
-          if (single) {
-            simulate_single(laser, found_[pulse] ? &ray_hits_[pulse] : nullptr,
-                            first_echo_noise_[pulse], random, time_offset_s_[pulse], firing.firing,
-                            data_[firing.packet], truth);
-            continue;
-          }
-          RayHit* hits = &ray_hits_[pulse * n];
-          const std::uint8_t* found = &found_[pulse * n];
-          // The sub-rays that hit, moved to the front (sub-ray 0 is in place: found_ holds 0 or 1).
-          std::size_t hit_count = found[0];
-          for (std::size_t k = 1; k < n; ++k)
-            if (found[k]) {
-              if (hit_count != k) hits[hit_count] = hits[k];
-              ++hit_count;
-            }
-          simulate_laser(laser, hits, hit_count, random, time_offset_s_[pulse], firing.firing,
-                         data_[firing.packet], truth);
-        }
-      }
+      if (single_)
+        store_window(w, count, out);
+      else
+        simulate_window(w, count, out);
     }
     for (std::size_t i = 0; i < out.size(); ++i) sensor::encode_packet(data_[i], out[i].bytes);
   }
@@ -315,11 +298,26 @@ class ChunkSimulator {
   };
 
   // A straight piece of the decoder's locus as cast: where it starts and where it goes in the
-  // sensor and world frames, its length and the decoded distances it spans, and the beam origin
-  // that ranges are measured from.
+  // sensor and world frames, and its length.
   struct PieceRay {
-    Eigen::Vector3d origin_sensor, start_sensor, dir_sensor, start_world, dir_world;
-    double length_m = 0.0, start_distance_m = 0.0, end_distance_m = 0.0;
+    Eigen::Vector3d start_sensor, dir_sensor, start_world, dir_world;
+    double length_m = 0.0;
+  };
+
+  // PieceRay in lanes: one laser's pulses over the window, a pulse per lane, each cast along
+  // one (sub-)ray direction, with the decoded distances its piece spans (start_distance_m,
+  // piece.end_distance_m) and the beam origin that ranges are measured from (piece.origin_m).
+  // piece.end_m is the first piece's end, for prepare_laser() only.
+  struct CastLanes {
+    sensor::BeamFirstPieces piece;
+    sensor::BeamLanes3 dir_sensor, start_world, dir_world;
+    sensor::BeamLanes length_m, start_distance_m;
+  };
+
+  // What the sensor measures of each lane's hit (finish_hits()): RayHit's geometry in lanes.
+  struct HitLanes {
+    sensor::BeamLanes distance_m, range_m, cos_incidence, incidence_rad;
+    sensor::BeamLanes3 hit_sensor, hit_world;
   };
 
   void begin_packet(std::uint64_t packet_index, std::size_t chunk_index, SimulatedPacket& out) {
@@ -393,6 +391,7 @@ class ChunkSimulator {
   // The window's firings as lanes (one firing per lane; spare lanes repeat the last firing):
   // encoder angles, and the poses at the firings' starts and their steps to the next firing.
   void prepare_window(std::size_t first_firing, std::size_t count) {
+    window_first_ = first_firing;
     time_offset_s_.resize(count * kLasers);
     for (std::size_t j = 0; j < kWindowFirings; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
@@ -410,7 +409,7 @@ class ChunkSimulator {
 
   // One laser over the window, in lanes (Eigen's packets; the same IEEE operations as one pulse
   // at a time): the pose at the laser's own firing time (linear between the firing's poses,
-  // 48 us apart) and the first piece of its locus, in the sensor and the world frame.
+  // 48 us apart) and the first piece of its locus, in the sensor and the world frame (axis_).
   void prepare_laser(int laser, std::size_t count) {
     using Lanes = sensor::BeamLanes;
     Lanes offset_s;
@@ -421,29 +420,36 @@ class ChunkSimulator {
       time_offset_s_[j * kLasers + static_cast<std::size_t>(laser)] =
           static_cast<float>(offset_s[static_cast<Eigen::Index>(j)]);
     const Lanes blend = ((stamp_s_ + offset_s) - firing_s_) / s_.firing_period_s;
-    for (Eigen::Index e = 0; e < 12; ++e)  // per column, see first_dir_
+    for (Eigen::Index e = 0; e < 12; ++e)  // per column, see axis_.dir_sensor
       pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
     // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
     // surfaces than that cannot exist) to the largest encodable distance; starting there also
     // leaves out the two-point correction's kinks near d = 0, so most pulses need one ray.
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    CastLanes& ray = axis_;
     s_.geometry.first_pieces(index, rotation_raw_, locus_start_m(),
-                             s_.geometry.max_encodable_m(index), pieces_);
-    const sensor::BeamLanes3 dir = pieces_.end_m - pieces_.start_m;
-    first_length_m_ =
+                             s_.geometry.max_encodable_m(index), ray.piece);
+    ray.start_distance_m.setConstant(locus_start_m());
+    const sensor::BeamLanes3 dir = ray.piece.end_m - ray.piece.start_m;
+    ray.length_m =
         (dir.col(0) * dir.col(0) + dir.col(1) * dir.col(1) + dir.col(2) * dir.col(2)).sqrt();
     // per column: Eigen does not vectorise colwise() broadcasts
-    for (Eigen::Index a = 0; a < 3; ++a) first_dir_.col(a) = dir.col(a) / first_length_m_;
+    for (Eigen::Index a = 0; a < 3; ++a) ray.dir_sensor.col(a) = dir.col(a) / ray.length_m;
     // In the world frame: per lane what transformed(T, start) and T.linear() * dir give per
     // pulse; R(row, col) is pose_.col(3 col + row), t(row) pose_.col(9 + row).
-    const sensor::BeamLanes3& start = pieces_.start_m;
+    const sensor::BeamLanes3& start = ray.piece.start_m;
     for (Eigen::Index row = 0; row < 3; ++row) {
       const auto r0 = pose_.col(row), r1 = pose_.col(3 + row), r2 = pose_.col(6 + row);
-      start_world_.col(row) =
+      ray.start_world.col(row) =
           pose_.col(9 + row) + (r0 * start.col(0) + r1 * start.col(1) + r2 * start.col(2));
-      dir_world_.col(row) =
-          r0 * first_dir_.col(0) + r1 * first_dir_.col(1) + r2 * first_dir_.col(2);
+      ray.dir_world.col(row) =
+          r0 * ray.dir_sensor.col(0) + r1 * ray.dir_sensor.col(1) + r2 * ray.dir_sensor.col(2);
     }
+  }
+
+  // Lane j of `lanes` as a vector.
+  static Eigen::Vector3d lane_vector(const sensor::BeamLanes3& lanes, std::size_t j) {
+    return lanes.row(static_cast<Eigen::Index>(j)).transpose();
   }
 
   // Lane j's sensor pose (prepare_laser()).
@@ -453,81 +459,85 @@ class ChunkSimulator {
     return T;
   }
 
-  // Lane j's first locus piece, cast along sub-ray direction `dir_sensor`.
-  PieceRay first_piece_ray(std::size_t j, const Eigen::Vector3d& dir_sensor) const {
-    const auto lane = static_cast<Eigen::Index>(j);
-    PieceRay ray;
-    ray.origin_sensor = pieces_.origin_m.row(lane).transpose();
-    ray.start_sensor = pieces_.start_m.row(lane).transpose();
-    ray.dir_sensor = dir_sensor;
-    ray.start_world = start_world_.row(lane).transpose();
-    ray.length_m = first_length_m_[lane];
-    ray.start_distance_m = locus_start_m();
-    ray.end_distance_m = pieces_.end_distance_m[lane];
-    return ray;
-  }
-
-  // Every sub-ray of one laser's pulses over the window (prepare_laser()): the first locus
-  // piece as one Embree packet of the window's firings, the later pieces (rare) one ray at a
-  // time for the rays that missed the first.
+  // Every sub-ray of one laser's pulses over the window (prepare_laser()), each as one Embree
+  // packet of the window's firings along the first locus piece (the later pieces, rare, one ray
+  // at a time for the rays that missed the first), their hits finished in lanes. The default
+  // pulse (one sub-ray, one return) is measured and recorded here; the others are kept in
+  // ray_hits_ for simulate_window().
   void cast_laser(int laser, std::size_t count) {
     const std::size_t n = s_.sub_ray_offsets.size();
     for (std::size_t k = 0; k < n; ++k) {
-      const bool axis = on_axis(s_.sub_ray_offsets[k]);  // once per packet, not per ray
-      std::array<Eigen::Vector3d, kPacketRays> dir;
-      std::array<float, kPacketRays> t_far;
-      std::array<bool, kPacketRays> own{};
+      const Eigen::Vector2d& offset = s_.sub_ray_offsets[k];
+      CastLanes& ray = n == 1 ? axis_ : sub_ray_;
+      if (n > 1) aim_sub_ray(offset, count, ray);
+      cast_first_pieces(ray, count);
+      for (std::size_t j = 0; j < count; ++j)
+        if (!struck_[j].hit()) cast_later_pieces(laser, j, offset, ray);
+      finish_hits(ray, count);
+      if (single_) {
+        record_returns(laser, count);
+        continue;
+      }
       for (std::size_t j = 0; j < count; ++j) {
-        const Eigen::Vector3d axis_dir = first_dir_.row(static_cast<Eigen::Index>(j)).transpose();
-        dir[j] = axis ? axis_dir : sub_ray_direction(axis_dir, s_.sub_ray_offsets[k]);
-        t_far[j] = static_cast<float>(first_length_m_[static_cast<Eigen::Index>(j)]);
-      }
-      if (s_.vehicle) {
-        bool near_body = false;  // most beams point away from the car: no vehicle cast
-        for (std::size_t j = 0; j < count; ++j) {
-          const Eigen::Vector3d start = pieces_.start_m.row(static_cast<Eigen::Index>(j));
-          packet_origin_[j] = transformed(s_.T_vehicle_sensor, start);
-          packet_direction_[j] = s_.T_vehicle_sensor.linear() * dir[j];
-          near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
-                                                     packet_direction_[j], t_far[j]);
-        }
-        if (near_body) {
-          load_packet(count);
-          intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_);
-          for (std::size_t j = 0; j < count; ++j)
-            if (vehicle_hit_[j].hit()) {
-              own[j] = true;
-              t_far[j] = vehicle_hit_[j].distance_m;
-            }
-        }
-      }
-      if (axis) {
-        load_packet(start_world_, dir_world_);
-      } else {
-        for (std::size_t j = 0; j < count; ++j) {
-          const Eigen::Isometry3d T = lane_pose(j);
-          packet_origin_[j] = transformed(T, pieces_.start_m.row(static_cast<Eigen::Index>(j)));
-          packet_direction_[j] = T.linear() * dir[j];
-        }
-        load_packet(count);
-      }
-      intersect_packet(s_.world, count, t_far, world_hit_);
-      for (std::size_t j = 0; j < count; ++j) {
+        if (!struck_[j].hit()) continue;
         const std::size_t slot = (j * kLasers + static_cast<std::size_t>(laser)) * n + k;
-        const bool own_vehicle = !world_hit_[j].hit() && own[j];
-        SurfaceHit& hit = own_vehicle ? vehicle_hit_[j] : world_hit_[j];
-        if (own_vehicle) hit.normal = vehicle_normal_in_world(lane_pose(j), hit.normal);
-        if (hit.hit()) {
-          PieceRay ray = first_piece_ray(j, dir[j]);
-          ray.dir_world = axis ? Eigen::Vector3d(dir_world_.row(static_cast<Eigen::Index>(j)))
-                               : packet_direction_[j];
-          if (!axis) ray.start_world = packet_origin_[j];
-          finish_hit(ray, hit, own_vehicle, ray_hits_[slot]);
-          found_[slot] = 1;
-        } else if (cast_later_pieces(laser, j, s_.sub_ray_offsets[k], ray_hits_[slot])) {
-          found_[slot] = 1;
-        }
+        ray_hits_[slot] = ray_hit(j);
+        found_[slot] = 1;
       }
+    }
+  }
+
+  // `ray`: axis_ turned by the sub-ray `offset` (radians) in every lane.
+  void aim_sub_ray(const Eigen::Vector2d& offset, std::size_t count, CastLanes& ray) const {
+    ray = axis_;
+    if (on_axis(offset)) return;
+    for (std::size_t j = 0; j < count; ++j) {
+      const auto lane = static_cast<Eigen::Index>(j);
+      const Eigen::Vector3d dir = sub_ray_direction(lane_vector(axis_.dir_sensor, j), offset);
+      const Eigen::Isometry3d T = lane_pose(j);
+      ray.dir_sensor.row(lane) = dir.transpose();
+      ray.start_world.row(lane) = transformed(T, lane_vector(ray.piece.start_m, j)).transpose();
+      ray.dir_world.row(lane) = (T.linear() * dir).transpose();
+    }
+  }
+
+  // struck_ / own_vehicle_: the nearest surface of the world and the car's body along each
+  // lane's ray, up to its piece's end.
+  void cast_first_pieces(const CastLanes& ray, std::size_t count) {
+    std::array<float, kPacketRays> t_far;
+    for (std::size_t j = 0; j < count; ++j)
+      t_far[j] = static_cast<float>(ray.length_m[static_cast<Eigen::Index>(j)]);
+    own_vehicle_.fill(false);
+    if (s_.vehicle) {
+      bool near_body = false;  // most beams point away from the car: no vehicle cast
+      for (std::size_t j = 0; j < count; ++j) {
+        packet_origin_[j] = transformed(s_.T_vehicle_sensor, lane_vector(ray.piece.start_m, j));
+        packet_direction_[j] = s_.T_vehicle_sensor.linear() * lane_vector(ray.dir_sensor, j);
+        near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
+                                                   packet_direction_[j], t_far[j]);
+      }
+      if (near_body) {
+        load_packet(count);
+        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true);
+        for (std::size_t j = 0; j < count; ++j)
+          if (vehicle_hit_[j].hit()) {
+            own_vehicle_[j] = true;
+            t_far[j] = vehicle_hit_[j].distance_m;
+          }
+      }
+    }
+    load_packet(ray.start_world, ray.dir_world);
+    intersect_packet(s_.world, count, t_far, struck_, false);
+    for (std::size_t j = 0; j < count; ++j) {
+      // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
+      off_packet_[j] = packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
+      if (struck_[j].hit() || !own_vehicle_[j]) {
+        own_vehicle_[j] = false;
+        continue;
+      }
+      struck_[j] = vehicle_hit_[j];
+      struck_[j].normal = vehicle_normal_in_world(lane_pose(j), struck_[j].normal);
+      off_packet_[j] = true;
     }
   }
 
@@ -641,9 +651,11 @@ class ChunkSimulator {
   }
 
   // The first `count` rays of packet_ (up to 16, loaded by load_packet) as one Embree packet.
+  // With `normals` false, flattened geometries' hits are left without their normal (Ng stays in
+  // packet_ for finish_hits()); an instance's hit has it.
   void intersect_packet(const EmbreeScene& scene, std::size_t count,
                         const std::array<float, kPacketRays>& t_far,
-                        std::array<SurfaceHit, kPacketRays>& out) {
+                        std::array<SurfaceHit, kPacketRays>& out, bool normals) {
     alignas(64) int valid[kPacketRays];
     RTCRayHit16& rays = packet_;
     for (std::size_t j = 0; j < kPacketRays; ++j) {
@@ -661,81 +673,147 @@ class ChunkSimulator {
         out[j] = SurfaceHit{};
         continue;
       }
-      scene.resolve(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
-                    {rays.hit.Ng_x[j], rays.hit.Ng_y[j], rays.hit.Ng_z[j]}, rays.ray.tfar[j],
-                    out[j]);
+      if (normals || rays.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID)
+        scene.resolve(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
+                      {rays.hit.Ng_x[j], rays.hit.Ng_y[j], rays.hit.Ng_z[j]}, rays.ray.tfar[j],
+                      out[j]);
+      else
+        scene.resolve_without_normal(rays.hit.geomID[j], rays.hit.instID[0][j], rays.hit.primID[j],
+                                     rays.ray.tfar[j], out[j]);
     }
   }
 
-  // The measured quantities of `hit`, hit.distance_m along `ray`.
-  static void finish_hit(const PieceRay& ray, const SurfaceHit& hit, bool own_vehicle,
-                         RayHit& out) {
-    const double t_m = hit.distance_m;
-    out.surface = hit;
-    out.own_vehicle = own_vehicle;
-    out.distance_m =
-        ray.start_distance_m + t_m / ray.length_m * (ray.end_distance_m - ray.start_distance_m);
-    out.hit_sensor = ray.start_sensor + t_m * ray.dir_sensor;
-    out.hit_world = ray.start_world + t_m * ray.dir_world;
-    out.range_m = (out.hit_sensor - ray.origin_sensor).norm();
-    out.cos_incidence = std::min(1.0, std::abs(ray.dir_world.dot(hit.normal.cast<double>())));
+  // hits_: what the sensor measures of each lane's hit in struck_ along `ray` (lanes without one
+  // compute on whatever packet_ holds). The world cast's distances and normals come straight
+  // from packet_, which Embree stores as vectors: lanes filled by scalar stores would stall
+  // their vector loads (store forwarding fails). Only the lanes off the packet are patched.
+  void finish_hits(const CastLanes& ray, std::size_t count) {
+    using Floats = Eigen::Map<const sensor::BeamLanesF>;
+    sensor::BeamLanes t_m = Floats(packet_.ray.tfar).cast<double>();
+    const sensor::BeamLanesF ng_x = Floats(packet_.hit.Ng_x), ng_y = Floats(packet_.hit.Ng_y),
+                             ng_z = Floats(packet_.hit.Ng_z);
+    // Eigen's Vector3f::normalized() in lanes: n / sqrt(|n|^2), the squares summed as its
+    // unrolled reduction does, x^2 + (y^2 + z^2); the sqrt in double, then rounded: float's
+    // correctly rounded sqrt (Eigen's float .sqrt() is an approximation under EIGEN_FAST_MATH).
+    const sensor::BeamLanesF squared_norm = ng_x * ng_x + (ng_y * ng_y + ng_z * ng_z);
+    // (each step evaluated on its own: Eigen does not vectorise a cast inside an expression)
+    const sensor::BeamLanes squared_norm_d = squared_norm.cast<double>();
+    const sensor::BeamLanes norm_d = squared_norm_d.sqrt();
+    const sensor::BeamLanesF norm = norm_d.cast<float>();
+    sensor::BeamLanes3 normal;
+    normal.col(0) = (ng_x / norm).cast<double>();
+    normal.col(1) = (ng_y / norm).cast<double>();
+    normal.col(2) = (ng_z / norm).cast<double>();
+    for (std::size_t j = 0; j < count; ++j) {
+      if (!struck_[j].hit()) continue;
+      const auto lane = static_cast<Eigen::Index>(j);
+      if (off_packet_[j]) {
+        t_m[lane] = struck_[j].distance_m;
+        normal.row(lane) = struck_[j].normal.cast<double>().transpose();
+      } else if (!(squared_norm[lane] > 0.0f)) {  // as normalized(): n itself
+        normal.row(lane) << ng_x[lane], ng_y[lane], ng_z[lane];
+      }
+    }
+    HitLanes& out = hits_;
+    out.distance_m = ray.start_distance_m +
+                     t_m / ray.length_m * (ray.piece.end_distance_m - ray.start_distance_m);
+    for (Eigen::Index a = 0; a < 3; ++a) {
+      out.hit_sensor.col(a) = ray.piece.start_m.col(a) + t_m * ray.dir_sensor.col(a);
+      out.hit_world.col(a) = ray.start_world.col(a) + t_m * ray.dir_world.col(a);
+    }
+    const sensor::BeamLanes3 from_origin = out.hit_sensor - ray.piece.origin_m;
+    out.range_m =
+        (from_origin.col(0) * from_origin.col(0) + from_origin.col(1) * from_origin.col(1) +
+         from_origin.col(2) * from_origin.col(2))
+            .sqrt();
+    out.cos_incidence =
+        (ray.dir_world.col(0) * normal.col(0) + ray.dir_world.col(1) * normal.col(1) +
+         ray.dir_world.col(2) * normal.col(2))
+            .abs()
+            .min(1.0);
     // float: the truth records it as float, and the physics needs it only for retroreflectors
-    out.incidence_rad = acos_of_unit_interval(out.cos_incidence);
+    out.incidence_rad = acos_of_unit_interval(out.cos_incidence).cast<float>().cast<double>();
+  }
+
+  // Lane j of hits_ and struck_ as one RayHit (the general path's).
+  RayHit ray_hit(std::size_t j) const {
+    const auto lane = static_cast<Eigen::Index>(j);
+    RayHit hit;
+    hit.distance_m = hits_.distance_m[lane];
+    hit.range_m = hits_.range_m[lane];
+    hit.incidence_rad = hits_.incidence_rad[lane];
+    hit.cos_incidence = hits_.cos_incidence[lane];
+    hit.hit_sensor = lane_vector(hits_.hit_sensor, j);
+    hit.hit_world = lane_vector(hits_.hit_world, j);
+    hit.surface = struck_[j];
+    hit.own_vehicle = own_vehicle_[j];
+    return hit;
   }
 
   // The decoder's locus is followed from here (see prepare_laser).
   double locus_start_m() const { return std::min(kBlockingStartM, config_.min_range_m); }
 
-  // Casts one (sub-)ray of lane j's pulse (prepare_laser()) along its locus pieces after the
-  // first; false if nothing was hit.
-  bool cast_later_pieces(int laser, std::size_t j, const Eigen::Vector2d& offset, RayHit& out) {
+  // Casts one (sub-)ray of lane j's pulse along its locus pieces after the first (`ray`: the
+  // first's); on a hit, lane j of `ray`, struck_ and own_vehicle_ hold it.
+  void cast_later_pieces(int laser, std::size_t j, const Eigen::Vector2d& offset, CastLanes& ray) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    const auto lane = static_cast<Eigen::Index>(j);
     const double max_d = s_.geometry.max_encodable_m(index);
-    if (pieces_.end_distance_m[static_cast<Eigen::Index>(j)] == max_d)
-      return false;  // one piece: no more
+    if (ray.piece.end_distance_m[lane] == max_d) return;  // one piece: no more
     const sensor::BeamLocus locus =
         s_.geometry.locus(index, rotation_raw_[j], locus_start_m(), max_d);
     const Eigen::Isometry3d T = lane_pose(j);
     for (std::size_t i = 1; i < locus.count; ++i) {
       const sensor::BeamSegment& seg = locus.segments[i];
-      PieceRay ray;
-      ray.origin_sensor = locus.origin_m;
-      ray.start_sensor = seg.start_m;
-      ray.length_m = (seg.end_m - seg.start_m).norm();
-      ray.dir_sensor = sub_ray_direction((seg.end_m - seg.start_m) / ray.length_m, offset);
-      ray.start_world = transformed(T, seg.start_m);
-      ray.dir_world = T.linear() * ray.dir_sensor;
-      ray.start_distance_m = seg.start_distance_m;
-      ray.end_distance_m = seg.end_distance_m;
-      SurfaceHit hit;
+      PieceRay piece;
+      piece.start_sensor = seg.start_m;
+      piece.length_m = (seg.end_m - seg.start_m).norm();
+      piece.dir_sensor = sub_ray_direction((seg.end_m - seg.start_m) / piece.length_m, offset);
+      piece.start_world = transformed(T, seg.start_m);
+      piece.dir_world = T.linear() * piece.dir_sensor;
       bool own = false;
-      if (!cast(ray, T, static_cast<float>(ray.length_m), hit, own)) continue;
-      finish_hit(ray, hit, own, out);
-      return true;
+      if (!cast(piece, T, static_cast<float>(piece.length_m), struck_[j], own)) continue;
+      own_vehicle_[j] = own;
+      off_packet_[j] = true;
+      ray.piece.origin_m.row(lane) = locus.origin_m.transpose();
+      ray.piece.start_m.row(lane) = seg.start_m.transpose();
+      ray.dir_sensor.row(lane) = piece.dir_sensor.transpose();
+      ray.start_world.row(lane) = piece.start_world.transpose();
+      ray.dir_world.row(lane) = piece.dir_world.transpose();
+      ray.length_m[lane] = piece.length_m;
+      ray.start_distance_m[lane] = seg.start_distance_m;
+      ray.piece.end_distance_m[lane] = seg.end_distance_m;
+      return;
     }
-    return false;
   }
 
+  const scenes::Material& material_of(const SurfaceHit& surface, bool own_vehicle) const {
+    return own_vehicle ? s_.vehicle_materials[surface.material] : s_.materials[surface.material];
+  }
   const scenes::Material& material_of(const RayHit& hit) const {
-    return hit.own_vehicle ? s_.vehicle_materials[hit.surface.material]
-                           : s_.materials[hit.surface.material];
+    return material_of(hit.surface, hit.own_vehicle);
   }
 
-  // Every field of `t` but its position (firing, laser, return index, time offset) and reason.
-  void fill_truth(const RayHit& hit, ReturnTruth& t) const {
-    const scenes::Material& material = material_of(hit);
-    t.material = static_cast<std::uint16_t>(hit.surface.material);
+  // The surface fields of `t`: material, flags, object, semantic class.
+  void fill_surface_truth(const SurfaceHit& surface, bool own_vehicle, ReturnTruth& t) const {
+    const scenes::Material& material = material_of(surface, own_vehicle);
+    t.material = static_cast<std::uint16_t>(surface.material);
     t.flags = material.retroreflective ? kFlagRetroreflective : 0;
-    if (hit.own_vehicle) {
+    if (own_vehicle) {
       t.object = kOwnVehicleObject;
       t.semantic = static_cast<std::uint8_t>(scenes::SemanticClass::kVehicle);
       t.flags |= kFlagOwnVehicle;
     } else {
-      t.object = hit.surface.object;
-      const scenes::SemanticClass semantic = s_.semantic[hit.surface.object];
+      t.object = surface.object;
+      const scenes::SemanticClass semantic = s_.semantic[surface.object];
       t.semantic = static_cast<std::uint8_t>(semantic);
       if (semantic == scenes::SemanticClass::kGround) t.flags |= kFlagGround;
     }
+  }
+
+  // Every field of `t` but its position (firing, laser, return index, time offset) and reason.
+  void fill_truth(const RayHit& hit, ReturnTruth& t) const {
+    fill_surface_truth(hit.surface, hit.own_vehicle, t);
     t.true_range_m = static_cast<float>(hit.range_m);
     t.incidence_rad = static_cast<float>(hit.incidence_rad);
     for (int k = 0; k < 3; ++k) {
@@ -745,7 +823,7 @@ class ChunkSimulator {
   }
 
   // The echoes of one pulse from the hits[0, hit_count) of its sub-rays, the returns the mode
-  // reports, their raw distance and intensity, and the truth records (simulate_single() for one
+  // reports, their raw distance and intensity, and the truth records (record_returns() for one
   // sub-ray and one return).
   void simulate_laser(int laser, RayHit* hits, std::size_t hit_count, const FiringRandom& random,
                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
@@ -824,7 +902,7 @@ class ChunkSimulator {
         const Echo& echo = echoes_[chosen[r]];
         reason = measure(laser, echo.distance_m, echo.intensity, chosen[r], noise, random, raw);
       } else if (hit_count > 0)
-        reason = undetected(hits[0]);
+        reason = undetected(hits[0].distance_m);
       finish_return(laser, firing, r, time_offset_s, reason, raw, t, packet);
     }
   }
@@ -837,38 +915,131 @@ class ChunkSimulator {
       const Firing& firing = firings_[first_firing + j];
       const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
       for (int laser = 0; laser < kLasers; ++laser)
-        first_echo_noise_[j * kLasers + static_cast<std::size_t>(laser)] =
+        first_echo_noise_[static_cast<std::size_t>(laser) * kWindowFirings + j] =
             random.gaussian(static_cast<std::uint32_t>(laser), kStreamNoise + echo_stream(0));
     }
   }
 
-  // simulate_laser() for one sub-ray and one return (the defaults): the hit, if any, is the one
-  // echo, whichever the mode. The same bytes, without the echo bookkeeping; `noise` is the
-  // pulse's draw from draw_first_echo_noise().
-  void simulate_single(int laser, const RayHit* hit, double noise, const FiringRandom& random,
-                       float time_offset_s, std::size_t firing, sensor::DataPacket& packet,
-                       PacketTruth& truth) {
-    ReturnTruth& t = truth.returns[firing * kLasers + laser];
-    sensor::LaserReturnRaw raw;
-    ReturnReason reason = ReturnReason::kNoHit;
-    if (hit) {
-      fill_truth(*hit, t);
-      const scenes::Material& material = material_of(*hit);
-      sensor::EchoPhysics physics;
-      physics.apparent_reflectivity =
-          s_.physics.apparent_reflectivity(material.reflectivity_905nm, material.retroreflective,
-                                           hit->incidence_rad, hit->cos_incidence, laser);
-      // The power itself is not needed, only whether it reaches the threshold.
-      if (s_.physics.detectable(physics.apparent_reflectivity, hit->range_m)) {
-        reason = measure(laser, hit->distance_m, s_.physics.calibrated_intensity(physics), 0, noise,
-                         random, raw);
-      } else {
-        reason = undetected(*hit);
+  // The window's pulses with sub-rays or two returns, from ray_hits_ (cast_laser()).
+  void simulate_window(std::size_t first_firing, std::size_t count,
+                       std::vector<SimulatedPacket>& out) {
+    const std::size_t n = s_.sub_ray_offsets.size();
+    for (std::size_t j = 0; j < count; ++j) {
+      const Firing& firing = firings_[first_firing + j];
+      PacketTruth& truth = out[firing.packet].truth;
+      const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
+      for (int laser = 0; laser < kLasers; ++laser) {
+        const std::size_t pulse = j * kLasers + static_cast<std::size_t>(laser);
+        RayHit* hits = &ray_hits_[pulse * n];
+        const std::uint8_t* found = &found_[pulse * n];
+        // The sub-rays that hit, moved to the front (sub-ray 0 is in place: found_ holds 0 or 1).
+        std::size_t hit_count = found[0];
+        for (std::size_t k = 1; k < n; ++k)
+          if (found[k]) {
+            if (hit_count != k) hits[hit_count] = hits[k];
+            ++hit_count;
+          }
+        simulate_laser(laser, hits, hit_count, random, time_offset_s_[pulse], firing.firing,
+                       data_[firing.packet], truth);
       }
-    } else {
-      t = kNoSurfaceTruth;
     }
-    finish_return(laser, firing, 0, time_offset_s, reason, raw, t, packet);
+  }
+
+  // simulate_laser() for one sub-ray and one return (the defaults), for one laser's window in
+  // lanes (cast_laser()): the hit, if any, is the one echo, whichever the mode. The same bytes,
+  // without the echo bookkeeping; the noise is the pulses' draws from draw_first_echo_noise().
+  void record_returns(int laser, std::size_t count) {
+    using Lanes = sensor::BeamLanes;
+    const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
+    Lanes reflectivity = Lanes::Zero();
+    sensor::BeamLaneMask retroreflective = sensor::BeamLaneMask::Constant(false);
+    for (std::size_t j = 0; j < count; ++j) {
+      if (!struck_[j].hit()) continue;
+      const auto lane = static_cast<Eigen::Index>(j);
+      const scenes::Material& material = material_of(struck_[j], own_vehicle_[j]);
+      reflectivity[lane] = material.reflectivity_905nm;
+      retroreflective[lane] = material.retroreflective;
+    }
+    const Lanes apparent = s_.physics.apparent_reflectivity(
+        reflectivity, retroreflective, hits_.incidence_rad, hits_.cos_incidence, laser);
+    // The power itself is not needed, only whether it reaches the threshold.
+    const sensor::BeamLaneMask detectable = s_.physics.detectable(apparent, hits_.range_m);
+    // measure(), in lanes.
+    const Lanes& true_distance_m = hits_.distance_m;
+    const Lanes distance_m =
+        config_.noise_enabled
+            ? s_.physics.noisy_distance(
+                  true_distance_m,
+                  Lanes(Eigen::Map<const Lanes>(&first_echo_noise_[laser * kWindowFirings])))
+            : true_distance_m;
+    const sensor::BeamLaneInts distance_raw = s_.geometry.raw_distance(index, distance_m);
+    const sensor::BeamLaneInts intensity_raw = sensor::SensorPhysics::raw_intensity_for(
+        s_.focal[index], distance_raw, s_.physics.calibrated_intensity(apparent));
+
+    for (std::size_t j = 0; j < count; ++j) {
+      const auto lane = static_cast<Eigen::Index>(j);
+      const Firing& firing = firings_[window_first_ + j];
+      const std::size_t slot = static_cast<std::size_t>(laser) * kWindowFirings + j;
+      ReturnTruth& t = window_truth_[slot];
+      sensor::LaserReturnRaw raw;
+      ReturnReason reason = ReturnReason::kNoHit;
+      if (struck_[j].hit()) {
+        record_hit(j, t);
+        if (!detectable[lane])
+          reason = undetected(true_distance_m[lane]);
+        else if (true_distance_m[lane] < config_.min_range_m ||
+                 true_distance_m[lane] > config_.max_range_m || distance_raw[lane] == 0)
+          reason = ReturnReason::kOutOfRange;
+        else if (dropouts_ && dropped(firing, laser, 0))
+          reason = ReturnReason::kDropped;
+        else {
+          reason = ReturnReason::kReturned;
+          raw.distance_raw = static_cast<std::uint16_t>(distance_raw[lane]);
+          raw.intensity_raw = static_cast<std::uint8_t>(intensity_raw[lane]);
+        }
+      } else {
+        t = kNoSurfaceTruth;
+      }
+      fill_return_fields(laser, firing.firing, 0, time_offset_s_[j * kLasers + laser], reason, t);
+      window_raw_[slot] = raw;
+    }
+  }
+
+  // record_returns()'s truth and raw values of the window into the chunk's packets, in their
+  // order: written laser by laser, 3 KB apart, they cost more than this copy.
+  void store_window(std::size_t first_firing, std::size_t count,
+                    std::vector<SimulatedPacket>& out) {
+    for (std::size_t j = 0; j < count; ++j) {
+      const Firing& firing = firings_[first_firing + j];
+      ReturnTruth* truth = &out[firing.packet].truth.returns[firing.firing * kLasers];
+      for (int laser = 0; laser < kLasers; ++laser) {
+        const std::size_t slot = static_cast<std::size_t>(laser) * kWindowFirings + j;
+        truth[laser] = window_truth_[slot];
+        place_raw(laser, firing.firing, 0, window_raw_[slot], data_[firing.packet]);
+      }
+    }
+  }
+
+  // fill_truth() from lane j of hits_ and struck_.
+  void record_hit(std::size_t j, ReturnTruth& t) const {
+    const auto lane = static_cast<Eigen::Index>(j);
+    fill_surface_truth(struck_[j], own_vehicle_[j], t);
+    t.true_range_m = static_cast<float>(hits_.range_m[lane]);
+    t.incidence_rad = static_cast<float>(hits_.incidence_rad[lane]);
+    for (Eigen::Index k = 0; k < 3; ++k) {
+      t.hit_sensor_m[k] = static_cast<float>(hits_.hit_sensor(lane, k));
+      t.hit_world_m[k] = static_cast<float>(hits_.hit_world(lane, k));
+    }
+  }
+
+  // Whether the dropout model drops echo `echo_index` of `laser`'s pulse in `firing`.
+  bool dropped(const Firing& firing, int laser, int echo_index) const {
+    const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
+    return dropped(random, laser, echo_index);
+  }
+  bool dropped(const FiringRandom& random, int laser, int echo_index) const {
+    return s_.physics.dropped(random.uniform(static_cast<std::uint32_t>(laser),
+                                             kStreamDropout + echo_stream(echo_index)));
   }
 
   static bool detected(const Echo& echo) { return !(echo.power < 1.0); }  // threshold power
@@ -881,8 +1052,8 @@ class ChunkSimulator {
 
   // Why the nearest surface gave no detectable echo: too weak, or inside the blocking zone that
   // the sensor cannot range (out of range).
-  ReturnReason undetected(const RayHit& nearest) const {
-    return nearest.distance_m < config_.min_range_m ? ReturnReason::kOutOfRange
+  ReturnReason undetected(double nearest_distance_m) const {
+    return nearest_distance_m < config_.min_range_m ? ReturnReason::kOutOfRange
                                                     : ReturnReason::kTooWeak;
   }
 
@@ -893,16 +1064,13 @@ class ChunkSimulator {
                        double noise, const FiringRandom& random,
                        sensor::LaserReturnRaw& raw) const {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const auto id = static_cast<std::uint32_t>(laser);
     double distance_m = true_distance_m;
     if (config_.noise_enabled) distance_m = s_.physics.noisy_distance(distance_m, noise);
     const std::optional<std::uint16_t> distance_raw = s_.geometry.raw_distance(index, distance_m);
     if (true_distance_m < config_.min_range_m || true_distance_m > config_.max_range_m ||
         !distance_raw)
       return ReturnReason::kOutOfRange;
-    if (dropouts_ &&
-        s_.physics.dropped(random.uniform(id, kStreamDropout + echo_stream(echo_index))))
-      return ReturnReason::kDropped;
+    if (dropouts_ && dropped(random, laser, echo_index)) return ReturnReason::kDropped;
     raw.distance_raw = *distance_raw;
     raw.intensity_raw =
         sensor::SensorPhysics::raw_intensity_for(s_.focal[index], raw.distance_raw, intensity);
@@ -913,11 +1081,19 @@ class ChunkSimulator {
   void finish_return(int laser, std::size_t firing, std::size_t r, float time_offset_s,
                      ReturnReason reason, const sensor::LaserReturnRaw& raw, ReturnTruth& t,
                      sensor::DataPacket& packet) const {
+    fill_return_fields(laser, firing, r, time_offset_s, reason, t);
+    place_raw(laser, firing, r, raw, packet);
+  }
+  static void fill_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
+                                 ReturnReason reason, ReturnTruth& t) {
     t.firing = static_cast<std::uint8_t>(firing);
     t.laser = static_cast<std::uint8_t>(laser);
     t.return_index = static_cast<std::uint8_t>(r);
     t.time_offset_s = time_offset_s;
     t.reason = reason;
+  }
+  void place_raw(int laser, std::size_t firing, std::size_t r, const sensor::LaserReturnRaw& raw,
+                 sensor::DataPacket& packet) const {
     const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
     packet.blocks[block].returns[laser % 32] = raw;
   }
@@ -928,12 +1104,15 @@ class ChunkSimulator {
   double start_s_;
   const bool dropouts_ = s_.physics.intensity_config().dropout_probability > 0.0;
   const double sub_ray_weight_ = 1.0 / static_cast<double>(s_.sub_ray_offsets.size());
+  // One sub-ray and one return: every pulse is measured in lanes (record_returns()).
+  const bool single_ = s_.sub_ray_offsets.size() == 1 && s_.returns == 1;
   RTCIntersectContext context_, coherent_context_;
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
   std::vector<sensor::DataPacket> data_;
   // prepare_window()'s firings as lanes; poses as Isometry3d::matrix()'s top 3 rows column by
   // column.
+  std::size_t window_first_ = 0;  // the window's first firing in firings_
   sensor::BeamLanes stamp_s_, firing_s_;
   std::array<std::size_t, kWindowFirings> firing_in_packet_{};
   std::array<std::uint16_t, kWindowFirings> rotation_raw_{};
@@ -941,16 +1120,23 @@ class ChunkSimulator {
   // prepare_laser()'s laser over the window: poses at its firing times, first locus pieces
   std::vector<float> time_offset_s_;  // the window's [firing][laser], from the packet stamp
   Eigen::Array<double, kWindowFirings, 12> pose_;
-  sensor::BeamFirstPieces pieces_;
-  sensor::BeamLanes first_length_m_;
-  sensor::BeamLanes3 first_dir_, start_world_, dir_world_;
-  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray]
+  CastLanes axis_;
+  // cast_laser()'s current (sub-)ray: its rays (sub_ray_ when not the axis), what they struck
+  // (world or own vehicle; a miss where !hit()), the measured geometry
+  CastLanes sub_ray_;
+  std::array<SurfaceHit, kPacketRays> struck_, vehicle_hit_;
+  std::array<bool, kPacketRays> own_vehicle_{};
+  std::array<bool, kPacketRays> off_packet_{};  // struck_ is not the world packet's hit
+  HitLanes hits_;
+  std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray], the general path's
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
-  alignas(64) RTCRayHit16 packet_;                               // intersect_packet's rays and hits
-  std::array<SurfaceHit, kPacketRays> world_hit_, vehicle_hit_;  // cast_laser()'s current packet
+  alignas(64) RTCRayHit16 packet_;        // intersect_packet's rays and hits
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
-  std::array<double, kWindowFirings * kLasers> first_echo_noise_{};  // [firing][laser]
+  std::array<double, kLasers * kWindowFirings> first_echo_noise_{};  // [laser][firing]
+  // record_returns()'s window, [laser][firing]
+  std::array<ReturnTruth, kLasers * kWindowFirings> window_truth_;
+  std::array<sensor::LaserReturnRaw, kLasers * kWindowFirings> window_raw_;
   std::uint64_t rays_ = 0;
 };
 

@@ -137,6 +137,25 @@ TEST(BeamGeometry, FirstPiecesInLanesAreTheLocusFirstPiecesBitForBit) {
   }
 }
 
+// The simulator's 16-lane raw distances are the scalar ones, 0 where there is none: around
+// the encodable window's ends and the rounding half-way points.
+TEST(BeamGeometry, RawDistancesInLanesAreTheScalarOnes) {
+  const BeamGeometry geometry(default_hdl64e_calibration());
+  for (std::size_t l = 0; l < geometry.laser_count(); ++l) {
+    const double lo = geometry.min_encodable_m(l), hi = geometry.max_encodable_m(l);
+    const std::array<double, kBeamLanes> distances{
+        lo - 0.001, lo - 1e-9,  lo,        lo + 0.001, lo + 0.002,  1.0,         12.3456,  50.001,
+        99.999,     hi - 0.001, hi - 1e-9, hi,         hi + 0.0009, hi + 0.0011, hi + 5.0, -3.0};
+    const BeamLaneInts raw =
+        geometry.raw_distance(l, Eigen::Map<const BeamLanes>(distances.data()));
+    for (std::size_t j = 0; j < kBeamLanes; ++j) {
+      const std::optional<std::uint16_t> expected = geometry.raw_distance(l, distances[j]);
+      EXPECT_EQ(raw[static_cast<Eigen::Index>(j)], expected ? *expected : 0)
+          << "laser " << l << ", " << distances[j] << " m";
+    }
+  }
+}
+
 TEST(BeamGeometry, OutOfTheEncodableWindowGivesNothing) {
   const Calibration& calibration = default_hdl64e_calibration();
   const LaserCalibration& laser = calibration.lasers[10];
