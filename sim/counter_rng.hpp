@@ -3,6 +3,7 @@
 // laser, stream), so simulated bytes do not depend on thread count or scheduling.
 
 #include <cstdint>
+#include <span>
 
 namespace zenea::sim {
 
@@ -25,6 +26,10 @@ double random_gaussian(const RandomKey& key);
 
 /// Inverse of the standard normal CDF for p in (0, 1) (AS 241, PPND16).
 double inverse_normal_cdf(double p);
+/// inverse_normal_cdf() of every p, into out (as long as p), with the same values: the central
+/// region's rational function 16 draws at a time (the draws' independent chains in vector lanes),
+/// the tails one at a time.
+void inverse_normal_cdf(std::span<const double> p, std::span<double> out);
 
 /// The hash's steps, inline for the simulator's per-pulse draws.
 namespace random_detail {

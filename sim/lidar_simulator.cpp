@@ -907,17 +907,20 @@ class ChunkSimulator {
     }
   }
 
-  // The standard normal draw of each pulse's first echo over the window, in one loop: the draws
-  // are independent, so the CPU overlaps their long dependency chains (one at a time in the
-  // middle of a return's logic they were latency-bound: a fifth of the wall time).
+  // The standard normal draw of each pulse's first echo over the window, all at once: the draws
+  // are independent, so their long dependency chains overlap (one at a time in the middle of a
+  // return's logic they were latency-bound: a fifth of the wall time), and the central region's
+  // run 16 to a vector.
   void draw_first_echo_noise(std::size_t first_firing, std::size_t count) {
     for (std::size_t j = 0; j < count; ++j) {
       const Firing& firing = firings_[first_firing + j];
       const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
       for (int laser = 0; laser < kLasers; ++laser)
-        first_echo_noise_[static_cast<std::size_t>(laser) * kWindowFirings + j] =
-            random.gaussian(static_cast<std::uint32_t>(laser), kStreamNoise + echo_stream(0));
+        first_echo_uniform_[static_cast<std::size_t>(laser) * kWindowFirings + j] =
+            random_detail::open_uniform_of(
+                random.bits(static_cast<std::uint32_t>(laser), kStreamNoise + echo_stream(0)));
     }
+    inverse_normal_cdf(first_echo_uniform_, first_echo_noise_);
   }
 
   // The window's pulses with sub-rays or two returns, from ray_hits_ (cast_laser()).
@@ -1133,7 +1136,13 @@ class ChunkSimulator {
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   alignas(64) RTCRayHit16 packet_;        // intersect_packet's rays and hits
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
-  std::array<double, kLasers * kWindowFirings> first_echo_noise_{};  // [laser][firing]
+  // [laser][firing]; firings past a short window's end stay at the median
+  std::array<double, kLasers* kWindowFirings> first_echo_uniform_ = [] {
+    std::array<double, kLasers * kWindowFirings> median;
+    median.fill(0.5);
+    return median;
+  }();
+  std::array<double, kLasers * kWindowFirings> first_echo_noise_{};
   // record_returns()'s window, [laser][firing]
   std::array<ReturnTruth, kLasers * kWindowFirings> window_truth_;
   std::array<sensor::LaserReturnRaw, kLasers * kWindowFirings> window_raw_;

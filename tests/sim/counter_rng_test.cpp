@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace zenea::sim {
 namespace {
@@ -15,6 +16,21 @@ TEST(CounterRng, InverseNormalCdfAtKnownQuantiles) {
   EXPECT_NEAR(inverse_normal_cdf(0.99865010196837), 3.0, 1e-10);  // beyond the central region
   EXPECT_NEAR(inverse_normal_cdf(1e-12), -7.034483825, 1e-8);     // p < exp(-25): third region
   EXPECT_DOUBLE_EQ(inverse_normal_cdf(0.2), -inverse_normal_cdf(0.8));
+}
+
+// The simulator draws a window's noise 16 at a time: the same values as one at a time, in the
+// central region, at its bounds and in both tails, for a count that is not a multiple of 16.
+TEST(CounterRng, InverseNormalCdfOfASpanIsTheScalarOneDrawByDraw) {
+  std::vector<double> p;
+  for (int i = 0; i < 1000; ++i)
+    p.push_back(random_uniform({3, 0, static_cast<std::uint64_t>(i), 0, 0}));
+  for (const double edge : {0.075, 0.925, 0.5 - 0.425, 0.5 + 0.425, 1e-300, 1e-12, 1 - 1e-12, 0.5})
+    p.insert(p.begin() + 37, edge);
+  p.resize(p.size() - 3);  // 1005 draws
+  std::vector<double> out(p.size(), 0.0);
+  inverse_normal_cdf(p, out);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    ASSERT_EQ(out[i], inverse_normal_cdf(p[i])) << "draw " << i << ", p = " << p[i];
 }
 
 TEST(CounterRng, FiringRandomIsTheSameDrawAsTheFullKey) {
