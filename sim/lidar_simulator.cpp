@@ -268,7 +268,7 @@ class ChunkSimulator {
         ray_hits_.resize(count * kLasers * n);
         found_.assign(ray_hits_.size(), 0);
       }
-      for (int laser = 0; laser < kLasers; ++laser) {
+      for (const int laser : kLaserOrder) {
         prepare_laser(laser, count);
         cast_laser(laser, count);
       }
@@ -285,6 +285,16 @@ class ChunkSimulator {
   static_assert(kWindowFirings == sensor::kBeamLanes, "prepare_window: a firing per lane");
   static constexpr std::size_t kPacketRays = 16;
   static_assert(kWindowFirings == kPacketRays, "cast_laser: a laser's window is one packet");
+  // Lasers l and l + 32 fire together (single return: the same offsets in the firing), so
+  // taken in turn they share prepare_laser()'s poses.
+  static constexpr std::array<int, kLasers> kLaserOrder = [] {
+    std::array<int, kLasers> order{};
+    for (int l = 0; l < kLasers / 2; ++l) {
+      order[static_cast<std::size_t>(2 * l)] = l;
+      order[static_cast<std::size_t>(2 * l + 1)] = l + kLasers / 2;
+    }
+    return order;
+  }();
 
   // One firing of the chunk: encoder angle, random-key counters, poses at its start and at the
   // next firing's start.
@@ -392,6 +402,7 @@ class ChunkSimulator {
   // encoder angles, and the poses at the firings' starts and their steps to the next firing.
   void prepare_window(std::size_t first_firing, std::size_t count) {
     window_first_ = first_firing;
+    pose_is_current_ = false;
     time_offset_s_.resize(count * kLasers);
     for (std::size_t j = 0; j < kWindowFirings; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
@@ -419,9 +430,13 @@ class ChunkSimulator {
     for (std::size_t j = 0; j < count; ++j)
       time_offset_s_[j * kLasers + static_cast<std::size_t>(laser)] =
           static_cast<float>(offset_s[static_cast<Eigen::Index>(j)]);
-    const Lanes blend = ((stamp_s_ + offset_s) - firing_s_) / s_.firing_period_s;
-    for (Eigen::Index e = 0; e < 12; ++e)  // per column, see axis_.dir_sensor
-      pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
+    if (!pose_is_current_ || (offset_s != pose_offset_s_).any()) {
+      const Lanes blend = ((stamp_s_ + offset_s) - firing_s_) / s_.firing_period_s;
+      for (Eigen::Index e = 0; e < 12; ++e)  // per column, see axis_.dir_sensor
+        pose_.col(e) = pose0_.col(e) + pose_step_.col(e) * blend;
+      pose_offset_s_ = offset_s;
+      pose_is_current_ = true;
+    }
     // The beam is followed from kBlockingStartM (outside the sensor's own housing: nearer
     // surfaces than that cannot exist) to the largest encodable distance; starting there also
     // leaves out the two-point correction's kinks near d = 0, so most pulses need one ray.
@@ -1123,6 +1138,8 @@ class ChunkSimulator {
   // prepare_laser()'s laser over the window: poses at its firing times, first locus pieces
   std::vector<float> time_offset_s_;  // the window's [firing][laser], from the packet stamp
   Eigen::Array<double, kWindowFirings, 12> pose_;
+  sensor::BeamLanes pose_offset_s_;  // the laser time offsets pose_ is for, if pose_is_current_
+  bool pose_is_current_ = false;
   CastLanes axis_;
   // cast_laser()'s current (sub-)ray: its rays (sub_ray_ when not the axis), what they struck
   // (world or own vehicle; a miss where !hit()), the measured geometry
