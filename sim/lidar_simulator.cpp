@@ -699,9 +699,9 @@ class ChunkSimulator {
   }
 
   // hits_: what the sensor measures of each lane's hit in struck_ along `ray` (lanes without one
-  // compute on whatever packet_ holds). The world cast's distances and normals come straight
-  // from packet_, which Embree stores as vectors: lanes filled by scalar stores would stall
-  // their vector loads (store forwarding fails). Only the lanes off the packet are patched.
+  // compute on whatever packet_ holds). The world cast's distances and normals are read
+  // straight from Embree's arrays in packet_, without a per-lane copy; only the lanes off the
+  // packet (own vehicle, later pieces, instances) are patched from struck_.
   void finish_hits(const CastLanes& ray, std::size_t count) {
     using Floats = Eigen::Map<const sensor::BeamLanesF>;
     sensor::BeamLanes t_m = Floats(packet_.ray.tfar).cast<double>();
@@ -1153,7 +1153,8 @@ class ChunkSimulator {
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
   alignas(64) RTCRayHit16 packet_;        // intersect_packet's rays and hits
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
-  // [laser][firing]; firings past a short window's end stay at the median
+  // [laser][firing]; past a short window's end the lanes keep earlier draws (0.5 at first):
+  // valid probabilities whose noise is not used
   std::array<double, kLasers* kWindowFirings> first_echo_uniform_ = [] {
     std::array<double, kLasers * kWindowFirings> median;
     median.fill(0.5);
