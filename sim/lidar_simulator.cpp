@@ -236,19 +236,19 @@ class ChunkSimulator {
   ChunkSimulator(const LidarSimulator::Impl& impl, const SimulatorConfig& config,
                  const sensor::Trajectory& trajectory, double start_s)
       : s_(impl), config_(config), trajectory_(trajectory), start_s_(start_s) {
-    rtcInitIntersectContext(&context_);
     rtcInitIntersectContext(&coherent_context_);
     coherent_context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    // packet_'s fields that every cast sets alike, once: Embree writes only tfar and the hits.
-    for (std::size_t j = 0; j < kPacketRays; ++j) {
-      packet_.ray.tnear[j] = 0.0f;
-      packet_.ray.time[j] = 0.0f;
-      packet_.ray.mask[j] = 0xFFFFFFFFu;
-      packet_.ray.id[j] = static_cast<unsigned>(j);
-      packet_.ray.flags[j] = 0;
-      // Embree writes Ng for hits only; the other lanes are computed on (finish_hits()).
-      packet_.hit.Ng_x[j] = packet_.hit.Ng_y[j] = packet_.hit.Ng_z[j] = 0.0f;
-    }
+    // The packets' fields that every cast sets alike, once: Embree writes only tfar and the hits.
+    for (RTCRayHit16* rays : {&packet_, &later_packet_})
+      for (std::size_t j = 0; j < kPacketRays; ++j) {
+        rays->ray.tnear[j] = 0.0f;
+        rays->ray.time[j] = 0.0f;
+        rays->ray.mask[j] = 0xFFFFFFFFu;
+        rays->ray.id[j] = static_cast<unsigned>(j);
+        rays->ray.flags[j] = 0;
+        // Embree writes Ng for hits only; the other lanes are computed on (finish_hits()).
+        rays->hit.Ng_x[j] = rays->hit.Ng_y[j] = rays->hit.Ng_z[j] = 0.0f;
+      }
   }
 
   std::uint64_t rays() const { return rays_; }
@@ -486,8 +486,7 @@ class ChunkSimulator {
       CastLanes& ray = n == 1 ? axis_ : sub_ray_;
       if (n > 1) aim_sub_ray(offset, count, ray);
       cast_first_pieces(ray, count);
-      for (std::size_t j = 0; j < count; ++j)
-        if (!struck_[j].hit()) cast_later_pieces(laser, j, offset, ray);
+      cast_later_pieces(laser, count, offset, ray);
       finish_hits(ray, count);
       if (single_) {
         record_returns(laser, count);
@@ -532,8 +531,8 @@ class ChunkSimulator {
                                                    packet_direction_[j], t_far[j]);
       }
       if (near_body) {
-        load_packet(count);
-        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true);
+        load_packet(count, packet_);
+        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, packet_);
         for (std::size_t j = 0; j < count; ++j)
           if (vehicle_hit_[j].hit()) {
             own_vehicle_[j] = true;
@@ -542,7 +541,7 @@ class ChunkSimulator {
       }
     }
     load_packet(ray.start_world, ray.dir_world);
-    intersect_packet(s_.world, count, t_far, struck_, false);
+    intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     for (std::size_t j = 0; j < count; ++j) {
       // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
       off_packet_[j] = packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
@@ -589,67 +588,54 @@ class ChunkSimulator {
         .cast<float>();
   }
 
-  // Closest hit along `ray` up to t_far, world and own vehicle (T_world_sensor: the pulse's
-  // pose, for the vehicle's normals).
-  bool cast(const PieceRay& ray, const Eigen::Isometry3d& T_world_sensor, float t_far,
-            SurfaceHit& hit, bool& own_vehicle) {
-    own_vehicle = false;
-    hit = SurfaceHit{};
+  // later_hit_ / later_own_vehicle_: the nearest surface of the world and the car's body along
+  // each of later_piece_[0, count), up to its end, cast as one packet in later_packet_.
+  void cast_later_packet(std::size_t count) {
+    std::array<float, kPacketRays> t_far;
+    for (std::size_t k = 0; k < count; ++k) t_far[k] = static_cast<float>(later_piece_[k].length_m);
+    later_own_vehicle_.fill(false);
     if (s_.vehicle) {
-      const Eigen::Vector3d o = transformed(s_.T_vehicle_sensor, ray.start_sensor);
-      const Eigen::Vector3d d = s_.T_vehicle_sensor.linear() * ray.dir_sensor;
-      if (intersect(*s_.vehicle, o, d, t_far, hit)) {
-        own_vehicle = true;
-        t_far = hit.distance_m;
+      for (std::size_t k = 0; k < count; ++k) {
+        packet_origin_[k] = transformed(s_.T_vehicle_sensor, later_piece_[k].start_sensor);
+        packet_direction_[k] = s_.T_vehicle_sensor.linear() * later_piece_[k].dir_sensor;
       }
+      load_packet(count, later_packet_);
+      intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, later_packet_);
+      for (std::size_t k = 0; k < count; ++k)
+        if (vehicle_hit_[k].hit()) {
+          later_own_vehicle_[k] = true;
+          t_far[k] = vehicle_hit_[k].distance_m;
+        }
     }
-    SurfaceHit world_hit;
-    if (intersect(s_.world, ray.start_world, ray.dir_world, t_far, world_hit)) {
-      hit = world_hit;
-      own_vehicle = false;
-    } else if (own_vehicle) {
-      hit.normal = vehicle_normal_in_world(T_world_sensor, hit.normal);
+    for (std::size_t k = 0; k < count; ++k) {
+      packet_origin_[k] = later_piece_[k].start_world;
+      packet_direction_[k] = later_piece_[k].dir_world;
     }
-    return hit.hit();
+    load_packet(count, later_packet_);
+    intersect_packet(s_.world, count, t_far, later_hit_, true, later_packet_);
+    for (std::size_t k = 0; k < count; ++k) {
+      if (later_hit_[k].hit() || !later_own_vehicle_[k]) {
+        later_own_vehicle_[k] = false;
+        continue;
+      }
+      later_hit_[k] = vehicle_hit_[k];
+      later_hit_[k].normal =
+          vehicle_normal_in_world(lane_pose(later_lane_[k]), later_hit_[k].normal);
+    }
   }
 
-  bool intersect(const EmbreeScene& scene, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                 float t_far, SurfaceHit& out) {
-    RTCRayHit ray;
-    ray.ray.org_x = static_cast<float>(o.x());
-    ray.ray.org_y = static_cast<float>(o.y());
-    ray.ray.org_z = static_cast<float>(o.z());
-    ray.ray.dir_x = static_cast<float>(d.x());
-    ray.ray.dir_y = static_cast<float>(d.y());
-    ray.ray.dir_z = static_cast<float>(d.z());
-    ray.ray.tnear = 0.0f;
-    ray.ray.tfar = t_far;
-    ray.ray.time = 0.0f;
-    ray.ray.mask = 0xFFFFFFFFu;
-    ray.ray.id = 0;
-    ray.ray.flags = 0;
-    ray.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    ray.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(scene.rtc_scene(), &context_, &ray);
-    ++rays_;
-    if (ray.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-    scene.resolve(ray.hit.geomID, ray.hit.instID[0], ray.hit.primID,
-                  {ray.hit.Ng_x, ray.hit.Ng_y, ray.hit.Ng_z}, ray.ray.tfar, out);
-    return true;
-  }
-
-  // packet_'s rays from packet_origin_ / packet_direction_ (the first `count`; unused lanes
+  // The rays of `rays` from packet_origin_ / packet_direction_ (the first `count`; unused lanes
   // repeat ray 0).
-  void load_packet(std::size_t count) {
+  void load_packet(std::size_t count, RTCRayHit16& rays) const {
     for (std::size_t j = 0; j < kPacketRays; ++j) {
       const Eigen::Vector3d& o = packet_origin_[j < count ? j : 0];
       const Eigen::Vector3d& d = packet_direction_[j < count ? j : 0];
-      packet_.ray.org_x[j] = static_cast<float>(o.x());
-      packet_.ray.org_y[j] = static_cast<float>(o.y());
-      packet_.ray.org_z[j] = static_cast<float>(o.z());
-      packet_.ray.dir_x[j] = static_cast<float>(d.x());
-      packet_.ray.dir_y[j] = static_cast<float>(d.y());
-      packet_.ray.dir_z[j] = static_cast<float>(d.z());
+      rays.ray.org_x[j] = static_cast<float>(o.x());
+      rays.ray.org_y[j] = static_cast<float>(o.y());
+      rays.ray.org_z[j] = static_cast<float>(o.z());
+      rays.ray.dir_x[j] = static_cast<float>(d.x());
+      rays.ray.dir_y[j] = static_cast<float>(d.y());
+      rays.ray.dir_z[j] = static_cast<float>(d.z());
     }
   }
 
@@ -665,14 +651,13 @@ class ChunkSimulator {
     Floats(packet_.ray.dir_z) = direction.col(2).cast<float>();
   }
 
-  // The first `count` rays of packet_ (up to 16, loaded by load_packet) as one Embree packet.
+  // The first `count` rays of `rays` (up to 16, loaded by load_packet) as one Embree packet.
   // With `normals` false, flattened geometries' hits are left without their normal (Ng stays in
-  // packet_ for finish_hits()); an instance's hit has it.
+  // `rays` for finish_hits()); an instance's hit has it.
   void intersect_packet(const EmbreeScene& scene, std::size_t count,
                         const std::array<float, kPacketRays>& t_far,
-                        std::array<SurfaceHit, kPacketRays>& out, bool normals) {
+                        std::array<SurfaceHit, kPacketRays>& out, bool normals, RTCRayHit16& rays) {
     alignas(64) int valid[kPacketRays];
-    RTCRayHit16& rays = packet_;
     for (std::size_t j = 0; j < kPacketRays; ++j) {
       const bool active = j < count;
       valid[j] = active ? -1 : 0;
@@ -768,38 +753,70 @@ class ChunkSimulator {
   // The decoder's locus is followed from here (see prepare_laser).
   double locus_start_m() const { return std::min(kBlockingStartM, config_.min_range_m); }
 
-  // Casts one (sub-)ray of lane j's pulse along its locus pieces after the first (`ray`: the
-  // first's); on a hit, lane j of `ray`, struck_ and own_vehicle_ hold it.
-  void cast_later_pieces(int laser, std::size_t j, const Eigen::Vector2d& offset, CastLanes& ray) {
+  // Casts the (sub-)rays of the window's lanes that missed their first locus piece (`ray`:
+  // the first pieces) along the pieces after it, one piece of every such lane per packet
+  // (later_packet_), nearest piece first; on a hit, lane j of `ray`, struck_ and own_vehicle_
+  // hold it.
+  void cast_later_pieces(int laser, std::size_t count, const Eigen::Vector2d& offset,
+                         CastLanes& ray) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
-    const auto lane = static_cast<Eigen::Index>(j);
     const double max_d = s_.geometry.max_encodable_m(index);
-    if (ray.piece.end_distance_m[lane] == max_d) return;  // one piece: no more
-    const sensor::BeamLocus locus =
-        s_.geometry.locus(index, rotation_raw_[j], locus_start_m(), max_d);
-    const Eigen::Isometry3d T = lane_pose(j);
-    for (std::size_t i = 1; i < locus.count; ++i) {
-      const sensor::BeamSegment& seg = locus.segments[i];
-      PieceRay piece;
-      piece.start_sensor = seg.start_m;
-      piece.length_m = (seg.end_m - seg.start_m).norm();
-      piece.dir_sensor = sub_ray_direction((seg.end_m - seg.start_m) / piece.length_m, offset);
-      piece.start_world = transformed(T, seg.start_m);
-      piece.dir_world = T.linear() * piece.dir_sensor;
-      bool own = false;
-      if (!cast(piece, T, static_cast<float>(piece.length_m), struck_[j], own)) continue;
-      own_vehicle_[j] = own;
-      off_packet_[j] = true;
-      ray.piece.origin_m.row(lane) = locus.origin_m.transpose();
-      ray.piece.start_m.row(lane) = seg.start_m.transpose();
-      ray.dir_sensor.row(lane) = piece.dir_sensor.transpose();
-      ray.start_world.row(lane) = piece.start_world.transpose();
-      ray.dir_world.row(lane) = piece.dir_world.transpose();
-      ray.length_m[lane] = piece.length_m;
-      ray.start_distance_m[lane] = seg.start_distance_m;
-      ray.piece.end_distance_m[lane] = seg.end_distance_m;
-      return;
+    std::array<std::size_t, kPacketRays> next{};  // lane j's next piece; 0 when done
+    for (std::size_t j = 0; j < count; ++j) {
+      const auto lane = static_cast<Eigen::Index>(j);
+      if (struck_[j].hit() || ray.piece.end_distance_m[lane] == max_d) continue;  // one piece
+      later_locus_[j] = s_.geometry.locus(index, rotation_raw_[j], locus_start_m(), max_d);
+      next[j] = 1;
     }
+    for (;;) {
+      std::size_t pieces = 0;
+      for (std::size_t j = 0; j < count; ++j) {
+        if (next[j] == 0) continue;
+        later_lane_[pieces] = j;
+        later_piece_[pieces++] = piece_ray(later_locus_[j].segments[next[j]], lane_pose(j), offset);
+      }
+      if (pieces == 0) return;
+      cast_later_packet(pieces);
+      for (std::size_t k = 0; k < pieces; ++k) {
+        const std::size_t j = later_lane_[k];
+        if (later_hit_[k].hit()) {
+          take_later_hit(j, k, later_locus_[j].segments[next[j]], ray);
+          next[j] = 0;
+        } else if (++next[j] == later_locus_[j].count) {
+          next[j] = 0;
+        }
+      }
+    }
+  }
+
+  // The cast of `seg` for a pulse at pose T, turned by the sub-ray `offset`.
+  static PieceRay piece_ray(const sensor::BeamSegment& seg, const Eigen::Isometry3d& T,
+                            const Eigen::Vector2d& offset) {
+    PieceRay piece;
+    piece.start_sensor = seg.start_m;
+    piece.length_m = (seg.end_m - seg.start_m).norm();
+    piece.dir_sensor = sub_ray_direction((seg.end_m - seg.start_m) / piece.length_m, offset);
+    piece.start_world = transformed(T, seg.start_m);
+    piece.dir_world = T.linear() * piece.dir_sensor;
+    return piece;
+  }
+
+  // Lane j of `ray`, struck_ and own_vehicle_ from later_packet_'s hit k, on lane j's piece `seg`.
+  void take_later_hit(std::size_t j, std::size_t k, const sensor::BeamSegment& seg,
+                      CastLanes& ray) {
+    const auto lane = static_cast<Eigen::Index>(j);
+    const PieceRay& piece = later_piece_[k];
+    struck_[j] = later_hit_[k];
+    own_vehicle_[j] = later_own_vehicle_[k];
+    off_packet_[j] = true;
+    ray.piece.origin_m.row(lane) = later_locus_[j].origin_m.transpose();
+    ray.piece.start_m.row(lane) = seg.start_m.transpose();
+    ray.dir_sensor.row(lane) = piece.dir_sensor.transpose();
+    ray.start_world.row(lane) = piece.start_world.transpose();
+    ray.dir_world.row(lane) = piece.dir_world.transpose();
+    ray.length_m[lane] = piece.length_m;
+    ray.start_distance_m[lane] = seg.start_distance_m;
+    ray.piece.end_distance_m[lane] = seg.end_distance_m;
   }
 
   const scenes::Material& material_of(const SurfaceHit& surface, bool own_vehicle) const {
@@ -1124,7 +1141,7 @@ class ChunkSimulator {
   const double sub_ray_weight_ = 1.0 / static_cast<double>(s_.sub_ray_offsets.size());
   // One sub-ray and one return: every pulse is measured in lanes (record_returns()).
   const bool single_ = s_.sub_ray_offsets.size() == 1 && s_.returns == 1;
-  RTCIntersectContext context_, coherent_context_;
+  RTCIntersectContext coherent_context_;
   std::vector<Firing> firings_;
   std::vector<Eigen::Isometry3d> poses_;  // per packet of the chunk: firings + 1
   std::vector<sensor::DataPacket> data_;
@@ -1151,7 +1168,15 @@ class ChunkSimulator {
   std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray], the general path's
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
   std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
-  alignas(64) RTCRayHit16 packet_;        // intersect_packet's rays and hits
+  alignas(64) RTCRayHit16 packet_;  // the first pieces' rays and hits
+  // cast_later_pieces()'s lanes, a locus per lane (in later_locus_[lane]), and its packet of
+  // pieces: the lane, piece and hits of each ray
+  std::array<sensor::BeamLocus, kPacketRays> later_locus_;
+  std::array<std::size_t, kPacketRays> later_lane_{};
+  std::array<PieceRay, kPacketRays> later_piece_;
+  std::array<SurfaceHit, kPacketRays> later_hit_;
+  std::array<bool, kPacketRays> later_own_vehicle_{};
+  alignas(64) RTCRayHit16 later_packet_;
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
   // [laser][firing]; past a short window's end the lanes keep earlier draws (0.5 at first):
   // valid probabilities whose noise is not used
