@@ -97,7 +97,7 @@ class LidarSimulator {
   std::uint64_t packet_count(double start_s, double end_s) const;
   const SimulatorConfig& config() const { return config_; }
 
-  struct Impl;  // the prepared scene, tables and physics (lidar_simulator.cpp)
+  struct Impl;  // the prepared scene, tables and physics (simulator_internals.hpp)
 
  private:
   SimulatorConfig config_;
