@@ -39,6 +39,34 @@ if(ZENEA_NATIVE_ARCH)
   add_compile_options(-march=native -ffp-contract=off)
 endif()
 
+# The simulator's per-pulse sources (zenea_hot_path_sources) with AVX2: Eigen's lanes four doubles
+# wide instead of two, ~18 % less time per revolution (docs/performance.md), and the portable
+# build's output bytes: -mavx2 enables no FMA, contraction stays off, and EIGEN_MAX_ALIGN_BYTES=16
+# keeps every Eigen type's layout the other sources' one. "auto" takes avx2 when the build machine
+# has it. Binaries built so need an AVX2 CPU (the simulator checks); "portable" for any x86-64.
+set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx2, portable")
+set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx2 portable)
+if(ZENEA_HOT_PATH_ISA STREQUAL "auto")
+  include(CheckCXXSourceRuns)
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
+                        ZENEA_BUILD_MACHINE_HAS_AVX2)
+  set(ZENEA_HOT_PATH_AVX2 ${ZENEA_BUILD_MACHINE_HAS_AVX2})
+elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx2")
+  set(ZENEA_HOT_PATH_AVX2 ON)
+elseif(ZENEA_HOT_PATH_ISA STREQUAL "portable")
+  set(ZENEA_HOT_PATH_AVX2 OFF)
+else()
+  message(FATAL_ERROR "ZENEA_HOT_PATH_ISA is '${ZENEA_HOT_PATH_ISA}': auto, avx2 or portable")
+endif()
+if(ZENEA_NATIVE_ARCH)  # everything is built for the machine already, with its own alignment
+  set(ZENEA_HOT_PATH_AVX2 OFF)
+endif()
+if(ZENEA_HOT_PATH_AVX2)
+  message(STATUS "zenea: the simulator's per-pulse path with AVX2 (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+else()
+  message(STATUS "zenea: the simulator's per-pulse path portable (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+endif()
+
 include(ZeneaWarnings)
 if(ZENEA_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -31,9 +31,14 @@ endfunction()
 
 # zenea_hot_path_sources(file ...): sources of the simulator's per-pulse path, built with -O3 in
 # the optimised configurations (GCC vectorises their lane loops and inlines more: -8 % of the
-# simulator's instructions, docs/performance.md) and outside the unity batches, so that the flag
-# applies to them alone. -O3 does not reorder floating-point arithmetic: the output bytes stay.
+# simulator's instructions, docs/performance.md), with AVX2 when ZENEA_HOT_PATH_AVX2 (see
+# CMakeLists.txt), and outside the unity batches, so that the flags apply to them alone. Neither
+# reorders floating-point arithmetic: the output bytes stay.
 function(zenea_hot_path_sources)
-  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
-                              "$<$<CONFIG:Release,RelWithDebInfo>:-O3>" SKIP_UNITY_BUILD_INCLUSION ON)
+  set(options "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
+  if(ZENEA_HOT_PATH_AVX2)
+    list(APPEND options -mavx2 -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16)
+  endif()
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${options}"
+                              SKIP_UNITY_BUILD_INCLUSION ON)
 endfunction()

@@ -107,6 +107,10 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
 LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
                                SimulatorConfig config, const VehicleBody* vehicle)
     : config_(std::move(config)) {
+  if (ZENEA_HOT_PATH_AVX2 && !__builtin_cpu_supports("avx2"))
+    throw ConfigError(
+        "simulator: this build's per-pulse path uses AVX2 (ZENEA_HOT_PATH_ISA), which this CPU "
+        "lacks; rebuild with cmake -DZENEA_HOT_PATH_ISA=portable");
   config_.validate();
   if (calibration.lasers.size() != kLasers)
     throw ConfigError("simulator: the calibration '" + calibration.source + "' has " +

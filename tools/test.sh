@@ -40,10 +40,31 @@ $quick && exit 0
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
+# Its simulator's per-pulse path is the portable one, so that both instruction sets are tested.
 timed "sanitizer build" configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF
+  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
+  -DZENEA_HOT_PATH_ISA=portable
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
+
+# The same capture and truth bytes from both builds: the per-pulse path's instruction set (AVX2
+# where the machine has it, and portable) and the optimisation level must not change them.
+same_simulation_bytes() {
+  local out
+  out=$(mktemp -d)
+  for build in build build-asan; do
+    "$root/$build/tools/zenea" simulate "$root/scenarios/plaza_loop.yaml" -o "$out/$build" \
+      --duration 1 --threads 2 >/dev/null 2>&1
+  done
+  for file in capture.pcap ground_truth.bin; do
+    cmp "$out/build/$file" "$out/build-asan/$file" ||
+      { echo "the two builds simulate different $file"; exit 1; }
+  done
+  rm -rf "$out"
+  echo "the two builds' simulations are byte-identical ($(grep -o 'with AVX2\|portable' \
+    "$root/build.configure.log" | head -n 1) per-pulse path and portable)"
+}
+timed "same bytes from both builds" same_simulation_bytes
 
 echo "== fuzz targets (libFuzzer, ${ZENEA_FUZZ_SECONDS:-20} s each)"
 CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
