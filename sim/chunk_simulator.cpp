@@ -689,9 +689,10 @@ class ChunkSimulator final : public detail::ChunkWorker {
     return material_of(hit.surface, hit.own_vehicle);
   }
 
-  // The surface fields of `t`: material, flags, object, semantic class.
-  void fill_surface_truth(const SurfaceHit& surface, bool own_vehicle, ReturnTruth& t) const {
-    const scenes::Material& material = material_of(surface, own_vehicle);
+  // The surface fields of `t`: material, flags, object, semantic class (`material`: the
+  // surface's, material_of()).
+  void fill_surface_truth(const SurfaceHit& surface, bool own_vehicle,
+                          const scenes::Material& material, ReturnTruth& t) const {
     t.material = static_cast<std::uint16_t>(surface.material);
     t.flags = material.retroreflective ? kFlagRetroreflective : 0;
     if (own_vehicle) {
@@ -708,7 +709,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
 
   // Every field of `t` but its position (firing, laser, return index, time offset) and reason.
   void fill_truth(const RayHit& hit, ReturnTruth& t) const {
-    fill_surface_truth(hit.surface, hit.own_vehicle, t);
+    fill_surface_truth(hit.surface, hit.own_vehicle, material_of(hit), t);
     t.true_range_m = static_cast<float>(hit.range_m);
     t.incidence_rad = static_cast<float>(hit.incidence_rad);
     for (int k = 0; k < 3; ++k) {
@@ -852,11 +853,16 @@ class ChunkSimulator final : public detail::ChunkWorker {
     Lanes reflectivity = Lanes::Zero();
     sensor::BeamLaneMask retroreflective = sensor::BeamLaneMask::Constant(false);
     for (std::size_t j = 0; j < count; ++j) {
-      if (!struck_[j].hit()) continue;
+      ReturnTruth& t = window_truth_[static_cast<std::size_t>(laser) * kWindowFirings + j];
+      if (!struck_[j].hit()) {
+        t = kNoSurfaceTruth;
+        continue;
+      }
       const auto lane = static_cast<Eigen::Index>(j);
       const scenes::Material& material = material_of(struck_[j], own_vehicle_[j]);
       reflectivity[lane] = material.reflectivity_905nm;
       retroreflective[lane] = material.retroreflective;
+      fill_surface_truth(struck_[j], own_vehicle_[j], material, t);
     }
     const Lanes apparent = s_.physics.apparent_reflectivity(
         reflectivity, retroreflective, hits_.incidence_rad, hits_.cos_incidence, laser);
@@ -882,7 +888,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (struck_[j].hit()) {
-        record_hit(j, t);
+        record_hit_geometry(j, t);
         if (!detectable[lane])
           reason = undetected(true_distance_m[lane]);
         else if (true_distance_m[lane] < config_.min_range_m ||
@@ -895,8 +901,6 @@ class ChunkSimulator final : public detail::ChunkWorker {
           raw.distance_raw = static_cast<std::uint16_t>(distance_raw[lane]);
           raw.intensity_raw = static_cast<std::uint8_t>(intensity_raw[lane]);
         }
-      } else {
-        t = kNoSurfaceTruth;
       }
       fill_return_fields(laser, firing.firing, 0, time_offset_s_[j * kLasers + laser], reason, t);
       window_raw_[slot] = raw;
@@ -918,10 +922,9 @@ class ChunkSimulator final : public detail::ChunkWorker {
     }
   }
 
-  // fill_truth() from lane j of hits_ and struck_.
-  void record_hit(std::size_t j, ReturnTruth& t) const {
+  // fill_truth()'s geometry fields from lane j of hits_ (record_returns()).
+  void record_hit_geometry(std::size_t j, ReturnTruth& t) const {
     const auto lane = static_cast<Eigen::Index>(j);
-    fill_surface_truth(struck_[j], own_vehicle_[j], t);
     t.true_range_m = static_cast<float>(hits_.range_m[lane]);
     t.incidence_rad = static_cast<float>(hits_.incidence_rad[lane]);
     for (Eigen::Index k = 0; k < 3; ++k) {

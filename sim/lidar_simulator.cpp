@@ -135,6 +135,7 @@ struct Chunk {
   std::uint64_t first = 0;
   std::vector<SimulatedPacket> packets;
   std::uint64_t rays = 0;
+  std::array<std::uint64_t, 5> returns_by_reason{};  // SimulationReport's, over the chunk
 };
 
 // Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
@@ -200,21 +201,25 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                          next += chunk->packets.size();
                                          return chunk;
                                        }) &
-            tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel,
-                                             [&](Chunk* chunk) {
-                                               detail::ChunkWorker& simulator = *workers.local();
-                                               const std::uint64_t rays = simulator.rays();
-                                               simulator.simulate(chunk->first, chunk->packets);
-                                               chunk->rays = simulator.rays() - rays;
-                                               return chunk;
-                                             }) &
+            tbb::make_filter<Chunk*, Chunk*>(
+                tbb::filter_mode::parallel,
+                [&](Chunk* chunk) {
+                  detail::ChunkWorker& simulator = *workers.local();
+                  const std::uint64_t rays = simulator.rays();
+                  simulator.simulate(chunk->first, chunk->packets);
+                  chunk->rays = simulator.rays() - rays;
+                  // counted here, while the truth is in cache
+                  chunk->returns_by_reason.fill(0);
+                  for (const auto& packet : chunk->packets)
+                    for (const auto& t : packet.truth.returns)
+                      ++chunk->returns_by_reason[static_cast<std::size_t>(t.reason)];
+                  return chunk;
+                }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
               const ChunkPool::Lease lease(chunk, ChunkPool::GiveBack{&pool});
-              for (const auto& packet : chunk->packets) {
-                for (const auto& t : packet.truth.returns)
-                  ++report.returns_by_reason[static_cast<std::size_t>(t.reason)];
-                sink(packet);
-              }
+              for (const auto& packet : chunk->packets) sink(packet);
+              for (std::size_t i = 0; i < report.returns_by_reason.size(); ++i)
+                report.returns_by_reason[i] += chunk->returns_by_reason[i];
               report.packets += chunk->packets.size();
               report.rays += chunk->rays;
               if (progress)
