@@ -115,6 +115,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
   }
 
   std::uint64_t rays() const override { return rays_; }
+  const ReasonCounts& returns_by_reason() const override { return returns_by_reason_; }
 
   void simulate(std::uint64_t first_packet, std::vector<SimulatedPacket>& out) override {
     firings_.clear();
@@ -981,12 +982,13 @@ class ChunkSimulator final : public detail::ChunkWorker {
   // The fields of return `r` that every return has, and its raw values in the packet.
   void finish_return(int laser, std::size_t firing, std::size_t r, float time_offset_s,
                      ReturnReason reason, const sensor::LaserReturnRaw& raw, ReturnTruth& t,
-                     sensor::DataPacket& packet) const {
+                     sensor::DataPacket& packet) {
     fill_return_fields(laser, firing, r, time_offset_s, reason, t);
     place_raw(laser, firing, r, raw, packet);
   }
-  static void fill_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
-                                 ReturnReason reason, ReturnTruth& t) {
+  void fill_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
+                          ReturnReason reason, ReturnTruth& t) {
+    ++returns_by_reason_[static_cast<std::size_t>(reason)];
     t.firing = static_cast<std::uint8_t>(firing);
     t.laser = static_cast<std::uint8_t>(laser);
     t.return_index = static_cast<std::uint8_t>(r);
@@ -1056,6 +1058,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
   std::array<ReturnTruth, kLasers * kWindowFirings> window_truth_;
   std::array<sensor::LaserReturnRaw, kLasers * kWindowFirings> window_raw_;
   std::uint64_t rays_ = 0;
+  ReasonCounts returns_by_reason_{};
 };
 
 }  // namespace

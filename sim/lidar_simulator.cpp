@@ -135,7 +135,7 @@ struct Chunk {
   std::uint64_t first = 0;
   std::vector<SimulatedPacket> packets;
   std::uint64_t rays = 0;
-  std::array<std::uint64_t, 5> returns_by_reason{};  // SimulationReport's, over the chunk
+  detail::ChunkWorker::ReasonCounts returns_by_reason{};  // SimulationReport's, over the chunk
 };
 
 // Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
@@ -201,20 +201,18 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                          next += chunk->packets.size();
                                          return chunk;
                                        }) &
-            tbb::make_filter<Chunk*, Chunk*>(
-                tbb::filter_mode::parallel,
-                [&](Chunk* chunk) {
-                  detail::ChunkWorker& simulator = *workers.local();
-                  const std::uint64_t rays = simulator.rays();
-                  simulator.simulate(chunk->first, chunk->packets);
-                  chunk->rays = simulator.rays() - rays;
-                  // counted here, while the truth is in cache
-                  chunk->returns_by_reason.fill(0);
-                  for (const auto& packet : chunk->packets)
-                    for (const auto& t : packet.truth.returns)
-                      ++chunk->returns_by_reason[static_cast<std::size_t>(t.reason)];
-                  return chunk;
-                }) &
+            tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel,
+                                             [&](Chunk* chunk) {
+                                               detail::ChunkWorker& simulator = *workers.local();
+                                               const std::uint64_t rays = simulator.rays();
+                                               const auto reasons = simulator.returns_by_reason();
+                                               simulator.simulate(chunk->first, chunk->packets);
+                                               chunk->rays = simulator.rays() - rays;
+                                               for (std::size_t i = 0; i < reasons.size(); ++i)
+                                                 chunk->returns_by_reason[i] =
+                                                     simulator.returns_by_reason()[i] - reasons[i];
+                                               return chunk;
+                                             }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
               const ChunkPool::Lease lease(chunk, ChunkPool::GiveBack{&pool});
               for (const auto& packet : chunk->packets) sink(packet);

@@ -60,6 +60,9 @@ class ChunkWorker {
   virtual void simulate(std::uint64_t first_packet, std::vector<SimulatedPacket>& out) = 0;
   // Rays cast so far (every sub-ray and locus piece, the car's body included).
   virtual std::uint64_t rays() const = 0;
+  // Returns simulated so far, by ReturnReason.
+  using ReasonCounts = decltype(SimulationReport::returns_by_reason);
+  virtual const ReasonCounts& returns_by_reason() const = 0;
 };
 
 // A worker for the run of `trajectory` from start_s (packet 0's window starts there).
