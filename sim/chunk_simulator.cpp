@@ -58,6 +58,34 @@ bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
   return true;
 }
 
+// Whether the segment of any lane j < count (segment_meets_box()) meets the box.
+bool any_segment_meets_box(const Eigen::AlignedBox3d& box, const sensor::BeamLanes3& o,
+                           const sensor::BeamLanes3& d,
+                           const std::array<float, sensor::kBeamLanes>& t_far, std::size_t count) {
+  for (std::size_t j = 0; j < count; ++j) {
+    const auto lane = static_cast<Eigen::Index>(j);
+    if (segment_meets_box(box, o.row(lane).transpose(), d.row(lane).transpose(), t_far[j]))
+      return true;
+  }
+  return false;
+}
+
+// T * p (transformed()) in every lane: the same IEEE operations.
+sensor::BeamLanes3 transformed(const Eigen::Isometry3d& T, const sensor::BeamLanes3& p) {
+  sensor::BeamLanes3 out;
+  for (Eigen::Index row = 0; row < 3; ++row)
+    out.col(row) =
+        T.translation()[row] + (T(row, 0) * p.col(0) + T(row, 1) * p.col(1) + T(row, 2) * p.col(2));
+  return out;
+}
+// T.linear() * d in every lane: the same IEEE operations.
+sensor::BeamLanes3 rotated(const Eigen::Isometry3d& T, const sensor::BeamLanes3& d) {
+  sensor::BeamLanes3 out;
+  for (Eigen::Index row = 0; row < 3; ++row)
+    out.col(row) = T(row, 0) * d.col(0) + T(row, 1) * d.col(1) + T(row, 2) * d.col(2);
+  return out;
+}
+
 // A return's truth before anything is known: no surface, NaN geometry.
 constexpr ReturnTruth kNoSurfaceTruth = [] {
   constexpr float nan = std::numeric_limits<float>::quiet_NaN();
@@ -387,15 +415,11 @@ class ChunkSimulator final : public detail::ChunkWorker {
       t_far[j] = static_cast<float>(ray.length_m[static_cast<Eigen::Index>(j)]);
     own_vehicle_.fill(false);
     if (s_.vehicle) {
-      bool near_body = false;  // most beams point away from the car: no vehicle cast
-      for (std::size_t j = 0; j < count; ++j) {
-        packet_origin_[j] = transformed(s_.T_vehicle_sensor, lane_vector(ray.piece.start_m, j));
-        packet_direction_[j] = s_.T_vehicle_sensor.linear() * lane_vector(ray.dir_sensor, j);
-        near_body = near_body || segment_meets_box(s_.vehicle_bounds_m, packet_origin_[j],
-                                                   packet_direction_[j], t_far[j]);
-      }
-      if (near_body) {
-        load_packet(count, packet_);
+      const sensor::BeamLanes3 origin = transformed(s_.T_vehicle_sensor, ray.piece.start_m);
+      const sensor::BeamLanes3 direction = rotated(s_.T_vehicle_sensor, ray.dir_sensor);
+      // most beams point away from the car: no vehicle cast
+      if (any_segment_meets_box(s_.vehicle_bounds_m, origin, direction, t_far, count)) {
+        load_packet(origin, direction, packet_);
         intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, packet_);
         for (std::size_t j = 0; j < count; ++j)
           if (vehicle_hit_[j].hit()) {
@@ -404,7 +428,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
           }
       }
     }
-    load_packet(ray.start_world, ray.dir_world);
+    load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     for (std::size_t j = 0; j < count; ++j) {
       // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
@@ -459,23 +483,23 @@ class ChunkSimulator final : public detail::ChunkWorker {
     for (std::size_t k = 0; k < count; ++k) t_far[k] = static_cast<float>(later_piece_[k].length_m);
     later_own_vehicle_.fill(false);
     if (s_.vehicle) {
-      for (std::size_t k = 0; k < count; ++k) {
-        packet_origin_[k] = transformed(s_.T_vehicle_sensor, later_piece_[k].start_sensor);
-        packet_direction_[k] = s_.T_vehicle_sensor.linear() * later_piece_[k].dir_sensor;
+      const sensor::BeamLanes3 origin =
+          transformed(s_.T_vehicle_sensor,
+                      later_lanes(count, [&](const PieceRay& p) { return p.start_sensor; }));
+      const sensor::BeamLanes3 direction = rotated(
+          s_.T_vehicle_sensor, later_lanes(count, [&](const PieceRay& p) { return p.dir_sensor; }));
+      if (any_segment_meets_box(s_.vehicle_bounds_m, origin, direction, t_far, count)) {
+        load_packet(origin, direction, later_packet_);
+        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, later_packet_);
+        for (std::size_t k = 0; k < count; ++k)
+          if (vehicle_hit_[k].hit()) {
+            later_own_vehicle_[k] = true;
+            t_far[k] = vehicle_hit_[k].distance_m;
+          }
       }
-      load_packet(count, later_packet_);
-      intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, later_packet_);
-      for (std::size_t k = 0; k < count; ++k)
-        if (vehicle_hit_[k].hit()) {
-          later_own_vehicle_[k] = true;
-          t_far[k] = vehicle_hit_[k].distance_m;
-        }
     }
-    for (std::size_t k = 0; k < count; ++k) {
-      packet_origin_[k] = later_piece_[k].start_world;
-      packet_direction_[k] = later_piece_[k].dir_world;
-    }
-    load_packet(count, later_packet_);
+    load_packet(later_lanes(count, [](const PieceRay& p) { return p.start_world; }),
+                later_lanes(count, [](const PieceRay& p) { return p.dir_world; }), later_packet_);
     intersect_packet(s_.world, count, t_far, later_hit_, true, later_packet_);
     for (std::size_t k = 0; k < count; ++k) {
       if (later_hit_[k].hit() || !later_own_vehicle_[k]) {
@@ -488,31 +512,27 @@ class ChunkSimulator final : public detail::ChunkWorker {
     }
   }
 
-  // The rays of `rays` from packet_origin_ / packet_direction_ (the first `count`; unused lanes
-  // repeat ray 0).
-  void load_packet(std::size_t count, RTCRayHit16& rays) const {
-    for (std::size_t j = 0; j < kPacketRays; ++j) {
-      const Eigen::Vector3d& o = packet_origin_[j < count ? j : 0];
-      const Eigen::Vector3d& d = packet_direction_[j < count ? j : 0];
-      rays.ray.org_x[j] = static_cast<float>(o.x());
-      rays.ray.org_y[j] = static_cast<float>(o.y());
-      rays.ray.org_z[j] = static_cast<float>(o.z());
-      rays.ray.dir_x[j] = static_cast<float>(d.x());
-      rays.ray.dir_y[j] = static_cast<float>(d.y());
-      rays.ray.dir_z[j] = static_cast<float>(d.z());
-    }
-  }
-
-  // packet_'s rays from lanes (a ray per lane; spare lanes repeat the window's last firing).
-  void load_packet(const sensor::BeamLanes3& origin, const sensor::BeamLanes3& direction) {
+  // The rays of `rays` from lanes (a ray per lane; spare lanes repeat an active one).
+  static void load_packet(const sensor::BeamLanes3& origin, const sensor::BeamLanes3& direction,
+                          RTCRayHit16& rays) {
     static_assert(sensor::kBeamLanes == kPacketRays);
     using Floats = Eigen::Map<Eigen::Array<float, kPacketRays, 1>>;
-    Floats(packet_.ray.org_x) = origin.col(0).cast<float>();
-    Floats(packet_.ray.org_y) = origin.col(1).cast<float>();
-    Floats(packet_.ray.org_z) = origin.col(2).cast<float>();
-    Floats(packet_.ray.dir_x) = direction.col(0).cast<float>();
-    Floats(packet_.ray.dir_y) = direction.col(1).cast<float>();
-    Floats(packet_.ray.dir_z) = direction.col(2).cast<float>();
+    Floats(rays.ray.org_x) = origin.col(0).cast<float>();
+    Floats(rays.ray.org_y) = origin.col(1).cast<float>();
+    Floats(rays.ray.org_z) = origin.col(2).cast<float>();
+    Floats(rays.ray.dir_x) = direction.col(0).cast<float>();
+    Floats(rays.ray.dir_y) = direction.col(1).cast<float>();
+    Floats(rays.ray.dir_z) = direction.col(2).cast<float>();
+  }
+
+  // Lane k of the result: vector_of(later_piece_[k]) for k < count, the spare lanes lane 0's.
+  template <class VectorOf>
+  sensor::BeamLanes3 later_lanes(std::size_t count, VectorOf vector_of) const {
+    sensor::BeamLanes3 lanes;
+    for (std::size_t k = 0; k < kPacketRays; ++k)
+      lanes.row(static_cast<Eigen::Index>(k)) =
+          vector_of(later_piece_[k < count ? k : 0]).transpose();
+    return lanes;
   }
 
   // The first `count` rays of `rays` (up to 16, loaded by load_packet) as one Embree packet.
@@ -1035,8 +1055,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
   HitLanes hits_;
   std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray], the general path's
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
-  std::array<Eigen::Vector3d, kPacketRays> packet_origin_, packet_direction_;
-  alignas(64) RTCRayHit16 packet_;  // the first pieces' rays and hits
+  alignas(64) RTCRayHit16 packet_;   // the first pieces' rays and hits
   // cast_later_pieces()'s lanes, a locus per lane (in later_locus_[lane]), and its packet of
   // pieces: the lane, piece and hits of each ray
   std::array<sensor::BeamLocus, kPacketRays> later_locus_;
