@@ -29,7 +29,8 @@ set(ZENEA_UNITY_BATCHES 2 CACHE STRING "Unity units per target (zenea_target_def
 set(CMAKE_UNITY_BUILD ${ZENEA_UNITY_BUILD})
 
 # The build machine's whole instruction set (-march=native; AVX-512 on this project's machines:
-# the simulator 6-10 % faster per revolution, docs/performance.md). Off by default: the binaries
+# the simulator 6-10 % faster per revolution than the all-portable build, measured before
+# ZENEA_HOT_PATH_ISA below, docs/performance.md). Off by default: the binaries
 # then run on any x86-64, and their outputs are the ones the docs quote. Still deterministic when
 # on, but the wider vectorised code rounds a few results differently: captures, truth and
 # trajectories differ from the portable build's in the last bits (~1e-16 relative; FMA
