@@ -367,8 +367,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
   }
 
   // Every sub-ray of one laser's pulses over the window (prepare_laser()), each as one Embree
-  // packet of the window's firings along the first locus piece (the later pieces, rare, one ray
-  // at a time for the rays that missed the first), their hits finished in lanes. The default
+  // packet of the window's firings along the first locus piece (the later pieces, rare, in
+  // packets of the rays that missed the first), their hits finished in lanes. The default
   // pulse (one sub-ray, one return) is measured and recorded here; the others are kept in
   // ray_hits_ for simulate_window().
   void cast_laser(int laser, std::size_t count) {
@@ -407,6 +407,24 @@ class ChunkSimulator final : public detail::ChunkWorker {
     }
   }
 
+  // vehicle_hit_: the car's body along the first `count` lanes' rays (sensor frame), up to
+  // t_far, cast in `rays`; a lane that hits it gets own_vehicle true and t_far shortened to it.
+  // Most beams point away from the car: no cast unless one ray comes near its bounding box.
+  void cast_vehicle(const sensor::BeamLanes3& start_sensor, const sensor::BeamLanes3& dir_sensor,
+                    std::size_t count, std::array<float, kPacketRays>& t_far,
+                    std::array<bool, kPacketRays>& own_vehicle, RTCRayHit16& rays) {
+    const sensor::BeamLanes3 origin = transformed(s_.T_vehicle_sensor, start_sensor);
+    const sensor::BeamLanes3 direction = rotated(s_.T_vehicle_sensor, dir_sensor);
+    if (!any_segment_meets_box(s_.vehicle_bounds_m, origin, direction, t_far, count)) return;
+    load_packet(origin, direction, rays);
+    intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, rays);
+    for (std::size_t j = 0; j < count; ++j)
+      if (vehicle_hit_[j].hit()) {
+        own_vehicle[j] = true;
+        t_far[j] = vehicle_hit_[j].distance_m;
+      }
+  }
+
   // struck_ / own_vehicle_: the nearest surface of the world and the car's body along each
   // lane's ray, up to its piece's end.
   void cast_first_pieces(const CastLanes& ray, std::size_t count) {
@@ -414,20 +432,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
     for (std::size_t j = 0; j < count; ++j)
       t_far[j] = static_cast<float>(ray.length_m[static_cast<Eigen::Index>(j)]);
     own_vehicle_.fill(false);
-    if (s_.vehicle) {
-      const sensor::BeamLanes3 origin = transformed(s_.T_vehicle_sensor, ray.piece.start_m);
-      const sensor::BeamLanes3 direction = rotated(s_.T_vehicle_sensor, ray.dir_sensor);
-      // most beams point away from the car: no vehicle cast
-      if (any_segment_meets_box(s_.vehicle_bounds_m, origin, direction, t_far, count)) {
-        load_packet(origin, direction, packet_);
-        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, packet_);
-        for (std::size_t j = 0; j < count; ++j)
-          if (vehicle_hit_[j].hit()) {
-            own_vehicle_[j] = true;
-            t_far[j] = vehicle_hit_[j].distance_m;
-          }
-      }
-    }
+    if (s_.vehicle)
+      cast_vehicle(ray.piece.start_m, ray.dir_sensor, count, t_far, own_vehicle_, packet_);
     load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     for (std::size_t j = 0; j < count; ++j) {
@@ -482,22 +488,10 @@ class ChunkSimulator final : public detail::ChunkWorker {
     std::array<float, kPacketRays> t_far;
     for (std::size_t k = 0; k < count; ++k) t_far[k] = static_cast<float>(later_piece_[k].length_m);
     later_own_vehicle_.fill(false);
-    if (s_.vehicle) {
-      const sensor::BeamLanes3 origin =
-          transformed(s_.T_vehicle_sensor,
-                      later_lanes(count, [&](const PieceRay& p) { return p.start_sensor; }));
-      const sensor::BeamLanes3 direction = rotated(
-          s_.T_vehicle_sensor, later_lanes(count, [&](const PieceRay& p) { return p.dir_sensor; }));
-      if (any_segment_meets_box(s_.vehicle_bounds_m, origin, direction, t_far, count)) {
-        load_packet(origin, direction, later_packet_);
-        intersect_packet(*s_.vehicle, count, t_far, vehicle_hit_, true, later_packet_);
-        for (std::size_t k = 0; k < count; ++k)
-          if (vehicle_hit_[k].hit()) {
-            later_own_vehicle_[k] = true;
-            t_far[k] = vehicle_hit_[k].distance_m;
-          }
-      }
-    }
+    if (s_.vehicle)
+      cast_vehicle(later_lanes(count, [](const PieceRay& p) { return p.start_sensor; }),
+                   later_lanes(count, [](const PieceRay& p) { return p.dir_sensor; }), count, t_far,
+                   later_own_vehicle_, later_packet_);
     load_packet(later_lanes(count, [](const PieceRay& p) { return p.start_world; }),
                 later_lanes(count, [](const PieceRay& p) { return p.dir_world; }), later_packet_);
     intersect_packet(s_.world, count, t_far, later_hit_, true, later_packet_);
