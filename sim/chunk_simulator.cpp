@@ -436,17 +436,24 @@ class ChunkSimulator final : public detail::ChunkWorker {
       cast_vehicle(ray.piece.start_m, ray.dir_sensor, count, t_far, own_vehicle_, packet_);
     load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
-    for (std::size_t j = 0; j < count; ++j) {
-      // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
-      off_packet_[j] = packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
-      if (struck_[j].hit() || !own_vehicle_[j]) {
-        own_vehicle_[j] = false;
-        continue;
-      }
-      struck_[j] = vehicle_hit_[j];
-      struck_[j].normal = vehicle_normal_in_world(lane_pose(j), struck_[j].normal);
-      off_packet_[j] = true;
+    // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
+    for (std::size_t j = 0; j < count; ++j)
+      off_packet_[j] = take_vehicle_hit(j, j, struck_[j], own_vehicle_[j]) ||
+                       packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
+  }
+
+  // After cast_vehicle() and the world's cast of the same rays: `hit` (the world's) stands where
+  // the world was hit; else the body's hit vehicle_hit_[k], if any, for the pulse of lane
+  // `lane`, its normal in the world frame (the return value: whether it was taken). own_vehicle:
+  // whether `hit` is the body's.
+  bool take_vehicle_hit(std::size_t k, std::size_t lane, SurfaceHit& hit, bool& own_vehicle) const {
+    if (hit.hit() || !own_vehicle) {
+      own_vehicle = false;
+      return false;
     }
+    hit = vehicle_hit_[k];
+    hit.normal = vehicle_normal_in_world(lane_pose(lane), hit.normal);
+    return true;
   }
 
   double firing_start_s(double stamp_s, std::size_t firing) const {
@@ -495,15 +502,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
     load_packet(later_lanes(count, [](const PieceRay& p) { return p.start_world; }),
                 later_lanes(count, [](const PieceRay& p) { return p.dir_world; }), later_packet_);
     intersect_packet(s_.world, count, t_far, later_hit_, true, later_packet_);
-    for (std::size_t k = 0; k < count; ++k) {
-      if (later_hit_[k].hit() || !later_own_vehicle_[k]) {
-        later_own_vehicle_[k] = false;
-        continue;
-      }
-      later_hit_[k] = vehicle_hit_[k];
-      later_hit_[k].normal =
-          vehicle_normal_in_world(lane_pose(later_lane_[k]), later_hit_[k].normal);
-    }
+    for (std::size_t k = 0; k < count; ++k)
+      take_vehicle_hit(k, later_lane_[k], later_hit_[k], later_own_vehicle_[k]);
   }
 
   // The rays of `rays` from lanes (a ray per lane; spare lanes repeat an active one).
