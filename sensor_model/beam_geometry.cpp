@@ -281,12 +281,4 @@ void BeamGeometry::first_pieces(std::size_t laser_index,
   }
 }
 
-double BeamGeometry::min_encodable_m(std::size_t laser_index) const {
-  return 1 * resolution_m_ + corrections_[laser_index].dist_correction;
-}
-
-double BeamGeometry::max_encodable_m(std::size_t laser_index) const {
-  return 65535 * resolution_m_ + corrections_[laser_index].dist_correction;
-}
-
 }  // namespace zenea::sensor

@@ -115,8 +115,12 @@ class BeamGeometry {
     return (quanta >= 0.5 && quanta < 65535.5).select(quanta + 0.5, 0.0).cast<int>();
   }
   /// Decoded distances a raw value 1..65535 can express for this laser.
-  double min_encodable_m(std::size_t laser_index) const;
-  double max_encodable_m(std::size_t laser_index) const;
+  double min_encodable_m(std::size_t laser_index) const {
+    return 1 * resolution_m_ + corrections_[laser_index].dist_correction;
+  }
+  double max_encodable_m(std::size_t laser_index) const {
+    return 65535 * resolution_m_ + corrections_[laser_index].dist_correction;
+  }
   std::size_t laser_count() const { return corrections_.size(); }
   const LaserCorrectionF& correction(std::size_t laser_index) const {
     return corrections_[laser_index];

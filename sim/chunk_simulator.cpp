@@ -929,10 +929,13 @@ class ChunkSimulator final : public detail::ChunkWorker {
     for (std::size_t j = 0; j < count; ++j) {
       const Firing& firing = firings_[first_firing + j];
       ReturnTruth* truth = &out[firing.packet].truth.returns[firing.firing * kLasers];
-      for (int laser = 0; laser < kLasers; ++laser) {
-        const std::size_t slot = static_cast<std::size_t>(laser) * kWindowFirings + j;
+      // One return: the firing's upper and lower blocks are 2 f and 2 f + 1 (place_raw()).
+      sensor::FiringBlock* blocks = &data_[firing.packet].blocks[2 * firing.firing];
+      for (std::size_t laser = 0; laser < kLasers; ++laser) {
+        const std::size_t slot = laser * kWindowFirings + j;
         truth[laser] = window_truth_[slot];
-        place_raw(laser, firing.firing, 0, window_raw_[slot], data_[firing.packet]);
+        blocks[laser / sensor::kLasersPerBlock].returns[laser % sensor::kLasersPerBlock] =
+            window_raw_[slot];
       }
     }
   }
