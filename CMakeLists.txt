@@ -40,30 +40,40 @@ if(ZENEA_NATIVE_ARCH)
   add_compile_options(-march=native -ffp-contract=off)
 endif()
 
-# The simulator's per-pulse sources (zenea_hot_path_sources) with AVX2: Eigen's lanes four doubles
-# wide instead of two, ~18 % less time per revolution (docs/performance.md), and the portable
-# build's output bytes: -mavx2 enables no FMA, contraction stays off, and EIGEN_MAX_ALIGN_BYTES=16
-# keeps every Eigen type's layout the other sources' one. "auto" takes avx2 when the build machine
-# has it. Binaries built so need an AVX2 CPU (the simulator checks); "portable" for any x86-64.
-set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx2, portable")
-set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx2 portable)
+# The simulator's per-pulse sources (zenea_hot_path_sources) for a wider instruction set: Eigen's
+# lanes eight (AVX-512, x86-64-v4) or four (AVX2) doubles wide instead of two, ~25 % and ~18 %
+# less time per revolution than the portable build (docs/performance.md), with its output bytes:
+# contraction stays off (x86-64-v4 has FMA, which Eigen itself uses only in packet products and
+# transcendental functions: none changes these sources' results, and tools/test.sh compares the
+# bytes of both builds), and EIGEN_MAX_ALIGN_BYTES=16 keeps every Eigen type's layout the other
+# sources' one. "auto" takes the widest set the build machine has. Binaries built so need such a CPU (the
+# simulator checks); "portable" for any x86-64.
+set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx512, avx2, portable")
+set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx512 avx2 portable)
+set(ZENEA_HOT_PATH_CPU "")  # the __builtin_cpu_supports() name of the chosen set, "" portable
 if(ZENEA_HOT_PATH_ISA STREQUAL "auto")
   include(CheckCXXSourceRuns)
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"x86-64-v4\") ? 0 : 1; }"
+                        ZENEA_BUILD_MACHINE_HAS_AVX512)
   check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
                         ZENEA_BUILD_MACHINE_HAS_AVX2)
-  set(ZENEA_HOT_PATH_AVX2 ${ZENEA_BUILD_MACHINE_HAS_AVX2})
+  if(ZENEA_BUILD_MACHINE_HAS_AVX512)
+    set(ZENEA_HOT_PATH_CPU x86-64-v4)
+  elseif(ZENEA_BUILD_MACHINE_HAS_AVX2)
+    set(ZENEA_HOT_PATH_CPU avx2)
+  endif()
+elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx512")
+  set(ZENEA_HOT_PATH_CPU x86-64-v4)
 elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx2")
-  set(ZENEA_HOT_PATH_AVX2 ON)
-elseif(ZENEA_HOT_PATH_ISA STREQUAL "portable")
-  set(ZENEA_HOT_PATH_AVX2 OFF)
-else()
-  message(FATAL_ERROR "ZENEA_HOT_PATH_ISA is '${ZENEA_HOT_PATH_ISA}': auto, avx2 or portable")
+  set(ZENEA_HOT_PATH_CPU avx2)
+elseif(NOT ZENEA_HOT_PATH_ISA STREQUAL "portable")
+  message(FATAL_ERROR "ZENEA_HOT_PATH_ISA is '${ZENEA_HOT_PATH_ISA}': auto, avx512, avx2 or portable")
 endif()
 if(ZENEA_NATIVE_ARCH)  # everything is built for the machine already, with its own alignment
-  set(ZENEA_HOT_PATH_AVX2 OFF)
+  set(ZENEA_HOT_PATH_CPU "")
 endif()
-if(ZENEA_HOT_PATH_AVX2)
-  message(STATUS "zenea: the simulator's per-pulse path with AVX2 (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+if(ZENEA_HOT_PATH_CPU)
+  message(STATUS "zenea: the simulator's per-pulse path for ${ZENEA_HOT_PATH_CPU} (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
 else()
   message(STATUS "zenea: the simulator's per-pulse path portable (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
 endif()

@@ -31,13 +31,18 @@ endfunction()
 
 # zenea_hot_path_sources(file ...): sources of the simulator's per-pulse path, built with -O3 in
 # the optimised configurations (GCC vectorises their lane loops and inlines more: -8 % of the
-# simulator's instructions, docs/performance.md), with AVX2 when ZENEA_HOT_PATH_AVX2 (see
+# simulator's instructions, docs/performance.md), for ZENEA_HOT_PATH_CPU's instruction set (see
 # CMakeLists.txt), and outside the unity batches, so that the flags apply to them alone. Neither
 # reorders floating-point arithmetic: the output bytes stay.
 function(zenea_hot_path_sources)
   set(options "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
-  if(ZENEA_HOT_PATH_AVX2)
-    list(APPEND options -mavx2 -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16)
+  if(ZENEA_HOT_PATH_CPU STREQUAL "x86-64-v4")
+    list(APPEND options -march=x86-64-v4 -mprefer-vector-width=512)
+  elseif(ZENEA_HOT_PATH_CPU STREQUAL "avx2")
+    list(APPEND options -mavx2)
+  endif()
+  if(ZENEA_HOT_PATH_CPU)
+    list(APPEND options -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16)
   endif()
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${options}"
                               SKIP_UNITY_BUILD_INCLUSION ON)

@@ -107,10 +107,12 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
 LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
                                SimulatorConfig config, const VehicleBody* vehicle)
     : config_(std::move(config)) {
-  if (ZENEA_HOT_PATH_AVX2 && !__builtin_cpu_supports("avx2"))
-    throw ConfigError(
-        "simulator: this build's per-pulse path uses AVX2 (ZENEA_HOT_PATH_ISA), which this CPU "
-        "lacks; rebuild with cmake -DZENEA_HOT_PATH_ISA=portable");
+#ifdef ZENEA_HOT_PATH_CPU
+  if (!__builtin_cpu_supports(ZENEA_HOT_PATH_CPU))
+    throw ConfigError("simulator: this build's per-pulse path needs a CPU with " ZENEA_HOT_PATH_CPU
+                      " (ZENEA_HOT_PATH_ISA), which this one lacks; rebuild with cmake "
+                      "-DZENEA_HOT_PATH_ISA=portable");
+#endif
   config_.validate();
   if (calibration.lasers.size() != kLasers)
     throw ConfigError("simulator: the calibration '" + calibration.source + "' has " +
