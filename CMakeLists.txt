@@ -50,30 +50,31 @@ endif()
 # simulator checks); "portable" for any x86-64.
 set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx512, avx2, portable")
 set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx512 avx2 portable)
-set(ZENEA_HOT_PATH_CPU "")  # the __builtin_cpu_supports() name of the chosen set, "" portable
+set(ZENEA_HOT_PATH_SET "")  # the set chosen: avx512, avx2, or "" (portable)
 if(ZENEA_HOT_PATH_ISA STREQUAL "auto")
   include(CheckCXXSourceRuns)
-  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"x86-64-v4\") ? 0 : 1; }"
+  # x86-64-v4's AVX-512 subsets by name: clang 14 does not know "x86-64-v4" here
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx512f\") &&
+      __builtin_cpu_supports(\"avx512bw\") && __builtin_cpu_supports(\"avx512cd\") &&
+      __builtin_cpu_supports(\"avx512dq\") && __builtin_cpu_supports(\"avx512vl\") ? 0 : 1; }"
                         ZENEA_BUILD_MACHINE_HAS_AVX512)
   check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
                         ZENEA_BUILD_MACHINE_HAS_AVX2)
   if(ZENEA_BUILD_MACHINE_HAS_AVX512)
-    set(ZENEA_HOT_PATH_CPU x86-64-v4)
+    set(ZENEA_HOT_PATH_SET avx512)
   elseif(ZENEA_BUILD_MACHINE_HAS_AVX2)
-    set(ZENEA_HOT_PATH_CPU avx2)
+    set(ZENEA_HOT_PATH_SET avx2)
   endif()
-elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx512")
-  set(ZENEA_HOT_PATH_CPU x86-64-v4)
-elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx2")
-  set(ZENEA_HOT_PATH_CPU avx2)
+elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx512" OR ZENEA_HOT_PATH_ISA STREQUAL "avx2")
+  set(ZENEA_HOT_PATH_SET ${ZENEA_HOT_PATH_ISA})
 elseif(NOT ZENEA_HOT_PATH_ISA STREQUAL "portable")
   message(FATAL_ERROR "ZENEA_HOT_PATH_ISA is '${ZENEA_HOT_PATH_ISA}': auto, avx512, avx2 or portable")
 endif()
 if(ZENEA_NATIVE_ARCH)  # everything is built for the machine already, with its own alignment
-  set(ZENEA_HOT_PATH_CPU "")
+  set(ZENEA_HOT_PATH_SET "")
 endif()
-if(ZENEA_HOT_PATH_CPU)
-  message(STATUS "zenea: the simulator's per-pulse path for ${ZENEA_HOT_PATH_CPU} (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+if(ZENEA_HOT_PATH_SET)
+  message(STATUS "zenea: the simulator's per-pulse path with ${ZENEA_HOT_PATH_SET} (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
 else()
   message(STATUS "zenea: the simulator's per-pulse path portable (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
 endif()

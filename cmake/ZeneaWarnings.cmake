@@ -31,17 +31,23 @@ endfunction()
 
 # zenea_hot_path_sources(file ...): sources of the simulator's per-pulse path, built with -O3 in
 # the optimised configurations (GCC vectorises their lane loops and inlines more: -8 % of the
-# simulator's instructions, docs/performance.md), for ZENEA_HOT_PATH_CPU's instruction set (see
+# simulator's instructions, docs/performance.md), for ZENEA_HOT_PATH_SET's instruction set (see
 # CMakeLists.txt), and outside the unity batches, so that the flags apply to them alone. Neither
 # reorders floating-point arithmetic: the output bytes stay.
 function(zenea_hot_path_sources)
   set(options "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
-  if(ZENEA_HOT_PATH_CPU STREQUAL "x86-64-v4")
+  if(ZENEA_HOT_PATH_SET STREQUAL "avx512")
     list(APPEND options -march=x86-64-v4 -mprefer-vector-width=512)
-  elseif(ZENEA_HOT_PATH_CPU STREQUAL "avx2")
+    # GCC before 12.3 warns about its own AVX-512 intrinsics' deliberately undefined operands
+    # (gcc.gnu.org/bugzilla/show_bug.cgi?id=105593); the portable builds keep the warning for
+    # these sources.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 12.3)
+      list(APPEND options -Wno-uninitialized -Wno-maybe-uninitialized)
+    endif()
+  elseif(ZENEA_HOT_PATH_SET STREQUAL "avx2")
     list(APPEND options -mavx2)
   endif()
-  if(ZENEA_HOT_PATH_CPU)
+  if(ZENEA_HOT_PATH_SET)
     list(APPEND options -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16)
   endif()
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${options}"

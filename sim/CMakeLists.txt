@@ -8,6 +8,7 @@ target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen
 zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/chunk_simulator.cpp
                        ${CMAKE_CURRENT_SOURCE_DIR}/counter_rng.cpp)
 # LidarSimulator checks that the CPU runs the per-pulse path's instruction set (CMakeLists.txt).
-if(ZENEA_HOT_PATH_CPU)
-  target_compile_definitions(zenea_sim PRIVATE ZENEA_HOT_PATH_CPU="${ZENEA_HOT_PATH_CPU}")
+if(ZENEA_HOT_PATH_SET)
+  string(TOUPPER "ZENEA_HOT_PATH_${ZENEA_HOT_PATH_SET}" hot_path_definition)
+  target_compile_definitions(zenea_sim PRIVATE ${hot_path_definition})
 endif()

@@ -24,6 +24,23 @@ namespace {
 using detail::kLasers;
 using detail::kMaxSubRays;
 
+// The instruction set the per-pulse sources were built for (ZENEA_HOT_PATH_ISA), and whether this
+// CPU has it (x86-64-v4's AVX-512 subsets by name, as the build's check).
+#if defined(ZENEA_HOT_PATH_AVX512)
+constexpr const char* kHotPathSet = "AVX-512 (x86-64-v4)";
+bool cpu_runs_hot_path() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512vl");
+}
+#elif defined(ZENEA_HOT_PATH_AVX2)
+constexpr const char* kHotPathSet = "AVX2";
+bool cpu_runs_hot_path() { return __builtin_cpu_supports("avx2"); }
+#else
+constexpr const char* kHotPathSet = "no extension";
+bool cpu_runs_hot_path() { return true; }
+#endif
+
 void require(bool ok, const std::string& field, const std::string& range) {
   require_config(ok, "simulator." + field, range);
 }
@@ -107,12 +124,11 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
 LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
                                SimulatorConfig config, const VehicleBody* vehicle)
     : config_(std::move(config)) {
-#ifdef ZENEA_HOT_PATH_CPU
-  if (!__builtin_cpu_supports(ZENEA_HOT_PATH_CPU))
-    throw ConfigError("simulator: this build's per-pulse path needs a CPU with " ZENEA_HOT_PATH_CPU
+  if (!cpu_runs_hot_path())
+    throw ConfigError("simulator: this build's per-pulse path needs a CPU with " +
+                      std::string(kHotPathSet) +
                       " (ZENEA_HOT_PATH_ISA), which this one lacks; rebuild with cmake "
                       "-DZENEA_HOT_PATH_ISA=portable");
-#endif
   config_.validate();
   if (calibration.lasers.size() != kLasers)
     throw ConfigError("simulator: the calibration '" + calibration.source + "' has " +

@@ -47,8 +47,8 @@ timed "sanitizer build" configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYP
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
 
-# The same capture and truth bytes from both builds: the per-pulse path's instruction set (AVX2
-# where the machine has it, and portable) and the optimisation level must not change them.
+# The same capture and truth bytes from both builds: the per-pulse path's instruction set (AVX-512
+# or AVX2 where the machine has it, and portable) and the optimisation level must not change them.
 same_simulation_bytes() {
   local out
   out=$(mktemp -d)
@@ -61,8 +61,8 @@ same_simulation_bytes() {
       { echo "the two builds simulate different $file"; exit 1; }
   done
   rm -rf "$out"
-  echo "the two builds' simulations are byte-identical ($(grep -o 'with AVX2\|portable' \
-    "$root/build.configure.log" | head -n 1) per-pulse path and portable)"
+  echo "the two builds' simulations are byte-identical ($(grep -o 'per-pulse path [^(]*' \
+    "$root/build.configure.log" | head -n 1)and portable)"
 }
 timed "same bytes from both builds" same_simulation_bytes
 
