@@ -1,6 +1,8 @@
 #include "sim/counter_rng.hpp"
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace zenea::sim {
@@ -60,6 +62,17 @@ T poly7(const double (&c)[8], const T& x) {
          c[0];
 }
 
+// Beyond the central region: r = sqrt(-log(min(p, 1 - p))), and the quantile's magnitude from it
+// (the tail's rational function up to kTailBoundary, the far tail's beyond).
+constexpr double kTailBoundary = 5.0;
+double tail_r(double p, double q) { return std::sqrt(-std::log(q < 0 ? p : 1.0 - p)); }
+double tail_quantile(double r) {
+  return r <= kTailBoundary
+             ? (r -= 1.6, poly7(kTailNumerator, r) / poly7(kTailDenominator, r))
+             : (r -= kTailBoundary, poly7(kFarTailNumerator, r) / poly7(kFarTailDenominator, r));
+}
+double with_sign_of(double q, double magnitude) { return q < 0 ? -magnitude : magnitude; }
+
 }  // namespace
 
 std::uint64_t random_bits(const RandomKey& key) {
@@ -84,25 +97,48 @@ double inverse_normal_cdf(double p) {
     const double r = 0.180625 - q * q;
     return q * poly7(kCentralNumerator, r) / poly7(kCentralDenominator, r);
   }
-  double r = std::sqrt(-std::log(q < 0 ? p : 1.0 - p));
-  const double x = r <= 5.0
-                       ? (r -= 1.6, poly7(kTailNumerator, r) / poly7(kTailDenominator, r))
-                       : (r -= 5.0, poly7(kFarTailNumerator, r) / poly7(kFarTailDenominator, r));
-  return q < 0 ? -x : x;
+  return with_sign_of(q, tail_quantile(tail_r(p, q)));
 }
 
 void inverse_normal_cdf(std::span<const double> p, std::span<double> out) {
   using Lanes = Eigen::Array<double, 16, 1>;
-  std::size_t i = 0;
-  for (; i + Lanes::SizeAtCompileTime <= p.size(); i += Lanes::SizeAtCompileTime) {
-    const Lanes q = Eigen::Map<const Lanes>(p.data() + i) - 0.5;
-    const Lanes r = 0.180625 - q * q;
-    Eigen::Map<Lanes>(out.data() + i) =
-        q * poly7(kCentralNumerator, r) / poly7(kCentralDenominator, r);
-    for (std::size_t j = i; j < i + Lanes::SizeAtCompileTime; ++j)
-      if (!(std::abs(p[j] - 0.5) <= 0.425)) out[j] = inverse_normal_cdf(p[j]);
+  constexpr std::size_t kLanes = Lanes::SizeAtCompileTime;
+  constexpr std::size_t kChunk = 16 * kLanes;
+  const std::size_t full = p.size() - p.size() % kLanes;
+  for (std::size_t chunk = 0; chunk < full; chunk += kChunk) {
+    const std::size_t end = std::min(full, chunk + kChunk);
+    for (std::size_t i = chunk; i < end; i += kLanes) {
+      const Lanes q = Eigen::Map<const Lanes>(p.data() + i) - 0.5;
+      const Lanes r = 0.180625 - q * q;
+      Eigen::Map<Lanes>(out.data() + i) =
+          q * poly7(kCentralNumerator, r) / poly7(kCentralDenominator, r);
+    }
+    // The chunk's tail draws (15 %), gathered without a branch per draw, their rational function
+    // in lanes too: one at a time, their tests and chains were a third of the draws' time.
+    std::array<std::size_t, kChunk> tail;
+    std::size_t tails = 0;
+    for (std::size_t i = chunk; i < end; ++i) {
+      tail[tails] = i;
+      tails += std::abs(p[i] - 0.5) <= 0.425 ? 0 : 1;
+    }
+    for (std::size_t first = 0; first < tails; first += kLanes) {
+      const std::size_t count = std::min(kLanes, tails - first);
+      Lanes r = Lanes::Constant(kTailBoundary);  // spare lanes: any r of the near tail
+      for (std::size_t k = 0; k < count; ++k) {
+        const double p_k = p[tail[first + k]];
+        r[static_cast<Eigen::Index>(k)] = tail_r(p_k, p_k - 0.5);
+      }
+      const Lanes x = r - 1.6;
+      const Lanes near = poly7(kTailNumerator, x) / poly7(kTailDenominator, x);
+      for (std::size_t k = 0; k < count; ++k) {
+        const auto lane = static_cast<Eigen::Index>(k);
+        const std::size_t i = tail[first + k];
+        out[i] = with_sign_of(p[i] - 0.5,
+                              r[lane] <= kTailBoundary ? near[lane] : tail_quantile(r[lane]));
+      }
+    }
   }
-  for (; i < p.size(); ++i) out[i] = inverse_normal_cdf(p[i]);
+  for (std::size_t i = full; i < p.size(); ++i) out[i] = inverse_normal_cdf(p[i]);
 }
 
 }  // namespace zenea::sim
