@@ -263,14 +263,15 @@ void BeamGeometry::first_pieces(std::size_t laser_index,
                                 double min_distance_m, double max_distance_m,
                                 BeamFirstPieces& out) const {
   const BeamModelOf<BeamLanes> m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
-  // cuts_of() per lane: the second cut is the nearest kink inside the window, else its end.
+  // cuts_of() per lane: the second cut is the nearest kink inside the window, else its end (a
+  // plain loop: Eigen's comparisons and select() are not vectorised).
   const std::array<BeamLanes, 2> kinks = m.kinks();
-  const auto inside = [&](const BeamLanes& k) {
-    return k.isFinite() && k > min_distance_m && k < max_distance_m;
+  const auto cut_at = [&](double kink) {
+    return std::isfinite(kink) && kink > min_distance_m && kink < max_distance_m ? kink
+                                                                                 : max_distance_m;
   };
-  out.end_distance_m = inside(kinks[0])
-                           .select(kinks[0], max_distance_m)
-                           .min(inside(kinks[1]).select(kinks[1], max_distance_m));
+  for (Eigen::Index j = 0; j < kinks[0].size(); ++j)
+    out.end_distance_m[j] = std::min(cut_at(kinks[0][j]), cut_at(kinks[1][j]));
   const std::array<BeamLanes, 3> start = m.ros(BeamLanes::Constant(min_distance_m));
   const std::array<BeamLanes, 3> end = m.ros(out.end_distance_m);
   const std::array<BeamLanes, 3> origin = m.origin();

@@ -112,7 +112,10 @@ class BeamGeometry {
   BeamLaneInts raw_distance(std::size_t laser_index, const BeamLanes& decoded_distance_m) const {
     const double offset = corrections_[laser_index].dist_correction;
     const BeamLanes quanta = (decoded_distance_m - offset) / resolution_m_;
-    return (quanta >= 0.5 && quanta < 65535.5).select(quanta + 0.5, 0.0).cast<int>();
+    BeamLaneInts raw;  // a plain loop: Eigen's comparisons and select() run one lane at a time
+    for (Eigen::Index j = 0; j < raw.size(); ++j)
+      raw[j] = quanta[j] >= 0.5 && quanta[j] < 65535.5 ? static_cast<int>(quanta[j] + 0.5) : 0;
+    return raw;
   }
   /// Decoded distances a raw value 1..65535 can express for this laser.
   double min_encodable_m(std::size_t laser_index) const {

@@ -118,11 +118,13 @@ class SensorPhysics {
   BeamLaneMask detectable(const BeamLanes& apparent_reflectivity, const BeamLanes& range_m) const {
     const BeamLanes r = range_m.max(1.0e-3);
     const BeamLanes unattenuated = apparent_reflectivity / (r * r) / threshold_power_;
-    BeamLaneMask detectable = unattenuated * (1.0 - 2.0 * extinction_per_m_ * r) >= 1.0 + 1.0e-9;
-    const BeamLaneMask undecided = !detectable && !(unattenuated < 1.0 - 1.0e-9);
-    for (Eigen::Index j = 0; j < r.size(); ++j)
-      if (undecided[j])  // as the simulator's test of echo().relative_power
+    const BeamLanes lower_bound = unattenuated * (1.0 - 2.0 * extinction_per_m_ * r);
+    BeamLaneMask detectable;  // compared in a plain loop: Eigen's comparisons are not vectorised
+    for (Eigen::Index j = 0; j < r.size(); ++j) {
+      detectable[j] = lower_bound[j] >= 1.0 + 1.0e-9;
+      if (!detectable[j] && !(unattenuated[j] < 1.0 - 1.0e-9))  // undecided: as echo() decides
         detectable[j] = !(relative_power(apparent_reflectivity[j], range_m[j]) < 1.0);
+    }
     return detectable;
   }
   /// Calibrated intensity (what the ROS driver should report), 0..255, range independent:
@@ -158,10 +160,9 @@ class SensorPhysics {
     const BeamLanesF t = 1.0f - distance_raw.cast<float>() / 65535.0f;
     const BeamLanesF correction = focal.slope * (focal.offset - 256.0f * (t * t)).abs();
     // Clamped before the truncation, which is monotonic: the same integers, in double lanes.
-    return ((calibrated_intensity - correction.cast<double>()) + 0.5)
-        .max(0.0)
-        .min(255.0)
-        .cast<int>();
+    const BeamLanes clamped =
+        ((calibrated_intensity - correction.cast<double>()) + 0.5).max(0.0).min(255.0);
+    return clamped.cast<int>();
   }
 
   /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
