@@ -918,25 +918,22 @@ class ChunkSimulator final : public detail::ChunkWorker {
         }
       }
       fill_return_fields(laser, firing.firing, 0, time_offset_s_[j * kLasers + laser], reason, t);
-      window_raw_[slot] = raw;
+      // One return: the firing's upper and lower blocks are 2 f and 2 f + 1 (place_raw()).
+      data_[firing.packet]
+          .blocks[2 * firing.firing + (laser < 32 ? 0 : 1)]
+          .returns[static_cast<std::size_t>(laser % 32)] = raw;
     }
   }
 
-  // record_returns()'s truth and raw values of the window into the chunk's packets, in their
-  // order: written laser by laser, 3 KB apart, they cost more than this copy.
+  // record_returns()'s truth records of the window into the chunk's packets, in their order:
+  // written laser by laser, 3 KB apart, they cost more than this copy.
   void store_window(std::size_t first_firing, std::size_t count,
                     std::vector<SimulatedPacket>& out) {
     for (std::size_t j = 0; j < count; ++j) {
       const Firing& firing = firings_[first_firing + j];
       ReturnTruth* truth = &out[firing.packet].truth.returns[firing.firing * kLasers];
-      // One return: the firing's upper and lower blocks are 2 f and 2 f + 1 (place_raw()).
-      sensor::FiringBlock* blocks = &data_[firing.packet].blocks[2 * firing.firing];
-      for (std::size_t laser = 0; laser < kLasers; ++laser) {
-        const std::size_t slot = laser * kWindowFirings + j;
-        truth[laser] = window_truth_[slot];
-        blocks[laser / sensor::kLasersPerBlock].returns[laser % sensor::kLasersPerBlock] =
-            window_raw_[slot];
-      }
+      for (std::size_t laser = 0; laser < kLasers; ++laser)
+        truth[laser] = window_truth_[laser * kWindowFirings + j];
     }
   }
 
@@ -1072,7 +1069,6 @@ class ChunkSimulator final : public detail::ChunkWorker {
   std::array<double, kLasers * kWindowFirings> first_echo_noise_{};
   // record_returns()'s window, [laser][firing]
   std::array<ReturnTruth, kLasers * kWindowFirings> window_truth_;
-  std::array<sensor::LaserReturnRaw, kLasers * kWindowFirings> window_raw_;
   std::uint64_t rays_ = 0;
   ReasonCounts returns_by_reason_{};
 };
