@@ -1,9 +1,10 @@
 #include "sensor_model/trajectory.hpp"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cstdio>
 #include <fstream>
-#include <iomanip>
 #include <sstream>
 
 #include "sensor_model/atomic_file.hpp"
@@ -42,27 +43,40 @@ Eigen::Isometry3d Trajectory::interpolate(double stamp_s) const {
   return T;
 }
 
+namespace {
+
+// `value` and then `separator` as a stream of that precision writes them (printf's %.{precision}g),
+// ~10x faster than the stream: a simulated 10 s capture's TUM file has 35 000 lines.
+void append_number(std::string& text, double value, int precision, char separator) {
+  std::array<char, 32> digits;
+  const auto written = std::to_chars(digits.data(), digits.data() + digits.size(), value,
+                                     std::chars_format::general, precision);
+  text.append(digits.data(), written.ptr);
+  text.push_back(separator);
+}
+
+}  // namespace
+
 void write_kitti_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
-  write_file_atomically(path, [&](std::ostream& out) {
-    out << std::setprecision(12);
-    for (const auto& pose : trajectory.poses()) {
-      const Eigen::Matrix4d M = pose.T_world_sensor.matrix();
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) out << M(r, c) << ((r == 2 && c == 3) ? '\n' : ' ');
-    }
-  });
+  std::string text;
+  for (const auto& pose : trajectory.poses()) {
+    const Eigen::Matrix4d M = pose.T_world_sensor.matrix();
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) append_number(text, M(r, c), 12, r == 2 && c == 3 ? '\n' : ' ');
+  }
+  write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
 
 void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
-  write_file_atomically(path, [&](std::ostream& out) {
-    out << std::setprecision(15);
-    for (const auto& pose : trajectory.poses()) {
-      const Eigen::Vector3d t = pose.T_world_sensor.translation();
-      const Eigen::Quaterniond q(pose.T_world_sensor.rotation());
-      out << pose.stamp_s << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' '
-          << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
-    }
-  });
+  std::string text;
+  for (const auto& pose : trajectory.poses()) {
+    const Eigen::Vector3d t = pose.T_world_sensor.translation();
+    const Eigen::Quaterniond q(pose.T_world_sensor.rotation());
+    for (const double value : {pose.stamp_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z()})
+      append_number(text, value, 15, ' ');
+    append_number(text, q.w(), 15, '\n');
+  }
+  write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
 
 namespace {

@@ -23,6 +23,7 @@ class Trajectory {
   bool empty() const { return poses_.empty(); }
   std::size_t size() const { return poses_.size(); }
   void append(const StampedPose& pose);  // stamp must exceed the last one
+  void reserve(std::size_t poses) { poses_.reserve(poses); }
 
   /// T_world_sensor at `stamp_s`, clamped to the ends.
   Eigen::Isometry3d interpolate(double stamp_s) const;

@@ -282,6 +282,7 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
   if (options.ground_truth) truth.emplace(paths.ground_truth, header);
 
   sensor::Trajectory per_packet, per_revolution;
+  per_packet.reserve(simulator.packet_count(start_s, end_s));
   std::vector<double> revolution_stamps;
   std::optional<std::uint16_t> last_rotation;
   const auto pose_of = [](const FiringPose& f) {
