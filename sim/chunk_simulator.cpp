@@ -39,34 +39,24 @@ inline Eigen::Vector3d transformed(const Eigen::Isometry3d& T, const Eigen::Vect
   return T.translation() + T.linear() * p;
 }
 
-// Whether the segment o + t d, t in [0, t_far], meets the box (slab test).
-bool segment_meets_box(const Eigen::AlignedBox3d& box, const Eigen::Vector3d& o,
-                       const Eigen::Vector3d& d, double t_far) {
-  double t0 = 0.0, t1 = t_far;
-  for (int axis = 0; axis < 3; ++axis) {
-    if (std::abs(d[axis]) < 1e-12) {
-      if (o[axis] < box.min()[axis] || o[axis] > box.max()[axis]) return false;
-      continue;
-    }
-    double enter = (box.min()[axis] - o[axis]) / d[axis];
-    double leave = (box.max()[axis] - o[axis]) / d[axis];
-    if (enter > leave) std::swap(enter, leave);
-    t0 = std::max(t0, enter);
-    t1 = std::min(t1, leave);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
-
-// Whether the segment of any lane j < count (segment_meets_box()) meets the box.
+// Whether the segment o + t d, t in [0, t_far], of any lane j < count meets the box: the slab
+// test in lanes, with reciprocals (the box's margin is far above their rounding). A lane whose
+// arithmetic meets a NaN (a direction component of 0 on a face plane) counts as meeting it.
 bool any_segment_meets_box(const Eigen::AlignedBox3d& box, const sensor::BeamLanes3& o,
                            const sensor::BeamLanes3& d,
                            const std::array<float, sensor::kBeamLanes>& t_far, std::size_t count) {
-  for (std::size_t j = 0; j < count; ++j) {
-    const auto lane = static_cast<Eigen::Index>(j);
-    if (segment_meets_box(box, o.row(lane).transpose(), d.row(lane).transpose(), t_far[j]))
-      return true;
+  using Lanes = sensor::BeamLanes;
+  Lanes t0 = Lanes::Zero();
+  Lanes t1 = Eigen::Map<const sensor::BeamLanesF>(t_far.data()).cast<double>();
+  for (Eigen::Index axis = 0; axis < 3; ++axis) {
+    const Lanes inverse = d.col(axis).inverse();
+    const Lanes to_min = (box.min()[axis] - o.col(axis)) * inverse;
+    const Lanes to_max = (box.max()[axis] - o.col(axis)) * inverse;
+    t0 = t0.max(to_min.min(to_max));
+    t1 = t1.min(to_min.max(to_max));
   }
+  for (std::size_t j = 0; j < count; ++j)
+    if (!(t0[static_cast<Eigen::Index>(j)] > t1[static_cast<Eigen::Index>(j)])) return true;
   return false;
 }
 
