@@ -145,6 +145,10 @@ class ChunkSimulator final : public detail::ChunkWorker {
       const std::size_t count = std::min(kWindowFirings, firings_.size() - w);
       prepare_window(w, count);
       if (single_) {
+        for (std::size_t j = 0; j < count; ++j) {
+          const Firing& firing = firings_[w + j];
+          firing_truth_[j] = &out[firing.packet].truth.returns[firing.firing * kLasers];
+        }
         if (config_.noise_enabled) draw_first_echo_noise(w, count);
       } else {
         ray_hits_.resize(count * kLasers * n);
@@ -154,10 +158,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
         prepare_laser(laser, count);
         cast_laser(laser, count);
       }
-      if (single_)
-        store_window(w, count, out);
-      else
-        simulate_window(w, count, out);
+      if (!single_) simulate_window(w, count, out);
     }
     for (std::size_t i = 0; i < out.size(); ++i) sensor::encode_packet(data_[i], out[i].bytes);
   }
@@ -858,7 +859,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
     Lanes reflectivity = Lanes::Zero();
     sensor::BeamLaneMask retroreflective = sensor::BeamLaneMask::Constant(false);
     for (std::size_t j = 0; j < count; ++j) {
-      ReturnTruth& t = window_truth_[static_cast<std::size_t>(laser) * kWindowFirings + j];
+      ReturnTruth& t = firing_truth_[j][laser];
       if (!struck_[j].hit()) {
         t = kNoSurfaceTruth;
         continue;
@@ -888,8 +889,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
     for (std::size_t j = 0; j < count; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
       const Firing& firing = firings_[window_first_ + j];
-      const std::size_t slot = static_cast<std::size_t>(laser) * kWindowFirings + j;
-      ReturnTruth& t = window_truth_[slot];
+      ReturnTruth& t = firing_truth_[j][laser];
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (struck_[j].hit()) {
@@ -912,18 +912,6 @@ class ChunkSimulator final : public detail::ChunkWorker {
       data_[firing.packet]
           .blocks[2 * firing.firing + (laser < 32 ? 0 : 1)]
           .returns[static_cast<std::size_t>(laser % 32)] = raw;
-    }
-  }
-
-  // record_returns()'s truth records of the window into the chunk's packets, in their order:
-  // written laser by laser, 3 KB apart, they cost more than this copy.
-  void store_window(std::size_t first_firing, std::size_t count,
-                    std::vector<SimulatedPacket>& out) {
-    for (std::size_t j = 0; j < count; ++j) {
-      const Firing& firing = firings_[first_firing + j];
-      ReturnTruth* truth = &out[firing.packet].truth.returns[firing.firing * kLasers];
-      for (std::size_t laser = 0; laser < kLasers; ++laser)
-        truth[laser] = window_truth_[laser * kWindowFirings + j];
     }
   }
 
@@ -1057,8 +1045,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
     return median;
   }();
   std::array<double, kLasers * kWindowFirings> first_echo_noise_{};
-  // record_returns()'s window, [laser][firing]
-  std::array<ReturnTruth, kLasers * kWindowFirings> window_truth_;
+  // record_returns()'s window: its firings' truth records (kLasers each) in the chunk's packets
+  std::array<ReturnTruth*, kWindowFirings> firing_truth_{};
   std::uint64_t rays_ = 0;
   ReasonCounts returns_by_reason_{};
 };
