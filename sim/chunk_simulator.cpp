@@ -813,15 +813,18 @@ class ChunkSimulator final : public detail::ChunkWorker {
   // are independent, so their long dependency chains overlap (one at a time in the middle of a
   // return's logic they were latency-bound: a fifth of the wall time), and the central region's
   // run 16 to a vector.
+  // The uniforms laser by laser, a firing per lane (GCC vectorises the hash across firings); past
+  // a short window's end the lanes repeat its last firing (valid draws whose noise is not used).
   void draw_first_echo_noise(std::size_t first_firing, std::size_t count) {
-    for (std::size_t j = 0; j < count; ++j) {
-      const Firing& firing = firings_[first_firing + j];
-      const FiringRandom random({config_.seed, firing.revolution, firing.firing_index, 0, 0});
-      for (int laser = 0; laser < kLasers; ++laser)
-        first_echo_uniform_[static_cast<std::size_t>(laser) * kWindowFirings + j] =
-            random_detail::open_uniform_of(
-                random.bits(static_cast<std::uint32_t>(laser), kStreamNoise + echo_stream(0)));
+    std::array<FiringRandom, kWindowFirings> random;
+    for (std::size_t j = 0; j < kWindowFirings; ++j) {
+      const Firing& firing = firings_[first_firing + std::min(j, count - 1)];
+      random[j] = FiringRandom({config_.seed, firing.revolution, firing.firing_index, 0, 0});
     }
+    for (std::uint32_t laser = 0; laser < kLasers; ++laser)
+      for (std::size_t j = 0; j < kWindowFirings; ++j)
+        first_echo_uniform_[laser * kWindowFirings + j] =
+            random_detail::open_uniform_of(random[j].bits(laser, kStreamNoise + echo_stream(0)));
     inverse_normal_cdf(first_echo_uniform_, first_echo_noise_);
   }
 
@@ -1037,13 +1040,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
   std::array<bool, kPacketRays> later_own_vehicle_{};
   alignas(64) RTCRayHit16 later_packet_;
   std::array<Echo, kMaxSubRays> echoes_;  // simulate_laser's, at most one per sub-ray
-  // [laser][firing]; past a short window's end the lanes keep earlier draws (0.5 at first):
-  // valid probabilities whose noise is not used
-  std::array<double, kLasers* kWindowFirings> first_echo_uniform_ = [] {
-    std::array<double, kLasers * kWindowFirings> median;
-    median.fill(0.5);
-    return median;
-  }();
+  // draw_first_echo_noise()'s, [laser][firing]
+  std::array<double, kLasers * kWindowFirings> first_echo_uniform_{};
   std::array<double, kLasers * kWindowFirings> first_echo_noise_{};
   // record_returns()'s window: its firings' truth records (kLasers each) in the chunk's packets
   std::array<ReturnTruth*, kWindowFirings> firing_truth_{};

@@ -52,6 +52,7 @@ inline double open_uniform_of(std::uint64_t bits) {
 /// firing: FiringRandom(key).bits(laser, stream) == random_bits(key with that laser, stream).
 class FiringRandom {
  public:
+  FiringRandom() = default;                     // state 0, until assigned
   explicit FiringRandom(const RandomKey& key);  // key.laser and key.stream are ignored
   std::uint64_t bits(std::uint32_t laser, std::uint32_t stream) const {
     return random_detail::absorb(state_, (static_cast<std::uint64_t>(laser) << 32) | stream);
