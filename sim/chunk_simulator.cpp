@@ -812,9 +812,9 @@ class ChunkSimulator final : public detail::ChunkWorker {
   // The standard normal draw of each pulse's first echo over the window, all at once: the draws
   // are independent, so their long dependency chains overlap (one at a time in the middle of a
   // return's logic they were latency-bound: a fifth of the wall time), and the central region's
-  // run 16 to a vector.
-  // The uniforms laser by laser, a firing per lane (GCC vectorises the hash across firings); past
-  // a short window's end the lanes repeat its last firing (valid draws whose noise is not used).
+  // run 16 to a vector. The uniforms are hashed laser by laser, a firing per lane (GCC vectorises
+  // the hash across firings); past a short window's end the lanes repeat its last firing (valid
+  // draws whose noise is not used).
   void draw_first_echo_noise(std::size_t first_firing, std::size_t count) {
     std::array<FiringRandom, kWindowFirings> random;
     for (std::size_t j = 0; j < kWindowFirings; ++j) {
@@ -911,10 +911,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
         }
       }
       fill_return_fields(laser, firing.firing, 0, time_offset_s_[j * kLasers + laser], reason, t);
-      // One return: the firing's upper and lower blocks are 2 f and 2 f + 1 (place_raw()).
-      data_[firing.packet]
-          .blocks[2 * firing.firing + (laser < 32 ? 0 : 1)]
-          .returns[static_cast<std::size_t>(laser % 32)] = raw;
+      place_raw(laser, firing.firing, 0, raw, data_[firing.packet]);
     }
   }
 
