@@ -46,8 +46,8 @@ endif()
 # contraction stays off (x86-64-v4 has FMA, which Eigen itself uses only in packet products and
 # transcendental functions: none changes these sources' results, and tools/test.sh compares the
 # bytes of both builds), and EIGEN_MAX_ALIGN_BYTES=16 keeps every Eigen type's layout the other
-# sources' one. "auto" takes the widest set the build machine has. Binaries built so need such a CPU (the
-# simulator checks); "portable" for any x86-64.
+# sources' one. "auto" takes the widest set the build machine has. Binaries built so need such a
+# CPU (the simulator checks); "portable" for any x86-64.
 set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx512, avx2, portable")
 set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx512 avx2 portable)
 set(ZENEA_HOT_PATH_SET "")  # the set chosen: avx512, avx2, or "" (portable)
