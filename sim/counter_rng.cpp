@@ -64,11 +64,14 @@ T poly7(const double (&c)[8], const T& x) {
 
 // Beyond the central region: r = sqrt(-log(min(p, 1 - p))), and the quantile's magnitude from it
 // (the tail's rational function up to kTailBoundary, the far tail's beyond).
+constexpr double kCentralHalfWidth = 0.425;  // |p - 0.5| up to this: the central region
+constexpr double kTailCentre = 1.6;          // the tail's rational function is in r - kTailCentre
 constexpr double kTailBoundary = 5.0;
+bool central(double q) { return std::abs(q) <= kCentralHalfWidth; }
 double tail_r(double p, double q) { return std::sqrt(-std::log(q < 0 ? p : 1.0 - p)); }
 double tail_quantile(double r) {
   return r <= kTailBoundary
-             ? (r -= 1.6, poly7(kTailNumerator, r) / poly7(kTailDenominator, r))
+             ? (r -= kTailCentre, poly7(kTailNumerator, r) / poly7(kTailDenominator, r))
              : (r -= kTailBoundary, poly7(kFarTailNumerator, r) / poly7(kFarTailDenominator, r));
 }
 double with_sign_of(double q, double magnitude) { return q < 0 ? -magnitude : magnitude; }
@@ -93,7 +96,7 @@ FiringRandom::FiringRandom(const RandomKey& key) {
 
 double inverse_normal_cdf(double p) {
   const double q = p - 0.5;
-  if (std::abs(q) <= 0.425) {
+  if (central(q)) {
     const double r = 0.180625 - q * q;
     return q * poly7(kCentralNumerator, r) / poly7(kCentralDenominator, r);
   }
@@ -119,7 +122,7 @@ void inverse_normal_cdf(std::span<const double> p, std::span<double> out) {
     std::size_t tails = 0;
     for (std::size_t i = chunk; i < end; ++i) {
       tail[tails] = i;
-      tails += std::abs(p[i] - 0.5) <= 0.425 ? 0 : 1;
+      tails += central(p[i] - 0.5) ? 0 : 1;
     }
     for (std::size_t first = 0; first < tails; first += kLanes) {
       const std::size_t count = std::min(kLanes, tails - first);
@@ -128,7 +131,7 @@ void inverse_normal_cdf(std::span<const double> p, std::span<double> out) {
         const double p_k = p[tail[first + k]];
         r[static_cast<Eigen::Index>(k)] = tail_r(p_k, p_k - 0.5);
       }
-      const Lanes x = r - 1.6;
+      const Lanes x = r - kTailCentre;
       const Lanes near = poly7(kTailNumerator, x) / poly7(kTailDenominator, x);
       for (std::size_t k = 0; k < count; ++k) {
         const auto lane = static_cast<Eigen::Index>(k);
