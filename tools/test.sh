@@ -69,14 +69,39 @@ timed "same bytes from both builds" same_simulation_bytes
 echo "== fuzz targets (libFuzzer, ${ZENEA_FUZZ_SECONDS:-20} s each)"
 CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo
-fuzz_start=$SECONDS
-for corpus in "$root"/tests/fuzz/corpus/*/; do
-  name=$(basename "$corpus")
+# One target on a scratch copy of its seed corpus, its output in $2 (the corpus stays as committed).
+run_fuzzer() {
+  local name=$1 log=$2 work status=0
   work=$(mktemp -d)
-  cp "$corpus"/* "$work"/
-  "$root/build-fuzz/tests/fuzz/$name" -max_total_time="${ZENEA_FUZZ_SECONDS:-20}" -print_final_stats=1 \
-    "$work" 2>&1 | tail -n 3
+  cp "$root/tests/fuzz/corpus/$name"/* "$work"/
+  "$root/build-fuzz/tests/fuzz/$name" -max_total_time="${ZENEA_FUZZ_SECONDS:-20}" \
+    -print_final_stats=1 "$work" >"$log" 2>&1 || status=$?
   rm -rf "$work"
+  return $status
+}
+# The targets $jobs at a time, each on a core of its own for its whole time (the time limit is
+# wall time: more at once would fuzz each less).
+fuzz_start=$SECONDS
+fuzz_logs=$(mktemp -d)
+fuzz_targets=()
+for corpus in "$root"/tests/fuzz/corpus/*/; do fuzz_targets+=("$(basename "$corpus")"); done
+for ((first = 0; first < ${#fuzz_targets[@]}; first += jobs)); do
+  pids=()
+  for name in "${fuzz_targets[@]:first:jobs}"; do
+    run_fuzzer "$name" "$fuzz_logs/$name.log" &
+    pids+=($!)
+  done
+  for k in "${!pids[@]}"; do
+    name=${fuzz_targets[first + k]}
+    if ! wait "${pids[k]}"; then
+      kill "${pids[@]}" 2>/dev/null || true
+      tail -n 40 "$fuzz_logs/$name.log"
+      echo "fuzz: $name failed (its log above)"
+      exit 1
+    fi
+    echo "$name:" && tail -n 3 "$fuzz_logs/$name.log"
+  done
 done
+rm -rf "$fuzz_logs"
 echo "-- fuzz runs: $((SECONDS - fuzz_start)) s"
 echo "fuzz: all targets ran without a crash (total $SECONDS s)"
