@@ -81,8 +81,10 @@ endif()
 
 include(ZeneaWarnings)
 if(ZENEA_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow: part of clang's "undefined", not of GCC's (a NaN converted to int).
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
 if(ZENEA_FUZZ)  # instrument the library too, so that libFuzzer gets coverage from the parsers

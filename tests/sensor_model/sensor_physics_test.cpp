@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace zenea::sensor {
 namespace {
@@ -77,6 +78,21 @@ TEST(SensorPhysics, LaneFunctionsGiveTheScalarAnswersLaneByLane) {
         << "lane " << j;
   }
   EXPECT_GT(apparent[2], 10.0 * apparent[1]);  // the retroreflective lobe is in the lanes
+}
+
+// The simulator computes every lane, also those without a return (NaN intensity): they must
+// give a defined raw value (converting NaN to int is undefined; clang's UBSan reports it).
+TEST(SensorPhysics, RawIntensityLanesWithoutAReturnGiveZero) {
+  FocalCorrection focal;
+  focal.offset = 256.0f * 0.6f * 0.6f;
+  focal.slope = 1.3f;
+  BeamLanes calibrated = BeamLanes::Constant(std::numeric_limits<double>::quiet_NaN());
+  calibrated[3] = 120.0;
+  const BeamLaneInts intensity =
+      SensorPhysics::raw_intensity_for(focal, BeamLaneInts::Constant(5000), calibrated);
+  for (Eigen::Index j = 0; j < intensity.size(); ++j)
+    EXPECT_EQ(intensity[j], j == 3 ? SensorPhysics::raw_intensity_for(focal, 5000, 120.0) : 0)
+        << "lane " << j;
 }
 
 }  // namespace
