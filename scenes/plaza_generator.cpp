@@ -84,7 +84,7 @@ void manhole(GroundRaster& ground, std::uint32_t iron, const P2& centre) {
 void asphalt_patches(GroundRaster& ground, SplitMix& rng, std::uint32_t patch, int count) {
   const Box2& e = ground.extent();
   for (int placed = 0, tries = 0; placed < count && tries < 100 * count; ++tries) {
-    const P2 c(rng.uniform(e.min().x(), e.max().x()), rng.uniform(e.min().y(), e.max().y()));
+    const P2 c = rng.point(e.min().x(), e.max().x(), e.min().y(), e.max().y());
     const double hx = rng.uniform(0.8, 3.0), hy = rng.uniform(0.8, 3.0);
     if (ground.layer_at(c) != kRoad) continue;
     ground.paint_on(kRoad, rect(c.x() - hx, c.y() - hy, c.x() + hx, c.y() + hy),
@@ -126,7 +126,8 @@ void parking(GroundRaster& ground, Props& props, SplitMix& rng, const Street& s,
     // Every bay draws the same numbers, taken or not, so the share moves no other car.
     const bool take = rng.chance(share);
     const int shape = rng.below(Props::kCarShapes), colour = rng.below(Props::kCarColours);
-    const double yaw = s.yaw() + (rng.chance(0.5) ? 0.0 : kPi) + rng.uniform(-0.03, 0.03);
+    const double flip = rng.chance(0.5) ? 0.0 : kPi;
+    const double yaw = s.yaw() + flip + rng.uniform(-0.03, 0.03);
     const P2 mid = s.at(a + kBay / 2, lane_m / 2 + rng.uniform(-0.1, 0.1));
     if (take) props.car(shape, colour, pose_xy_yaw(mid.x(), mid.y(), 0.0, yaw));
   }
@@ -235,7 +236,7 @@ Scene generate_plaza(const PlazaConfig& config) {
   }
   SplitMix manhole_rng(config.seed, kManholes);
   for (int placed = 0, tries = 0; placed < config.manhole_count && tries < 1000; ++tries) {
-    const P2 c(manhole_rng.uniform(-X2, X2), manhole_rng.uniform(-Y2, Y2));
+    const P2 c = manhole_rng.point(-X2, X2, -Y2, Y2);
     const auto layer = ground.layer_at(c);
     if (layer != kRoad && layer != kSidewalk) continue;
     if (ground.material_at(c) == paint) continue;
@@ -286,7 +287,7 @@ Scene generate_plaza(const PlazaConfig& config) {
   SplitMix tree_rng(config.seed, kTrees);
   for (int placed = 0, tries = 0; placed < config.tree_count && tries < 500 * (placed + 1);
        ++tries) {
-    const P2 p(tree_rng.uniform(-ix, ix), tree_rng.uniform(-iy, iy));
+    const P2 p = tree_rng.point(-ix, ix, -iy, iy);
     bool inside_bed = ground.layer_at(p) == kGrass && ground.material_at(p) == grass;
     for (int k = 0; k < 8 && inside_bed; ++k) {
       const P2 q = p + 1.2 * P2(std::cos(k * kPi / 4), std::sin(k * kPi / 4));
@@ -294,8 +295,8 @@ Scene generate_plaza(const PlazaConfig& config) {
     }
     if (!inside_bed || !free(p, 2.5)) continue;
     taken.emplace_back(p, 2.5);
-    props.tree(tree_rng.below(Props::kTreeShapes),
-               pose_xy_yaw(p.x(), p.y(), kGrassZ, tree_rng.uniform(0, 2 * kPi)));
+    const double yaw = tree_rng.uniform(0, 2 * kPi);  // before the shape: see SplitMix::point
+    props.tree(tree_rng.below(Props::kTreeShapes), pose_xy_yaw(p.x(), p.y(), kGrassZ, yaw));
     ++placed;
   }
   // Benches at the edges of the axis paths, facing the path.
@@ -352,13 +353,13 @@ Scene generate_plaza(const PlazaConfig& config) {
   // Pedestrians on the paths and sidewalks.
   SplitMix people_rng(config.seed, kPeople);
   for (int placed = 0, tries = 0; placed < config.pedestrian_count && tries < 1000; ++tries) {
-    const P2 p(people_rng.uniform(-X1, X1), people_rng.uniform(-Y1, Y1));
+    const P2 p = people_rng.point(-X1, X1, -Y1, Y1);
     const auto layer = ground.layer_at(p);
     if ((layer != kPaving && layer != kSidewalk) || !free(p, 0.6)) continue;
     taken.emplace_back(p, 0.6);
-    props.pedestrian(
-        people_rng.below(Props::kPedestrianShapes),
-        pose_xy_yaw(p.x(), p.y(), ground.height_at(p), people_rng.uniform(0, 2 * kPi)));
+    const double yaw = people_rng.uniform(0, 2 * kPi);  // before the shape: see SplitMix::point
+    props.pedestrian(people_rng.below(Props::kPedestrianShapes),
+                     pose_xy_yaw(p.x(), p.y(), ground.height_at(p), yaw));
     ++placed;
   }
   return builder.take();
@@ -405,7 +406,7 @@ Scene generate_street_canyon(const StreetCanyonConfig& config) {
   crosswalk(ground, south, hx + 12.0, config.street_width_m, paint);
   SplitMix manhole_rng(config.seed, kManholes);
   for (int placed = 0, tries = 0; placed < config.manhole_count && tries < 1000; ++tries) {
-    const P2 c(manhole_rng.uniform(-hx, hx), manhole_rng.uniform(-hs + kLane + 0.5, hs - 0.5));
+    const P2 c = manhole_rng.point(-hx, hx, -hs + kLane + 0.5, hs - 0.5);
     if (ground.material_at(c) == paint) continue;
     manhole(ground, iron, c);
     ++placed;
@@ -435,8 +436,8 @@ Scene generate_street_canyon(const StreetCanyonConfig& config) {
     const double side = people_rng.chance(0.5) ? 1.0 : -1.0;
     const double x = people_rng.uniform(-hx + 2, hx - 2);
     const double y = side * (hs + people_rng.uniform(1.0, config.sidewalk_width_m - 0.4));
-    props.pedestrian(people_rng.below(Props::kPedestrianShapes),
-                     pose_xy_yaw(x, y, kWalkZ, people_rng.uniform(0, 2 * kPi)));
+    const double yaw = people_rng.uniform(0, 2 * kPi);  // before the shape: see SplitMix::point
+    props.pedestrian(people_rng.below(Props::kPedestrianShapes), pose_xy_yaw(x, y, kWalkZ, yaw));
   }
   return builder.take();
 }

@@ -87,7 +87,8 @@ void Props::car(int shape, int colour, const Eigen::Isometry3d& T_world_car) {
 Mesh Props::make_tree(int shape) {
   SplitMix rng(seed_, 1000 + static_cast<std::uint64_t>(shape));
   const double trunk_height = rng.uniform(2.2, 3.2), trunk_radius = rng.uniform(0.12, 0.22);
-  const V radii(rng.uniform(2.2, 3.2), rng.uniform(2.2, 3.2), rng.uniform(1.8, 2.8));
+  const double radius_z = rng.uniform(1.8, 2.8), radius_y = rng.uniform(2.2, 3.2);  // see point()
+  const V radii(rng.uniform(2.2, 3.2), radius_y, radius_z);
   const double f1 = rng.uniform(2, 4), f2 = rng.uniform(2, 4), p1 = rng.uniform(0, 6),
                p2 = rng.uniform(0, 6);
   MeshBuilder mesh("tree_" + std::to_string(shape));

@@ -23,6 +23,14 @@ class SplitMix {
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
   int below(int n) { return static_cast<int>(uniform() * n); }
   bool chance(double p) { return uniform() < p; }
+  /// A point uniform in [x0, x1) x [y0, y1), y drawn first. The scenes were first generated with
+  /// the draws as unsequenced call arguments, which GCC evaluates last to first (clang first to
+  /// last, another scene); they are now sequenced in GCC's order, so the scenes, and the figures
+  /// measured on them, stay as they were, whatever the compiler.
+  Eigen::Vector2d point(double x0, double x1, double y0, double y1) {
+    const double y = uniform(y0, y1);
+    return {uniform(x0, x1), y};
+  }
 
  private:
   std::uint64_t state_;
