@@ -1,6 +1,5 @@
 #include "sim/lidar_simulator.hpp"
 
-#include <tbb/concurrent_queue.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_pipeline.h>
 #include <tbb/task_arena.h>
@@ -8,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -154,15 +154,22 @@ struct Chunk {
   std::vector<SimulatedPacket> packets;
   std::uint64_t rays = 0;
   detail::ChunkWorker::ReasonCounts returns_by_reason{};  // SimulationReport's, over the chunk
+  int simulated_by = -1;  // the arena thread index of its last simulation
 };
 
 // Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
-// (the workers rewrite every byte of a packet and of its truth).
+// (the workers rewrite every byte of a packet and of its truth). A thread gets back a chunk it
+// simulated last, if one is spare: its ~300 KB of truth are then likely still in that core's
+// cache, instead of moving between the cores' caches (docs/performance.md: ten revolutions on
+// 2 threads 6-15 % faster). The source and the sink stages can run at once: a mutex.
 class ChunkPool {
  public:
   struct GiveBack {
     ChunkPool* pool;
-    void operator()(Chunk* chunk) const { pool->spare_.push(chunk); }
+    void operator()(Chunk* chunk) const {
+      const std::lock_guard lock(pool->mutex_);
+      pool->spare_.push_back(chunk);
+    }
   };
   using Lease = std::unique_ptr<Chunk, GiveBack>;
 
@@ -170,15 +177,23 @@ class ChunkPool {
   ChunkPool(const ChunkPool&) = delete;
   ChunkPool& operator=(const ChunkPool&) = delete;
   ~ChunkPool() {
-    for (Chunk* chunk = nullptr; spare_.try_pop(chunk);) delete chunk;
+    for (Chunk* chunk : spare_) delete chunk;
   }
-  Chunk* take() {
-    Chunk* chunk = nullptr;
-    return spare_.try_pop(chunk) ? chunk : new Chunk;
+  // A spare chunk for arena thread `thread`: its own latest, else the latest given back.
+  Chunk* take(int thread) {
+    const std::lock_guard lock(mutex_);
+    if (spare_.empty()) return new Chunk;
+    auto own = std::find_if(spare_.rbegin(), spare_.rend(),
+                            [&](const Chunk* chunk) { return chunk->simulated_by == thread; });
+    if (own == spare_.rend()) own = spare_.rbegin();
+    Chunk* chunk = *own;
+    spare_.erase(std::next(own).base());
+    return chunk;
   }
 
  private:
-  tbb::concurrent_queue<Chunk*> spare_;
+  std::mutex mutex_;
+  std::vector<Chunk*> spare_;
 };
 
 }  // namespace
@@ -206,22 +221,24 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
   arena.execute([&] {
     tbb::parallel_pipeline(
         static_cast<std::size_t>(2 * threads + 2),
-        tbb::make_filter<void, Chunk*>(tbb::filter_mode::serial_in_order,
-                                       [&](tbb::flow_control& control) -> Chunk* {
-                                         if (next >= total) {
-                                           control.stop();
-                                           return nullptr;
-                                         }
-                                         Chunk* chunk = pool.take();
-                                         chunk->first = next;
-                                         chunk->packets.resize(
-                                             std::min(kChunkPackets, total - next));
-                                         next += chunk->packets.size();
-                                         return chunk;
-                                       }) &
+        tbb::make_filter<void, Chunk*>(
+            tbb::filter_mode::serial_in_order,
+            [&](tbb::flow_control& control) -> Chunk* {
+              if (next >= total) {
+                control.stop();
+                return nullptr;
+              }
+              Chunk* chunk = pool.take(tbb::this_task_arena::current_thread_index());
+              chunk->first = next;
+              chunk->packets.resize(std::min(kChunkPackets, total - next));
+              next += chunk->packets.size();
+              return chunk;
+            }) &
             tbb::make_filter<Chunk*, Chunk*>(tbb::filter_mode::parallel,
                                              [&](Chunk* chunk) {
                                                detail::ChunkWorker& simulator = *workers.local();
+                                               chunk->simulated_by =
+                                                   tbb::this_task_arena::current_thread_index();
                                                const std::uint64_t rays = simulator.rays();
                                                const auto reasons = simulator.returns_by_reason();
                                                simulator.simulate(chunk->first, chunk->packets);
