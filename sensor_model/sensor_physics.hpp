@@ -159,13 +159,12 @@ class SensorPhysics {
                                         const BeamLanes& calibrated_intensity) {
     const BeamLanesF t = 1.0f - distance_raw.cast<float>() / 65535.0f;
     const BeamLanesF correction = focal.slope * (focal.offset - 256.0f * (t * t)).abs();
-    const BeamLanes rounded_up = (calibrated_intensity - correction.cast<double>()) + 0.5;
-    // Clamped before the truncation, which is monotonic: the same integers. A lane without a
-    // return (NaN) gives 0: converting NaN to int is undefined.
-    BeamLaneInts raw;
-    for (Eigen::Index j = 0; j < raw.size(); ++j)
-      raw[j] = rounded_up[j] >= 0.0 ? static_cast<int>(std::min(rounded_up[j], 255.0)) : 0;
-    return raw;
+    // Clamped before the truncation, which is monotonic: the same integers, in double lanes. A
+    // lane without a return (NaN) clamps to 0, as max(0, NaN) is 0: converting NaN to int is
+    // undefined.
+    const BeamLanes clamped =
+        BeamLanes::Zero().max((calibrated_intensity - correction.cast<double>()) + 0.5).min(255.0);
+    return clamped.cast<int>();
   }
 
   /// The measured distance for true decoded distance `distance_m` and a standard normal draw.
