@@ -1,8 +1,8 @@
 // The HDL-64E simulator on the default plaza (scenes::generate_plaza()): one revolution (also
 // with the car's own body in the scene, as every scenario has it) and a 10-second drive along the
 // default route, everything included (ray casting, physics, packet encoding, status cycle, pcap
-// and ground-truth files), against a bare Embree loop casting the same rays (the first locus
-// piece of every pulse, precomputed) in the same run, one by one and in packets of 16.
+// and ground-truth files), against a bare Embree loop casting the same rays in the same run (every
+// locus piece the simulator casts, precomputed), one by one and in the simulator's packets.
 // docs/performance.md, section "Simulator".
 
 #include <benchmark/benchmark.h>
@@ -59,6 +59,7 @@ sim::SimulatorConfig config_for(int threads) {
 }
 
 void set_counters(benchmark::State& state, const sim::SimulationReport& report) {
+  state.counters["rays"] = static_cast<double>(report.rays);  // of the last run
   state.counters["pulses_per_s"] = report.pulses_per_s();
   state.counters["rays_per_s"] = report.rays_per_s();
   state.counters["real_time_factor"] = report.real_time_factor();
@@ -121,14 +122,52 @@ BENCHMARK(BM_SimulatorDrive10s)
     ->UseRealTime()
     ->Iterations(1);
 
+// A ray of one straight locus piece `seg` of a pulse at sensor pose T, in the world frame.
+RTCRay piece_ray(const Eigen::Isometry3d& T, const sensor::BeamSegment& seg) {
+  const Eigen::Vector3d o = T * seg.start_m;
+  const Eigen::Vector3d d = T.linear() * (seg.end_m - seg.start_m);
+  const double length = d.norm();
+  RTCRay ray{};
+  ray.org_x = static_cast<float>(o.x());
+  ray.org_y = static_cast<float>(o.y());
+  ray.org_z = static_cast<float>(o.z());
+  ray.dir_x = static_cast<float>(d.x() / length);
+  ray.dir_y = static_cast<float>(d.y() / length);
+  ray.dir_z = static_cast<float>(d.z() / length);
+  ray.tfar = static_cast<float>(length);
+  ray.mask = 0xFFFFFFFFu;
+  return ray;
+}
+
+bool hits(RTCScene scene, const RTCRay& ray) {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray = ray;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene, &context, &rh);
+  return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+}
+
 // The rays the simulator casts for one revolution (BM_SimulatorRevolution's window [1.0, 1.1) s
-// at 600 rpm): per firing, the encoder angle and per laser the pose at its own firing time
-// (sensor_model/firing_timing.hpp), the first straight piece of the decoder's locus from 0.3 m
-// (the simulator's blocking start) to the largest encodable distance. The simulator casts further
-// pieces for the few pulses that miss the first (its rays_per_s counter counts them). Lasers are
-// in elevation order, 64 per firing, so that packets of 16 hold neighbouring beams.
-const std::vector<RTCRay>& simulator_rays() {
-  static const std::vector<RTCRay> rays = [] {
+// at 600 rpm), in its packets. Per firing, the encoder angle and per laser the pose at its own
+// firing time (sensor_model/firing_timing.hpp); the decoder's locus of each pulse from 0.3 m (the
+// simulator's blocking start) to the largest encodable distance, in up to three straight pieces
+// (sensor_model/beam_geometry.hpp). Per window of 16 firings and laser (lasers in elevation
+// order): the 16 pulses' first pieces as one packet, then, while some of those pulses have hit
+// nothing and have pieces left, the next piece of each of them as one packet. Which pieces hit is
+// found here, once, with single rays.
+struct BareRevolution {
+  std::vector<RTCRay> rays;                 // packet after packet
+  std::vector<std::size_t> packet_begin;    // every packet's first ray, and the end
+  std::vector<std::size_t> window_packets;  // every window's first packet, and the end
+  std::size_t later_rays = 0;               // rays along pieces after the first
+};
+
+const BareRevolution& bare_revolution() {
+  static const BareRevolution revolution = [] {
+    const sim::EmbreeScene scene(plaza());
     const sensor::Calibration& calibration = sensor::default_hdl64e_calibration();
     const sensor::BeamGeometry geometry(calibration);
     const std::vector<int> ring = calibration.ring_of_laser();
@@ -141,55 +180,53 @@ const std::vector<RTCRay>& simulator_rays() {
     const double period = sensor::packet_period_s(sensor::SensorModel::kHdl64e, mode);
     const double first = sensor::firing_start_offset_s(sensor::SensorModel::kHdl64e, mode, 0);
     const double start_s = 1.0, rpm = 600.0;
-    std::vector<RTCRay> out;
-    for (std::size_t p = 0; p < 347; ++p) {  // packet_count(1.0, 1.1)
-      const double stamp = start_s + static_cast<double>(p) * period - first;
-      for (std::size_t f = 0; f < 6; ++f) {
-        const double firing_s =
-            stamp + sensor::firing_start_offset_s(sensor::SensorModel::kHdl64e, mode, f);
-        const auto units = std::llround(360.0 * rpm / 60.0 * (firing_s - start_s) * 100.0);
-        const auto rotation = static_cast<std::uint16_t>(units % 36000);
-        for (int id : by_elevation) {
-          const std::size_t l = index_of[static_cast<std::size_t>(id)];
-          const Eigen::Isometry3d T =
-              drive().interpolate(stamp + sensor::hdl64e_laser_time_offset_s(mode, f, id));
-          const sensor::BeamLocus locus =
-              geometry.locus(l, rotation, 0.3, geometry.max_encodable_m(l));
-          const auto& seg = locus.segments[0];
-          const Eigen::Vector3d o = T * seg.start_m;
-          const Eigen::Vector3d d = T.linear() * (seg.end_m - seg.start_m);
-          RTCRay ray{};
-          ray.org_x = static_cast<float>(o.x());
-          ray.org_y = static_cast<float>(o.y());
-          ray.org_z = static_cast<float>(o.z());
-          const double length = d.norm();
-          ray.dir_x = static_cast<float>(d.x() / length);
-          ray.dir_y = static_cast<float>(d.y() / length);
-          ray.dir_z = static_cast<float>(d.z() / length);
-          ray.tfar = static_cast<float>(length);
-          ray.mask = 0xFFFFFFFFu;
-          out.push_back(ray);
+    const std::size_t firings = 347 * 6;  // packet_count(1.0, 1.1) packets of 6
+    BareRevolution out;
+    for (std::size_t w = 0; w < firings; w += 16) {
+      out.window_packets.push_back(out.packet_begin.size());
+      const std::size_t count = std::min<std::size_t>(16, firings - w);
+      for (int id : by_elevation) {
+        const std::size_t l = index_of[static_cast<std::size_t>(id)];
+        std::vector<sensor::BeamLocus> loci(count);
+        std::vector<Eigen::Isometry3d> poses(count);
+        std::vector<std::size_t> next(count, 0);  // a pulse's next piece to cast, 0 when done
+        for (std::size_t j = 0; j < count; ++j) {
+          const std::size_t packet = (w + j) / 6, f = (w + j) % 6;
+          const double stamp = start_s + static_cast<double>(packet) * period - first;
+          const double firing_s =
+              stamp + sensor::firing_start_offset_s(sensor::SensorModel::kHdl64e, mode, f);
+          const auto units = std::llround(360.0 * rpm / 60.0 * (firing_s - start_s) * 100.0);
+          const auto rotation = static_cast<std::uint16_t>(units % 36000);
+          poses[j] = drive().interpolate(stamp + sensor::hdl64e_laser_time_offset_s(mode, f, id));
+          loci[j] = geometry.locus(l, rotation, 0.3, geometry.max_encodable_m(l));
+        }
+        for (std::size_t piece = 0;; ++piece) {
+          const std::size_t packet_start = out.rays.size();
+          for (std::size_t j = 0; j < count; ++j) {
+            if (next[j] != piece) continue;
+            const RTCRay ray = piece_ray(poses[j], loci[j].segments[piece]);
+            out.rays.push_back(ray);
+            if (!hits(scene.rtc_scene(), ray) && piece + 1 < loci[j].count) next[j] = piece + 1;
+          }
+          if (out.rays.size() == packet_start) break;
+          out.packet_begin.push_back(packet_start);
+          if (piece > 0) out.later_rays += out.rays.size() - packet_start;
         }
       }
     }
+    out.window_packets.push_back(out.packet_begin.size());
+    out.packet_begin.push_back(out.rays.size());
     return out;
   }();
-  return rays;
+  return revolution;
 }
 
-// The simulator's packet order: within every 16 firings, one laser's 16 rays after another
-// (a beam sweeping 0.17 deg per firing: coherent packets; a firing's 64 beams fan over 27 deg).
-std::vector<RTCRay> laser_major(const std::vector<RTCRay>& rays) {
-  std::vector<RTCRay> out = rays;
-  for (std::size_t c = 0; c + 1024 <= rays.size(); c += 1024)
-    for (std::size_t f = 0; f < 16; ++f)
-      for (std::size_t l = 0; l < 64; ++l) out[c + l * 16 + f] = rays[c + f * 64 + l];
-  return out;
-}
-
-// Casts rays [begin, end) (whole firings) one by one or in packets of 16; returns the hits.
-std::size_t cast_bare(RTCScene scene, const std::vector<RTCRay>& rays, std::size_t begin,
-                      std::size_t end, bool packets) {
+// Casts the packets [first, last) of `revolution` as rtcIntersect16 packets or, with `packets`
+// false, their rays one by one; returns the hits.
+std::size_t cast_bare(RTCScene scene, const BareRevolution& revolution, std::size_t first,
+                      std::size_t last, bool packets) {
+  const std::vector<RTCRay>& rays = revolution.rays;
+  const std::size_t begin = revolution.packet_begin[first], end = revolution.packet_begin[last];
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   std::size_t hits = 0;
@@ -207,10 +244,12 @@ std::size_t cast_bare(RTCScene scene, const std::vector<RTCRay>& rays, std::size
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) int valid[16];
   alignas(64) RTCRayHit16 rh;
-  for (std::size_t i = begin; i < end; i += 16) {
-    for (int k = 0; k < 16; ++k) {
-      const RTCRay& r = rays[i + static_cast<std::size_t>(k)];
-      valid[k] = -1;
+  for (std::size_t p = first; p != last; ++p) {
+    const std::size_t offset = revolution.packet_begin[p];
+    const std::size_t count = revolution.packet_begin[p + 1] - offset;
+    for (std::size_t k = 0; k < 16; ++k) {
+      const RTCRay& r = rays[offset + (k < count ? k : 0)];
+      valid[k] = k < count ? -1 : 0;
       rh.ray.org_x[k] = r.org_x;
       rh.ray.org_y[k] = r.org_y;
       rh.ray.org_z[k] = r.org_z;
@@ -227,41 +266,42 @@ std::size_t cast_bare(RTCScene scene, const std::vector<RTCRay>& rays, std::size
       rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
     }
     rtcIntersect16(valid, scene, &context, &rh);
-    for (int k = 0; k < 16; ++k) hits += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+    for (std::size_t k = 0; k < count; ++k) hits += rh.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
   }
   return hits;
 }
 
-// The same rays as one revolution of the simulator, cast by a bare Embree loop on `threads`
-// (arg 0), one by one with rtcIntersect1 in firing order (arg 1 = 1) or, as the simulator does,
-// in rtcIntersect16 packets of one laser over 16 consecutive firings (arg 1 = 16); nothing else:
-// no physics, no encoding, no truth.
+// The rays of one revolution of the simulator (bare_revolution()), cast by a bare Embree loop on
+// `threads` (arg 0), in the simulator's packets with rtcIntersect16 (arg 1 = 16) or one by one
+// with rtcIntersect1 (arg 1 = 1); nothing else: no physics, no encoding, no truth. rays: their
+// number, to compare with BM_SimulatorRevolution's rays_per_s / real_time_factor * 0.1 s.
 void BM_BareEmbreeRevolution(benchmark::State& state) {
   const sim::EmbreeScene scene(plaza());
   const bool packets = state.range(1) == 16;
-  const std::vector<RTCRay> rays = packets ? laser_major(simulator_rays()) : simulator_rays();
+  const BareRevolution& revolution = bare_revolution();
+  const std::size_t windows = revolution.window_packets.size() - 1;
   tbb::task_arena arena(static_cast<int>(state.range(0)));
   std::atomic<std::size_t> hits{0};
   for (auto _ : state) {
     arena.execute([&] {
-      // 16 firings (1024 rays) per task, as the simulator's chunks of 16 packets are coarser.
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays.size() / 1024 + 1, 1),
-                        [&](const auto& r) {
-                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
-                            const std::size_t begin = c * 1024;
-                            const std::size_t end = std::min(rays.size(), begin + 1024);
-                            if (begin < end)
-                              hits += cast_bare(scene.rtc_scene(), rays, begin, end, packets);
-                          }
-                        });
+      // A window of 16 firings per task (~1100 rays), as the simulator's chunks of 16 packets
+      // are coarser.
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, windows, 1), [&](const auto& r) {
+        hits += cast_bare(scene.rtc_scene(), revolution, revolution.window_packets[r.begin()],
+                          revolution.window_packets[r.end()], packets);
+      });
     });
   }
-  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()),
-                                                    benchmark::Counter::kIsIterationInvariantRate);
+  const auto rays = static_cast<double>(revolution.rays.size());
+  state.counters["rays"] = rays;
+  state.counters["packets"] = static_cast<double>(revolution.packet_begin.size() - 1);
+  state.counters["later_piece_share"] = static_cast<double>(revolution.later_rays) / rays;
+  state.counters["rays_per_s"] =
+      benchmark::Counter(rays, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["real_time_factor"] =
       benchmark::Counter(0.1, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["hit_share"] =
-      static_cast<double>(hits.load()) / static_cast<double>(rays.size() * state.iterations());
+      static_cast<double>(hits.load()) / (rays * static_cast<double>(state.iterations()));
 }
 BENCHMARK(BM_BareEmbreeRevolution)
     ->Args({1, 1})
