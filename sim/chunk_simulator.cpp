@@ -889,20 +889,30 @@ class ChunkSimulator final : public detail::ChunkWorker {
     const sensor::BeamLaneInts intensity_raw = sensor::SensorPhysics::raw_intensity_for(
         s_.focal[index], distance_raw, s_.physics.calibrated_intensity(apparent));
 
+    // The members the loop reads, in locals: the truth's byte stores may alias them, so GCC
+    // would load them again after every store.
+    const Firing* const firings = &firings_[window_first_];
+    sensor::DataPacket* const data = data_.data();
+    const float* const time_offset_s = &time_offset_s_[static_cast<std::size_t>(laser)];
+    const double min_range_m = config_.min_range_m, max_range_m = config_.max_range_m;
+    const bool dropouts = dropouts_;
+    const std::size_t half = laser < kLasers / 2 ? 0 : 1;
+    ReasonCounts counts{};
     for (std::size_t j = 0; j < count; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
-      const Firing& firing = firings_[window_first_ + j];
+      const Firing& firing = firings[j];
       ReturnTruth& t = firing_truth_[j][laser];
       sensor::LaserReturnRaw raw;
       ReturnReason reason = ReturnReason::kNoHit;
       if (struck_[j].hit()) {
         record_hit_geometry(j, t);
         if (!detectable[lane])
-          reason = undetected(true_distance_m[lane]);
-        else if (true_distance_m[lane] < config_.min_range_m ||
-                 true_distance_m[lane] > config_.max_range_m || distance_raw[lane] == 0)
+          reason = true_distance_m[lane] < min_range_m ? ReturnReason::kOutOfRange
+                                                       : ReturnReason::kTooWeak;  // undetected()
+        else if (true_distance_m[lane] < min_range_m || true_distance_m[lane] > max_range_m ||
+                 distance_raw[lane] == 0)
           reason = ReturnReason::kOutOfRange;
-        else if (dropouts_ && dropped(firing, laser, 0))
+        else if (dropouts && dropped(firing, laser, 0))
           reason = ReturnReason::kDropped;
         else {
           reason = ReturnReason::kReturned;
@@ -910,9 +920,12 @@ class ChunkSimulator final : public detail::ChunkWorker {
           raw.intensity_raw = static_cast<std::uint8_t>(intensity_raw[lane]);
         }
       }
-      fill_return_fields(laser, firing.firing, 0, time_offset_s_[j * kLasers + laser], reason, t);
-      place_raw(laser, firing.firing, 0, raw, data_[firing.packet]);
+      ++counts[static_cast<std::size_t>(reason)];
+      set_return_fields(laser, firing.firing, 0, time_offset_s[j * kLasers], reason, t);
+      // place_raw() for the single return
+      data[firing.packet].blocks[2 * firing.firing + half].returns[laser % 32] = raw;
     }
+    for (std::size_t i = 0; i < counts.size(); ++i) returns_by_reason_[i] += counts[i];
   }
 
   // fill_truth()'s geometry fields from lane j of hits_ (record_returns()).
@@ -975,12 +988,12 @@ class ChunkSimulator final : public detail::ChunkWorker {
   void finish_return(int laser, std::size_t firing, std::size_t r, float time_offset_s,
                      ReturnReason reason, const sensor::LaserReturnRaw& raw, ReturnTruth& t,
                      sensor::DataPacket& packet) {
-    fill_return_fields(laser, firing, r, time_offset_s, reason, t);
+    ++returns_by_reason_[static_cast<std::size_t>(reason)];
+    set_return_fields(laser, firing, r, time_offset_s, reason, t);
     place_raw(laser, firing, r, raw, packet);
   }
-  void fill_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
-                          ReturnReason reason, ReturnTruth& t) {
-    ++returns_by_reason_[static_cast<std::size_t>(reason)];
+  static void set_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
+                                ReturnReason reason, ReturnTruth& t) {
     t.firing = static_cast<std::uint8_t>(firing);
     t.laser = static_cast<std::uint8_t>(laser);
     t.return_index = static_cast<std::uint8_t>(r);
