@@ -105,6 +105,7 @@ class SensorPhysics {
                                   int laser) const {
     BeamLanes apparent =
         reflectivity * cos_incidence.max(0.0) * gain_[static_cast<std::size_t>(laser)];
+    if (!retroreflective.any()) return apparent;        // unrolled: cheaper than the loop's tests
     for (Eigen::Index j = 0; j < apparent.size(); ++j)  // rare: the retroreflective lobe's exp()
       if (retroreflective[j])
         apparent[j] =

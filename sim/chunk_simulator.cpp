@@ -428,9 +428,11 @@ class ChunkSimulator final : public detail::ChunkWorker {
     load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
-    for (std::size_t j = 0; j < count; ++j)
-      off_packet_[j] = take_vehicle_hit(j, j, struck_[j], own_vehicle_[j]) ||
-                       packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
+    for (std::size_t j = 0; j < count; ++j) {
+      off_packet_[j] = packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
+      if (own_vehicle_[j] && take_vehicle_hit(j, j, struck_[j], own_vehicle_[j]))
+        off_packet_[j] = true;
+    }
   }
 
   // After cast_vehicle() and the world's cast of the same rays: `hit` (the world's) stands where
