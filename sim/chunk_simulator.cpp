@@ -633,28 +633,31 @@ class ChunkSimulator final : public detail::ChunkWorker {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const double max_d = s_.geometry.max_encodable_m(index);
     std::array<std::size_t, kPacketRays> next{};  // lane j's next piece; 0 when done
+    std::size_t pending = 0;                      // lanes with a piece to cast
     for (std::size_t j = 0; j < count; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
       if (struck_[j].hit() || ray.piece.end_distance_m[lane] == max_d) continue;  // one piece
       later_locus_[j] = s_.geometry.locus(index, rotation_raw_[j], locus_start_m(), max_d);
       next[j] = 1;
+      ++pending;
     }
-    for (;;) {
+    while (pending > 0) {
       std::size_t pieces = 0;
       for (std::size_t j = 0; j < count; ++j) {
         if (next[j] == 0) continue;
         later_lane_[pieces] = j;
         later_piece_[pieces++] = piece_ray(later_locus_[j].segments[next[j]], lane_pose(j), offset);
       }
-      if (pieces == 0) return;
       cast_later_packet(pieces);
       for (std::size_t k = 0; k < pieces; ++k) {
         const std::size_t j = later_lane_[k];
         if (later_hit_[k].hit()) {
           take_later_hit(j, k, later_locus_[j].segments[next[j]], ray);
           next[j] = 0;
+          --pending;
         } else if (++next[j] == later_locus_[j].count) {
           next[j] = 0;
+          --pending;
         }
       }
     }
