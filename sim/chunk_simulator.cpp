@@ -428,11 +428,11 @@ class ChunkSimulator final : public detail::ChunkWorker {
     load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
-    for (std::size_t j = 0; j < count; ++j) {
-      off_packet_[j] = packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID;
-      if (own_vehicle_[j] && take_vehicle_hit(j, j, struck_[j], own_vehicle_[j]))
-        off_packet_[j] = true;
-    }
+    off_packet_ = 0;
+    for (std::size_t j = 0; j < count; ++j)
+      if (packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID ||
+          (own_vehicle_[j] && take_vehicle_hit(j, j, struck_[j], own_vehicle_[j])))
+        off_packet_ |= lane_bit(j);
   }
 
   // After cast_vehicle() and the world's cast of the same rays: `hit` (the world's) stands where
@@ -460,6 +460,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
     constexpr std::int64_t kHourUs = 3600LL * 1000000LL;
     return static_cast<std::uint32_t>(((us % kHourUs) + kHourUs) % kHourUs);
   }
+
+  static std::uint16_t lane_bit(std::size_t j) { return static_cast<std::uint16_t>(1u << j); }
 
   static bool on_axis(const Eigen::Vector2d& offset) {
     return offset.x() == 0.0 && offset.y() == 0.0;
@@ -529,10 +531,15 @@ class ChunkSimulator final : public detail::ChunkWorker {
                         const std::array<float, kPacketRays>& t_far,
                         std::array<SurfaceHit, kPacketRays>& out, bool normals, RTCRayHit16& rays) {
     alignas(64) int valid[kPacketRays];
-    for (std::size_t j = 0; j < kPacketRays; ++j) {
-      const bool active = j < count;
-      valid[j] = active ? -1 : 0;
-      rays.ray.tfar[j] = t_far[active ? j : 0];  // the other ray fields: see the constructor
+    if (count == kPacketRays) {  // most packets: plain copies, which GCC vectorises
+      std::fill_n(valid, kPacketRays, -1);
+      std::copy_n(t_far.begin(), kPacketRays, rays.ray.tfar);
+    } else {
+      for (std::size_t j = 0; j < kPacketRays; ++j) {
+        const bool active = j < count;
+        valid[j] = active ? -1 : 0;
+        rays.ray.tfar[j] = t_far[active ? j : 0];  // the other ray fields: see the constructor
+      }
     }
     // Plain fills, apart from the loop above: GCC vectorises them (-0.26 M per revolution).
     std::fill_n(rays.hit.geomID, kPacketRays, RTC_INVALID_GEOMETRY_ID);
@@ -575,10 +582,12 @@ class ChunkSimulator final : public detail::ChunkWorker {
     normal.col(0) = (ng_x / norm).cast<double>();
     normal.col(1) = (ng_y / norm).cast<double>();
     normal.col(2) = (ng_z / norm).cast<double>();
-    for (std::size_t j = 0; j < count; ++j) {
+    // Most windows have no lane off the packet and no normal of length 0: no lane to patch.
+    const bool patch = off_packet_ != 0 || !(squared_norm.minCoeff() > 0.0f);
+    for (std::size_t j = 0; patch && j < count; ++j) {
       if (!struck_[j].hit()) continue;
       const auto lane = static_cast<Eigen::Index>(j);
-      if (off_packet_[j]) {
+      if (off_packet_ & lane_bit(j)) {
         t_m[lane] = struck_[j].distance_m;
         normal.row(lane) = struck_[j].normal.cast<double>().transpose();
       } else if (!(squared_norm[lane] > 0.0f)) {  // as normalized(): n itself
@@ -682,7 +691,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
     const PieceRay& piece = later_piece_[k];
     struck_[j] = later_hit_[k];
     own_vehicle_[j] = later_own_vehicle_[k];
-    off_packet_[j] = true;
+    off_packet_ |= lane_bit(j);
     ray.piece.origin_m.row(lane) = later_locus_[j].origin_m.transpose();
     ray.piece.start_m.row(lane) = seg.start_m.transpose();
     ray.dir_sensor.row(lane) = piece.dir_sensor.transpose();
@@ -1041,7 +1050,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
   CastLanes sub_ray_;
   std::array<SurfaceHit, kPacketRays> struck_, vehicle_hit_;
   std::array<bool, kPacketRays> own_vehicle_{};
-  std::array<bool, kPacketRays> off_packet_{};  // struck_ is not the world packet's hit
+  std::uint16_t off_packet_ = 0;  // lane_bit(j): struck_[j] is not the world packet's hit
   HitLanes hits_;
   std::vector<RayHit> ray_hits_;     // [firing][laser][sub-ray], the general path's
   std::vector<std::uint8_t> found_;  // ray_hits_ holds a hit
