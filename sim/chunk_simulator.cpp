@@ -428,11 +428,14 @@ class ChunkSimulator final : public detail::ChunkWorker {
     load_packet(ray.start_world, ray.dir_world, packet_);
     intersect_packet(s_.world, count, t_far, struck_, false, packet_);
     // An instance's hit has its normal in struck_ (finish_hits() takes it from there).
-    off_packet_ = 0;
-    for (std::size_t j = 0; j < count; ++j)
-      if (packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID ||
-          (own_vehicle_[j] && take_vehicle_hit(j, j, struck_[j], own_vehicle_[j])))
-        off_packet_ |= lane_bit(j);
+    unsigned instanced = 0;
+    for (std::size_t j = 0; j < kPacketRays; ++j)  // all lanes: GCC vectorises it
+      instanced |= (packet_.hit.instID[0][j] != RTC_INVALID_GEOMETRY_ID ? 1u : 0u) << j;
+    off_packet_ = static_cast<std::uint16_t>(instanced & lanes_below(count));
+    if (s_.vehicle)
+      for (std::size_t j = 0; j < count; ++j)
+        if (own_vehicle_[j] && take_vehicle_hit(j, j, struck_[j], own_vehicle_[j]))
+          off_packet_ |= lane_bit(j);
   }
 
   // After cast_vehicle() and the world's cast of the same rays: `hit` (the world's) stands where
@@ -462,6 +465,9 @@ class ChunkSimulator final : public detail::ChunkWorker {
   }
 
   static std::uint16_t lane_bit(std::size_t j) { return static_cast<std::uint16_t>(1u << j); }
+  static std::uint16_t lanes_below(std::size_t count) {  // lane_bit(j) for every j < count
+    return static_cast<std::uint16_t>((1u << count) - 1u);
+  }
 
   static bool on_axis(const Eigen::Vector2d& offset) {
     return offset.x() == 0.0 && offset.y() == 0.0;
@@ -641,6 +647,9 @@ class ChunkSimulator final : public detail::ChunkWorker {
                          CastLanes& ray) {
     const auto index = static_cast<std::size_t>(s_.laser_index[laser]);
     const double max_d = s_.geometry.max_encodable_m(index);
+    // Most lasers' first pieces reach the largest distance in every lane: nothing after them.
+    if (!(ray.piece.end_distance_m.head(static_cast<Eigen::Index>(count)).minCoeff() < max_d))
+      return;
     std::array<std::size_t, kPacketRays> next{};  // lane j's next piece; 0 when done
     std::size_t pending = 0;                      // lanes with a piece to cast
     for (std::size_t j = 0; j < count; ++j) {
