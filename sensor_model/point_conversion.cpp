@@ -80,18 +80,28 @@ LaserCorrectionF make_laser_correction(const LaserCalibration& laser) {
   return c;
 }
 
+namespace {
+
+// rawdata.cc's tables, computed as it computes them: at run time, with the C library's cosf and
+// sinf. A function, not a lambda: a lambda is implicitly constexpr, and GCC then evaluated the
+// loop at compile time with correctly rounded values, which differ from glibc's in ~1.3 % of the
+// entries by one ulp (and from clang's build, which computed them at run time).
+RotationTables computed_rotation_tables() {
+  RotationTables t;
+  for (std::uint16_t r = 0; r < kRotationUnitsPerTurn; ++r) {
+    // rawdata.cc: float rotation = angles::from_degrees(ROTATION_RESOLUTION * rot_index);
+    const float degrees = kRosRotationResolution * static_cast<float>(r);
+    const auto rotation = static_cast<float>(static_cast<double>(degrees) * kPi / 180.0);
+    t.cos_rot[r] = std::cos(rotation);
+    t.sin_rot[r] = std::sin(rotation);
+  }
+  return t;
+}
+
+}  // namespace
+
 const RotationTables& RotationTables::instance() {
-  static const RotationTables tables = [] {
-    RotationTables t;
-    for (std::uint16_t r = 0; r < kRotationUnitsPerTurn; ++r) {
-      // rawdata.cc: float rotation = angles::from_degrees(ROTATION_RESOLUTION * rot_index);
-      const float degrees = kRosRotationResolution * static_cast<float>(r);
-      const auto rotation = static_cast<float>(static_cast<double>(degrees) * kPi / 180.0);
-      t.cos_rot[r] = std::cos(rotation);
-      t.sin_rot[r] = std::sin(rotation);
-    }
-    return t;
-  }();
+  static const RotationTables tables = computed_rotation_tables();
   return tables;
 }
 

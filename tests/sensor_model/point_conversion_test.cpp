@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "sensor_model/errors.hpp"
@@ -15,6 +16,20 @@
 
 namespace zenea::sensor {
 namespace {
+
+// rawdata.cc fills its tables at run time with the C library's cosf/sinf; GCC once evaluated
+// ours at compile time, correctly rounded, one ulp off glibc's in ~1.3 % of the entries.
+TEST(RotationTables, HoldTheCLibrarysCosAndSinOfEveryEncoderAngle) {
+  const RotationTables& tables = RotationTables::instance();
+  volatile float resolution_deg = 0.01f;  // rawdata.h ROTATION_RESOLUTION; volatile: not folded
+  for (std::uint16_t r = 0; r < kRotationUnitsPerTurn; ++r) {
+    const float degrees = resolution_deg * static_cast<float>(r);
+    const auto rotation =
+        static_cast<float>(static_cast<double>(degrees) * std::numbers::pi / 180.0);
+    ASSERT_EQ(tables.cos_rot[r], std::cos(rotation)) << "rotation " << r;
+    ASSERT_EQ(tables.sin_rot[r], std::sin(rotation)) << "rotation " << r;
+  }
+}
 
 Calibration uniform_calibration(const LaserCalibration& prototype, std::size_t lasers = 64) {
   Calibration calibration;
