@@ -38,17 +38,20 @@ timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="
 timed tests ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
 
-echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer"
+echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (clang)"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
-# Its simulator's per-pulse path is the portable one, so that both instruction sets are tested.
-timed "sanitizer build" configure_and_build "$root/build-asan" -DCMAKE_BUILD_TYPE=Debug \
+# Its simulator's per-pulse path is the portable one, so that both instruction sets are tested;
+# clang, so that both compilers are (and it compiles this build a quarter faster than GCC).
+CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
+  -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
   -DZENEA_HOT_PATH_ISA=portable
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
 
-# The same capture and truth bytes from both builds: the per-pulse path's instruction set (AVX-512
-# or AVX2 where the machine has it, and portable) and the optimisation level must not change them.
+# The same capture and truth bytes from both builds: the compiler (GCC, clang), the per-pulse
+# path's instruction set (AVX-512 or AVX2 where the machine has it, and portable) and the
+# optimisation level must not change them.
 same_simulation_bytes() {
   local out
   out=$(mktemp -d)
@@ -61,8 +64,8 @@ same_simulation_bytes() {
       { echo "the two builds simulate different $file"; exit 1; }
   done
   rm -rf "$out"
-  echo "the two builds' simulations are byte-identical ($(grep -o 'per-pulse path [^(]*' \
-    "$root/build.configure.log" | head -n 1)and portable)"
+  echo "the two builds' simulations are byte-identical (GCC, $(grep -o 'per-pulse path [^(]*' \
+    "$root/build.configure.log" | head -n 1)and clang, portable)"
 }
 timed "same bytes from both builds" same_simulation_bytes
 
