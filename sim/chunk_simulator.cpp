@@ -827,7 +827,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
         const Echo& echo = echoes_[chosen[r]];
         reason = measure(laser, echo.distance_m, echo.intensity, chosen[r], noise, random, raw);
       } else if (hit_count > 0)
-        reason = undetected(hits[0].distance_m);
+        reason = undetected(hits[0].distance_m, config_.min_range_m);
       finish_return(laser, firing, r, time_offset_s, reason, raw, t, packet);
     }
   }
@@ -919,7 +919,6 @@ class ChunkSimulator final : public detail::ChunkWorker {
     const float* const time_offset_s = &time_offset_s_[static_cast<std::size_t>(laser)];
     const double min_range_m = config_.min_range_m, max_range_m = config_.max_range_m;
     const bool dropouts = dropouts_;
-    const std::size_t half = laser < kLasers / 2 ? 0 : 1;
     ReasonCounts counts{};
     for (std::size_t j = 0; j < count; ++j) {
       const auto lane = static_cast<Eigen::Index>(j);
@@ -930,8 +929,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
       if (struck_[j].hit()) {
         record_hit_geometry(j, t);
         if (!detectable[lane])
-          reason = true_distance_m[lane] < min_range_m ? ReturnReason::kOutOfRange
-                                                       : ReturnReason::kTooWeak;  // undetected()
+          reason = undetected(true_distance_m[lane], min_range_m);
         else if (true_distance_m[lane] < min_range_m || true_distance_m[lane] > max_range_m ||
                  distance_raw[lane] == 0)
           reason = ReturnReason::kOutOfRange;
@@ -945,8 +943,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
       }
       ++counts[static_cast<std::size_t>(reason)];
       set_return_fields(laser, firing.firing, 0, time_offset_s[j * kLasers], reason, t);
-      // place_raw() for the single return
-      data[firing.packet].blocks[2 * firing.firing + half].returns[laser % 32] = raw;
+      place_raw(laser, firing.firing, 0, 1, raw, data[firing.packet]);
     }
     for (std::size_t i = 0; i < counts.size(); ++i) returns_by_reason_[i] += counts[i];
   }
@@ -982,9 +979,8 @@ class ChunkSimulator final : public detail::ChunkWorker {
 
   // Why the nearest surface gave no detectable echo: too weak, or inside the blocking zone that
   // the sensor cannot range (out of range).
-  ReturnReason undetected(double nearest_distance_m) const {
-    return nearest_distance_m < config_.min_range_m ? ReturnReason::kOutOfRange
-                                                    : ReturnReason::kTooWeak;
+  static ReturnReason undetected(double nearest_distance_m, double min_range_m) {
+    return nearest_distance_m < min_range_m ? ReturnReason::kOutOfRange : ReturnReason::kTooWeak;
   }
 
   // A detectable echo (the `echo_index`-th of its pulse, at decoded distance `true_distance_m`
@@ -1013,7 +1009,7 @@ class ChunkSimulator final : public detail::ChunkWorker {
                      sensor::DataPacket& packet) {
     ++returns_by_reason_[static_cast<std::size_t>(reason)];
     set_return_fields(laser, firing, r, time_offset_s, reason, t);
-    place_raw(laser, firing, r, raw, packet);
+    place_raw(laser, firing, r, s_.returns, raw, packet);
   }
   static void set_return_fields(int laser, std::size_t firing, std::size_t r, float time_offset_s,
                                 ReturnReason reason, ReturnTruth& t) {
@@ -1023,9 +1019,10 @@ class ChunkSimulator final : public detail::ChunkWorker {
     t.time_offset_s = time_offset_s;
     t.reason = reason;
   }
-  void place_raw(int laser, std::size_t firing, std::size_t r, const sensor::LaserReturnRaw& raw,
-                 sensor::DataPacket& packet) const {
-    const std::size_t block = firing * 2 * s_.returns + 2 * r + (laser < 32 ? 0 : 1);
+  // Return r of `laser` in `firing` of a packet with `returns` returns per firing.
+  static void place_raw(int laser, std::size_t firing, std::size_t r, std::size_t returns,
+                        const sensor::LaserReturnRaw& raw, sensor::DataPacket& packet) {
+    const std::size_t block = firing * 2 * returns + 2 * r + (laser < 32 ? 0 : 1);
     packet.blocks[block].returns[laser % 32] = raw;
   }
 
