@@ -105,9 +105,10 @@ std::array<float, 2> sin_cos_of(const RotationTables& tables, const BeamLaser& l
   return {sin_rot, cos_rot};
 }
 
-BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t rotation_raw) {
+BeamModel make_model(const RotationTables& tables, const BeamLaser& laser, double resolution_m,
+                     std::uint16_t rotation_raw) {
   check_rotation(rotation_raw);
-  const std::array<float, 2> sin_cos = sin_cos_of(RotationTables::instance(), laser, rotation_raw);
+  const std::array<float, 2> sin_cos = sin_cos_of(tables, laser, rotation_raw);
   BeamModel m;
   static_cast<BeamLaser&>(m) = laser;
   m.s = sin_cos[0];
@@ -116,10 +117,10 @@ BeamModel make_model(const BeamLaser& laser, double resolution_m, std::uint16_t 
   return m;
 }
 
-BeamModelOf<BeamLanes> make_model(const BeamLaser& laser, double resolution_m,
+BeamModelOf<BeamLanes> make_model(const RotationTables& tables, const BeamLaser& laser,
+                                  double resolution_m,
                                   const std::array<std::uint16_t, kBeamLanes>& rotation_raw) {
   check_rotation(*std::max_element(rotation_raw.begin(), rotation_raw.end()));
-  const RotationTables& tables = RotationTables::instance();
   BeamModelOf<BeamLanes> m;
   static_cast<BeamLaser&>(m) = laser;
   for (std::size_t j = 0; j < kBeamLanes; ++j) {
@@ -132,7 +133,8 @@ BeamModelOf<BeamLanes> make_model(const BeamLaser& laser, double resolution_m,
 }
 
 BeamModel make_model(const Calibration& calibration, int laser, std::uint16_t rotation_raw) {
-  return make_model(beam_laser(make_laser_correction(find_laser(calibration, laser))),
+  return make_model(RotationTables::instance(),
+                    beam_laser(make_laser_correction(find_laser(calibration, laser))),
                     calibration.distance_resolution_m, rotation_raw);
 }
 
@@ -254,15 +256,16 @@ BeamGeometry::BeamGeometry(const Calibration& calibration)
 
 BeamLocus BeamGeometry::locus(std::size_t laser_index, std::uint16_t rotation_raw,
                               double min_distance_m, double max_distance_m) const {
-  return locus_of(make_model(lasers_.at(laser_index), resolution_m_, rotation_raw), min_distance_m,
-                  max_distance_m);
+  return locus_of(make_model(*tables_, lasers_.at(laser_index), resolution_m_, rotation_raw),
+                  min_distance_m, max_distance_m);
 }
 
 void BeamGeometry::first_pieces(std::size_t laser_index,
                                 const std::array<std::uint16_t, kBeamLanes>& rotation_raw,
                                 double min_distance_m, double max_distance_m,
                                 BeamFirstPieces& out) const {
-  const BeamModelOf<BeamLanes> m = make_model(lasers_.at(laser_index), resolution_m_, rotation_raw);
+  const BeamModelOf<BeamLanes> m =
+      make_model(*tables_, lasers_.at(laser_index), resolution_m_, rotation_raw);
   // cuts_of() per lane: the second cut is the nearest kink inside the window, else its end (a
   // plain loop: Eigen's comparisons and select() are not vectorised).
   const std::array<BeamLanes, 2> kinks = m.kinks();

@@ -130,6 +130,8 @@ class BeamGeometry {
   }
 
  private:
+  // The decoder's tables, looked up once (their first use computes them: not on the hot path).
+  const RotationTables* tables_ = &RotationTables::instance();
   std::vector<LaserCorrectionF> corrections_;
   std::vector<BeamLaser> lasers_;  // corrections_ in double
   double resolution_m_ = 0.002;    // float(resolution), as the decoder
