@@ -1,8 +1,11 @@
 #include "sim/ground_truth.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <iomanip>
 
@@ -78,29 +81,53 @@ const char* to_string(ReturnReason reason) {
   return "unknown";
 }
 
+namespace {
+
+// `size` bytes at `offset` of the file, across partial writes and interrupts.
+void write_at(int fd, const char* data, std::size_t size, off_t offset,
+              const std::filesystem::path& path) {
+  while (size > 0) {
+    const ssize_t n = ::pwrite(fd, data, size, offset);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0)
+      throw InputError(path.string() + ": write failed at offset " + std::to_string(offset) + ": " +
+                       std::strerror(n < 0 ? errno : ENOSPC));
+    data += n;
+    size -= static_cast<std::size_t>(n);
+    offset += n;
+  }
+}
+
+}  // namespace
+
 GroundTruthWriter::GroundTruthWriter(const std::filesystem::path& path,
                                      const GroundTruthFileHeader& header)
     : path_(path),
       temporary_(path.string() + ".tmp-" + std::to_string(::getpid())),
       header_(header),
-      buffer_(std::size_t{1} << 22) {
-  file_ = std::fopen(temporary_.c_str(), "wb");
-  if (!file_) throw InputError(path_.string() + ": cannot open for writing");
-  std::setvbuf(file_, buffer_.data(), _IOFBF, buffer_.size());
+      packet_bytes_(packet_record_bytes(header)),
+      next_record_(packet_bytes_) {
+  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw InputError(path_.string() + ": cannot open for writing: " + std::strerror(errno));
   header_.packet_count = 0;
-  if (std::fwrite(&header_, sizeof header_, 1, file_) != 1)
-    throw InputError(path_.string() + ": cannot write the header");
+  write_at(fd_, reinterpret_cast<const char*>(&header_), sizeof header_, 0, path_);
 }
 
 GroundTruthWriter::~GroundTruthWriter() {
-  if (file_) {
-    std::fclose(file_);
+  if (fd_ >= 0) {
+    ::close(fd_);
     std::error_code ignored;
     std::filesystem::remove(temporary_, ignored);
   }
 }
 
 void GroundTruthWriter::write(const PacketTruth& packet) {
+  encode(packet, next_record_.data());
+  write_encoded(packets_end_, next_record_);
+}
+
+void GroundTruthWriter::encode(const PacketTruth& packet, char* out) const {
   if (packet.firings.size() != header_.firings_per_packet ||
       packet.returns.size() != header_.returns_per_packet)
     throw ConfigError(path_.string() + ": packet " + std::to_string(packet.header.packet_index) +
@@ -108,8 +135,6 @@ void GroundTruthWriter::write(const PacketTruth& packet) {
                       std::to_string(packet.returns.size()) + " returns, the file " +
                       std::to_string(header_.firings_per_packet) + " and " +
                       std::to_string(header_.returns_per_packet));
-  packet_bytes_.resize(packet_record_bytes(header_));
-  char* out = packet_bytes_.data();
   out = put(out, packet.header);
   for (const FiringPose& pose : packet.firings) out = put(out, pose);
   out = put(out, packet.next_firing);
@@ -125,21 +150,36 @@ void GroundTruthWriter::write(const PacketTruth& packet) {
     record.hit_sensor_m = t.hit_sensor_m;
     out = put(out, record);
   }
-  if (std::fwrite(packet_bytes_.data(), packet_bytes_.size(), 1, file_) != 1)
-    throw InputError(path_.string() + ": write failed (disk full?)");
-  ++header_.packet_count;
+}
+
+void GroundTruthWriter::write_encoded(std::uint64_t first_packet, std::span<const char> records) {
+  if (records.size() % packet_bytes_ != 0)
+    throw ConfigError(path_.string() + ": " + std::to_string(records.size()) +
+                      " bytes of records, not a whole number of packets of " +
+                      std::to_string(packet_bytes_));
+  const std::uint64_t packets = records.size() / packet_bytes_;
+  write_at(fd_, records.data(), records.size(),
+           static_cast<off_t>(sizeof header_ + first_packet * packet_bytes_), path_);
+  const std::lock_guard lock(mutex_);
+  packets_written_ += packets;
+  packets_end_ = std::max(packets_end_, first_packet + packets);
 }
 
 void GroundTruthWriter::close() {
-  if (!file_) return;
-  const bool ok = std::fseek(file_, 0, SEEK_SET) == 0 &&
-                  std::fwrite(&header_, sizeof header_, 1, file_) == 1 && std::fflush(file_) == 0;
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  if (!ok || !closed) {
+  if (fd_ < 0) return;
+  if (packets_written_ != packets_end_)
+    throw ConfigError(path_.string() + ": " + std::to_string(packets_written_) +
+                      " packets written, but the last one is packet " +
+                      std::to_string(packets_end_ - 1) + " (a packet is missing or twice)");
+  header_.packet_count = packets_end_;
+  write_at(fd_, reinterpret_cast<const char*>(&header_), sizeof header_, 0, path_);
+  const int closed = ::close(fd_);
+  fd_ = -1;
+  if (closed != 0) {
+    const int error = errno;
     std::error_code ignored;
     std::filesystem::remove(temporary_, ignored);
-    throw InputError(path_.string() + ": write failed");
+    throw InputError(path_.string() + ": write failed: " + std::strerror(error));
   }
   std::filesystem::rename(temporary_, path_);
 }

@@ -6,9 +6,10 @@
 
 #include <array>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -98,21 +99,33 @@ struct GroundTruthFileHeader {
 };
 static_assert(sizeof(GroundTruthFileHeader) == 80);
 
-/// Writes packets as they come to "<path>.tmp-<pid>", renamed into place by close().
+/// Writes "<path>.tmp-<pid>", renamed into place by close(). Packets go in one by one, in order
+/// (write), or encoded, as runs of consecutive packets at their place in the file
+/// (write_encoded: thread-safe, so that the simulator's workers write the chunks they simulated
+/// while those are in their core's cache). Either way every packet 0 .. n-1 exactly once.
 class GroundTruthWriter {
  public:
   GroundTruthWriter(const std::filesystem::path& path, const GroundTruthFileHeader& header);
   GroundTruthWriter(const GroundTruthWriter&) = delete;
   GroundTruthWriter& operator=(const GroundTruthWriter&) = delete;
-  ~GroundTruthWriter();  // without close(): removes the temporary
-  void write(const PacketTruth& packet);
+  ~GroundTruthWriter();                   // without close(): removes the temporary
+  void write(const PacketTruth& packet);  // the next packet
+  std::size_t packet_bytes() const { return packet_bytes_; }
+  /// `packet`'s record in the file (packet_bytes() long, at `out`); thread-safe.
+  void encode(const PacketTruth& packet, char* out) const;
+  /// The encoded records of packets first_packet, first_packet + 1, ...; thread-safe.
+  void write_encoded(std::uint64_t first_packet, std::span<const char> records);
+  /// Writes the header with the packet count; throws ConfigError if a packet is missing.
   void close();
 
  private:
   std::filesystem::path path_, temporary_;
   GroundTruthFileHeader header_;
-  std::FILE* file_ = nullptr;
-  std::vector<char> buffer_, packet_bytes_;
+  std::size_t packet_bytes_ = 0;
+  int fd_ = -1;
+  std::mutex mutex_;  // guards the two counts below
+  std::uint64_t packets_written_ = 0, packets_end_ = 0;
+  std::vector<char> next_record_;  // write()'s
 };
 
 /// Reads a ground-truth file; throws InputError naming the file and the offset on a bad magic,

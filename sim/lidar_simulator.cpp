@@ -199,8 +199,8 @@ class ChunkPool {
 }  // namespace
 
 SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, double start_s,
-                                     double end_s, const Sink& sink,
-                                     const Progress& progress) const {
+                                     double end_s, const Sink& sink, const Progress& progress,
+                                     const ChunkWork& chunk_work) const {
   if (trajectory.empty()) throw ConfigError("simulator: the trajectory is empty");
   if (!std::isfinite(start_s) || !std::isfinite(end_s) || !(end_s > start_s))
     throw ConfigError("simulator: the time window [" + std::to_string(start_s) + ", " +
@@ -246,6 +246,8 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
                                                for (std::size_t i = 0; i < reasons.size(); ++i)
                                                  chunk->returns_by_reason[i] =
                                                      simulator.returns_by_reason()[i] - reasons[i];
+                                               if (chunk_work)
+                                                 chunk_work(chunk->first, chunk->packets);
                                                return chunk;
                                              }) &
             tbb::make_filter<Chunk*, void>(tbb::filter_mode::serial_in_order, [&](Chunk* chunk) {
@@ -265,6 +267,16 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
   report.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return report;
+}
+
+void write_truth_chunk(GroundTruthWriter& file, std::uint64_t first_file_packet,
+                       std::span<const SimulatedPacket> packets) {
+  thread_local std::vector<char> records;
+  const std::size_t bytes = file.packet_bytes();
+  records.resize(packets.size() * bytes);
+  for (std::size_t i = 0; i < packets.size(); ++i)
+    file.encode(packets[i].truth, records.data() + i * bytes);
+  file.write_encoded(first_file_packet, records);
 }
 
 SimulationReport simulate_to_directory(const LidarSimulator& simulator,
@@ -316,7 +328,6 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
       trajectory, start_s, end_s,
       [&](const SimulatedPacket& packet) {
         pcap.write(packet.bytes);
-        if (truth) truth->write(packet.truth);
         sensor::StampedPose at_stamp = pose_of(packet.truth.firings.back());
         at_stamp.stamp_s = packet.truth.header.stamp_s;
         at_stamp.T_world_sensor = trajectory.interpolate(at_stamp.stamp_s);
@@ -330,7 +341,10 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
           last_rotation = firing.rotation_raw;
         }
       },
-      progress);
+      progress,
+      [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
+        if (truth) write_truth_chunk(*truth, first_packet, packets);
+      });
   pcap.close();
   if (truth) truth->close();
   sensor::write_tum_poses(per_packet, paths.poses_tum);

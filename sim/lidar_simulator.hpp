@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "scenes/scene.hpp"
 #include "sensor_model/calibration.hpp"
@@ -87,11 +88,18 @@ class LidarSimulator {
 
   using Sink = std::function<void(const SimulatedPacket&)>;
   using Progress = std::function<void(const SimulationProgress&)>;
+  /// Work on a chunk of consecutive packets (the first: packet first_packet of the run), done by
+  /// the worker that simulated them while they are in its core's cache: concurrently with the
+  /// other workers and in no particular order (write_truth_chunk, for one).
+  using ChunkWork =
+      std::function<void(std::uint64_t first_packet, std::span<const SimulatedPacket> packets)>;
 
   /// Simulates the packets whose firings lie in [start_s, end_s) of the trajectory's clock
-  /// (the trajectory is clamped at its ends) and hands them to `sink` in order.
+  /// (the trajectory is clamped at its ends), hands every chunk of them to `chunk_work` and
+  /// then each packet to `sink`, in order.
   SimulationReport run(const sensor::Trajectory& trajectory, double start_s, double end_s,
-                       const Sink& sink, const Progress& progress = {}) const;
+                       const Sink& sink, const Progress& progress = {},
+                       const ChunkWork& chunk_work = {}) const;
 
   /// Number of packets run() will produce for [start_s, end_s).
   std::uint64_t packet_count(double start_s, double end_s) const;
@@ -103,6 +111,11 @@ class LidarSimulator {
   SimulatorConfig config_;
   std::unique_ptr<Impl> impl_;
 };
+
+/// The truth of `packets` into `file`, from packet `first_file_packet` of the file on: a
+/// ChunkWork (thread-safe; encodes into a buffer of the calling thread).
+void write_truth_chunk(GroundTruthWriter& file, std::uint64_t first_file_packet,
+                       std::span<const SimulatedPacket> packets);
 
 /// Files written by simulate_to_directory().
 struct SimulationOutputs {

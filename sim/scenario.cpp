@@ -711,12 +711,12 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
       for (const auto& stop : drive_result.stops) {
         const auto part = simulator.run(
             sensor_trajectory, stop.start_s, stop.end_s,
-            [&](const SimulatedPacket& packet) {
-              pcap.write(packet.bytes);
-              if (truth) truth->write(packet.truth);
-            },
+            [&](const SimulatedPacket& packet) { pcap.write(packet.bytes); },
             [&](const SimulationProgress& p) {
               report("lidar", total > 0 ? double(done + p.packets_done) / double(total) : 0.0);
+            },
+            [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
+              if (truth) write_truth_chunk(*truth, done + first_packet, packets);
             });
         done += part.packets;
         result.lidar.packets += part.packets;

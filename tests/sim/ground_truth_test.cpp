@@ -211,6 +211,41 @@ TEST(GroundTruth, ReaderGivesBackTheSimulatorsRecords) {
   }
 }
 
+TEST(GroundTruth, WriterPutsChunksInTheirPlaceInAnyOrder) {
+  const LidarSimulator simulator(street(), calibration());
+  const auto packets = test::simulate(simulator, drive(), 0.01);
+  ASSERT_EQ(packets.size(), 34u);
+  const std::span<const SimulatedPacket> all(packets);
+  const auto dir = test::scratch_dir();
+  const GroundTruthFileHeader header;
+  GroundTruthWriter in_order(dir / "in_order.bin", header);
+  for (const auto& packet : packets) in_order.write(packet.truth);
+  in_order.close();
+  // As the simulator's workers would: chunks of 16 packets, the last first.
+  GroundTruthWriter chunked(dir / "chunked.bin", header);
+  write_truth_chunk(chunked, 32, all.subspan(32));
+  write_truth_chunk(chunked, 16, all.subspan(16, 16));
+  write_truth_chunk(chunked, 0, all.first(16));
+  chunked.close();
+  EXPECT_TRUE(read_bytes(dir / "in_order.bin") == read_bytes(dir / "chunked.bin"));
+
+  // A missing chunk: no file, an error naming it.
+  {
+    GroundTruthWriter gap(dir / "gap.bin", header);
+    write_truth_chunk(gap, 0, all.first(16));
+    write_truth_chunk(gap, 32, all.subspan(32));
+    try {
+      gap.close();
+      FAIL() << "a file with missing packets was closed";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("gap.bin"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "gap.bin"));
+  for (const auto& entry : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << entry.path();
+}
+
 TEST(GroundTruth, ReaderRoundTripCsvAndCorruptFiles) {
   const scenes::Scene scene = street();
   const LidarSimulator simulator(scene, calibration(), test::exact_config());
