@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <cerrno>
+#include <cstddef>
 #include <cstring>
 #include <iomanip>
 
@@ -32,6 +33,20 @@ struct ReturnRecord {
 };
 static_assert(sizeof(ReturnRecord) == kReturnRecordBytes);
 constexpr unsigned kFlagShift = 4;
+
+// From the material on, a record holds the in-memory ReturnTruth's bytes: copied as one block.
+constexpr std::size_t kSharedBytes = sizeof(ReturnRecord) - offsetof(ReturnRecord, material);
+static_assert(offsetof(ReturnTruth, hit_sensor_m) + sizeof(ReturnTruth::hit_sensor_m) -
+                      offsetof(ReturnTruth, material) ==
+                  kSharedBytes &&
+              offsetof(ReturnTruth, object) - offsetof(ReturnTruth, material) ==
+                  offsetof(ReturnRecord, object) - offsetof(ReturnRecord, material) &&
+              offsetof(ReturnTruth, true_range_m) - offsetof(ReturnTruth, material) ==
+                  offsetof(ReturnRecord, true_range_m) - offsetof(ReturnRecord, material) &&
+              offsetof(ReturnTruth, incidence_rad) - offsetof(ReturnTruth, material) ==
+                  offsetof(ReturnRecord, incidence_rad) - offsetof(ReturnRecord, material) &&
+              offsetof(ReturnTruth, hit_sensor_m) - offsetof(ReturnTruth, material) ==
+                  offsetof(ReturnRecord, hit_sensor_m) - offsetof(ReturnRecord, material));
 
 // Packet header, F + 1 firing poses (the last: the next packet's first firing), N returns.
 std::size_t packet_record_bytes(const GroundTruthFileHeader& h) {
@@ -138,17 +153,13 @@ void GroundTruthWriter::encode(const PacketTruth& packet, char* out) const {
   out = put(out, packet.header);
   for (const FiringPose& pose : packet.firings) out = put(out, pose);
   out = put(out, packet.next_firing);
+  // Straight into `out` (a record built on the stack and copied out stalled on store
+  // forwarding: 6 % of a drive's time).
   for (const ReturnTruth& t : packet.returns) {
-    ReturnRecord record;
-    record.reason_flags = static_cast<std::uint8_t>(static_cast<unsigned>(t.reason) |
-                                                    (unsigned{t.flags} << kFlagShift));
-    record.semantic = t.semantic;
-    record.material = t.material;
-    record.object = t.object;
-    record.true_range_m = t.true_range_m;
-    record.incidence_rad = t.incidence_rad;
-    record.hit_sensor_m = t.hit_sensor_m;
-    out = put(out, record);
+    out[0] = static_cast<char>(static_cast<unsigned>(t.reason) | (unsigned{t.flags} << kFlagShift));
+    out[1] = static_cast<char>(t.semantic);
+    std::memcpy(out + offsetof(ReturnRecord, material), &t.material, kSharedBytes);
+    out += sizeof(ReturnRecord);
   }
 }
 
