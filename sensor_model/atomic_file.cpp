@@ -12,7 +12,8 @@ void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write) {
   std::error_code error;
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path(), error);
-  if (error) throw InputError(path.string() + ": cannot create its directory (" + error.message() + ")");
+  if (error)
+    throw InputError(path.string() + ": cannot create its directory (" + error.message() + ")");
   const auto temporary = std::filesystem::path(path.string() + ".tmp-" + std::to_string(getpid()));
   try {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);

@@ -31,6 +31,22 @@ configure_and_build() {
   cmake --build "$dir" -j "$jobs"
 }
 
+# Every C++ source as .clang-format says: a diff to apply is printed for each file that is not.
+check_formatting() {
+  local unformatted=()
+  while IFS= read -r file; do
+    clang-format --dry-run -Werror "$root/$file" >/dev/null 2>&1 || unformatted+=("$file")
+  done < <(git -C "$root" ls-files '*.cpp' '*.hpp')
+  [ ${#unformatted[@]} -eq 0 ] && return 0
+  for file in "${unformatted[@]}"; do
+    diff -u "$root/$file" <(clang-format "$root/$file") | head -n 20
+  done
+  echo "clang-format: ${#unformatted[@]} file(s) not formatted (clang-format -i FILE)"
+  return 1
+}
+echo "== formatting (clang-format)"
+timed formatting check_formatting
+
 # -g1 (line tables only) in both builds: stack traces and sanitizer reports keep file:line, and
 # the compile is about a third faster than with -g's full debug information.
 echo "== build and test (RelWithDebInfo)"
