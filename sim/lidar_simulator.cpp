@@ -160,7 +160,7 @@ struct Chunk {
 // Chunks given back after delivery, for reuse: their packets' truth buffers stay allocated
 // (the workers rewrite every byte of a packet and of its truth). A thread gets back a chunk it
 // simulated last, if one is spare: its ~300 KB of truth are then likely still in that core's
-// cache, instead of moving between the cores' caches (docs/performance.md, eleventh session).
+// cache, instead of moving between the cores' caches (docs/performance.md, "Simulator").
 // The source and the sink stages can run at once: a mutex.
 class ChunkPool {
  public:
