@@ -35,6 +35,11 @@ const char* plane_method_name(PlaneMethod method) {
   return method == PlaneMethod::kPaper ? "paper" : "robust";
 }
 
+/// Registration health (docs/mapping.md, "summary.json"): "failed" when the revolution was not
+/// placed by registration (no plane, or registration and refinement failed: its pose is the
+/// motion model's guess), else "ok".
+const char* health(const RevolutionResult& r) { return r.registered ? "ok" : "failed"; }
+
 }  // namespace
 
 void write_png(const cv::Mat& image, const std::filesystem::path& path) {
@@ -198,6 +203,7 @@ void write_summary_json(const Mapper& mapper, const std::filesystem::path& path)
         {"registered", r.registered},
         {"in_global_map", r.in_global_map},
         {"failure", r.failure},
+        {"health", health(r)},
         {"T_reference_current", to_json(r.T_reference_current)},
         {"T_reference_predicted", to_json(r.T_reference_predicted)},
         {"T_map_plane", to_json(r.T_map_plane)},

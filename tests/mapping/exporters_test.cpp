@@ -9,6 +9,7 @@
 #include "mapping/kitti_scan.hpp"
 #include "sensor_model/point_cloud_io.hpp"
 #include "sensor_model/trajectory.hpp"
+#include "tests/mapping/synthetic_revolution.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea::mapping {
@@ -113,8 +114,24 @@ TEST(Exporters, JsonSummaryHasThePerRevolutionRecord) {
   EXPECT_GT(second["registration"]["inliers"].get<int>(), 10);
   EXPECT_TRUE(second["times"].contains("registration_s"));
   EXPECT_EQ(second["failure"], "");
+  EXPECT_EQ(second["health"], "ok");
   EXPECT_EQ(summary["totals"]["revolutions"], 3);
   EXPECT_TRUE(summary["stage_totals_s"].contains("ground plane"));
+}
+
+TEST(Exporters, RevolutionsNotPlacedByRegistrationAreMarkedFailed) {
+  Mapper mapper(MapperConfig{});
+  test::SyntheticSensor sensor;
+  sensor.T_world_sensor.translation() = Eigen::Vector3d(0.0, 0.0, 1.73);
+  mapper.add(test::make_revolution(test::plaza_scene(), sensor));
+  sensor::Revolution empty;  // no points: no plane, so no registration
+  empty.index = 1;
+  mapper.add(empty);
+  const auto dir = test::scratch_dir();
+  write_summary_json(mapper, dir / "summary.json");
+  const auto summary = nlohmann::json::parse(test::read_text(dir / "summary.json"));
+  EXPECT_EQ(summary["revolutions"][0]["health"], "ok");
+  EXPECT_EQ(summary["revolutions"][1]["health"], "failed");
 }
 
 }  // namespace
