@@ -43,14 +43,23 @@ Eigen::Isometry3d Trajectory::interpolate(double stamp_s) const {
   return T;
 }
 
+Trajectory shift_stamps(const Trajectory& trajectory, double offset_s) {
+  Trajectory shifted;
+  shifted.reserve(trajectory.size());
+  for (const auto& pose : trajectory.poses())
+    shifted.append({pose.stamp_s + offset_s, pose.T_world_sensor});
+  return shifted;
+}
+
 namespace {
 
 // `value` and then `separator` as a stream of that precision writes them (printf's %.{precision}g),
 // ~10x faster than the stream: a simulated 10 s capture's TUM file has 35 000 lines.
-void append_number(std::string& text, double value, int precision, char separator) {
-  std::array<char, 32> digits;
-  const auto written = std::to_chars(digits.data(), digits.data() + digits.size(), value,
-                                     std::chars_format::general, precision);
+void append_number(std::string& text, double value, int precision, char separator,
+                   std::chars_format format = std::chars_format::general) {
+  std::array<char, 64> digits;
+  const auto written =
+      std::to_chars(digits.data(), digits.data() + digits.size(), value, format, precision);
   text.append(digits.data(), written.ptr);
   text.push_back(separator);
 }
@@ -72,7 +81,8 @@ void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& 
   for (const auto& pose : trajectory.poses()) {
     const Eigen::Vector3d t = pose.T_world_sensor.translation();
     const Eigen::Quaterniond q(pose.T_world_sensor.rotation());
-    for (const double value : {pose.stamp_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z()})
+    append_number(text, pose.stamp_s, 9, ' ', std::chars_format::fixed);
+    for (const double value : {t.x(), t.y(), t.z(), q.x(), q.y(), q.z()})
       append_number(text, value, 15, ' ');
     append_number(text, q.w(), 15, '\n');
   }

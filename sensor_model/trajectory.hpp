@@ -32,9 +32,13 @@ class Trajectory {
   std::vector<StampedPose> poses_;
 };
 
+/// The same poses with every stamp moved by `offset_s`: the trajectory on another clock.
+Trajectory shift_stamps(const Trajectory& trajectory, double offset_s);
+
 /// KITTI odometry: one line per pose, 12 numbers (row-major 3x4 [R|t]); stamps are not stored.
 void write_kitti_poses(const Trajectory& trajectory, const std::filesystem::path& path);
-/// TUM RGB-D: "stamp tx ty tz qx qy qz qw" per line.
+/// TUM RGB-D: "stamp tx ty tz qx qy qz qw" per line; the stamp with 9 decimals (a Unix time
+/// keeps its microseconds, a ROS stamp its nanoseconds), the rest with 15 significant digits.
 void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& path);
 /// Readers throw InputError naming the file and line. KITTI stamps come from `stamps_s` if
 /// given (must have one per pose), else 0.1 s apart.

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <mutex>
 #include <numbers>
 #include <string>
@@ -347,11 +348,12 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
       });
   pcap.close();
   if (truth) truth->close();
-  sensor::write_tum_poses(per_packet, paths.poses_tum);
+  const double capture_clock_s = config.capture_clock_offset_s();
+  sensor::write_tum_poses(sensor::shift_stamps(per_packet, capture_clock_s), paths.poses_tum);
   sensor::write_kitti_poses(per_revolution, paths.poses_kitti);
   sensor::write_file_atomically(paths.poses_kitti_times, [&](std::ostream& out) {
-    out.precision(15);
-    for (double stamp : revolution_stamps) out << stamp << '\n';
+    out << std::fixed << std::setprecision(9);
+    for (double stamp : revolution_stamps) out << stamp + capture_clock_s << '\n';
   });
   if (options.ground_truth && options.ground_truth_csv)
     write_ground_truth_csv(GroundTruthReader(paths.ground_truth), paths.ground_truth_csv);

@@ -43,6 +43,10 @@ struct SimulatorConfig {
   double start_rotation_deg = 0.0;              // encoder angle of the first firing
   std::int64_t hour_start_unix_s = 1325376000;  // UTC of the status cycle's time entries
   void validate() const;                        // ConfigError naming the field and its range
+  /// The capture's clock (docs/evaluation.md, "One clock"): a reader of the capture stamps a
+  /// packet of simulation time t (seconds from the drive's start) with Unix seconds
+  /// hour_start_unix_s + t. Every trajectory file of a run is written on that clock.
+  double capture_clock_offset_s() const { return static_cast<double>(hour_start_unix_s); }
 };
 
 /// The car carrying the sensor: its body is cast against in the vehicle frame, rigidly attached
@@ -131,6 +135,8 @@ struct OutputOptions {
 /// Runs the simulator and writes, into `directory`: capture.pcap, ground_truth.bin
 /// (+ ground_truth.csv on request), poses_tum.txt (sensor pose at every packet stamp),
 /// poses_kitti.txt with poses_kitti_times.txt (sensor pose at the start of every revolution).
+/// The text files' stamps are on the capture's clock (SimulatorConfig::capture_clock_offset_s),
+/// ground_truth.bin's on the simulation clock.
 SimulationReport simulate_to_directory(const LidarSimulator& simulator,
                                        const sensor::Trajectory& trajectory, double start_s,
                                        double end_s, const std::filesystem::path& directory,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -617,15 +618,25 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   result.simulated_s = end_s;
 
   auto written = [&](const std::filesystem::path& p) { result.written.push_back(p); };
-  sensor::write_tum_poses(drive_result.vehicle, out_dir / "trajectory_vehicle.txt");
+  // Every stamp written is on the capture's clock (docs/evaluation.md, "One clock").
+  const double capture_clock_s = scenario.sensor.capture_clock_offset_s();
+  const auto capture_stamp = [&](double simulation_s) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.6f", simulation_s + capture_clock_s);
+    return std::string(text);
+  };
+  sensor::write_tum_poses(sensor::shift_stamps(drive_result.vehicle, capture_clock_s),
+                          out_dir / "trajectory_vehicle.txt");
   written(out_dir / "trajectory_vehicle.txt");
-  sensor::write_tum_poses(sensor_trajectory, out_dir / "trajectory_sensor.txt");
+  sensor::write_tum_poses(sensor::shift_stamps(sensor_trajectory, capture_clock_s),
+                          out_dir / "trajectory_sensor.txt");
   written(out_dir / "trajectory_sensor.txt");
   sensor::write_file_atomically(out_dir / "vehicle_state.csv", [&](std::ostream& out) {
     out << "stamp_s,speed_mps,pitch_deg,cross_track_m\n" << std::setprecision(9);
     for (std::size_t i = 0; i < drive_result.vehicle.size(); ++i)
-      out << drive_result.vehicle.poses()[i].stamp_s << ',' << drive_result.speed_mps[i] << ','
-          << drive_result.pitch_deg[i] << ',' << drive_result.cross_track_m[i] << '\n';
+      out << capture_stamp(drive_result.vehicle.poses()[i].stamp_s) << ','
+          << drive_result.speed_mps[i] << ',' << drive_result.pitch_deg[i] << ','
+          << drive_result.cross_track_m[i] << '\n';
   });
   written(out_dir / "vehicle_state.csv");
 
@@ -643,9 +654,10 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
       const Eigen::Isometry3d T_ws = sensor_trajectory.interpolate(mid_s);
       const auto plane = plane_under_sensor(embree, T_ws);
       const Eigen::Vector3d x_axis = stop.T_world_vehicle.linear().col(0);
-      out << stop.index << ',' << stop.start_s << ',' << stop.end_s << ','
-          << stop.T_world_vehicle.translation().x() << ',' << stop.T_world_vehicle.translation().y()
-          << ',' << std::atan2(x_axis.y(), x_axis.x()) * 180 / kPi << ',';
+      out << stop.index << ',' << capture_stamp(stop.start_s) << ',' << capture_stamp(stop.end_s)
+          << ',' << stop.T_world_vehicle.translation().x() << ','
+          << stop.T_world_vehicle.translation().y() << ','
+          << std::atan2(x_axis.y(), x_axis.x()) * 180 / kPi << ',';
       if (plane) {
         out << plane->height_m << ',' << plane->normal_angle_deg << ','
             << plane->normal_azimuth_deg;
@@ -766,6 +778,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   nlohmann::json manifest;
   manifest["scenario_file"] = scenario.file.string();
   manifest["seed"] = scenario.seed;
+  manifest["capture_clock_offset_s"] = capture_clock_s;  // capture clock - simulation clock
   Scenario effective = scenario;
   JsonWriter writer(manifest["config"] = nlohmann::json::object());
   visit(writer, effective);

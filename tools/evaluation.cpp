@@ -206,7 +206,6 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
   });
 
   std::optional<Eigen::Isometry3d> T_plane_sensor_first;
-  std::optional<double> capture_to_truth_s;  // add to a capture stamp: the trajectory clock
   sensor::Revolution revolution;
   double mapping_s = 0.0;
   while (capture.next(revolution)) {
@@ -239,11 +238,6 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
         packet_record = point.packet;
       }
       const auto& truth = truth_of(*packet, point, firings);
-      // The capture's clock (Unix seconds from the pcap's hour) against the trajectory clock:
-      // the truth holds the firing time of every return.
-      if (!capture_to_truth_s) {
-        capture_to_truth_s = packet->header.stamp_s + truth.time_offset_s - point.stamp_s;
-      }
       const bool ground = (truth.flags & sim::kFlagGround) != 0;
       estimated_ground.push_back(labels[i] == mapping::kGroundLabel);
       true_ground.push_back(ground);
@@ -252,9 +246,8 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
                                        truth.hit_world_m[2]);
     }
     result.segmentation += mapping::compare_labels(estimated_ground, true_ground);
-    if (!capture_to_truth_s) continue;  // no point yet to tie the clocks together
-    const Eigen::Isometry3d T_world_sensor =
-        inputs.trajectory.interpolate(mapped.stamp_s + *capture_to_truth_s);
+    // The capture and the truth's trajectory are on one clock (docs/evaluation.md).
+    const Eigen::Isometry3d T_world_sensor = inputs.trajectory.interpolate(mapped.stamp_s);
 
     const auto plane_truth = true_plane(inputs.rays.get(), ground_hits_world, T_world_sensor,
                                         config.ground_search_radius_m);
@@ -298,11 +291,7 @@ MethodEvaluation evaluate_method(const EvaluationMethod& method, const RunInputs
   result.plane_height_abs_m = mapping::summarize(height_abs);
 
   // Trajectory: the mapper's world is its first revolution's sensor frame (eq. 5).
-  sensor::Trajectory estimated;
-  const sensor::Trajectory mapped_trajectory = mapper.trajectory();
-  for (const auto& pose : mapped_trajectory.poses()) {
-    estimated.append({pose.stamp_s + capture_to_truth_s.value_or(0.0), pose.T_world_sensor});
-  }
+  const sensor::Trajectory estimated = mapper.trajectory();
   result.trajectory = mapping::trajectory_errors(estimated, inputs.trajectory);
   const Eigen::Isometry3d T_truth_world =
       inputs.trajectory.interpolate(estimated.poses().front().stamp_s) *

@@ -49,6 +49,36 @@ TEST_P(PipelineScenario, SimulateMapEvaluateMeetsItsThresholds) {
   }
 }
 
+// One clock (docs/evaluation.md): the mapped trajectory and the simulator's truth files of the
+// same run are stamped alike, so `zenea eval-trajectory` takes the run's own pair as it is and
+// measures what `zenea eval` measured.
+TEST(PipelineClock, EvalTrajectoryTakesTheRunsOwnMappedAndTrueTrajectories) {
+  const auto run_dir = test::scratch_dir() / "run";
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml");
+  ASSERT_EQ(test::run_cli("simulate '" + scenario.string() + "' -o '" + run_dir.string() +
+                          "' --duration 2")
+                .exit_code,
+            0);
+  const auto eval = test::run_cli("eval '" + run_dir.string() + "'");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
+  for (const char* truth : {"poses_tum.txt", "trajectory_sensor.txt"}) {
+    const auto out = run_dir / (std::string("trajectory_report_") + truth);
+    const auto result =
+        test::run_cli("eval-trajectory '" + (run_dir / "map-refined/trajectory_tum.txt").string() +
+                      "' --truth '" + (run_dir / truth).string() + "' -o '" + out.string() + "'");
+    ASSERT_EQ(result.exit_code, 0) << truth << ": " << result.output;
+    const auto measured = nlohmann::json::parse(test::read_text(out / "trajectory_report.json"));
+    EXPECT_EQ(measured.at("matching"), "by_timestamp");
+    // The same ATE as the run's report (the truth sampled per packet or at the physics rate).
+    EXPECT_NEAR(
+        measured.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(),
+        report.at("methods")[1].at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(),
+        1e-3)
+        << truth;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,
                          ::testing::ValuesIn(kScenarioThresholds),
                          [](const auto& test_info) { return test_info.param.scenario; });
