@@ -248,6 +248,39 @@ class JsonWriter {
   nlohmann::json& out_;
 };
 
+/// Makes the relative paths of a scenario's YAML absolute, resolved as YamlReader does, field by
+/// field as visit() names them; "built-in" and empty values stay as they are.
+class PathResolver {
+ public:
+  PathResolver(YAML::Node node, const std::filesystem::path& file) : node_(node), file_(file) {}
+  template <typename Body>
+  void section(const std::string& key, Body body) {
+    if (const YAML::Node child = lookup(key); child && child.IsMap()) {
+      PathResolver resolver(child, file_);
+      body(resolver);
+    }
+  }
+  template <typename T>
+  void field(const std::string& key, T&) {
+    if constexpr (std::is_same_v<T, std::filesystem::path>) {
+      const YAML::Node child = lookup(key);
+      if (!child || !child.IsScalar() || child.Scalar().empty() || child.Scalar() == "built-in")
+        return;
+      const std::filesystem::path path = child.Scalar();
+      if (path.is_relative()) node_[key] = (file_.parent_path() / path).lexically_normal().string();
+    }
+  }
+  void waypoints(const std::string&, RouteSpec&) {}
+
+ private:
+  YAML::Node lookup(const std::string& key) const {
+    const YAML::Node& map = node_;  // const access: never inserts the key
+    return map.IsMap() ? map[key] : YAML::Node(YAML::NodeType::Undefined);
+  }
+  YAML::Node node_;
+  std::filesystem::path file_;
+};
+
 /// Every field of a scenario, once. The names are the YAML keys of docs/scenarios.md.
 template <typename V>
 void visit(V& v, Scenario& s) {
@@ -507,6 +540,22 @@ Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::pat
   }
   s.validate();
   return s;
+}
+
+std::string scenario_text_with_absolute_paths(const std::string& yaml_text,
+                                              const std::filesystem::path& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file.string() + ": not valid YAML: " + e.what());
+  }
+  Scenario unused;
+  PathResolver resolver(root, std::filesystem::absolute(file));
+  visit(resolver, unused);
+  YAML::Emitter out;
+  out << root;
+  return std::string(out.c_str()) + "\n";
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {

@@ -93,6 +93,13 @@ struct Scenario {
 Scenario load_scenario(const std::filesystem::path& path);
 Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::path& file);
 
+/// The scenario file's text with every relative path (scene.file, route.file,
+/// sensor.calibration) made absolute as load_scenario resolves it against `file`, so that the
+/// text can be saved in another folder and still load to the same scenario (sweeps save each
+/// job's scenario in its own folder). Comments are not kept. Throws ConfigError on invalid YAML.
+std::string scenario_text_with_absolute_paths(const std::string& yaml_text,
+                                              const std::filesystem::path& file);
+
 /// The route the car follows (the default route of a generated scene, or the waypoints), with
 /// its stop stations.
 DrivePath build_drive_path(const Scenario& scenario);

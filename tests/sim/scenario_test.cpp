@@ -85,6 +85,29 @@ TEST(Scenario, RelativePathsResolveAgainstTheScenarioFile) {
   EXPECT_FALSE(s.route.closed);
 }
 
+TEST(Scenario, TextWithAbsolutePathsLoadsTheSameFromAnotherFolder) {
+  const auto dir = test::scratch_dir();
+  std::filesystem::create_directories(dir / "runs");
+  std::filesystem::create_directories(dir / "elsewhere");
+  write(dir / "route.yaml",
+        "closed: false\nwaypoints:\n  - {x_m: 0, y_m: 0, speed_mps: 2}\n"
+        "  - {x_m: 5, y_m: 0, speed_mps: 2}\n");
+  write(dir / "unit.yaml", "# only its presence is checked when loading\n");
+  const std::string text =
+      "route: {file: ../route.yaml}\nsensor: {calibration: ../unit.yaml, rpm: 600}\n";
+  const auto moved = scenario_text_with_absolute_paths(text, dir / "runs" / "s.yaml");
+  write(dir / "elsewhere" / "s.yaml", moved);
+  const auto s = load_scenario(dir / "elsewhere" / "s.yaml");
+  EXPECT_EQ(s.route.file, (dir / "route.yaml").lexically_normal());
+  EXPECT_EQ(s.calibration, (dir / "unit.yaml").lexically_normal());
+  EXPECT_EQ(s.sensor.rpm, 600.0);
+  EXPECT_EQ(s.route.waypoints_m.size(), 2u);
+  // The built-in calibration is a name, not a path.
+  EXPECT_NE(scenario_text_with_absolute_paths("sensor: {calibration: built-in}\n", dir / "s.yaml")
+                .find("calibration: built-in"),
+            std::string::npos);
+}
+
 struct BadFile {
   const char* file;
   const char* field;
