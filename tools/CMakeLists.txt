@@ -1,12 +1,16 @@
 # The `zenea` command line: main.cpp plus one file per subcommand in commands/, each registering
 # itself (tools/command.hpp), so adding a command touches no other file. zenea_tools holds what
 # the commands share and what the tool tests call directly (the evaluation, the report).
+# sweep/ holds the sweeps (the manifest, the job runner, the local pool, the Slurm job-array
+# writer and the sweep report) beside the commands that drive them (docs/sweeps.md).
+file(GLOB zenea_sweep_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+find_package(Boost REQUIRED)  # headers only: Boost.Math's Student t quantiles
 add_library(zenea_tools STATIC progress.cpp evaluation.cpp report.cpp report_format.cpp
-                               trajectory_evaluation.cpp)
+                               trajectory_evaluation.cpp ${zenea_sweep_sources})
 target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(zenea_tools PUBLIC zenea::sensor zenea::scenes zenea::sim zenea::mapping
                                          nlohmann_json::nlohmann_json
-                                  PRIVATE ZeneaOpenCV::imgproc)
+                                  PRIVATE ZeneaOpenCV::imgproc TBB::tbb yaml-cpp Boost::headers)
 zenea_target_defaults(zenea_tools)
 
 file(GLOB zenea_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)

@@ -1,0 +1,123 @@
+#include "tools/sweep/local_pool.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sensor_model/errors.hpp"
+#include "tools/sweep/job_runner.hpp"
+
+namespace zenea::cli {
+namespace {
+
+struct Running {
+  std::size_t index;
+  std::chrono::steady_clock::time_point start;
+};
+
+/// Starts `zenea sweep-job DIR --index I --threads T`, its output into the job's log.txt. The
+/// child asks for SIGTERM when the pool dies, so that no job outlives a killed sweep.
+pid_t start_job(const std::filesystem::path& zenea, const std::filesystem::path& sweep_dir,
+                const SweepJob& job, int threads) {
+  const auto dir = job_dir(sweep_dir, job);
+  std::filesystem::create_directories(dir);
+  const std::string log = (dir / "log.txt").string();
+  std::vector<std::string> args = {zenea.string(),
+                                   "sweep-job",
+                                   sweep_dir.string(),
+                                   "--index",
+                                   std::to_string(job.index),
+                                   "--threads",
+                                   std::to_string(threads)};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw InputError("zenea sweep: cannot start a job process (fork failed)");
+  if (pid == 0) {  // only async-signal-safe calls until exec
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) ::_exit(1);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+      ::close(fd);
+    }
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+}  // namespace
+
+std::filesystem::path this_executable() { return std::filesystem::read_symlink("/proc/self/exe"); }
+
+LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& sweep_dir,
+                               std::size_t processes, const std::filesystem::path& zenea) {
+  if (processes < 1) throw ConfigError("--jobs: must be >= 1");
+  LocalPoolResult result;
+  std::vector<std::size_t> pending;
+  for (const auto& job : sweep.jobs) {
+    if (read_job_state(sweep_dir, job).status == JobStatus::kFinished)
+      ++result.already_finished;
+    else
+      pending.push_back(job.index);
+  }
+  const std::size_t total = pending.size();
+  std::printf("sweep %s: %zu jobs, %zu finished before, %zu to run, %zu at a time\n",
+              sweep.name.c_str(), sweep.jobs.size(), result.already_finished, total, processes);
+  std::fflush(stdout);
+
+  std::map<pid_t, Running> running;
+  std::size_t next = 0, done = 0;
+  while (next < pending.size() || !running.empty()) {
+    while (next < pending.size() && running.size() < processes) {
+      const SweepJob& job = sweep.jobs[pending[next++]];
+      running[start_job(zenea, sweep_dir, job, sweep.resources.cpus)] = {
+          job.index, std::chrono::steady_clock::now()};
+    }
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      throw InputError("zenea sweep: lost track of the job processes (waitpid failed)");
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const SweepJob& job = sweep.jobs[it->second.index];
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.start).count();
+    running.erase(it);
+    ++done;
+    const JobState state = read_job_state(sweep_dir, job);
+    if (state.status == JobStatus::kFinished) {
+      ++result.finished;
+      std::printf("[%zu/%zu] %s %s: finished in %.1f s\n", done, total, job.id.c_str(),
+                  job.label().c_str(), wall_s);
+    } else {
+      ++result.failed;
+      std::string why = state.status == JobStatus::kFailed ? state.error : "";
+      if (why.empty())
+        why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                  : "exit code " + std::to_string(WEXITSTATUS(status));
+      std::printf("[%zu/%zu] %s %s: FAILED: %s (log: %s)\n", done, total, job.id.c_str(),
+                  job.label().c_str(), why.c_str(),
+                  (job_dir(sweep_dir, job) / "log.txt").string().c_str());
+    }
+    std::fflush(stdout);
+  }
+  return result;
+}
+
+}  // namespace zenea::cli
