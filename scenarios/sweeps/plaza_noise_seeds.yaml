@@ -10,7 +10,7 @@ axes:
 methods: [paper, refined]
 resources:
   cpus: 1
-  memory_mb: 3000
+  memory_mb: 1000
   time_limit_min: 20
 slurm:
   max_running: 50

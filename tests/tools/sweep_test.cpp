@@ -91,6 +91,12 @@ TEST(Sweep, JobScenarioKeepsRelativePathsWorkingFromAnotherFolder) {
   EXPECT_EQ(scenario.name, "base");
 }
 
+TEST(Sweep, ShippedSweepLoads) {
+  const Sweep sweep = load_sweep(test::source_dir("scenarios/sweeps/plaza_noise_seeds.yaml"));
+  EXPECT_EQ(sweep.jobs.size(), 60u);
+  EXPECT_EQ(sweep.jobs.back().label(), "noise.sigma_m=0.03 seed=20");
+}
+
 TEST(Sweep, UnknownPathsAndBadValuesAreErrorsNamingTheAxis) {
   EXPECT_NE(load_error("axes:\n  noise.sigmaa_m: [0.01]\n").find("axes.noise.sigmaa_m"),
             std::string::npos);
