@@ -44,6 +44,15 @@ zenea_add_test_suite(mapping zenea::mapping ZeneaOpenCV::core ZeneaOpenCV::imgpr
 zenea_add_test_suite(tools zenea_tools)
 zenea_add_test_suite(scenario zenea::sensor zenea::mapping nlohmann_json::nlohmann_json)
 
+# A real single-node Slurm started and stopped by the test itself (slurm-wlm and munge): a sweep
+# submitted as a job array must report the same bytes as the local pool (docs/sweeps.md). Skipped
+# (exit 77) without the daemons or root.
+add_test(NAME SlurmSweep.ArrayReportEqualsTheLocalPools
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_sweep_test.sh $<TARGET_FILE:zenea>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(SlurmSweep.ArrayReportEqualsTheLocalPools PROPERTIES
+                     LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 1200 COST 100)
+
 add_subdirectory(consumer)
 if(ZENEA_BUILD_BENCHMARKS)
   add_subdirectory(benchmark)

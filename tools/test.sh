@@ -56,6 +56,8 @@ $quick && exit 0
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (clang)"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
+# The Slurm test (label slurm) runs in the normal build only: the sweep code it drives is
+# sanitised here by the tools tests, and its daemons are not ours.
 # Its simulator's per-pulse path is the portable one, so that both instruction sets are tested;
 # clang, so that both compilers are (and it compiles this build a quarter faster than GCC).
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
@@ -63,7 +65,7 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
   -DZENEA_HOT_PATH_ISA=portable
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE consumer
+  ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm'
 
 # The same capture and truth bytes from both builds: the compiler (GCC, clang), the per-pulse
 # path's instruction set (AVX-512 or AVX2 where the machine has it, and portable) and the
