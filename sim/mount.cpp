@@ -10,7 +10,6 @@
 namespace zenea::sim {
 namespace {
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-constexpr double kChassisClearanceM = 0.25;  // as in vehicle_dynamics.cpp's collision box
 }  // namespace
 
 void MountConfig::validate() const {
@@ -45,7 +44,7 @@ scenes::Scene vehicle_body_scene(const VehicleConfig& vehicle) {
   const Eigen::Vector3d size = vehicle.chassis_size_m;
   // The chassis is centred on the centre of mass, half a wheelbase ahead of the rear axle.
   const Eigen::Vector3d lo(vehicle.wheelbase_m / 2 - size.x() / 2, -size.y() / 2,
-                           kChassisClearanceM);
+                           vehicle.ground_clearance_m);
   const Eigen::Vector3d hi = lo + size;
   scenes::Mesh mesh;
   mesh.name = "vehicle.body";

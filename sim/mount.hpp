@@ -34,8 +34,8 @@ struct MountConfig {
 /// vehicle's up axis at tilt_deg from the sensor's z axis, at tilt_azimuth_deg, then the yaw.
 Eigen::Isometry3d mount_transform(const MountConfig& mount);
 
-/// The car's body in the vehicle frame: the chassis box at rest (clearance 0.25 m), one object
-/// of class vehicle, material "car_paint".
+/// The car's body in the vehicle frame: the chassis box at rest
+/// (VehicleConfig::ground_clearance_m), one object of class vehicle, material "car_paint".
 scenes::Scene vehicle_body_scene(const VehicleConfig& vehicle);
 
 /// The ground plane as the sensor sees it (paper's eq. (1) quantities).

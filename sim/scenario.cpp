@@ -169,6 +169,16 @@ class YamlReader {
     else
       fail(field_name, "expected continuous or acquisitions, got '" + s + "'");
   }
+  void convert(const YAML::Node& n, const std::string& field_name, DriveFailurePolicy& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    if (s == "error")
+      v = DriveFailurePolicy::kError;
+    else if (s == "warning")
+      v = DriveFailurePolicy::kWarning;
+    else
+      fail(field_name, "expected error or warning, got '" + s + "'");
+  }
   void convert(const YAML::Node& n, const std::string& field_name, scenes::UpAxis& v) const {
     std::string s;
     convert(n, field_name, s);
@@ -240,6 +250,8 @@ class JsonWriter {
       return return_mode_name(v);
     else if constexpr (std::is_same_v<T, CaptureMode>)
       return v == CaptureMode::kContinuous ? "continuous" : "acquisitions";
+    else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
+      return v == DriveFailurePolicy::kError ? "error" : "warning";
     else if constexpr (std::is_same_v<T, scenes::UpAxis>)
       return v == scenes::UpAxis::kY ? "y" : v == scenes::UpAxis::kZ ? "z" : "auto";
     else
@@ -340,6 +352,7 @@ void visit(V& v, Scenario& s) {
     c.field("acquisitions", s.run.acquisitions);
     c.field("laps", s.run.laps);
     c.field("capture", s.run.capture);
+    c.field("on_drive_failure", s.run.on_drive_failure);
   });
   v.section("vehicle", [&](auto& c) {
     auto& q = s.vehicle;
@@ -360,18 +373,38 @@ void visit(V& v, Scenario& s) {
     c.field("max_brake_force_n", q.max_brake_force_n);
     c.field("max_steer_deg", q.max_steer_deg);
     c.field("physics_rate_hz", q.physics_rate_hz);
+    c.field("ground_clearance_m", q.ground_clearance_m);
+    c.field("start_drop_m", q.start_drop_m);
     c.field("body", s.vehicle_body);
   });
   v.section("controller", [&](auto& c) {
     auto& q = s.controller;
     c.field("lookahead_min_m", q.lookahead_min_m);
     c.field("lookahead_time_s", q.lookahead_time_s);
+    c.field("min_pursuit_distance_m", q.min_pursuit_distance_m);
     c.field("speed_kp", q.speed_kp);
     c.field("speed_ki", q.speed_ki);
     c.field("max_accel_mps2", q.max_accel_mps2);
     c.field("max_decel_mps2", q.max_decel_mps2);
     c.field("max_lateral_accel_mps2", q.max_lateral_accel_mps2);
+    c.field("curvature_min_segment_m", q.curvature_min_segment_m);
+    c.field("crawl_speed_mps", q.crawl_speed_mps);
+    c.field("speed_plan_horizon_m", q.speed_plan_horizon_m);
+    c.field("feedforward_preview_m", q.feedforward_preview_m);
+    c.field("stop_plan_decel_share", q.stop_plan_decel_share);
+    c.field("stop_margin_m", q.stop_margin_m);
+    c.field("stop_capture_radius_m", q.stop_capture_radius_m);
+    c.field("stopped_speed_mps", q.stopped_speed_mps);
+    c.field("stop_passed_m", q.stop_passed_m);
     c.field("settle_time_s", q.settle_time_s);
+    c.field("route_end_margin_m", q.route_end_margin_m);
+    c.field("progress_window_back_m", q.progress_window_back_m);
+    c.field("progress_window_ahead_m", q.progress_window_ahead_m);
+    c.field("moving_speed_mps", q.moving_speed_mps);
+    c.field("max_cross_track_m", q.max_cross_track_m);
+    c.field("max_off_route_s", q.max_off_route_s);
+    c.field("stall_time_s", q.stall_time_s);
+    c.field("stall_progress_m", q.stall_progress_m);
   });
   v.section("mount", [&](auto& c) {
     auto& q = s.mount;
@@ -432,6 +465,20 @@ void with_file(const std::filesystem::path& file, F&& check) {
   } catch (const ConfigError& e) {
     throw ConfigError(file.string() + ": " + e.what());
   }
+}
+
+/// ground_under_vehicle.txt (docs/ground-truth-format.md): per trajectory sample the plane
+/// n . p = d the car stands on, on the stamps of trajectory_sensor.txt.
+void write_ground_under_vehicle(const DriveResult& drive, const std::filesystem::path& path) {
+  sensor::write_file_atomically(path, [&](std::ostream& out) {
+    out << "# stamp_s nx ny nz d (world frame: the plane n.p = d under the vehicle, n up)\n"
+        << std::setprecision(15);  // the stamps as trajectory_sensor.txt writes them
+    for (std::size_t i = 0; i < drive.vehicle.size(); ++i) {
+      const auto& plane = drive.ground[i];
+      out << drive.vehicle.poses()[i].stamp_s << ' ' << plane.normal.x() << ' ' << plane.normal.y()
+          << ' ' << plane.normal.z() << ' ' << plane.offset_m << '\n';
+    }
+  });
 }
 
 double polyline_length(const std::vector<Eigen::Vector2d>& p, bool closed) {
@@ -650,14 +697,21 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
     limits.duration_s = static_cast<double>(scenario.run.revolutions) * 60.0 / scenario.sensor.rpm;
   limits.acquisitions = scenario.run.acquisitions;
   limits.laps = scenario.run.laps;
+  limits.on_failure = scenario.run.on_drive_failure;
   t0 = std::chrono::steady_clock::now();
   const double expected_s = limits.duration_s > 0 ? limits.duration_s : 0.0;
-  const DriveResult drive_result =
-      drive(scene, path, scenario.vehicle, scenario.controller, limits, [&](double stamp_s) {
-        report("drive", expected_s > 0 ? std::min(1.0, stamp_s / expected_s) : 0.0);
-      });
+  DriveResult drive_result;
+  with_file(scenario.file, [&] {
+    drive_result =
+        drive(scenes::drivable_triangles(scene), path, scenario.vehicle, scenario.controller,
+              limits, [&](double stamp_s) {
+                report("drive", expected_s > 0 ? std::min(1.0, stamp_s / expected_s) : 0.0);
+              });
+  });
   timings["drive_s"] = elapsed(t0);
   result.drive = drive_result.statistics;
+  if (drive_result.failure)
+    result.drive_warning = scenario.file.string() + ": " + drive_result.failure->message;
   result.acquisitions = drive_result.stops.size();
   const Eigen::Isometry3d T_vehicle_sensor = mount_transform(scenario.mount);
   sensor::Trajectory sensor_trajectory;
@@ -680,6 +734,8 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   sensor::write_tum_poses(sensor::shift_stamps(sensor_trajectory, capture_clock_s),
                           out_dir / "trajectory_sensor.txt");
   written(out_dir / "trajectory_sensor.txt");
+  write_ground_under_vehicle(drive_result, out_dir / "ground_under_vehicle.txt");
+  written(out_dir / "ground_under_vehicle.txt");
   sensor::write_file_atomically(out_dir / "vehicle_state.csv", [&](std::ostream& out) {
     out << "stamp_s,speed_mps,pitch_deg,cross_track_m\n" << std::setprecision(9);
     for (std::size_t i = 0; i < drive_result.vehicle.size(); ++i)
@@ -845,7 +901,19 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
                        {"max_speed_mps", d.max_speed_mps},
                        {"physics_steps", d.steps},
                        {"steps_off_surface", d.steps_off_surface},
+                       {"max_abs_grade", d.max_abs_grade},
                        {"rest_height_m", drive_result.rest_height_m}};
+  if (drive_result.failure) {
+    const auto& f = *drive_result.failure;
+    manifest["drive"]["failure"] = {
+        {"kind", f.kind == DriveFailure::Kind::kStalled ? "stalled" : "left_route"},
+        {"stamp_s", f.stamp_s},
+        {"position_m", {f.position_m.x(), f.position_m.y(), f.position_m.z()}},
+        {"progress_m", f.progress_m},
+        {"grade", f.grade},
+        {"cross_track_m", f.cross_track_m},
+        {"message", f.message}};
+  }
   manifest["ground_plane_at_acquisitions"] = plane_summary;
   manifest["lidar"] = {{"packets", result.lidar.packets},
                        {"pulses", result.lidar.pulses},

@@ -59,6 +59,9 @@ struct RunSpec {
   std::size_t acquisitions = 0;
   std::size_t laps = 1;  // closed routes
   CaptureMode capture = CaptureMode::kContinuous;
+  // A stall or a departure from the route ends the run with an error, or (kWarning) ends the
+  // drive there, records the failure in the manifest and warns.
+  DriveFailurePolicy on_drive_failure = DriveFailurePolicy::kError;
 };
 
 struct OutputSpec {
@@ -113,6 +116,7 @@ struct ScenarioProgress {
 struct ScenarioResult {
   std::vector<std::filesystem::path> written;
   DriveStatistics drive;
+  std::string drive_warning;  // run.on_drive_failure: warning, the drive ended early: why
   std::size_t acquisitions = 0;
   double simulated_s = 0.0;
   SimulationReport lidar;

@@ -4,19 +4,22 @@
 
 #include <BulletDynamics/Vehicle/btRaycastVehicle.h>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <numbers>
 #include <string>
 
 #include "sensor_model/errors.hpp"
+#include "sim/vehicle_controller.hpp"
 
 namespace zenea::sim {
 namespace {
 
 constexpr double kGravity_mps2 = 9.81;
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
-constexpr double kCrawlMps = 0.5;  // slowest target speed between stops
+constexpr double kSettleOnPlaneS = 6.0;  // settled_rest_height_m: the body mode has died out
 
 /// The Bullet objects of one simulation; members in construction order (destroyed in reverse).
 struct PhysicsWorld {
@@ -34,6 +37,8 @@ struct PhysicsWorld {
   std::unique_ptr<btRigidBody> chassis;
   std::unique_ptr<btDefaultVehicleRaycaster> raycaster;
   std::unique_ptr<btRaycastVehicle> vehicle;
+  std::array<Eigen::Vector3d, 4> hardpoints_chassis_m;  // suspension tops, centre-of-mass frame
+  double wheel_ray_m = 0.0;  // Bullet's wheel ray: suspension rest length + wheel radius
 
   PhysicsWorld() { world.setGravity(btVector3(0, 0, btScalar(-kGravity_mps2))); }
   ~PhysicsWorld() {
@@ -57,7 +62,7 @@ struct PhysicsWorld {
     chassis_box = std::make_unique<btBoxShape>(half);
     chassis_shape = std::make_unique<btCompoundShape>();
     const double box_centre_above_com_m =
-        (size.z() / 2 + 0.25) - config.centre_of_mass_height_m;  // 0.25 m ground clearance
+        (size.z() / 2 + config.ground_clearance_m) - config.centre_of_mass_height_m;
     btTransform child;
     child.setIdentity();
     child.setOrigin(btVector3(0, 0, btScalar(box_centre_above_com_m)));
@@ -80,6 +85,7 @@ struct PhysicsWorld {
         btScalar(config.suspension_relaxation_damping_ns_per_m / config.mass_kg);
     tuning.m_maxSuspensionTravelCm = btScalar(config.suspension_travel_m * 100.0);
     tuning.m_frictionSlip = btScalar(config.tyre_friction);
+    // Bullet clips each wheel's spring force here; four times the car's weight never binds.
     tuning.m_maxSuspensionForce = btScalar(4.0 * config.mass_kg * kGravity_mps2);
     raycaster = std::make_unique<btDefaultVehicleRaycaster>(&world);
     vehicle = std::make_unique<btRaycastVehicle>(tuning, chassis.get(), raycaster.get());
@@ -101,7 +107,54 @@ struct PhysicsWorld {
                                       down, axle, btScalar(config.suspension_rest_length_m),
                                       btScalar(config.wheel_radius_m), tuning, front);
       wheel.m_rollInfluence = btScalar(config.roll_influence);
+      hardpoints_chassis_m[static_cast<std::size_t>(i)] = Eigen::Vector3d(x, y, hardpoint_z_m);
     }
+    wheel_ray_m = config.suspension_rest_length_m + config.wheel_radius_m;
+  }
+
+  struct GroundHit {
+    Eigen::Vector3d point_m;
+    Eigen::Vector3d normal;  // unit, facing the ray's origin
+  };
+  /// The drivable ground along the segment from -> to (the car's own body is not hit).
+  std::optional<GroundHit> ground_hit(const Eigen::Vector3d& from, const Eigen::Vector3d& to) {
+    struct GroundOnly : btCollisionWorld::ClosestRayResultCallback {
+      using ClosestRayResultCallback::ClosestRayResultCallback;
+      const btCollisionObject* ground = nullptr;
+      bool needsCollision(btBroadphaseProxy* proxy) const override {
+        return proxy->m_clientObject == ground;
+      }
+    };
+    GroundOnly ray(btVector3(btScalar(from.x()), btScalar(from.y()), btScalar(from.z())),
+                   btVector3(btScalar(to.x()), btScalar(to.y()), btScalar(to.z())));
+    ray.ground = ground.get();
+    world.rayTest(ray.m_rayFromWorld, ray.m_rayToWorld, ray);
+    if (!ray.hasHit()) return std::nullopt;
+    const btVector3& p = ray.m_hitPointWorld;
+    const btVector3& n = ray.m_hitNormalWorld;
+    return GroundHit{Eigen::Vector3d(p.x(), p.y(), p.z()),
+                     Eigen::Vector3d(n.x(), n.y(), n.z()).normalized()};
+  }
+
+  /// The plane the car stands on (GroundPlane) with the chassis at T_world_chassis: the wheels'
+  /// rays from their hardpoints along the chassis' down axis, as Bullet casts them.
+  std::optional<GroundPlane> ground_under(const Eigen::Isometry3d& T_world_chassis) {
+    const Eigen::Vector3d down = -T_world_chassis.linear().col(2);
+    std::array<GroundHit, 4> hits;
+    std::size_t n = 0;
+    for (const auto& hardpoint : hardpoints_chassis_m) {
+      const Eigen::Vector3d from = T_world_chassis * hardpoint;
+      if (auto hit = ground_hit(from, from + wheel_ray_m * down)) hits[n++] = *hit;
+    }
+    if (n == 0) return std::nullopt;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) normal += hits[i].normal;
+    GroundPlane plane;
+    plane.normal = normal.normalized();
+    plane.offset_m = 0.0;
+    for (std::size_t i = 0; i < n; ++i) plane.offset_m += plane.normal.dot(hits[i].point_m);
+    plane.offset_m /= static_cast<double>(n);
+    return plane;
   }
 };
 
@@ -121,143 +174,17 @@ Eigen::Isometry3d from_bt(const btTransform& T) {
   return out;
 }
 
-/// The path as arc-length-parameterised segments with a planned speed limit per vertex.
-class PathGeometry {
- public:
-  PathGeometry(const DrivePath& path, const ControllerConfig& controller) : path_(path) {
-    points_ = path.points_m;
-    speeds_ = path.speeds_mps;
-    if (path.closed) {
-      points_.push_back(points_.front());
-      speeds_.push_back(speeds_.front());
-    }
-    arc_m_.assign(points_.size(), 0.0);
-    for (std::size_t i = 1; i < points_.size(); ++i)
-      arc_m_[i] = arc_m_[i - 1] + (points_[i] - points_[i - 1]).norm();
-    // Curvature limit at each inner vertex: turning angle over the shorter adjacent segment.
-    limit_mps_ = speeds_;
-    for (std::size_t i = 0; i < points_.size(); ++i) {
-      const bool inner = i > 0 && i + 1 < points_.size();
-      if (!inner && !path.closed) continue;
-      const std::size_t prev = i > 0 ? i - 1 : points_.size() - 2;
-      const std::size_t next = i + 1 < points_.size() ? i + 1 : 1;
-      const Eigen::Vector2d a = points_[i] - points_[prev];
-      const Eigen::Vector2d b = points_[next] - points_[i];
-      if (a.norm() < 1e-9 || b.norm() < 1e-9) continue;
-      const double turn = std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b)));
-      const double curvature = turn / std::max(0.5, std::min(a.norm(), b.norm()));
-      if (curvature > 1e-6)
-        limit_mps_[i] =
-            std::min(limit_mps_[i], std::sqrt(controller.max_lateral_accel_mps2 / curvature));
-    }
-  }
-
-  double length_m() const { return arc_m_.back(); }
-  bool closed() const { return path_.closed; }
-
-  /// Arc length `s` folded onto one lap.
-  double fold(double s) const {
-    if (!path_.closed) return std::clamp(s, 0.0, length_m());
-    const double lap = std::fmod(s, length_m());
-    return lap < 0 ? lap + length_m() : lap;
-  }
-
-  std::size_t segment_at(double s_folded) const {
-    const auto it = std::upper_bound(arc_m_.begin(), arc_m_.end(), s_folded);
-    const auto i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, it - arc_m_.begin() - 1));
-    return std::min(i, points_.size() - 2);
-  }
-
-  Eigen::Vector2d point_at(double s) const {
-    const double f = fold(s);
-    const std::size_t i = segment_at(f);
-    const double length = arc_m_[i + 1] - arc_m_[i];
-    const double t = length > 0 ? (f - arc_m_[i]) / length : 0.0;
-    return points_[i] + t * (points_[i + 1] - points_[i]);
-  }
-
-  double heading_at(double s) const {
-    const std::size_t i = segment_at(fold(s));
-    const Eigen::Vector2d d = points_[i + 1] - points_[i];
-    return std::atan2(d.y(), d.x());
-  }
-
-  /// Nearest point to `p` with arc length in [s_from, s_to] (unfolded); returns {s, distance}.
-  std::pair<double, double> project(const Eigen::Vector2d& p, double s_from, double s_to) const {
-    double best_s = s_from, best_d = std::numeric_limits<double>::infinity();
-    const double step = 0.05;
-    // Per segment projection over the window (segments are visited in unfolded order).
-    double s = s_from;
-    while (s <= s_to) {
-      const double f = fold(s);
-      const std::size_t i = segment_at(f);
-      const double lap_start = s - f;
-      const Eigen::Vector2d a = points_[i], b = points_[i + 1];
-      const Eigen::Vector2d ab = b - a;
-      const double len2 = ab.squaredNorm();
-      const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-      const double cand_s = lap_start + arc_m_[i] + t * std::sqrt(len2);
-      const double d = (a + t * ab - p).norm();
-      if (cand_s >= s_from - 1e-9 && cand_s <= s_to + 1e-9 && d < best_d) {
-        best_d = d;
-        best_s = cand_s;
-      }
-      const double next = lap_start + arc_m_[i + 1];
-      s = std::max(next, s + step) + 1e-9;
-      if (!path_.closed && next >= length_m()) break;
-    }
-    return {best_s, best_d};
-  }
-
-  /// Speed allowed at unfolded arc length `s` so that every vertex limit ahead can be met with
-  /// the planned deceleration (v^2 = v_i^2 + 2 a d).
-  double allowed_speed(double s, double decel_mps2, double horizon_m) const {
-    // The waypoint speeds hold when passing them, linear in between; a crawl floor keeps a
-    // zero-speed waypoint (an open route's end) from stalling the car before it (the braking
-    // curve into the end of the route brings it to rest).
-    const double f = fold(s);
-    const std::size_t k = segment_at(f);
-    const double length = arc_m_[k + 1] - arc_m_[k];
-    const double t = length > 0 ? std::clamp((f - arc_m_[k]) / length, 0.0, 1.0) : 0.0;
-    double v = std::max(kCrawlMps, speeds_[k] + t * (speeds_[k + 1] - speeds_[k]));
-    const double lap_start = s - fold(s);
-    for (int lap = 0; lap < 2; ++lap) {
-      const double base = lap_start + lap * length_m();
-      for (std::size_t i = 0; i < points_.size(); ++i) {
-        const double d = base + arc_m_[i] - s;
-        if (d < 0 || d > horizon_m) continue;
-        const double limit = std::max(kCrawlMps, limit_mps_[i]);
-        v = std::min(v, std::sqrt(limit * limit + 2 * decel_mps2 * d));
-      }
-      if (!path_.closed) break;
-    }
-    return v;
-  }
-
- private:
-  const DrivePath& path_;
-  std::vector<Eigen::Vector2d> points_;
-  std::vector<double> speeds_, arc_m_, limit_mps_;
-};
-
-std::unique_ptr<btCollisionShape> drivable_mesh(const scenes::Scene& scene,
-                                                std::unique_ptr<btTriangleMesh>& mesh) {
+std::unique_ptr<btCollisionShape> ground_shape(const std::vector<scenes::WorldTriangle>& triangles,
+                                               std::unique_ptr<btTriangleMesh>& mesh) {
+  if (triangles.empty())
+    throw InputError("scene: no drivable ground (docs/scenes.md, \"Drivable ground\")");
   mesh = std::make_unique<btTriangleMesh>(true, false);
-  for (const auto& instance : scene.instances) {
-    if (instance.object >= scene.objects.size() || !scene.objects[instance.object].drivable)
-      continue;
-    const auto& m = scene.meshes.at(instance.mesh);
-    for (const auto& t : m.triangles) {
-      btVector3 v[3];
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3d w = instance.T_world_mesh * m.vertices_m.at(t[k]).cast<double>();
-        v[k] = btVector3(btScalar(w.x()), btScalar(w.y()), btScalar(w.z()));
-      }
-      mesh->addTriangle(v[0], v[1], v[2], false);
-    }
+  for (const auto& t : triangles) {
+    btVector3 v[3];
+    for (int k = 0; k < 3; ++k)
+      v[k] = btVector3(btScalar(t[k].x()), btScalar(t[k].y()), btScalar(t[k].z()));
+    mesh->addTriangle(v[0], v[1], v[2], false);
   }
-  if (mesh->getNumTriangles() == 0)
-    throw InputError("scene: no drivable surface (no object marked drivable has triangles)");
   return std::make_unique<btBvhTriangleMeshShape>(mesh.get(), true);
 }
 
@@ -267,6 +194,76 @@ double pitch_deg_of(const Eigen::Matrix3d& R) {
 double roll_deg_of(const Eigen::Matrix3d& R) {
   return std::asin(std::clamp(R(2, 1), -1.0, 1.0)) * kDegPerRad;
 }
+
+std::string format(const char* pattern, auto... values) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof buffer, pattern, values...);
+  return buffer;
+}
+
+/// The message of a stall: where, the grade, and which limit to raise.
+std::string stall_message(const DriveFailure& f, const VehicleConfig& vehicle,
+                          const ControllerConfig& controller) {
+  std::string text = format(
+      "the car stalled at (%.1f, %.1f, %.1f) m, %.1f m along the route, %.1f s into the drive "
+      "(less than controller.stall_progress_m = %.2f m of progress in controller.stall_time_s = "
+      "%.1f s), on a grade of %.1f %% (%.1f deg): ",
+      f.position_m.x(), f.position_m.y(), f.position_m.z(), f.progress_m, f.stamp_s,
+      controller.stall_progress_m, controller.stall_time_s, 100 * f.grade,
+      std::atan(f.grade) * kDegPerRad);
+  const double sin_slope = std::sin(std::atan(f.grade));
+  const double needed_n = vehicle.mass_kg * (kGravity_mps2 * sin_slope + controller.max_accel_mps2);
+  if (f.grade > 0.02 && needed_n > vehicle.max_engine_force_n) {
+    text += format(
+        "climbing it and accelerating at controller.max_accel_mps2 needs about %.0f N: raise "
+        "vehicle.max_engine_force_n (now %.0f N)",
+        needed_n, vehicle.max_engine_force_n);
+  } else if (f.grade > 0.02) {
+    text += format(
+        "the engine's force (vehicle.max_engine_force_n = %.0f N) exceeds what the rear tyres "
+        "can transmit: raise vehicle.tyre_friction (now %.2f) or lower the route's grade",
+        vehicle.max_engine_force_n, vehicle.tyre_friction);
+  } else {
+    text += "the car is blocked (a step higher than it can mount, or an obstacle on its route)";
+  }
+  return text;
+}
+
+std::string left_route_message(const DriveFailure& f, const ControllerConfig& controller) {
+  return format(
+      "the car left the route at (%.1f, %.1f, %.1f) m, %.1f m along it, %.1f s into the drive: "
+      "its rear axle was %.2f m from the route, more than controller.max_cross_track_m = %.2f m "
+      "for longer than controller.max_off_route_s = %.1f s, on a grade of %.1f %%: slow down "
+      "where the route turns (route.max_speed_mps, controller.max_lateral_accel_mps2), keep the "
+      "route on the drivable ground, or raise controller.max_cross_track_m",
+      f.position_m.x(), f.position_m.y(), f.position_m.z(), f.progress_m, f.stamp_s,
+      f.cross_track_m, controller.max_cross_track_m, controller.max_off_route_s, 100 * f.grade);
+}
+
+/// Watches the drive for a stall or a departure from the route.
+class FailureMonitor {
+ public:
+  explicit FailureMonitor(const ControllerConfig& controller) : controller_(controller) {}
+
+  std::optional<DriveFailure::Kind> check(double stamp_s, bool driving, double progress_m,
+                                          double cross_track_m) {
+    if (!driving || progress_m >= progress_at_m_ + controller_.stall_progress_m) {
+      progress_since_s_ = stamp_s;
+      progress_at_m_ = progress_m;
+    }
+    if (!driving || cross_track_m <= controller_.max_cross_track_m) off_route_since_s_ = stamp_s;
+    if (stamp_s - progress_since_s_ > controller_.stall_time_s) return DriveFailure::Kind::kStalled;
+    if (stamp_s - off_route_since_s_ > controller_.max_off_route_s)
+      return DriveFailure::Kind::kLeftRoute;
+    return std::nullopt;
+  }
+
+ private:
+  const ControllerConfig& controller_;
+  double progress_since_s_ = 0.0;  // the last time the car made progress (or was held)
+  double progress_at_m_ = 0.0;
+  double off_route_since_s_ = 0.0;  // the last time it was on the route (or held)
+};
 
 }  // namespace
 
@@ -303,6 +300,9 @@ void VehicleConfig::validate() const {
                  "in (1, 60) deg");
   require_config(physics_rate_hz >= 60 && physics_rate_hz <= 2000, "vehicle.physics_rate_hz",
                  "in [60, 2000] Hz");
+  require_config(ground_clearance_m >= 0.05 && ground_clearance_m < chassis_size_m.z(),
+                 "vehicle.ground_clearance_m", "in [0.05, chassis height) m");
+  require_config(start_drop_m >= 0 && start_drop_m <= 0.5, "vehicle.start_drop_m", "in [0, 0.5] m");
 }
 
 void ControllerConfig::validate() const {
@@ -320,6 +320,34 @@ void ControllerConfig::validate() const {
                  "controller.max_lateral_accel_mps2", "in (0, 10)");
   require_config(settle_time_s >= 0 && settle_time_s < 60, "controller.settle_time_s",
                  "in [0, 60) s");
+  const auto positive = [](double value, double below, const char* field, const char* range) {
+    require_config(value > 0 && value < below, std::string("controller.") + field, range);
+  };
+  positive(min_pursuit_distance_m, 50, "min_pursuit_distance_m", "in (0, 50) m");
+  positive(curvature_min_segment_m, 50, "curvature_min_segment_m", "in (0, 50) m");
+  positive(crawl_speed_mps, 10, "crawl_speed_mps", "in (0, 10) m/s");
+  positive(speed_plan_horizon_m, 1000, "speed_plan_horizon_m", "in (0, 1000) m");
+  positive(feedforward_preview_m, 10, "feedforward_preview_m", "in (0, 10) m");
+  require_config(stop_plan_decel_share > 0 && stop_plan_decel_share <= 1,
+                 "controller.stop_plan_decel_share", "in (0, 1]");
+  require_config(stop_margin_m >= 0 && stop_margin_m < 1, "controller.stop_margin_m",
+                 "in [0, 1) m");
+  positive(stop_capture_radius_m, 5, "stop_capture_radius_m", "in (0, 5) m");
+  positive(stopped_speed_mps, 2, "stopped_speed_mps", "in (0, 2) m/s");
+  require_config(stop_passed_m > stop_capture_radius_m && stop_passed_m < 100,
+                 "controller.stop_passed_m", "in (stop_capture_radius_m, 100) m");
+  require_config(route_end_margin_m >= 0 && route_end_margin_m < 10,
+                 "controller.route_end_margin_m", "in [0, 10) m");
+  require_config(progress_window_back_m >= 0 && progress_window_back_m < 100,
+                 "controller.progress_window_back_m", "in [0, 100) m");
+  positive(progress_window_ahead_m, 100, "progress_window_ahead_m", "in (0, 100) m");
+  require_config(moving_speed_mps >= 0 && moving_speed_mps < 10, "controller.moving_speed_mps",
+                 "in [0, 10) m/s");
+  positive(max_cross_track_m, 100, "max_cross_track_m", "in (0, 100) m");
+  require_config(max_off_route_s >= 0 && max_off_route_s < 600, "controller.max_off_route_s",
+                 "in [0, 600) s");
+  positive(stall_time_s, 600, "stall_time_s", "in (0, 600) s");
+  positive(stall_progress_m, 100, "stall_progress_m", "in (0, 100) m");
 }
 
 void DrivePath::validate() const {
@@ -344,7 +372,7 @@ double settled_rest_height_m(const VehicleConfig& vehicle) {
   start.setOrigin(btVector3(0, 0, btScalar(vehicle.centre_of_mass_height_m + 0.05)));
   physics.add_car(vehicle, start);
   const btScalar dt = btScalar(1.0 / vehicle.physics_rate_hz);
-  for (int i = 0; i < static_cast<int>(6.0 * vehicle.physics_rate_hz); ++i) {
+  for (int i = 0; i < static_cast<int>(kSettleOnPlaneS * vehicle.physics_rate_hz); ++i) {
     for (int w = 0; w < 4; ++w)
       physics.vehicle->setBrake(btScalar(vehicle.max_brake_force_n / 4 * dt), w);
     physics.world.stepSimulation(dt, 0, dt);
@@ -352,9 +380,9 @@ double settled_rest_height_m(const VehicleConfig& vehicle) {
   return physics.chassis->getCenterOfMassPosition().z();
 }
 
-DriveResult drive(const scenes::Scene& scene, const DrivePath& path, const VehicleConfig& vehicle,
-                  const ControllerConfig& controller, const DriveLimits& limits,
-                  const std::function<void(double)>& progress) {
+DriveResult drive(const std::vector<scenes::WorldTriangle>& drivable_ground, const DrivePath& path,
+                  const VehicleConfig& vehicle, const ControllerConfig& controller,
+                  const DriveLimits& limits, const std::function<void(double)>& progress) {
   vehicle.validate();
   controller.validate();
   path.validate();
@@ -366,58 +394,48 @@ DriveResult drive(const scenes::Scene& scene, const DrivePath& path, const Vehic
 
   const PathGeometry geometry(path, controller);
   PhysicsWorld physics;
-  physics.set_ground(drivable_mesh(scene, physics.ground_mesh));
+  physics.set_ground(ground_shape(drivable_ground, physics.ground_mesh));
 
-  // Start: on the drivable surface under the first point, heading along the first segment.
+  // Start: rear axle on the drivable ground under the first point, heading along the first
+  // segment, lying on the ground under the wheels (tilted with it on a slope).
   const Eigen::Vector2d start_xy = path.points_m.front();
-  btCollisionWorld::ClosestRayResultCallback ray(
-      btVector3(btScalar(start_xy.x()), btScalar(start_xy.y()), 1000),
-      btVector3(btScalar(start_xy.x()), btScalar(start_xy.y()), -1000));
-  physics.world.rayTest(ray.m_rayFromWorld, ray.m_rayToWorld, ray);
-  if (!ray.hasHit())
+  const auto start_hit = physics.ground_hit(Eigen::Vector3d(start_xy.x(), start_xy.y(), 1000),
+                                            Eigen::Vector3d(start_xy.x(), start_xy.y(), -1000));
+  if (!start_hit)
     throw InputError("route: the first waypoint (" + std::to_string(start_xy.x()) + ", " +
-                     std::to_string(start_xy.y()) + ") is not above a drivable surface");
+                     std::to_string(start_xy.y()) + ") is not above the drivable ground");
   Eigen::Isometry3d T_world_vehicle0 = Eigen::Isometry3d::Identity();
   T_world_vehicle0.linear() =
       Eigen::AngleAxisd(geometry.heading_at(0.0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  // Rear axle on the first point: the chassis is wheelbase/2 ahead of it; dropped from 2 cm.
   T_world_vehicle0.translation() =
-      Eigen::Vector3d(start_xy.x(), start_xy.y(), ray.m_hitPointWorld.z() + 0.02);
+      Eigen::Vector3d(start_xy.x(), start_xy.y(), start_hit->point_m.z() + vehicle.start_drop_m);
   physics.add_car(vehicle, to_bt(T_world_vehicle0 * T_chassis_vehicle.inverse()));
+  const auto plane0 = physics.ground_under(T_world_vehicle0 * T_chassis_vehicle.inverse());
+  if (plane0 && plane0->normal != Eigen::Vector3d::UnitZ()) {
+    T_world_vehicle0.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), plane0->normal)
+            .toRotationMatrix() *
+        T_world_vehicle0.linear();
+    physics.chassis->setCenterOfMassTransform(
+        to_bt(T_world_vehicle0 * T_chassis_vehicle.inverse()));
+    physics.chassis_motion->setWorldTransform(
+        to_bt(T_world_vehicle0 * T_chassis_vehicle.inverse()));
+  }
 
   const double dt = 1.0 / vehicle.physics_rate_hz;
-  const double hold_impulse = vehicle.max_brake_force_n / 4 * dt;
-  enum class Mode { kDrive, kHold, kDone };
-  Mode mode = Mode::kHold;  // settle on the suspension before moving
-  double hold_since_s = 0.0;
-  bool acquiring = false;
-  std::size_t next_stop = 0;  // index into the unfolded stop sequence
-  const std::size_t stops_per_lap = path.stops_at_m.size();
-  const std::size_t laps = path.closed ? limits.laps : 1;
-  const double end_s = path.closed ? (laps == 0 ? std::numeric_limits<double>::infinity()
-                                                : static_cast<double>(laps) * geometry.length_m())
-                                   : geometry.length_m();
-  auto stop_arc = [&](std::size_t k) -> double {
-    if (stops_per_lap == 0) return std::numeric_limits<double>::infinity();
-    const double lap = static_cast<double>(k / stops_per_lap);
-    const double s =
-        lap * (path.closed ? geometry.length_m() : 0.0) + path.stops_at_m[k % stops_per_lap];
-    if (!path.closed && k >= stops_per_lap) return std::numeric_limits<double>::infinity();
-    return s;
-  };
-  // A stop at the very start is acquired during the initial settle.
-  bool hold_is_stop = stop_arc(0) < 0.3;
-
-  double s_progress = 0.0, speed_integral = 0.0;
+  StopScheduler scheduler(path, geometry, controller, limits);
+  FailureMonitor monitor(controller);
+  ControllerState memory;
+  double s_progress = 0.0;
   double sum_sq_cross = 0.0;
   std::size_t driving_steps = 0;
   Eigen::Vector3d last_position = T_world_vehicle0.translation();
-  const double cross_window_back = 2.0, cross_window_ahead = 10.0;
+  GroundPlane ground;
 
-  for (std::size_t step = 0; mode != Mode::kDone; ++step) {
+  for (std::size_t step = 0; !scheduler.done(); ++step) {
     const double t = static_cast<double>(step) * dt;
-    const Eigen::Isometry3d T_world_vehicle =
-        from_bt(physics.chassis->getCenterOfMassTransform()) * T_chassis_vehicle;
+    const Eigen::Isometry3d T_world_chassis = from_bt(physics.chassis->getCenterOfMassTransform());
+    const Eigen::Isometry3d T_world_vehicle = T_world_chassis * T_chassis_vehicle;
     const Eigen::Vector3d velocity(physics.chassis->getLinearVelocity().x(),
                                    physics.chassis->getLinearVelocity().y(),
                                    physics.chassis->getLinearVelocity().z());
@@ -425,16 +443,21 @@ DriveResult drive(const scenes::Scene& scene, const DrivePath& path, const Vehic
     const double speed = velocity.dot(forward);
     const Eigen::Vector2d rear = T_world_vehicle.translation().head<2>();
     const auto [s_near, cross] =
-        geometry.project(rear, s_progress - cross_window_back, s_progress + cross_window_ahead);
+        geometry.project(rear, s_progress - controller.progress_window_back_m,
+                         s_progress + controller.progress_window_ahead_m);
     s_progress = std::max(s_progress, s_near);
+    if (const auto plane = physics.ground_under(T_world_chassis)) ground = *plane;
+    const double grade = grade_along_heading(T_world_vehicle, ground.normal);
 
     result.vehicle.append({t, T_world_vehicle});
     result.speed_mps.push_back(speed);
     result.pitch_deg.push_back(pitch_deg_of(T_world_vehicle.linear()));
     result.cross_track_m.push_back(cross);
+    result.ground.push_back(ground);
     auto& stats = result.statistics;
     stats.steps++;
     stats.max_speed_mps = std::max(stats.max_speed_mps, std::abs(speed));
+    stats.max_abs_grade = std::max(stats.max_abs_grade, std::abs(grade));
     stats.distance_m += (T_world_vehicle.translation() - last_position).norm();
     last_position = T_world_vehicle.translation();
     for (int w = 0; w < 4 && step > 0; ++w) {  // contacts exist after the first step
@@ -443,7 +466,8 @@ DriveResult drive(const scenes::Scene& scene, const DrivePath& path, const Vehic
         break;
       }
     }
-    if (mode == Mode::kDrive && std::abs(speed) > 0.2) {
+    if (scheduler.phase() == StopScheduler::Phase::kDrive &&
+        std::abs(speed) > controller.moving_speed_mps) {
       stats.cross_track_max_m = std::max(stats.cross_track_max_m, cross);
       sum_sq_cross += cross * cross;
       driving_steps++;
@@ -451,91 +475,42 @@ DriveResult drive(const scenes::Scene& scene, const DrivePath& path, const Vehic
     if (progress && step % 240 == 0) progress(t);
     if (limits.duration_s > 0 && t >= limits.duration_s) break;
 
-    double engine_n = 0.0, brake_impulse = 0.0, steer_rad = 0.0;
-    if (mode == Mode::kHold) {
-      brake_impulse = hold_impulse;
-      const double held_s = t - hold_since_s;
-      if (hold_is_stop && !acquiring && held_s >= controller.settle_time_s) {
-        acquiring = true;
-        result.stops.push_back({result.stops.size(), t, t, T_world_vehicle});
-      }
-      const double release_s = controller.settle_time_s + (hold_is_stop ? path.dwell_s : 0.0);
-      if (held_s >= release_s) {
-        if (acquiring) {
-          result.stops.back().end_s = t;
-          acquiring = false;
-          ++next_stop;
-          if (limits.acquisitions > 0 && result.stops.size() >= limits.acquisitions) {
-            mode = Mode::kDone;
-            continue;
-          }
-        }
-        mode = s_progress >= end_s - 0.5 ? Mode::kDone : Mode::kDrive;
-        speed_integral = 0.0;
-      }
+    const auto decision = scheduler.update(t, s_progress, speed, T_world_vehicle);
+    if (decision.phase == StopScheduler::Phase::kDone) continue;
+    const bool driving = decision.phase == StopScheduler::Phase::kDrive;
+    if (const auto kind = monitor.check(t, driving, s_progress, cross)) {
+      DriveFailure failure{*kind, t, T_world_vehicle.translation(), s_progress, grade, cross, ""};
+      failure.message = *kind == DriveFailure::Kind::kStalled
+                            ? stall_message(failure, vehicle, controller)
+                            : left_route_message(failure, controller);
+      if (limits.on_failure == DriveFailurePolicy::kError) throw DriveError(failure);
+      result.failure = failure;
+      break;
+    }
+
+    ControlCommand command;
+    if (!driving) {
+      command.brake_force_n = vehicle.max_brake_force_n;
+      if (decision.reset_controller) memory = {};
     } else {
-      // Stops already passed (e.g. beyond a skipped window) are dropped.
-      while (stop_arc(next_stop) < s_progress - 1.0) ++next_stop;
-      const double stop_s = std::min(stop_arc(next_stop), end_s);
-      const double to_stop = stop_s - s_progress;
-      // Target speed: route and curvature limits, and a braking curve into the next stop,
-      // planned at 70 % of the deceleration limit so the loop keeps a margin to catch up.
-      const double plan_decel = 0.7 * controller.max_decel_mps2;
-      auto target_at = [&](double s_m) {
-        const double v = geometry.allowed_speed(s_m, plan_decel, 40.0);
-        return std::min(v, std::sqrt(2 * plan_decel * std::max(0.0, stop_s - s_m - 0.05)));
-      };
-      const double target = target_at(s_progress);
-      // Feedforward: the acceleration that riding the speed profile needs, v dv/ds.
-      const double feedforward =
-          std::max(0.0, speed) * (target_at(s_progress + 0.2) - target) / 0.2;
-      if (to_stop < 0.3 && std::abs(speed) < 0.15) {
-        if (stop_arc(next_stop) > end_s + 1e-6) {  // the end of the route, not a stop
-          mode = Mode::kDone;
-          continue;
-        }
-        mode = Mode::kHold;
-        hold_since_s = t;
-        hold_is_stop = true;
-        brake_impulse = hold_impulse;
-      } else {
-        // PI speed control (anti-windup: integrate only when not saturated).
-        const double error = target - speed;
-        double accel =
-            feedforward + controller.speed_kp * error + controller.speed_ki * speed_integral;
-        const double saturated =
-            std::clamp(accel, -controller.max_decel_mps2, controller.max_accel_mps2);
-        if (saturated == accel) speed_integral += error * dt;
-        accel = saturated;
-        if (to_stop < 0.05) accel = -controller.max_decel_mps2;  // at or past the station
-        if (accel >= 0)
-          engine_n = std::min(vehicle.max_engine_force_n, vehicle.mass_kg * accel);
-        else
-          brake_impulse = std::min(vehicle.max_brake_force_n, vehicle.mass_kg * -accel) / 4 * dt;
-        // Pure pursuit on the rear axle: curvature 2 sin(alpha) / L to the lookahead point.
-        const double lookahead =
-            std::max(controller.lookahead_min_m, controller.lookahead_time_s * std::abs(speed));
-        const Eigen::Vector2d goal = geometry.point_at(s_progress + lookahead);
-        const Eigen::Vector3d goal_vehicle =
-            T_world_vehicle.inverse() *
-            Eigen::Vector3d(goal.x(), goal.y(), T_world_vehicle.translation().z());
-        const double distance = std::max(0.5, goal_vehicle.head<2>().norm());
-        const double alpha = std::atan2(goal_vehicle.y(), goal_vehicle.x());
-        steer_rad = std::atan(2.0 * vehicle.wheelbase_m * std::sin(alpha) / distance);
-        const double max_steer = vehicle.max_steer_deg / kDegPerRad;
-        steer_rad = std::clamp(steer_rad, -max_steer, max_steer);
-      }
+      const VehicleState state{T_world_vehicle, speed, ground.normal, s_progress};
+      const auto control =
+          drive_command(state, memory, decision.stop_at_m, geometry, controller, vehicle, dt);
+      command = control.command;
+      memory = control.next;
     }
     for (int w = 0; w < 4; ++w) {
       const bool front = w < 2;
-      physics.vehicle->setSteeringValue(front ? btScalar(steer_rad) : 0, w);
+      physics.vehicle->setSteeringValue(front ? btScalar(command.steer_rad) : 0, w);
       // Bullet drives along axle x up = backwards for our left-pointing axle: negate.
-      physics.vehicle->applyEngineForce(front ? 0 : btScalar(-engine_n / 2), w);
-      physics.vehicle->setBrake(btScalar(brake_impulse), w);
+      physics.vehicle->applyEngineForce(front ? 0 : btScalar(-command.engine_force_n / 2), w);
+      // Bullet's brakes are impulses per wheel: F dt.
+      physics.vehicle->setBrake(btScalar(command.brake_force_n / 4 * dt), w);
     }
     physics.world.stepSimulation(btScalar(dt), 0, btScalar(dt));
   }
-  if (acquiring) result.stops.back().end_s = result.vehicle.poses().back().stamp_s;
+  scheduler.finish(result.vehicle.poses().back().stamp_s);
+  result.stops = scheduler.stops();
   auto& stats = result.statistics;
   stats.cross_track_rms_m =
       driving_steps > 0 ? std::sqrt(sum_sq_cross / static_cast<double>(driving_steps)) : 0.0;

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -53,9 +55,10 @@ std::vector<std::map<std::string, double>> acquisitions_of(const std::filesystem
 }
 
 void expect_common_outputs(const std::filesystem::path& dir) {
-  for (const char* file : {"capture.pcap", "ground_truth.bin", "trajectory_vehicle.txt",
-                           "trajectory_sensor.txt", "vehicle_state.csv", "acquisitions.csv",
-                           "occupancy.yaml", "occupancy.pgm", "top_view.png", "manifest.json"})
+  for (const char* file :
+       {"capture.pcap", "ground_truth.bin", "trajectory_vehicle.txt", "trajectory_sensor.txt",
+        "ground_under_vehicle.txt", "vehicle_state.csv", "acquisitions.csv", "occupancy.yaml",
+        "occupancy.pgm", "top_view.png", "manifest.json"})
     EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
   const auto manifest = manifest_of(dir);
   EXPECT_EQ(manifest["drive"]["steps_off_surface"].get<int>(), 0);
@@ -121,6 +124,41 @@ TEST(Simulate, StreetCanyonRuns) {
                                dir.string() + "' --duration 1.5");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   expect_common_outputs(dir);
+}
+
+// ground_under_vehicle.txt on a 20 % slope rising along y, against the plane computed by hand:
+// z = 0.2 y + 1 is n . p = d with n = (0, -0.2, 1) / sqrt(1.04), d = 1 / sqrt(1.04).
+TEST(Simulate, GroundUnderTheVehicleFollowsTheSlope) {
+  const auto dir = test::scratch_dir();
+  std::ofstream(dir / "slope.obj") << "o ground.road.drivable\n"
+                                      "v -50 -50 -9\nv 50 -50 -9\nv 50 50 11\nv -50 50 11\n"
+                                      "f 1 2 3\nf 1 3 4\n";
+  std::ofstream(dir / "slope.yaml")
+      << "scene: {file: slope.obj}\n"
+         "route: {waypoints: [[0, -30], [0, 30]], closed: false, speed_mps: 4}\n"
+         "outputs: {pcap: false, occupancy: false, top_view: false}\n";
+  const auto out = dir / "out";
+  const auto r = test::run_cli("simulate '" + (dir / "slope.yaml").string() + "' -o '" +
+                               out.string() + "' --duration 5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream ground(out / "ground_under_vehicle.txt"), poses(out / "trajectory_sensor.txt");
+  std::string header;
+  std::getline(ground, header);
+  EXPECT_EQ(header.rfind("# stamp_s nx ny nz d", 0), 0u) << header;
+  const Eigen::Vector3d n = Eigen::Vector3d(0, -0.2, 1).normalized();
+  std::size_t lines = 0;
+  for (std::string line, pose; std::getline(ground, line) && std::getline(poses, pose); ++lines) {
+    std::istringstream fields(line);
+    std::string stamp, pose_stamp = pose.substr(0, pose.find(' '));
+    Eigen::Vector3d normal;
+    double d = 0;
+    fields >> stamp >> normal.x() >> normal.y() >> normal.z() >> d;
+    ASSERT_EQ(stamp, pose_stamp) << lines;
+    EXPECT_LT((normal - n).norm(), 1e-6) << line;
+    EXPECT_NEAR(d, n.z(), 1e-4) << line;
+  }
+  EXPECT_GT(lines, 1000u);                    // 5 s at 240 Hz
+  EXPECT_FALSE(std::getline(poses, header));  // as many lines as the trajectory
 }
 
 TEST(Simulate, BadScenarioFilesFailNamingTheField) {

@@ -38,7 +38,7 @@ TEST(Mount, PaperConfigurationHoldsInTheSimulatedGeometry) {
   path.speeds_mps = {3.0, 3.0};
   path.stops_at_m = {10.0};
   path.dwell_s = 0.2;
-  const auto result = drive(scene, path, {}, {}, {});
+  const auto result = drive(scenes::drivable_triangles(scene), path, {}, {}, {});
   ASSERT_EQ(result.stops.size(), 1u);
   MountConfig mount;
   mount.height_m = 1.745;

@@ -161,7 +161,8 @@ TEST(Scenario, CarFollowsTheDefaultPlazaRouteWithinThirtyCentimetres) {
   const auto scene = build_scene(s);
   DriveLimits limits;
   limits.laps = 1;
-  const auto result = drive(scene, build_drive_path(s), s.vehicle, s.controller, limits);
+  const auto result = drive(scenes::drivable_triangles(scene), build_drive_path(s), s.vehicle,
+                            s.controller, limits);
   const auto& stats = result.statistics;
   std::printf(
       "default plaza lap: %.1f m, cross-track rms %.3f m, max %.3f m, off-surface steps %zu\n",

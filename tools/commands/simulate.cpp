@@ -58,9 +58,11 @@ void run(const SimulateOptions& options) {
   const auto& d = result.drive;
   std::printf(
       "drive: %.1f s simulated, %.1f m, %zu acquisitions, cross-track rms %.3f m max %.3f m, "
-      "max pitch %.2f deg, max roll %.2f deg, %zu steps off the drivable surface\n",
+      "max pitch %.2f deg, max roll %.2f deg, max grade %.1f %%, %zu steps off the drivable "
+      "surface\n",
       result.simulated_s, d.distance_m, result.acquisitions, d.cross_track_rms_m,
-      d.cross_track_max_m, d.max_abs_pitch_deg, d.max_abs_roll_deg, d.steps_off_surface);
+      d.cross_track_max_m, d.max_abs_pitch_deg, d.max_abs_roll_deg, 100 * d.max_abs_grade,
+      d.steps_off_surface);
   const auto& l = result.lidar;
   if (l.packets > 0)
     std::printf(
@@ -68,6 +70,8 @@ void run(const SimulateOptions& options) {
         "%.3g rays/s\n",
         static_cast<unsigned long long>(l.packets), l.simulated_s, l.wall_s, l.real_time_factor(),
         l.rays_per_s());
+  if (!result.drive_warning.empty())
+    std::fprintf(stderr, "warning: the drive ended early: %s\n", result.drive_warning.c_str());
   std::printf("wrote %zu files to %s in %.1f s\n", result.written.size(), options.out_dir.c_str(),
               result.wall_s);
 }
