@@ -168,7 +168,7 @@ SpeedSpan speed_between(const DriveResult& result, const Eigen::Vector2d& along,
     span.max_mps = std::max(span.max_mps, result.speed_mps[i]);
     ++n;
   }
-  span.mean_mps /= std::max<std::size_t>(n, 1);
+  span.mean_mps /= static_cast<double>(std::max<std::size_t>(n, 1));
   return span;
 }
 
