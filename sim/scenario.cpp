@@ -468,15 +468,18 @@ void with_file(const std::filesystem::path& file, F&& check) {
 }
 
 /// ground_under_vehicle.txt (docs/ground-truth-format.md): per trajectory sample the plane
-/// n . p = d the car stands on, on the stamps of trajectory_sensor.txt.
-void write_ground_under_vehicle(const DriveResult& drive, const std::filesystem::path& path) {
+/// n . p = d the car stands on, stamped as trajectory_sensor.txt (the capture's clock, %.9f).
+void write_ground_under_vehicle(const DriveResult& drive, double capture_clock_offset_s,
+                                const std::filesystem::path& path) {
   sensor::write_file_atomically(path, [&](std::ostream& out) {
-    out << "# stamp_s nx ny nz d (world frame: the plane n.p = d under the vehicle, n up)\n"
-        << std::setprecision(15);  // the stamps as trajectory_sensor.txt writes them
+    out << "# stamp_s nx ny nz d (world frame: the plane n.p = d under the vehicle, n up)\n";
+    char line[160];
     for (std::size_t i = 0; i < drive.vehicle.size(); ++i) {
       const auto& plane = drive.ground[i];
-      out << drive.vehicle.poses()[i].stamp_s << ' ' << plane.normal.x() << ' ' << plane.normal.y()
-          << ' ' << plane.normal.z() << ' ' << plane.offset_m << '\n';
+      std::snprintf(line, sizeof line, "%.9f %.15g %.15g %.15g %.15g\n",
+                    drive.vehicle.poses()[i].stamp_s + capture_clock_offset_s, plane.normal.x(),
+                    plane.normal.y(), plane.normal.z(), plane.offset_m);
+      out << line;
     }
   });
 }
@@ -734,7 +737,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   sensor::write_tum_poses(sensor::shift_stamps(sensor_trajectory, capture_clock_s),
                           out_dir / "trajectory_sensor.txt");
   written(out_dir / "trajectory_sensor.txt");
-  write_ground_under_vehicle(drive_result, out_dir / "ground_under_vehicle.txt");
+  write_ground_under_vehicle(drive_result, capture_clock_s, out_dir / "ground_under_vehicle.txt");
   written(out_dir / "ground_under_vehicle.txt");
   sensor::write_file_atomically(out_dir / "vehicle_state.csv", [&](std::ostream& out) {
     out << "stamp_s,speed_mps,pitch_deg,cross_track_m\n" << std::setprecision(9);
