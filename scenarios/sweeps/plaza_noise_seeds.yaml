@@ -1,12 +1,12 @@
-# The plaza drive's accuracy against the range noise, over 20 seeds (each seed its own plaza:
-# the generator's layout and the sensor's noise draws), 5 s of driving per job: 60 jobs.
+# The plaza drive's accuracy against the range noise, over 25 seeds (each seed its own plaza:
+# the generator's layout and the sensor's noise draws), 5 s of driving per job: 100 jobs.
 #   zenea sweep scenarios/sweeps/plaza_noise_seeds.yaml -o run/sweep    (docs/sweeps.md)
 scenario: ../plaza_loop.yaml
 set:
   run.duration_s: 5
 axes:
-  noise.sigma_m: [0.01, 0.0167, 0.03]
-  seed: [1..20]
+  noise.sigma_m: [0.005, 0.01, 0.0167, 0.03]
+  seed: [1..25]
 methods: [paper, refined]
 resources:
   cpus: 1

@@ -93,8 +93,8 @@ TEST(Sweep, JobScenarioKeepsRelativePathsWorkingFromAnotherFolder) {
 
 TEST(Sweep, ShippedSweepLoads) {
   const Sweep sweep = load_sweep(test::source_dir("scenarios/sweeps/plaza_noise_seeds.yaml"));
-  EXPECT_EQ(sweep.jobs.size(), 60u);
-  EXPECT_EQ(sweep.jobs.back().label(), "noise.sigma_m=0.03 seed=20");
+  EXPECT_EQ(sweep.jobs.size(), 100u);
+  EXPECT_EQ(sweep.jobs.back().label(), "noise.sigma_m=0.03 seed=25");
 }
 
 TEST(Sweep, UnknownPathsAndBadValuesAreErrorsNamingTheAxis) {

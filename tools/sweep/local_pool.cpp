@@ -3,14 +3,17 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sensor_model/errors.hpp"
@@ -81,6 +84,7 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
 
   std::map<pid_t, Running> running;
   std::size_t next = 0, done = 0;
+  const auto pool_start = std::chrono::steady_clock::now();
   while (next < pending.size() || !running.empty()) {
     while (next < pending.size() && running.size() < processes) {
       const SweepJob& job = sweep.jobs[pending[next++]];
@@ -88,10 +92,11 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
           job.index, std::chrono::steady_clock::now()};
     }
     int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
+    struct rusage usage {};
+    const pid_t pid = ::wait4(-1, &status, 0, &usage);
     if (pid < 0) {
       if (errno == EINTR) continue;
-      throw InputError("zenea sweep: lost track of the job processes (waitpid failed)");
+      throw InputError("zenea sweep: lost track of the job processes (wait4 failed)");
     }
     const auto it = running.find(pid);
     if (it == running.end()) continue;
@@ -100,6 +105,9 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
         std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.start).count();
     running.erase(it);
     ++done;
+    result.job_wall_s += wall_s;
+    result.job_cpu_s += static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                        1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
     const JobState state = read_job_state(sweep_dir, job);
     if (state.status == JobStatus::kFinished) {
       ++result.finished;
@@ -116,6 +124,18 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
                   (job_dir(sweep_dir, job) / "log.txt").string().c_str());
     }
     std::fflush(stdout);
+  }
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - pool_start).count();
+  if (total > 0) {
+    const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+    std::printf(
+        "pool: %zu jobs in %.1f s, %zu at a time (each place busy %.0f %% of the time); job CPU "
+        "time %.1f s = %.0f %% of the %zu cores (less where other programs share them)\n",
+        total, result.wall_s, processes,
+        100.0 * result.job_wall_s / (result.wall_s * static_cast<double>(processes)),
+        result.job_cpu_s, 100.0 * result.job_cpu_s / (result.wall_s * static_cast<double>(cores)),
+        cores);
   }
   return result;
 }

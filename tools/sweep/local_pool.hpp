@@ -17,6 +17,9 @@ struct LocalPoolResult {
   std::size_t already_finished = 0;
   std::size_t finished = 0;
   std::size_t failed = 0;
+  double wall_s = 0.0;      // from the first job's start to the last one's end
+  double job_wall_s = 0.0;  // the job processes' wall times, summed
+  double job_cpu_s = 0.0;   // their user + system CPU time, summed (wait4's rusage)
 };
 
 /// Runs the sweep's unfinished jobs with `processes` at a time, `zenea` being the program to
