@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "sensor_model/atomic_file.hpp"
@@ -23,7 +24,7 @@ namespace {
 struct SweepOptions {
   std::string sweep_file;
   std::string out_dir;
-  std::size_t jobs = std::max(1u, std::thread::hardware_concurrency());
+  std::optional<std::size_t> jobs;  // default: the cores / the sweep's resources.cpus
   bool slurm = false;
   bool dry_run = false;
   bool wait = false;
@@ -75,7 +76,10 @@ void run_sweep(const SweepOptions& options) {
   if (options.slurm) return run_slurm(sweep, dir, options);
   if (options.dry_run || options.wait)
     throw CLI::ValidationError("--dry-run and --wait", "only with --slurm");
-  const auto result = run_local_pool(sweep, dir, options.jobs, this_executable());
+  const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t jobs = options.jobs.value_or(
+      std::max<std::size_t>(1, cores / static_cast<std::size_t>(sweep.resources.cpus)));
+  const auto result = run_local_pool(sweep, dir, jobs);
   std::printf("ran %zu jobs: %zu finished, %zu failed\n", result.finished + result.failed,
               result.finished, result.failed);
   report_and_check(dir);
@@ -92,7 +96,8 @@ const CommandRegistration sweep_registration("sweep", [](CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", options->out_dir, "Sweep folder (its manifest, jobs, report)")
       ->required();
-  cmd->add_option("-j,--jobs", options->jobs, "Local pool: jobs at a time (default: the cores)")
+  cmd->add_option("-j,--jobs", options->jobs,
+                  "Local pool: jobs at a time (default: the cores / resources.cpus)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--slurm", options->slurm,
                 "Write an sbatch job-array script (one task per unfinished job) and submit it");

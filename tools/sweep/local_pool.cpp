@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -27,14 +28,14 @@ struct Running {
   std::chrono::steady_clock::time_point start;
 };
 
-/// Starts `zenea sweep-job DIR --index I --threads T`, its output into the job's log.txt. The
+/// Starts `zenea sweep-job DIR --index I --threads T`, its output into the job's log.txt: this
+/// very program (/proc/self/exe: the same binary even if the file is rebuilt meanwhile). The
 /// child asks for SIGTERM when the pool dies, so that no job outlives a killed sweep.
-pid_t start_job(const std::filesystem::path& zenea, const std::filesystem::path& sweep_dir,
-                const SweepJob& job, int threads) {
+pid_t start_job(const std::filesystem::path& sweep_dir, const SweepJob& job, int threads) {
   const auto dir = job_dir(sweep_dir, job);
   std::filesystem::create_directories(dir);
   const std::string log = (dir / "log.txt").string();
-  std::vector<std::string> args = {zenea.string(),
+  std::vector<std::string> args = {"zenea",
                                    "sweep-job",
                                    sweep_dir.string(),
                                    "--index",
@@ -56,7 +57,9 @@ pid_t start_job(const std::filesystem::path& zenea, const std::filesystem::path&
       ::dup2(fd, STDERR_FILENO);
       ::close(fd);
     }
-    ::execv(argv[0], argv.data());
+    ::execv("/proc/self/exe", argv.data());
+    constexpr char kMessage[] = "zenea sweep: cannot execute /proc/self/exe for the job\n";
+    [[maybe_unused]] const auto written = ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
     ::_exit(127);
   }
   return pid;
@@ -64,10 +67,18 @@ pid_t start_job(const std::filesystem::path& zenea, const std::filesystem::path&
 
 }  // namespace
 
-std::filesystem::path this_executable() { return std::filesystem::read_symlink("/proc/self/exe"); }
+std::filesystem::path this_executable() {
+  const std::string path = std::filesystem::read_symlink("/proc/self/exe").string();
+  constexpr std::string_view kDeleted = " (deleted)";  // the file was replaced since it started
+  if (path.size() > kDeleted.size() && path.ends_with(kDeleted))
+    throw InputError(
+        path.substr(0, path.size() - kDeleted.size()) +
+        ": this program's file was replaced (rebuilt?) since it started; run it again");
+  return path;
+}
 
 LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& sweep_dir,
-                               std::size_t processes, const std::filesystem::path& zenea) {
+                               std::size_t processes) {
   if (processes < 1) throw ConfigError("--jobs: must be >= 1");
   LocalPoolResult result;
   std::vector<std::size_t> pending;
@@ -88,8 +99,8 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
   while (next < pending.size() || !running.empty()) {
     while (next < pending.size() && running.size() < processes) {
       const SweepJob& job = sweep.jobs[pending[next++]];
-      running[start_job(zenea, sweep_dir, job, sweep.resources.cpus)] = {
-          job.index, std::chrono::steady_clock::now()};
+      running[start_job(sweep_dir, job, sweep.resources.cpus)] = {job.index,
+                                                                  std::chrono::steady_clock::now()};
     }
     int status = 0;
     struct rusage usage {};
@@ -118,7 +129,9 @@ LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& 
       std::string why = state.status == JobStatus::kFailed ? state.error : "";
       if (why.empty())
         why = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
-                                  : "exit code " + std::to_string(WEXITSTATUS(status));
+              : WIFEXITED(status) && WEXITSTATUS(status) == 127
+                  ? "could not start the job process"
+                  : "exit code " + std::to_string(WEXITSTATUS(status));
       std::printf("[%zu/%zu] %s %s: FAILED: %s (log: %s)\n", done, total, job.id.c_str(),
                   job.label().c_str(), why.c_str(),
                   (job_dir(sweep_dir, job) / "log.txt").string().c_str());

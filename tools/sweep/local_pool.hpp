@@ -22,12 +22,12 @@ struct LocalPoolResult {
   double job_cpu_s = 0.0;   // their user + system CPU time, summed (wait4's rusage)
 };
 
-/// Runs the sweep's unfinished jobs with `processes` at a time, `zenea` being the program to
-/// start (this one); each job's output goes to DIR/jobs/<id>/log.txt. Prints a line per job.
+/// Runs the sweep's unfinished jobs with `processes` at a time, each a process of this program;
+/// each job's output goes to DIR/jobs/<id>/log.txt. Prints a line per job and the pool's figures.
 LocalPoolResult run_local_pool(const Sweep& sweep, const std::filesystem::path& sweep_dir,
-                               std::size_t processes, const std::filesystem::path& zenea);
+                               std::size_t processes);
 
-/// This program's own executable (/proc/self/exe).
+/// This program's own executable, by path (/proc/self/exe's target): what a Slurm task starts.
 std::filesystem::path this_executable();
 
 }  // namespace zenea::cli
