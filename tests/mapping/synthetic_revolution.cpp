@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "tests/mapping/mapping_test_support.hpp"
@@ -62,16 +63,52 @@ double ray_pole(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Synthe
 }
 }  // namespace detail
 
+Eigen::Isometry3d pose_at(const SyntheticSensor& sensor, double tau_s) {
+  // Constant body velocity: the closed-form exponential, rotation about w by |w| tau and the
+  // translation integrated along the turning heading.
+  const Eigen::Vector3d w = sensor.angular_radps * tau_s;
+  const Eigen::Vector3d v = sensor.linear_mps * tau_s;
+  const double theta = w.norm();
+  Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+  if (theta < 1e-9) {
+    motion.translation() = v;
+  } else {
+    const Eigen::Vector3d axis = w / theta;
+    motion.linear() = Eigen::AngleAxisd(theta, axis).toRotationMatrix();
+    const Eigen::Vector3d along = axis * axis.dot(v);
+    const Eigen::Vector3d across = v - along;
+    motion.translation() = along + (std::sin(theta) / theta) * across +
+                           ((1.0 - std::cos(theta)) / theta) * axis.cross(across);
+  }
+  return sensor.T_world_sensor * motion;
+}
+
 sensor::Revolution make_revolution(const SyntheticScene& scene, const SyntheticSensor& sensor) {
   const std::vector<double> elevations = hdl64e_elevations_deg();
   std::mt19937 rng(sensor.seed);
   std::uniform_real_distribution<double> noise(-sensor.noise_m, sensor.noise_m);
-  const Eigen::Vector3d o = sensor.T_world_sensor.translation();
-  const Eigen::Matrix3d R = sensor.T_world_sensor.linear();
   sensor::Revolution revolution;
   const int firings = static_cast<int>(std::lround(360.0 / sensor.azimuth_step_deg));
+  const bool moving = !sensor.linear_mps.isZero() || !sensor.angular_radps.isZero();
+  if (sensor.period_s > 0.0) {
+    revolution.start_stamp_s = sensor.start_stamp_s;
+    revolution.end_stamp_s = sensor.start_stamp_s + sensor.period_s * (firings - 1) / firings;
+  }
   for (int f = 0; f < firings; ++f) {
-    const double azimuth = f * sensor.azimuth_step_deg * kDeg;
+    const double stamp_s =
+        sensor.period_s > 0.0 ? sensor.start_stamp_s + sensor.period_s * f / firings : f * 1e-4;
+    // Relative to the middle of the first and last stamps (the mapper's revolution stamp).
+    const double tau_s =
+        sensor.period_s > 0.0 ? sensor.period_s * (f - 0.5 * (firings - 1)) / firings : 0.0;
+    const Eigen::Isometry3d T_world_firing =
+        moving ? pose_at(sensor, tau_s) : sensor.T_world_sensor;
+    const Eigen::Vector3d o = T_world_firing.translation();
+    const Eigen::Matrix3d R = T_world_firing.linear();
+    // Timed: clockwise seen from above from facing backwards, as the HDL-64E turns and KITTI
+    // cuts its scans (mapping/deskew.hpp).
+    const double azimuth = sensor.period_s > 0.0
+                               ? std::numbers::pi - f * sensor.azimuth_step_deg * kDeg
+                               : f * sensor.azimuth_step_deg * kDeg;
     for (int ring = 0; ring < 64; ++ring) {
       const double e = elevations[ring] * kDeg;
       const Eigen::Vector3d d_sensor(std::cos(e) * std::cos(azimuth),
@@ -99,7 +136,7 @@ sensor::Revolution make_revolution(const SyntheticScene& scene, const SyntheticS
       point.y_m = static_cast<float>(p.y());
       point.z_m = static_cast<float>(p.z());
       point.intensity = intensity;
-      point.stamp_s = f * 1e-4;
+      point.stamp_s = stamp_s;
       if (sensor.with_rings) point.laser = point.ring = static_cast<std::uint16_t>(ring);
       revolution.points.push_back(point);
     }

@@ -37,6 +37,15 @@ struct SyntheticSensor {
   double noise_m = 0.05;  // uniform in [-noise, +noise] on the range
   unsigned seed = 7;
   bool with_rings = true;  // false: laser/ring unknown, like KITTI scans
+  // Motion during the revolution: a constant velocity in the sensor frame, T_world_sensor
+  // being the pose at the revolution's middle. With period_s > 0 the firings are stamped
+  // evenly over [start_stamp_s, start_stamp_s + period_s) and the revolution's start and end
+  // stamps are set; with 0 every firing is 1e-4 s after the previous one from 0, and the
+  // revolution carries no start or end stamp.
+  Eigen::Vector3d linear_mps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_radps = Eigen::Vector3d::Zero();
+  double period_s = 0.0;
+  double start_stamp_s = 0.0;
 };
 
 /// The HDL-64E's 64 elevations, lowest first: lower block -24.9 .. -8.87 deg, upper block
@@ -56,6 +65,9 @@ double ray_pole(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Synthe
 
 /// One revolution of `sensor` in `scene`, cast exactly, with the sensor's range noise.
 sensor::Revolution make_revolution(const SyntheticScene& scene, const SyntheticSensor& sensor);
+
+/// The pose at `tau_s` after the middle of the revolution of a sensor moving as `sensor` says.
+Eigen::Isometry3d pose_at(const SyntheticSensor& sensor, double tau_s);
 
 /// A plaza-like scene: boxes (cars, kiosks), walls and poles around the origin.
 SyntheticScene plaza_scene();

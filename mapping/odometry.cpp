@@ -1,0 +1,513 @@
+#include "mapping/odometry.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numbers>
+
+#include "sensor_model/errors.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+/// The normal equations of one iteration, summed over the correspondences.
+struct System {
+  Matrix6d H = Matrix6d::Zero();
+  Vector6d g = Vector6d::Zero();
+  double residual2 = 0.0;  // sum of squared residuals
+  double weight = 0.0;     // sum of robust weights
+  double range2 = 0.0;     // sum of squared distances from the sensor
+  int correspondences = 0;
+
+  System& operator+=(const System& other) {
+    H += other.H;
+    g += other.g;
+    residual2 += other.residual2;
+    weight += other.weight;
+    range2 += other.range2;
+    correspondences += other.correspondences;
+    return *this;
+  }
+};
+
+/// The first point of each cell of `cell_m`, among the points with min <= range <= max.
+/// `keys` is the hash set's storage, kept between calls.
+std::vector<Eigen::Vector3d> first_point_per_cell(const sensor::Revolution& revolution,
+                                                  double cell_m, double min_range_m,
+                                                  double max_range_m,
+                                                  std::vector<std::uint64_t>& keys) {
+  constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  keys.assign(std::bit_ceil(2 * revolution.points.size() + 16), kEmpty);
+  const std::size_t mask = keys.size() - 1;
+  const double inverse = 1.0 / cell_m;
+  const double min2 = min_range_m * min_range_m, max2 = max_range_m * max_range_m;
+  std::vector<Eigen::Vector3d> kept;
+  for (const auto& point : revolution.points) {
+    const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
+    const double r2 = p.squaredNorm();
+    if (r2 < min2 || r2 > max2) continue;
+    std::uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto index = std::int64_t(std::floor(p[a] * inverse)) + (std::int64_t(1) << 20);
+      key = (key << 21) | (std::uint64_t(index) & 0x1FFFFF);
+    }
+    std::size_t slot = voxel_hash(key) & mask;
+    while (keys[slot] != kEmpty && keys[slot] != key) slot = (slot + 1) & mask;
+    if (keys[slot] == key) continue;
+    keys[slot] = key;
+    kept.push_back(p);
+  }
+  return kept;
+}
+
+Eigen::Matrix3d rotation_of(const Eigen::Vector3d& phi) {
+  const double angle = phi.norm();
+  if (angle == 0.0) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
+}
+
+/// Translation plus the rotation's displacement at `range_m` (KISS-ICP's model error).
+double pose_error_m(const Eigen::Isometry3d& delta, double range_m) {
+  const double angle = Eigen::AngleAxisd(delta.rotation()).angle();
+  return delta.translation().norm() + 2.0 * range_m * std::sin(0.5 * angle);
+}
+
+}  // namespace
+
+void OdometryConfig::validate() const {
+  map.validate();
+  require_config(coarse_voxel_size_m >= map.voxel_size_m && coarse_voxel_size_m <= 10.0,
+                 "odometry.coarse_voxel_size_m", "in [map.voxel_size_m, 10]");
+  require_config(min_range_m >= 0.0 && min_range_m < max_range_m, "odometry.min_range_m",
+                 "in [0, max_range_m)");
+  require_config(registration_cell_m > 0.0 && map_cell_m > 0.0,
+                 "odometry.registration_cell_m and map_cell_m", "> 0");
+  require_config(max_iterations >= 1 && max_iterations <= 1000, "odometry.max_iterations",
+                 "in [1, 1000]");
+  require_config(damping >= 0.0 && damping < 1.0, "odometry.damping", "in [0, 1)");
+  require_config(convergence_m > 0.0 && convergence_rad > 0.0,
+                 "odometry.convergence_m and convergence_rad", "> 0");
+  require_config(initial_threshold_m > 0.0 && min_threshold_m > 0.0 && min_kernel_m > 0.0 &&
+                     gap_threshold_m > 0.0,
+                 "odometry thresholds (initial, min, kernel, gap)", "> 0");
+  require_config(min_motion_m >= 0.0, "odometry.min_motion_m", ">= 0");
+  require_config(threshold_window >= 1, "odometry.threshold_window", ">= 1");
+  require_config(min_correspondences >= 6, "odometry.min_correspondences", ">= 6");
+  require_config(degenerate_lever_m > 0.0, "odometry.degenerate_lever_m", "> 0");
+  require_config(degenerate_points >= 0.0 && degenerate_ratio >= 0.0 && degenerate_ratio < 1.0,
+                 "odometry.degenerate_points and degenerate_ratio", ">= 0 (ratio < 1)");
+  require_config(gap_periods > 1.0, "odometry.gap_periods", "> 1");
+  require_config(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0,
+                 "odometry.gap_yaw_search_deg", "in [0, 90]");
+  require_config(gap_yaw_step_deg > 0.0, "odometry.gap_yaw_step_deg", "> 0");
+}
+
+std::string DegenerateDirection::name() const {
+  int axis = 0;
+  direction_world.cwiseAbs().maxCoeff(&axis);
+  static const char* const kTranslations[] = {"x", "y", "z"};
+  static const char* const kRotations[] = {"roll", "pitch", "yaw"};
+  return rotation ? kRotations[axis] : kTranslations[axis];
+}
+
+struct LidarOdometry::Registration {
+  bool ok = false;
+  std::string failure;
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
+  int correspondences = 0;
+  int iterations = 0;
+  double rms_m = 0.0;
+  double weight = 0.0;  // sum of robust weights: the support of the fit
+  double threshold_m = 0.0;
+  std::array<double, 6> constraint_points{};
+  std::vector<DegenerateDirection> degenerate;
+};
+
+LidarOdometry::LidarOdometry(const OdometryConfig& config)
+    : config_(config), map_((config.validate(), config.map)), coarse_map_([&] {
+        VoxelPlaneMapConfig coarse = config.map;
+        coarse.voxel_size_m = config.coarse_voxel_size_m;
+        coarse.max_thickness_m = 2.0 * config.map.max_thickness_m;
+        coarse.min_patch_m =
+            config.map.min_patch_m * config.coarse_voxel_size_m / config.map.voxel_size_m;
+        return coarse;
+      }()) {}
+
+void LidarOdometry::set_world_up(const Eigen::Vector3d& up_world) {
+  require_config(up_world.allFinite() && up_world.norm() > 0.5, "odometry world up",
+                 "a finite direction");
+  up_world_ = up_world.normalized();
+}
+
+double LidarOdometry::adaptive_sigma_m() const {
+  if (model_errors2_.empty()) return config_.initial_threshold_m / 3.0;
+  double sum = 0.0;
+  for (const double e2 : model_errors2_) sum += e2;
+  return std::sqrt(sum / double(model_errors2_.size()));
+}
+
+namespace {
+
+/// The normal equations at pose T: point-to-plane residuals within threshold_m, Geman-McClure
+/// weights of scale kernel_m, Jacobians of the perturbation about the sensor's position.
+System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
+                  const Eigen::Isometry3d& T, double threshold_m, double kernel_m) {
+  const double kernel2 = kernel_m * kernel_m;
+  const Eigen::Vector3d sensor_world = T.translation();
+  // A deterministic reduction: the same sums in the same order at any thread count.
+  return tbb::parallel_deterministic_reduce(
+      tbb::blocked_range<std::size_t>(0, samples.size(), 512), System{},
+      [&](const tbb::blocked_range<std::size_t>& range, System sum) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          const Eigen::Vector3d p = T * samples[k];
+          double r = 0.0;
+          const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r);
+          if (plane == nullptr) continue;
+          const double w = kernel2 / (kernel2 + r * r);
+          const double weight = w * w;  // Geman-McClure
+          const Eigen::Vector3d arm = p - sensor_world;
+          Vector6d J;
+          J << plane->normal, arm.cross(plane->normal);
+          sum.H.noalias() += weight * J * J.transpose();
+          sum.g.noalias() += weight * r * J;
+          sum.residual2 += r * r;
+          sum.weight += weight;
+          sum.range2 += arm.squaredNorm();
+          ++sum.correspondences;
+        }
+        return sum;
+      },
+      [](System a, const System& b) { return a += b; });
+}
+
+/// T moved by `step` (translation, rotation vector about the sensor's position, world axes).
+Eigen::Isometry3d perturbed(const Eigen::Isometry3d& T, const Vector6d& step) {
+  Eigen::Isometry3d moved = T;
+  moved.linear() = rotation_of(step.tail<3>()) * T.linear();
+  moved.translation() = T.translation() + step.head<3>();
+  return moved;
+}
+
+/// The step from `from` to `to` in the perturbation's coordinates.
+Vector6d difference(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) {
+  const Eigen::AngleAxisd rotation(to.linear() * from.linear().transpose());
+  Vector6d step;
+  step << to.translation() - from.translation(), rotation.angle() * rotation.axis();
+  return step;
+}
+
+/// What the correspondences constrain, in matched points of full weight: along a translation
+/// direction u, u' H_tt u (the points whose plane faces u); about a rotation axis a,
+/// a' H_rr a / lever^2 (a rotation counted by the displacement it causes at lever_m). A
+/// direction below `floor` is free. The constrained directions span the subspace `basis`
+/// (6 x m) in which the pose is solved.
+struct Constraints {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> translation, rotation;  // ascending
+  double floor = 0.0;
+  Eigen::Matrix<double, 6, Eigen::Dynamic> basis;
+
+  Constraints(const System& system, double lever_m, double min_points, double ratio) {
+    translation.computeDirect(system.H.topLeftCorner<3, 3>());
+    rotation.computeDirect(system.H.bottomRightCorner<3, 3>() / (lever_m * lever_m));
+    floor = std::max(min_points, ratio * system.weight);
+    basis.setZero(6, constrained_count(translation) + constrained_count(rotation));
+    int column = 0;
+    for (int block = 0; block < 2; ++block) {
+      const auto& eigen = block == 0 ? translation : rotation;
+      for (int i = 0; i < 3; ++i) {
+        if (eigen.eigenvalues()[i] < floor) continue;
+        basis.block<3, 1>(3 * block, column++) = eigen.eigenvectors().col(i);
+      }
+    }
+  }
+  bool all_constrained() const { return basis.cols() == 6; }
+  /// The free translation directions and rotation axes.
+  std::vector<DegenerateDirection> free_directions() const {
+    std::vector<DegenerateDirection> free;
+    for (const bool is_rotation : {false, true}) {
+      const auto& eigen = is_rotation ? rotation : translation;
+      for (int i = 0; i < 3; ++i) {
+        if (eigen.eigenvalues()[i] >= floor) continue;
+        Eigen::Vector3d direction = eigen.eigenvectors().col(i);
+        int axis = 0;
+        direction.cwiseAbs().maxCoeff(&axis);
+        if (direction[axis] < 0.0) direction = -direction;
+        free.push_back({is_rotation, direction, eigen.eigenvalues()[i]});
+      }
+    }
+    return free;
+  }
+  /// Gauss-Newton's step within the constrained subspace.
+  Vector6d step(const System& system) const {
+    const Eigen::MatrixXd reduced = basis.transpose() * system.H * basis;
+    return basis * reduced.ldlt().solve(-(basis.transpose() * system.g));
+  }
+  /// `step` with its components along the free directions removed.
+  Vector6d constrained_part(const Vector6d& step) const {
+    return basis * (basis.transpose() * step);
+  }
+
+ private:
+  int constrained_count(const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>& eigen) const {
+    return int((eigen.eigenvalues().array() >= floor).count());
+  }
+};
+
+/// Levenberg-Marquardt's step in every direction, damped by `damping` x the largest diagonal
+/// element of the system with rotations counted at lever_m.
+Vector6d damped_step(const System& system, double lever_m, double damping) {
+  Vector6d scale;
+  scale << 1.0, 1.0, 1.0, 1.0 / lever_m, 1.0 / lever_m, 1.0 / lever_m;
+  Matrix6d H = scale.asDiagonal() * system.H * scale.asDiagonal();
+  const double largest = H.diagonal().maxCoeff();
+  H.diagonal().array() += damping * largest;
+  return scale.cwiseProduct(H.ldlt().solve(-scale.cwiseProduct(system.g)));
+}
+
+}  // namespace
+
+LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
+                                                       const std::vector<Eigen::Vector3d>& samples,
+                                                       const Eigen::Isometry3d& guess,
+                                                       double threshold_m, double kernel_m,
+                                                       int max_iterations) const {
+  Registration result;
+  result.T_world_sensor = guess;
+  const auto converged = [&](const Vector6d& step) {
+    return step.head<3>().norm() < config_.convergence_m &&
+           step.tail<3>().norm() < config_.convergence_rad;
+  };
+  const auto enough = [&](const System& system) {
+    if (system.correspondences >= config_.min_correspondences) return true;
+    result.ok = false;
+    result.failure = std::to_string(system.correspondences) + " correspondences (need " +
+                     std::to_string(config_.min_correspondences) + ")";
+    return false;
+  };
+  const auto constraints = [&](const System& system) {
+    return Constraints(system, config_.degenerate_lever_m, config_.degenerate_points,
+                       config_.degenerate_ratio);
+  };
+  // 1. Damped Gauss-Newton in every direction: far from the optimum a direction looks weak
+  // (its residuals are large, the kernel turns them down), so none is frozen yet.
+  for (int iteration = 0; iteration < max_iterations; ++iteration) {
+    const System system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+    ++result.iterations;
+    if (!enough(system)) return result;
+    const Vector6d step = damped_step(system, config_.degenerate_lever_m, config_.damping);
+    result.T_world_sensor = perturbed(result.T_world_sensor, step);
+    if (converged(step)) break;
+  }
+  // 2. At the optimum: the directions the geometry leaves free keep the guess (solution
+  // remapping), then Gauss-Newton in the constrained ones alone.
+  System system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+  if (!enough(system)) return result;
+  Constraints constrained = constraints(system);
+  if (!constrained.all_constrained()) {
+    result.T_world_sensor =
+        perturbed(guess, constrained.constrained_part(difference(guess, result.T_world_sensor)));
+    for (int polish = 0; polish < max_iterations; ++polish) {
+      system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+      ++result.iterations;
+      if (!enough(system)) return result;
+      constrained = constraints(system);
+      const Vector6d step = constrained.step(system);
+      result.T_world_sensor = perturbed(result.T_world_sensor, step);
+      if (converged(step)) break;
+    }
+  }
+  result.ok = true;
+  result.correspondences = system.correspondences;
+  result.rms_m = std::sqrt(system.residual2 / system.correspondences);
+  result.weight = system.weight;
+  for (int i = 0; i < 3; ++i) {
+    result.constraint_points[i] = constrained.translation.eigenvalues()[i];
+    result.constraint_points[3 + i] = constrained.rotation.eigenvalues()[i];
+  }
+  result.degenerate = constrained.free_directions();
+  return result;
+}
+
+std::vector<Eigen::Isometry3d> LidarOdometry::gap_guesses(
+    const Eigen::Isometry3d& predicted) const {
+  std::vector<Eigen::Isometry3d> guesses{predicted};
+  if (!last_) return guesses;
+  if (!predicted.isApprox(last_->T_world_sensor, 1e-9)) guesses.push_back(last_->T_world_sensor);
+  const double step = config_.gap_yaw_step_deg * kDegToRad;
+  const double search = config_.gap_yaw_search_deg * kDegToRad;
+  const Eigen::Isometry3d origin = last_->T_world_sensor;
+  for (double offset = step; offset <= search + 1e-9; offset += step) {
+    for (const double sign : {-1.0, 1.0}) {
+      // The predicted step (from the last pose) turned about the world's up direction.
+      Eigen::Isometry3d turned = predicted;
+      turned.linear() = Eigen::AngleAxisd(sign * offset, up_world_) * predicted.linear();
+      turned.translation() =
+          origin.translation() + Eigen::AngleAxisd(sign * offset, up_world_) *
+                                     (predicted.translation() - origin.translation());
+      guesses.push_back(turned);
+    }
+  }
+  return guesses;
+}
+
+Eigen::Isometry3d LidarOdometry::predict(double stamp_s, double dt_s, bool across_gap,
+                                         bool new_segment) const {
+  if (!last_) return Eigen::Isometry3d::Identity();
+  // Across a gap: the last gap's step if recent (the car drives from stop to stop), else no
+  // motion; at a new segment no motion; else the constant velocity.
+  if (across_gap) {
+    if (gap_step_ && stamp_s - gap_step_->stamp_s < 3.0 * dt_s) {
+      const Vector6d twist = se3_log(gap_step_->T_world_sensor) * (dt_s / gap_step_dt_s_);
+      return last_->T_world_sensor * se3_exp(twist);
+    }
+    return last_->T_world_sensor;
+  }
+  if (new_segment || !velocity_) return last_->T_world_sensor;
+  return last_->T_world_sensor * velocity_->motion_over(dt_s);
+}
+
+LidarOdometry::Registration LidarOdometry::register_samples(
+    const std::vector<Eigen::Vector3d>& samples, const Eigen::Isometry3d& predicted,
+    bool unknown_motion, bool search_heading) const {
+  Eigen::Isometry3d guess = predicted;
+  if (unknown_motion) {
+    // First on the coarse map, from several guesses across a gap: the best supported.
+    std::optional<Registration> best;
+    const auto starts =
+        search_heading ? gap_guesses(predicted) : std::vector<Eigen::Isometry3d>{predicted};
+    for (const auto& start : starts) {
+      Registration coarse = register_to(coarse_map_, samples, start, config_.gap_threshold_m,
+                                        config_.gap_threshold_m / 3.0, config_.max_iterations);
+      if (coarse.ok && (!best || coarse.weight > best->weight)) best = std::move(coarse);
+    }
+    if (best) guess = best->T_world_sensor;
+  }
+  // From the capture threshold (3 sigma of the motion model's recent error, as KISS-ICP sets
+  // it, or the gap's) halved down to min_threshold_m: planes of other surfaces within a wide
+  // threshold pull the fit, so the last iterations match only points within the noise of
+  // their plane. A stage that fails leaves the previous stage's result.
+  Registration fine;
+  double threshold_m = unknown_motion ? config_.gap_threshold_m / 2.0
+                                      : std::max(3.0 * adaptive_sigma_m(), config_.min_threshold_m);
+  while (true) {
+    Registration stage =
+        register_to(map_, samples, guess, threshold_m,
+                    std::max(threshold_m / 6.0, config_.min_kernel_m), config_.max_iterations);
+    stage.threshold_m = threshold_m;
+    if (!stage.ok) {
+      if (!fine.ok) fine = std::move(stage);
+      break;
+    }
+    fine = std::move(stage);
+    if (threshold_m <= config_.min_threshold_m) break;
+    guess = fine.T_world_sensor;
+    threshold_m = std::max(0.5 * threshold_m, config_.min_threshold_m);
+  }
+  return fine;
+}
+
+void LidarOdometry::insert(const std::vector<Eigen::Vector3d>& points_sensor,
+                           const Eigen::Isometry3d& T_world_sensor) {
+  std::vector<Eigen::Vector3d> world(points_sensor.size());
+  for (std::size_t k = 0; k < world.size(); ++k) world[k] = T_world_sensor * points_sensor[k];
+  map_.insert(world);
+  coarse_map_.insert(world);
+  map_.remove_far_from(T_world_sensor.translation());
+  coarse_map_.remove_far_from(T_world_sensor.translation());
+}
+
+OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s, double period_s,
+                                  bool new_segment) {
+  OdometryResult result;
+  result.new_segment = new_segment && last_.has_value();
+  const double dt_s = last_ ? stamp_s - last_->stamp_s : 0.0;
+  result.across_gap = last_ && !result.new_segment && dt_s > config_.gap_periods * period_s;
+  const bool steady = last_ && !result.across_gap && !result.new_segment && dt_s > 0.0;
+
+  // 1. The prediction.
+  const Eigen::Isometry3d predicted = predict(stamp_s, dt_s, result.across_gap, result.new_segment);
+  result.T_world_predicted = predicted;
+  result.T_world_sensor = predicted;
+
+  // 2. Deskew with the velocity of the last step without a gap (within a revolution the
+  // motion is continuous even where the capture has a gap before it).
+  if (velocity_) deskew(revolution, *velocity_, stamp_s, period_s);
+  const auto subsample = [&](const sensor::Revolution& r, double cell_m) {
+    return first_point_per_cell(r, cell_m, config_.min_range_m, config_.max_range_m, cell_keys_);
+  };
+  auto samples = subsample(revolution, config_.registration_cell_m);
+  result.samples = int(samples.size());
+
+  if (!last_) {
+    result.first = true;
+    result.registered = true;
+    insert(subsample(revolution, config_.map_cell_m), result.T_world_sensor);
+    last_ = Pose{stamp_s, result.T_world_sensor};
+    first_ = FirstRevolution{revolution, stamp_s, period_s};
+    return result;
+  }
+
+  // 3. Registration.
+  const bool unknown_motion = result.across_gap || result.new_segment || !velocity_;
+  Registration fit =
+      register_samples(samples, predicted, unknown_motion, result.across_gap || result.new_segment);
+  if (fit.ok && first_ && steady) {
+    // The first revolution went into the map skewed (no velocity was known yet). With the
+    // first velocity, the map is rebuilt from it deskewed, and this revolution deskewed too
+    // is registered again.
+    const auto velocity = SensorVelocity::between(last_->T_world_sensor, fit.T_world_sensor, dt_s);
+    map_.clear();
+    coarse_map_.clear();
+    deskew(first_->revolution, velocity, first_->stamp_s, first_->period_s);
+    insert(subsample(first_->revolution, config_.map_cell_m), last_->T_world_sensor);
+    deskew(revolution, velocity, stamp_s, period_s);
+    samples = subsample(revolution, config_.registration_cell_m);
+    fit = register_samples(samples, fit.T_world_sensor, false, false);
+  }
+  if (fit.ok) first_.reset();
+  result.threshold_m = fit.threshold_m;
+  result.iterations = fit.iterations;
+  result.correspondences = fit.correspondences;
+  result.rms_m = fit.rms_m;
+  result.constraint_points = fit.constraint_points;
+  if (!fit.ok) {
+    result.failure = "registration failed: " + fit.failure;
+    last_ = Pose{stamp_s, predicted};
+    return result;
+  }
+  result.registered = true;
+  result.T_world_sensor = fit.T_world_sensor;
+  result.degenerate = fit.degenerate;
+
+  // 4. The motion model's error, for the adaptive threshold: steps without a gap whose
+  // prediction came from a measured velocity.
+  const Eigen::Isometry3d step = last_->T_world_sensor.inverse() * result.T_world_sensor;
+  result.model_error_m =
+      pose_error_m(predicted.inverse() * result.T_world_sensor, config_.max_range_m);
+  if (steady) {
+    if (velocity_ && step.translation().norm() >= config_.min_motion_m) {
+      model_errors2_.push_back(result.model_error_m * result.model_error_m);
+      if (int(model_errors2_.size()) > config_.threshold_window) model_errors2_.pop_front();
+    }
+    velocity_ = SensorVelocity::between(last_->T_world_sensor, result.T_world_sensor, dt_s);
+  } else if (result.across_gap && dt_s > 0.0) {
+    gap_step_ = Pose{stamp_s, step};
+    gap_step_dt_s_ = dt_s;
+  }
+
+  // 5. The map.
+  insert(subsample(revolution, config_.map_cell_m), result.T_world_sensor);
+  last_ = Pose{stamp_s, result.T_world_sensor};
+  return result;
+}
+
+}  // namespace zenea::mapping

@@ -1,0 +1,188 @@
+#include "mapping/voxel_plane_map.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <bit>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "sensor_model/errors.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+constexpr int kAxisBits = 21;  // +-2^20 voxels per axis
+constexpr std::int64_t kAxisOffset = std::int64_t(1) << (kAxisBits - 1);
+constexpr std::uint64_t kAxisMask = (std::uint64_t(1) << kAxisBits) - 1;
+
+}  // namespace
+
+std::size_t voxel_hash(std::uint64_t key) {
+  // splitmix64's finaliser: every bit of the key reaches the low bits the table uses (the
+  // ground's voxels share their z field).
+  key ^= key >> 30;
+  key *= 0xBF58476D1CE4E5B9ull;
+  key ^= key >> 27;
+  key *= 0x94D049BB133111EBull;
+  key ^= key >> 31;
+  return std::size_t(key);
+}
+
+void VoxelPlaneMapConfig::validate() const {
+  require_config(voxel_size_m >= 0.05 && voxel_size_m <= 10.0, "odometry.map.voxel_size_m",
+                 "in [0.05, 10]");
+  require_config(min_points >= 3, "odometry.map.min_points", ">= 3");
+  require_config(max_thickness_m > 0.0, "odometry.map.max_thickness_m", "> 0");
+  require_config(max_flatness > 0.0 && max_flatness < 1.0, "odometry.map.max_flatness",
+                 "in (0, 1)");
+  require_config(min_patch_m >= 0.0 && min_patch_m < voxel_size_m, "odometry.map.min_patch_m",
+                 "in [0, voxel_size_m)");
+  require_config(max_distance_m > voxel_size_m, "odometry.map.max_distance_m", "> voxel_size_m");
+}
+
+VoxelPlaneMap::VoxelPlaneMap(const VoxelPlaneMapConfig& config)
+    : config_(config), inverse_size_(1.0 / config.voxel_size_m) {
+  config_.validate();
+  slots_.resize(1024);
+}
+
+std::uint64_t VoxelPlaneMap::key_of(const Eigen::Vector3d& p) const {
+  std::uint64_t key = 0;
+  for (int a = 0; a < 3; ++a) {
+    const auto index = std::int64_t(std::floor(p[a] * inverse_size_)) + kAxisOffset;
+    key = (key << kAxisBits) | (std::uint64_t(index) & kAxisMask);
+  }
+  return key;
+}
+
+Eigen::Vector3d VoxelPlaneMap::corner_of(std::uint64_t key) const {
+  Eigen::Vector3d corner;
+  for (int a = 2; a >= 0; --a) {
+    corner[a] = double(std::int64_t(key & kAxisMask) - kAxisOffset) * config_.voxel_size_m;
+    key >>= kAxisBits;
+  }
+  return corner;
+}
+
+std::size_t VoxelPlaneMap::slot_of(std::uint64_t key) const {
+  const std::size_t mask = slots_.size() - 1;
+  std::size_t slot = voxel_hash(key) & mask;
+  while (slots_[slot].key != key && slots_[slot].key != kEmptyKey) slot = (slot + 1) & mask;
+  return slot;
+}
+
+void VoxelPlaneMap::rebuild_slots(std::size_t capacity) {
+  slots_.assign(capacity, Slot{});
+  for (std::size_t k = 0; k < voxels_.size(); ++k) {
+    slots_[slot_of(voxels_[k].key)] = {voxels_[k].key, std::uint32_t(k)};
+  }
+}
+
+void VoxelPlaneMap::insert(const std::vector<Eigen::Vector3d>& points_world_m) {
+  // At most half full even if every point opened a voxel.
+  const std::size_t needed = std::bit_ceil(2 * (voxels_.size() + points_world_m.size()));
+  if (needed > slots_.size()) rebuild_slots(needed);
+  changed_.clear();
+  for (const Eigen::Vector3d& p : points_world_m) {
+    const std::uint64_t key = key_of(p);
+    const std::size_t slot = slot_of(key);
+    if (slots_[slot].key == kEmptyKey) {
+      slots_[slot] = {key, std::uint32_t(voxels_.size())};
+      voxels_.push_back(Voxel{});
+      voxels_.back().key = key;
+    }
+    Voxel& voxel = voxels_[slots_[slot].voxel];
+    const Eigen::Vector3d q = p - corner_of(key);
+    ++voxel.count;
+    voxel.sum += q;
+    voxel.scatter.noalias() += q * q.transpose();
+    if (!voxel.changed) changed_.push_back(slots_[slot].voxel);
+    voxel.changed = true;
+  }
+  // Each voxel's fit is independent of the others': the same planes at any thread count.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, changed_.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t k = range.begin(); k != range.end(); ++k)
+                        fit(voxels_[changed_[k]]);
+                    });
+}
+
+void VoxelPlaneMap::fit(Voxel& voxel) const {
+  voxel.changed = false;
+  voxel.planar = false;
+  if (int(voxel.count) < config_.min_points) return;
+  const double n = voxel.count;
+  const Eigen::Vector3d mean = voxel.sum / n;
+  const Eigen::Matrix3d covariance = voxel.scatter / n - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(covariance);
+  const Eigen::Vector3d& lambda = solver.eigenvalues();  // ascending
+  const double thickness2 = config_.max_thickness_m * config_.max_thickness_m;
+  const double patch2 = config_.min_patch_m * config_.min_patch_m;
+  if (!(lambda[0] <= thickness2 && lambda[0] <= config_.max_flatness * lambda[1] &&
+        lambda[1] >= patch2)) {
+    return;
+  }
+  voxel.planar = true;
+  voxel.plane.centroid_m = corner_of(voxel.key) + mean;
+  voxel.plane.normal = solver.eigenvectors().col(0).normalized();
+}
+
+const VoxelPlaneMap::Voxel* VoxelPlaneMap::voxel_at(std::uint64_t key) const {
+  const Slot& slot = slots_[slot_of(key)];
+  return slot.key == kEmptyKey ? nullptr : &voxels_[slot.voxel];
+}
+
+const VoxelPlane* VoxelPlaneMap::plane_at(const Eigen::Vector3d& p_world_m) const {
+  const Voxel* voxel = voxel_at(key_of(p_world_m));
+  return voxel != nullptr && voxel->planar ? &voxel->plane : nullptr;
+}
+
+const VoxelPlane* VoxelPlaneMap::nearest_plane(const Eigen::Vector3d& p_world_m,
+                                               double max_distance_m, double& distance_m) const {
+  const VoxelPlane* best = nullptr;
+  double best_abs = max_distance_m;
+  const double along2 = config_.voxel_size_m * config_.voxel_size_m;
+  const auto consider = [&](std::uint64_t key) {
+    const Voxel* voxel = voxel_at(key);
+    if (voxel == nullptr || !voxel->planar) return;
+    const Eigen::Vector3d d = p_world_m - voxel->plane.centroid_m;
+    const double distance = voxel->plane.normal.dot(d);
+    if (std::abs(distance) >= best_abs || d.squaredNorm() - distance * distance > along2) return;
+    best = &voxel->plane;
+    best_abs = std::abs(distance);
+    distance_m = distance;
+  };
+  const std::uint64_t key = key_of(p_world_m);
+  consider(key);
+  if (best != nullptr) return best;
+  // The face neighbours: +-1 in one axis's 21-bit field (x is the highest field).
+  for (int a = 0; a < 3; ++a) {
+    const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
+    consider(key + unit);
+    consider(key - unit);
+  }
+  return best;
+}
+
+void VoxelPlaneMap::clear() {
+  voxels_.clear();
+  slots_.assign(1024, Slot{});
+}
+
+void VoxelPlaneMap::remove_far_from(const Eigen::Vector3d& sensor_world_m) {
+  const double max2 = config_.max_distance_m * config_.max_distance_m;
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(0.5 * config_.voxel_size_m);
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < voxels_.size(); ++k) {
+    if ((corner_of(voxels_[k].key) + half - sensor_world_m).squaredNorm() > max2) continue;
+    if (kept != k) voxels_[kept] = std::move(voxels_[k]);
+    ++kept;
+  }
+  if (kept == voxels_.size()) return;
+  voxels_.resize(kept);
+  rebuild_slots(slots_.size());
+}
+
+}  // namespace zenea::mapping

@@ -1,0 +1,96 @@
+#pragma once
+// The odometry's local map: a voxel hash map in the world frame holding, per voxel, the points
+// that fell in it (as sums: count, mean, scatter), and the plane they lie on. The
+// registration matches a point with the plane of the voxel it falls in (point-to-plane), so the
+// map answers "which surface is here" with one hash lookup. Bounded as the car moves on: voxels
+// farther than max_distance_m from the sensor are dropped.
+//
+// Only planar voxels are used: a voxel's points lie on a plane when the smallest eigenvalue of
+// their scatter is small against the middle one and thin in metres, and they cover a patch (the
+// middle eigenvalue is not that of a single laser ring). A ring crossing a voxel is a line
+// fixed to the sensor: matching it point-to-line would pull the motion towards zero.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace zenea::mapping {
+
+struct VoxelPlaneMapConfig {
+  double voxel_size_m = 1.0;
+  int min_points = 6;             // fewer points: no plane
+  double max_thickness_m = 0.03;  // sqrt of the smallest eigenvalue (HDL-64E noise ~2 cm)
+  double max_flatness = 0.05;     // smallest / middle eigenvalue
+  double min_patch_m = 0.08;      // sqrt of the middle eigenvalue: a patch, not a ring's line
+  double max_distance_m = 100.0;  // voxels farther than this from the sensor are dropped
+  void validate() const;          // throws ConfigError naming the field and the allowed range
+};
+
+/// A voxel's plane: n . (p - centroid) = 0, n unit.
+struct VoxelPlane {
+  Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+/// The hash of a packed voxel key (3 x 21 bits), for open-addressing tables masked to their
+/// low bits.
+std::size_t voxel_hash(std::uint64_t key);
+
+class VoxelPlaneMap {
+ public:
+  explicit VoxelPlaneMap(const VoxelPlaneMapConfig& config = {});
+
+  /// Sums the world-frame points into their voxels and fits the planes of the voxels that
+  /// changed. Every point counts: a voxel at the foot of a wall whose first points were all
+  /// ground must stop being a plane once the wall's points arrive.
+  void insert(const std::vector<Eigen::Vector3d>& points_world_m);
+  /// The plane of the voxel that holds p, or null if that voxel is empty or not planar.
+  /// Read-only: safe to call from several threads.
+  const VoxelPlane* plane_at(const Eigen::Vector3d& p_world_m) const;
+  /// The plane nearest p: the smallest |n . (p - centroid)|, at most max_distance_m, among the
+  /// planes of p's voxel and, if that has none so near, of its six face neighbours (a point
+  /// off its surface by a fraction of a voxel falls in the voxel next to it). Only planes whose
+  /// centroid is within a voxel of p along the plane count. Null if none; `distance_m` gets the
+  /// signed distance.
+  const VoxelPlane* nearest_plane(const Eigen::Vector3d& p_world_m, double max_distance_m,
+                                  double& distance_m) const;
+  /// Drops the voxels whose centre is farther than max_distance_m from `sensor_world_m`.
+  void remove_far_from(const Eigen::Vector3d& sensor_world_m);
+
+  void clear();
+  std::size_t voxels() const { return voxels_.size(); }
+  bool empty() const { return voxels_.empty(); }
+  const VoxelPlaneMapConfig& config() const { return config_; }
+
+ private:
+  struct Voxel {
+    std::uint64_t key = 0;
+    std::uint32_t count = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();      // relative to the voxel's corner
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();  // sum of outer products, same origin
+    bool changed = false;                               // since its plane was fitted
+    bool planar = false;
+    VoxelPlane plane;
+  };
+
+  std::uint64_t key_of(const Eigen::Vector3d& p) const;
+  const Voxel* voxel_at(std::uint64_t key) const;
+  Eigen::Vector3d corner_of(std::uint64_t key) const;
+  std::size_t slot_of(std::uint64_t key) const;  // its slot, or the empty slot to fill
+  void rebuild_slots(std::size_t capacity);
+  void fit(Voxel& voxel) const;
+
+  VoxelPlaneMapConfig config_;
+  double inverse_size_ = 1.0;
+  std::vector<Voxel> voxels_;
+  // Open addressing, the key beside the index: one cache miss per lookup.
+  static constexpr std::uint64_t kEmptyKey = ~std::uint64_t(0);  // keys use 63 bits
+  struct Slot {
+    std::uint64_t key = kEmptyKey;
+    std::uint32_t voxel = 0;  // index into voxels_
+  };
+  std::vector<Slot> slots_;             // a power of two, at most half full
+  std::vector<std::uint32_t> changed_;  // scratch of insert(): the voxels to refit
+};
+
+}  // namespace zenea::mapping
