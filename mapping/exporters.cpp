@@ -37,8 +37,42 @@ const char* plane_method_name(PlaneMethod method) {
 
 /// Registration health (docs/mapping.md, "summary.json"): "failed" when the revolution was not
 /// placed by registration (no plane, or registration and refinement failed: its pose is the
-/// motion model's guess), else "ok".
-const char* health(const RevolutionResult& r) { return r.registered ? "ok" : "failed"; }
+/// motion model's guess); "degenerate" when the odometry's geometry left directions free (they
+/// kept the prediction); else "ok".
+const char* health(const RevolutionResult& r) {
+  if (!r.registered) return "failed";
+  return r.odometry.degenerate.empty() ? "ok" : "degenerate";
+}
+
+nlohmann::json degenerate_directions(const OdometryResult& odometry) {
+  nlohmann::json directions = nlohmann::json::array();
+  for (const auto& d : odometry.degenerate) {
+    directions.push_back(
+        {{"name", d.name()},
+         {"kind", d.rotation ? "rotation" : "translation"},
+         {"direction_world", {d.direction_world.x(), d.direction_world.y(), d.direction_world.z()}},
+         {"constraint_points", d.points}});
+  }
+  return directions;
+}
+
+nlohmann::json to_json(const OdometryResult& o) {
+  return {{"registered", o.registered},
+          {"across_gap", o.across_gap},
+          {"new_segment", o.new_segment},
+          {"samples", o.samples},
+          {"correspondences", o.correspondences},
+          {"iterations", o.iterations},
+          {"rms_m", o.rms_m},
+          {"threshold_m", o.threshold_m},
+          {"model_error_m", o.model_error_m},
+          {"constraint_points", o.constraint_points},
+          {"failure", o.failure}};
+}
+
+const char* method_name(RegistrationMethod method) {
+  return method == RegistrationMethod::kHarris ? "harris" : "odometry";
+}
 
 }  // namespace
 
@@ -155,6 +189,7 @@ void write_summary_json(const Mapper& mapper, const std::filesystem::path& path)
   nlohmann::json summary;
   summary["config"] = {
       {"plane_method", plane_method_name(config.plane.method)},
+      {"registration", method_name(config.method)},
       {"refine", config.refine == RefineMethod::kIcp ? "icp" : "none"},
       {"motion_compensation", config.motion_compensation},
       {"cell_size_m", config.grids.half_extent_m * 2.0 / config.grids.cells_x},
@@ -199,11 +234,13 @@ void write_summary_json(const Mapper& mapper, const std::filesystem::path& path)
           {"correspondences", r.icp.correspondences},
           {"rms_m", r.icp.rms_m},
           {"failure", r.icp.failure}}},
+        {"odometry", to_json(r.odometry)},
         {"first", r.first},
         {"registered", r.registered},
         {"in_global_map", r.in_global_map},
         {"failure", r.failure},
         {"health", health(r)},
+        {"degenerate_directions", degenerate_directions(r.odometry)},
         {"T_reference_current", to_json(r.T_reference_current)},
         {"T_reference_predicted", to_json(r.T_reference_predicted)},
         {"T_map_plane", to_json(r.T_map_plane)},

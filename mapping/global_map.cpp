@@ -75,7 +75,16 @@ void GlobalMap::grow_to(double top_x_m, double bottom_x_m, double left_y_m, doub
 bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
                     const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
                     const std::vector<std::uint8_t>& labels) {
-  if (!local.valid || local.count.empty() || !T_map_plane.is_finite()) return false;
+  if (!T_map_plane.is_finite()) return false;
+  return add_projected(local, Eigen::Affine2d(T_map_plane.matrix()), T_world_sensor, revolution,
+                       labels);
+}
+
+bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map_from_plane,
+                              const Eigen::Isometry3d& T_world_sensor,
+                              const sensor::Revolution& revolution,
+                              const std::vector<std::uint8_t>& labels) {
+  if (!local.valid || local.count.empty() || !map_from_plane.matrix().allFinite()) return false;
   if (!labels.empty() && labels.size() != revolution.points.size()) {
     throw std::invalid_argument("GlobalMap::add: " + std::to_string(labels.size()) +
                                 " labels for " + std::to_string(revolution.points.size()) +
@@ -88,7 +97,7 @@ bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
   Eigen::Vector2d low(1e300, 1e300), high(-1e300, -1e300);
   for (const Eigen::Vector2d& corner : {Eigen::Vector2d(d, d), Eigen::Vector2d(d, -d),
                                         Eigen::Vector2d(-d, d), Eigen::Vector2d(-d, -d)}) {
-    const Eigen::Vector2d m = T_map_plane.apply(corner);
+    const Eigen::Vector2d m = map_from_plane * corner;
     low = low.cwiseMin(m);
     high = high.cwiseMax(m);
   }
@@ -100,9 +109,8 @@ bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
   const cv::Rect roi(col0, row0, col1 - col0, row1 - row0);
 
   // Global cell -> local cell: L^-1 * T_map_plane^-1 * G, resampled with warpAffine (nearest).
-  const Eigen::Affine2d T(T_map_plane.matrix());
-  const Eigen::Affine2d local_from_global = local.metres_from_cell().inverse() * T.inverse() *
-                                            metres_from_cell() *
+  const Eigen::Affine2d local_from_global = local.metres_from_cell().inverse() *
+                                            map_from_plane.inverse() * metres_from_cell() *
                                             Eigen::Translation2d(double(col0), double(row0));
   cv::Mat M(2, 3, CV_64F);
   for (int r = 0; r < 2; ++r)
@@ -142,7 +150,7 @@ bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
     }
   }
 
-  // The 3D map: the same planar motion applied to the cloud (section 2).
+  // The 3D map: the cloud at its pose (section 2: the same planar motion).
   const double max_range2 = config_.max_range_m * config_.max_range_m;
   const Eigen::Matrix3d R = T_world_sensor.linear();
   const Eigen::Vector3d t = T_world_sensor.translation();

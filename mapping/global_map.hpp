@@ -57,6 +57,11 @@ class GlobalMap {
   bool add(const LocalMaps& local, const Transform2d& T_map_plane,
            const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
            const std::vector<std::uint8_t>& labels);
+  /// The same with any affine map from the local maps' plane frame (x', y') to the map frame:
+  /// a 3D pose projected on the map plane.
+  bool add_projected(const LocalMaps& local, const Eigen::Affine2d& map_from_plane,
+                     const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
+                     const std::vector<std::uint8_t>& labels);
 
   int revolutions() const { return revolutions_; }
   bool empty() const { return revolutions_ == 0; }

@@ -48,12 +48,21 @@ void MapperConfig::validate() const {
   grids.validate();
   registration.validate();
   icp.validate();
+  odometry.validate();
   global.validate();
+  if (method == RegistrationMethod::kOdometry &&
+      (refine != RefineMethod::kNone || motion_compensation)) {
+    throw ConfigError(
+        "mapper: the ICP refinement and motion compensation belong to the Harris registration; "
+        "the odometry deskews and registers every revolution in 6-DoF itself");
+  }
   if (!(nominal_period_s > 0.0)) throw ConfigError("mapper.nominal_period_s: must be > 0");
 }
 
 Mapper::Mapper(const MapperConfig& config) : config_(config), global_(config.global) {
   config_.validate();
+  if (config_.method == RegistrationMethod::kOdometry)
+    odometry_ = std::make_unique<LidarOdometry>(config_.odometry);
 }
 
 const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
@@ -68,6 +77,12 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   result.stamp_s = 0.5 * (input.start_stamp_s + input.end_stamp_s);
   if (!results_.empty() && !(result.stamp_s > results_.back().stamp_s)) {
     result.stamp_s = results_.back().stamp_s + config_.nominal_period_s;
+  }
+  if (odometry_) {
+    add_by_odometry(input, result);
+    result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
+    results_.push_back(std::move(result));
+    return results_.back();
   }
   const double dt_s = have_reference_ ? result.stamp_s - reference_stamp_s_ : 0.0;
   // A gap in the capture (stop-and-go acquisitions, lost packets) separates the reference from
@@ -183,6 +198,58 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
   results_.push_back(std::move(result));
   return results_.back();
+}
+
+void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& result) {
+  auto start = Clock::now();
+  const double period_s =
+      std::max(config_.nominal_period_s, input.end_stamp_s - input.start_stamp_s);
+  deskewed_ = input;
+  result.odometry = odometry_->add(deskewed_, result.stamp_s, period_s);
+  result.first = result.odometry.first;
+  result.registered = result.odometry.registered;
+  result.T_world_sensor = result.odometry.T_world_sensor;
+  if (!result.registered) result.failure = result.odometry.failure;
+  result.times.registration_s = seconds_since(start);
+
+  // The plane and the local maps of the deskewed revolution, on the ground under it.
+  result.plane = estimate_ground_plane(deskewed_, config_.plane);
+  result.plane.profile.clear();
+  result.times.plane_s = seconds_since(start);
+  const auto labels = segment_ground(deskewed_, result.plane, config_.segmentation);
+  for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
+  result.times.segmentation_s = seconds_since(start);
+  LocalMaps maps = build_local_maps(deskewed_, result.plane, labels, config_.grids);
+  result.times.grids_s = seconds_since(start);
+  if (!maps.valid && result.failure.empty())
+    result.failure = "no ground plane: " + result.plane.failure;
+
+  // The map frame: the plane frame of the first revolution with a plane, horizontal for the
+  // 2D maps. Each revolution's local maps go in by their full pose, projected on it: the
+  // plane frame's (x', y') -> the map frame's (x, y), an affine map (a tilted revolution's
+  // cells are foreshortened).
+  if (maps.valid && !T_map_world_) {
+    T_map_world_ = maps.T_plane_sensor * result.T_world_sensor.inverse();
+    odometry_->set_world_up(result.T_world_sensor.linear() * result.plane.normal_sensor);
+  }
+  if (T_map_world_) {
+    const Eigen::Isometry3d T_map_sensor = *T_map_world_ * result.T_world_sensor;
+    const Eigen::Isometry3d T_map_plane =
+        maps.valid ? T_map_sensor * maps.T_plane_sensor.inverse() : T_map_sensor;
+    const Eigen::Matrix3d R = T_map_plane.linear();
+    result.T_map_plane = {T_map_plane.translation().x(), T_map_plane.translation().y(),
+                          std::atan2(R(1, 0), R(0, 0))};
+    if (maps.valid && result.registered) {
+      Eigen::Affine2d map_from_plane = Eigen::Affine2d::Identity();
+      map_from_plane.linear() = R.topLeftCorner<2, 2>();
+      map_from_plane.translation() = T_map_plane.translation().head<2>();
+      result.in_global_map =
+          global_.add_projected(maps, map_from_plane, result.T_world_sensor, deskewed_, labels);
+    }
+  }
+  result.times.global_map_s = seconds_since(start);
+  if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
+  last_maps_ = std::move(maps);
 }
 
 Transform2d Mapper::predicted_motion(double dt_s, bool across_gap, double stamp_s) const {

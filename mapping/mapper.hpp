@@ -3,6 +3,11 @@
 // segmentation -> local maps M_BI / M_INT (section 1.2) -> registration against the previous
 // revolution (section 2) -> chaining to the first revolution (eq. 5) -> global maps.
 //
+// Beyond the paper, the registration can be the 6-DoF scan-to-map odometry instead
+// (RegistrationMethod::kOdometry, mapping/odometry.hpp): each revolution deskewed and placed by
+// its full pose, its plane and local maps on the ground under it, the local maps projected
+// into the global 2D map by that pose and the deskewed points into the 3D map.
+//
 // Failures never stop the mapper nor produce a NaN pose: a revolution without a plane, or whose
 // registration fails, is flagged (RevolutionResult::failure), gets the motion predicted from
 // the previous step (constant velocity) and is not added to the global maps; the next revolution
@@ -12,12 +17,14 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "mapping/global_map.hpp"
 #include "mapping/ground_plane.hpp"
 #include "mapping/local_maps.hpp"
+#include "mapping/odometry.hpp"
 #include "mapping/refinement.hpp"
 #include "mapping/registration.hpp"
 #include "mapping/segmentation.hpp"
@@ -26,14 +33,20 @@
 
 namespace zenea::mapping {
 
+/// How consecutive revolutions are placed: the paper's Harris registration of M_INT (section
+/// 2), or the 6-DoF scan-to-map odometry (beyond the paper).
+enum class RegistrationMethod { kHarris, kOdometry };
+
 struct MapperConfig {
   GroundPlaneConfig plane;  // plane.method selects the paper's or the robust plane
   SegmentationConfig segmentation;
   LocalMapConfig grids;
-  RegistrationConfig registration;
-  RefineMethod refine = RefineMethod::kNone;  // kNone = the paper's registration alone
+  RegistrationMethod method = RegistrationMethod::kHarris;
+  RegistrationConfig registration;            // kHarris
+  RefineMethod refine = RefineMethod::kNone;  // kHarris: kNone = the paper's registration alone
   IcpConfig icp;
-  bool motion_compensation = false;  // de-skew each revolution from the estimated velocity
+  bool motion_compensation = false;  // kHarris: de-skew each revolution from the velocity
+  OdometryConfig odometry;           // kOdometry (deskews every revolution itself)
   bool predict_motion = true;        // centre the corner search on the constant-velocity guess
   GlobalMapConfig global;
   // Stamp of a revolution whose stamps do not increase (KITTI .bin files carry none).
@@ -60,15 +73,17 @@ struct RevolutionResult {
   std::size_t points = 0;
   GroundPlane plane;  // without its per-azimuth profile
   int ground_points = 0;
-  RegistrationResult registration;  // against the reference (previous mapped) revolution
-  IcpResult icp;                    // when refine = kIcp
+  RegistrationResult registration;  // kHarris: against the reference (last mapped) revolution
+  IcpResult icp;                    // kHarris with refine = kIcp
+  OdometryResult odometry;          // kOdometry
   bool registered = false;          // T_reference_current came from registration (not prediction)
   bool first = false;               // the global reference
   bool in_global_map = false;       // its maps and points were accumulated
   std::string failure;              // empty when the revolution was mapped normally
   Transform2d T_reference_current;
   Transform2d T_reference_predicted;  // the motion model's guess, before registration
-  Transform2d T_map_plane;            // eq. (5): plane frame -> first plane frame
+  Transform2d T_map_plane;            // eq. (5): plane frame -> first plane frame (kOdometry:
+                                      // the pose's projection on the map plane)
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   StageTimes times;
 };
@@ -111,7 +126,13 @@ class Mapper {
   double gap_step_dt_s_ = 0.0, gap_step_stamp_s_ = 0.0;
   bool have_gap_step_ = false;
 
+  // kOdometry.
+  std::unique_ptr<LidarOdometry> odometry_;
+  std::optional<Eigen::Isometry3d> T_map_world_;  // from the first revolution with a plane
+  sensor::Revolution deskewed_;                   // scratch: the revolution being mapped
+
   Transform2d predicted_motion(double dt_s, bool across_gap, double stamp_s) const;
+  void add_by_odometry(const sensor::Revolution& input, RevolutionResult& result);
 };
 
 }  // namespace zenea::mapping

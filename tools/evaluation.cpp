@@ -27,10 +27,9 @@ std::vector<EvaluationMethod> default_evaluation_methods() {
   paper.mapper.refine = mapping::RefineMethod::kNone;
 
   EvaluationMethod refined{
-      "refined", "robust plane, Harris + ICP refinement, motion compensation", {}};
+      "refined", "robust plane, 6-DoF scan-to-map odometry (deskewed, degeneracy flagged)", {}};
   refined.mapper.plane.method = mapping::PlaneMethod::kRobust;
-  refined.mapper.refine = mapping::RefineMethod::kIcp;
-  refined.mapper.motion_compensation = true;
+  refined.mapper.method = mapping::RegistrationMethod::kOdometry;
   return {paper, refined};
 }
 

@@ -32,6 +32,7 @@ struct MapOptions {
   std::string calibration;
   std::string plane = "paper";
   std::string refine = "none";
+  std::string registration = "harris";
   bool motion_compensation = false;
   bool local_maps = false;
   std::size_t max_revolutions = 0;
@@ -84,6 +85,8 @@ void print_timing_table(const std::vector<mapping::RevolutionResult>& results) {
 void map(MapOptions options) {
   if (options.plane == "robust") options.config.plane.method = mapping::PlaneMethod::kRobust;
   if (options.refine == "icp") options.config.refine = mapping::RefineMethod::kIcp;
+  if (options.registration == "odometry")
+    options.config.method = mapping::RegistrationMethod::kOdometry;
   options.config.motion_compensation = options.motion_compensation;
   options.config.keep_local_maps = options.local_maps;
   mapping::Mapper mapper(options.config);
@@ -157,7 +160,13 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
   command->add_option("--plane", options->plane, "ground plane: paper (eq. 1) or robust")
       ->check(CLI::IsMember({"paper", "robust"}))
       ->capture_default_str();
-  command->add_option("--refine", options->refine, "after registration: none (paper) or icp")
+  command
+      ->add_option("--registration", options->registration,
+                   "harris (the paper: Harris corners of M_INT, 2D) or odometry (6-DoF "
+                   "scan-to-map, deskewed, degenerate directions flagged)")
+      ->check(CLI::IsMember({"harris", "odometry"}))
+      ->capture_default_str();
+  command->add_option("--refine", options->refine, "after Harris registration: none (paper) or icp")
       ->check(CLI::IsMember({"none", "icp"}))
       ->capture_default_str();
   command->add_flag("--motion-compensation", options->motion_compensation,
