@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "scenes/surface_index.hpp"
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/calibration.hpp"
 #include "sensor_model/errors.hpp"
@@ -21,6 +22,7 @@
 #include "sensor_model/pcap_io.hpp"
 #include "sim/embree_scene.hpp"
 #include "sim/top_view.hpp"
+#include "sim/vehicle_controller.hpp"
 
 namespace zenea::sim {
 namespace {
@@ -147,6 +149,37 @@ class YamlReader {
     for (std::size_t i = 0; i < n.size(); ++i)
       convert(n[i], field_name + "[" + std::to_string(i) + "]", v[i]);
   }
+  /// A list of strings, or one string.
+  void convert(const YAML::Node& n, const std::string& field_name,
+               std::vector<std::string>& v) const {
+    v.clear();
+    if (n.IsScalar()) {
+      v.push_back(n.Scalar());
+      return;
+    }
+    if (!n.IsSequence()) fail(field_name, "expected a list of names or glob patterns");
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      std::string item;
+      convert(n[i], field_name + "[" + std::to_string(i) + "]", item);
+      v.push_back(item);
+    }
+  }
+  /// A map of glob patterns to semantic classes, in the file's order.
+  void convert(const YAML::Node& n, const std::string& field_name,
+               std::vector<scenes::ClassRule>& v) const {
+    if (!n.IsMap()) fail(field_name, "expected a map of name patterns to classes");
+    v.clear();
+    for (const auto& item : n) {
+      const auto pattern = item.first.as<std::string>();
+      std::string name;
+      convert(item.second, field_name + "." + pattern, name);
+      try {
+        v.push_back({pattern, scenes::semantic_class_from_string(name)});
+      } catch (const ConfigError& e) {
+        fail(field_name + "." + pattern, e.what());
+      }
+    }
+  }
   void convert(const YAML::Node& n, const std::string& field_name, sensor::ReturnMode& v) const {
     std::string s;
     convert(n, field_name, s);
@@ -250,7 +283,12 @@ class JsonWriter {
       return return_mode_name(v);
     else if constexpr (std::is_same_v<T, CaptureMode>)
       return v == CaptureMode::kContinuous ? "continuous" : "acquisitions";
-    else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
+    else if constexpr (std::is_same_v<T, std::vector<scenes::ClassRule>>) {
+      auto rules = nlohmann::json::array();
+      for (const auto& rule : v)
+        rules.push_back({{rule.pattern, scenes::to_string(rule.semantic)}});
+      return rules;
+    } else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
       return v == DriveFailurePolicy::kError ? "error" : "warning";
     else if constexpr (std::is_same_v<T, scenes::UpAxis>)
       return v == scenes::UpAxis::kY ? "y" : v == scenes::UpAxis::kZ ? "z" : "auto";
@@ -303,6 +341,11 @@ void visit(V& v, Scenario& s) {
     c.field("file", s.scene.file);
     c.field("up_axis", s.scene.load.up_axis);
     c.field("scale_to_m", s.scene.load.scale_to_m);
+    c.field("classes", s.scene.classes);
+    c.field("drivable", s.scene.drivable.selectors);
+    c.field("drivable_max_slope_deg", s.scene.drivable.max_slope_deg);
+    c.field("drivable_max_step_m", s.scene.drivable.max_step_m);
+    c.field("drivable_gap_m", s.scene.drivable.gap_m);
     c.section("plaza", [&](auto& p) {
       auto& q = s.scene.plaza;
       p.field("length_m", q.length_m);
@@ -405,6 +448,7 @@ void visit(V& v, Scenario& s) {
     c.field("max_off_route_s", q.max_off_route_s);
     c.field("stall_time_s", q.stall_time_s);
     c.field("stall_progress_m", q.stall_progress_m);
+    c.field("climb_reserve_mps2", q.climb_reserve_mps2);
   });
   v.section("mount", [&](auto& c) {
     auto& q = s.mount;
@@ -617,16 +661,20 @@ Scenario load_scenario(const std::filesystem::path& path) {
 }
 
 scenes::Scene build_scene(const Scenario& scenario) {
-  if (!scenario.scene.file.empty())
-    return scenes::load_scene(scenario.scene.file, scenario.scene.load);
-  if (scenario.scene.generator == "street_canyon") {
+  scenes::Scene scene;
+  if (!scenario.scene.file.empty()) {
+    scene = scenes::load_scene(scenario.scene.file, scenario.scene.load);
+  } else if (scenario.scene.generator == "street_canyon") {
     auto config = scenario.scene.street_canyon;
     config.seed = scenario.seed;
-    return scenes::generate_street_canyon(config);
+    scene = scenes::generate_street_canyon(config);
+  } else {
+    auto config = scenario.scene.plaza;
+    config.seed = scenario.seed;
+    scene = scenes::generate_plaza(config);
   }
-  auto config = scenario.scene.plaza;
-  config.seed = scenario.seed;
-  return scenes::generate_plaza(config);
+  scenes::apply_class_rules(scene, scenario.scene.classes);
+  return scene;
 }
 
 DrivePath build_drive_path(const Scenario& scenario) {
@@ -673,6 +721,207 @@ DrivePath build_drive_path(const Scenario& scenario) {
   return path;
 }
 
+namespace {
+
+/// Runs `f`; a ConfigError or InputError it throws comes out as a ConfigError
+/// "<file>: <field>: <what>": whatever is wrong in what a scenario names makes it unrunnable.
+template <typename F>
+auto with_field(const std::filesystem::path& file, const std::string& field, F&& f) {
+  try {
+    return f();
+  } catch (const ConfigError& e) {
+    throw ConfigError(file.string() + ": " + field + ": " + e.what());
+  } catch (const InputError& e) {
+    throw ConfigError(file.string() + ": " + field + ": " + e.what());
+  }
+}
+
+std::string format(const char* pattern, auto... values) {
+  char text[600];
+  std::snprintf(text, sizeof text, pattern, values...);
+  return text;
+}
+
+/// The route's field that holds segment `segment` (from waypoint `segment` to the next).
+std::string route_field(const Scenario& scenario, std::size_t segment, std::size_t waypoints) {
+  const std::size_t to = (segment + 1) % waypoints;
+  const std::string span = "[" + std::to_string(segment) + "]..[" + std::to_string(to) + "]";
+  if (scenario.route.source == "inline") return "route.waypoints" + span;
+  if (scenario.route.source == "file")
+    return "route.file (" + scenario.route.file.string() + ") waypoints" + span;
+  return "route (the generator's default route, waypoints" + span + ")";
+}
+
+/// The segment of `path` at arc length `s_m` of its first lap.
+std::size_t segment_at(const DrivePath& path, double s_m) {
+  double arc = 0;
+  const std::size_t n = path.points_m.size();
+  for (std::size_t i = 0; i + 1 < n + (path.closed ? 1 : 0); ++i) {
+    arc += (path.points_m[(i + 1) % n] - path.points_m[i]).norm();
+    if (s_m <= arc) return i;
+  }
+  return n - 2;
+}
+
+/// The route on the drivable ground, everywhere the rear wheels go, and no steeper than the
+/// car climbs or descends (over a wheelbase), with no step it cannot mount.
+void check_route(const Scenario& scenario, const DrivePath& path,
+                 const scenes::DrivableGround& ground) {
+  constexpr double kSampleM = 0.25;
+  const scenes::SurfaceIndex index(ground.triangles);
+  const PathGeometry geometry(path, scenario.controller);
+  const ClimbLimits climb = climbable_grades(scenario.vehicle, scenario.controller);
+  const double half_track = scenario.vehicle.track_m / 2;
+  const double wheelbase = scenario.vehicle.wheelbase_m;
+  const double max_step = scenario.scene.drivable.max_step_m;
+  const auto fail = [&](double s_m, const std::string& what) {
+    throw ConfigError(scenario.file.string() + ": " +
+                      route_field(scenario, segment_at(path, s_m), path.points_m.size()) + ": " +
+                      what);
+  };
+  const auto where = [&](const Eigen::Vector2d& p, double s_m) {
+    return format("(%.2f, %.2f), %.1f m along the route", p.x(), p.y(), s_m);
+  };
+  std::vector<double> z_at;  // the ground under the route, every kSampleM
+  const auto samples = static_cast<std::size_t>(std::ceil(geometry.length_m() / kSampleM));
+  for (std::size_t k = 0; k <= samples; ++k) {
+    const double s = std::min(geometry.length_m(), static_cast<double>(k) * kSampleM);
+    const Eigen::Vector2d p = geometry.point_at(s);
+    const double heading = geometry.heading_at(s);
+    const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
+    for (const double side : {0.0, -half_track, half_track}) {
+      if (!index.at(p + side * left).empty()) continue;
+      fail(s, (side == 0 ? "the route leaves the drivable ground at "
+                         : "the car's wheels (the track is vehicle.track_m) leave the drivable "
+                           "ground at ") +
+                  where(p + side * left, s) + " (" + scenes::to_string(ground.rule) + " found " +
+                  format("%.0f m^2", ground.area_m2) +
+                  " of it): move the route onto it, or name the ground with scene.drivable");
+    }
+    const auto levels = index.at(p);
+    // The level the car is on: the highest at the start (where it is placed), then the one
+    // nearest the last.
+    double z = levels.front().z_m;
+    if (!z_at.empty()) {
+      const double last = z_at.back();
+      z = std::min_element(levels.begin(), levels.end(), [&](const auto& a, const auto& b) {
+            return std::abs(a.z_m - last) < std::abs(b.z_m - last);
+          })->z_m;
+      const double step = std::abs(z - last) - climb.uphill_grade * kSampleM;
+      if (step > max_step)
+        fail(s, format("the ground steps by %.2f m at %s, more than the car mounts "
+                       "(scene.drivable_max_step_m = %.2f m)",
+                       std::abs(z - last), where(p, s).c_str(), max_step));
+    }
+    z_at.push_back(z);
+    const auto back = static_cast<std::size_t>(std::lround(wheelbase / kSampleM));
+    if (z_at.size() <= back) continue;
+    const double grade =
+        (z - z_at[z_at.size() - 1 - back]) / (static_cast<double>(back) * kSampleM);
+    if (grade > climb.uphill_grade) {
+      const auto& v = scenario.vehicle;
+      const double needed_n = engine_force_for_grade_n(v, scenario.controller, grade);
+      fail(s,
+           format("the ground rises at %.1f %% over the wheelbase at %s; the car climbs at "
+                  "most %.1f %% (%s): %s",
+                  100 * grade, where(p, s).c_str(), 100 * climb.uphill_grade,
+                  climb.uphill_engine_bound ? "its engine" : "its rear tyres' grip",
+                  climb.uphill_engine_bound
+                      ? format("raise vehicle.max_engine_force_n (now %.0f N) to at least "
+                               "%.0f N",
+                               v.max_engine_force_n, needed_n)
+                            .c_str()
+                      : format("raise vehicle.tyre_friction (now %.2f)", v.tyre_friction).c_str()));
+    }
+    if (-grade > climb.downhill_grade)
+      fail(s, format("the ground falls at %.1f %% over the wheelbase at %s; the car brakes on "
+                     "at most %.1f %%: raise vehicle.max_brake_force_n (now %.0f N) or "
+                     "vehicle.tyre_friction (now %.2f)",
+                     -100 * grade, where(p, s).c_str(), 100 * climb.downhill_grade,
+                     scenario.vehicle.max_brake_force_n, scenario.vehicle.tyre_friction));
+  }
+}
+
+/// The drivable ground the car starts on; an error saying what to do when there is none.
+scenes::DrivableGround drivable_ground_of(const Scenario& scenario, const scenes::Scene& scene,
+                                          const DrivePath& path) {
+  const Eigen::Vector2d start = path.points_m.front();
+  auto ground = with_field(scenario.file, "scene.drivable", [&] {
+    return scenes::find_drivable_ground(scene, scenario.scene.drivable, start);
+  });
+  if (!ground.triangles.empty()) return ground;
+  const std::string what =
+      format("no drivable ground under the route's start (%.2f, %.2f): ", start.x(), start.y()) +
+      scenes::nothing_drivable_hint(ground, scenario.scene.drivable);
+  throw ConfigError(scenario.file.string() + ": " +
+                    (scenario.scene.file.empty()
+                         ? std::string("scene.generator")
+                         : "scene.file (" + scenario.scene.file.string() + ")") +
+                    ": " + what);
+}
+
+/// The outputs' sizes for this scene, before anything is drawn or allocated.
+void check_output_sizes(const Scenario& scenario, const scenes::Scene& scene,
+                        const DrivePath& path) {
+  const auto& outputs = scenario.outputs;
+  if (outputs.top_view) {
+    TopViewConfig view;
+    view.resolution_m = outputs.top_view_resolution_m;
+    const TopViewFrame frame = top_view_frame(scene, path, view);
+    if (frame.megapixels() > kTopViewMaxMegapixels)
+      throw ConfigError(scenario.file.string() + ": outputs.top_view_resolution_m: " +
+                        top_view_size_problem(frame, view) + " (or outputs.top_view: false)");
+  }
+  if (outputs.occupancy) {
+    constexpr double kMaxCells = 100e6;
+    const Eigen::AlignedBox3d box = scenes::world_bounds(scene);
+    const double res = outputs.occupancy_config.resolution_m;
+    const double cells =
+        std::ceil(box.sizes().x() / res + 1) * std::ceil(box.sizes().y() / res + 1);
+    if (cells > kMaxCells)
+      throw ConfigError(scenario.file.string() +
+                        format(": outputs.occupancy_resolution_m: the occupancy raster of "
+                               "%.0f m x %.0f m at %g m per cell would have %.0f M cells, more "
+                               "than %.0f M: make it at least %.2f m (or outputs.occupancy: "
+                               "false)",
+                               box.sizes().x(), box.sizes().y(), res, cells / 1e6, kMaxCells / 1e6,
+                               std::ceil(res * std::sqrt(cells / kMaxCells) * 100) / 100));
+  }
+}
+
+sensor::Calibration calibration_of(const Scenario& scenario) {
+  if (scenario.calibration.empty()) return sensor::default_hdl64e_calibration();
+  auto calibration = with_field(scenario.file, "sensor.calibration",
+                                [&] { return sensor::load_calibration(scenario.calibration); });
+  with_field(scenario.file, "sensor.calibration", [&] {
+    if (calibration.lasers.size() != 64)
+      throw ConfigError(scenario.calibration.string() + " has " +
+                        std::to_string(calibration.lasers.size()) +
+                        " lasers; the simulated HDL-64E has 64");
+    for (const auto& laser : calibration.lasers)
+      if (laser.laser_id < 0 || laser.laser_id >= 64)
+        throw ConfigError(scenario.calibration.string() + " has laser id " +
+                          std::to_string(laser.laser_id) + ", outside 0..63");
+  });
+  return calibration;
+}
+
+}  // namespace
+
+PreparedScenario prepare_scenario(const Scenario& scenario) {
+  scenario.validate();
+  PreparedScenario prepared;
+  prepared.calibration = calibration_of(scenario);
+  prepared.scene =
+      with_field(scenario.file, scenario.scene.file.empty() ? "scene.generator" : "scene.file",
+                 [&] { return build_scene(scenario); });
+  prepared.path = build_drive_path(scenario);
+  prepared.ground = drivable_ground_of(scenario, prepared.scene, prepared.path);
+  check_route(scenario, prepared.path, prepared.ground);
+  check_output_sizes(scenario, prepared.scene, prepared.path);
+  return prepared;
+}
+
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
                             const std::function<void(const ScenarioProgress&)>& progress) {
   const auto wall_start = std::chrono::steady_clock::now();
@@ -682,16 +931,16 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   auto elapsed = [](std::chrono::steady_clock::time_point since) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
   };
-  scenario.validate();
-  std::filesystem::create_directories(out_dir);
   ScenarioResult result;
   nlohmann::json timings;
-
   report("scene", 0.0);
   auto t0 = std::chrono::steady_clock::now();
-  const scenes::Scene scene = build_scene(scenario);
-  const DrivePath path = build_drive_path(scenario);
+  // Everything is checked before the drive and before anything is written.
+  const PreparedScenario prepared = prepare_scenario(scenario);
+  const scenes::Scene& scene = prepared.scene;
+  const DrivePath& path = prepared.path;
   timings["scene_s"] = elapsed(t0);
+  std::filesystem::create_directories(out_dir);
 
   // Drive.
   DriveLimits limits;
@@ -706,8 +955,8 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   DriveResult drive_result;
   with_file(scenario.file, [&] {
     drive_result =
-        drive(scenes::drivable_triangles(scene), path, scenario.vehicle, scenario.controller,
-              limits, [&](double stamp_s) {
+        drive(prepared.ground.triangles, path, scenario.vehicle, scenario.controller, limits,
+              [&](double stamp_s) {
                 report("drive", expected_s > 0 ? std::min(1.0, stamp_s / expected_s) : 0.0);
               });
   });
@@ -787,9 +1036,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   // The ray caster.
   if (scenario.outputs.pcap) {
     t0 = std::chrono::steady_clock::now();
-    const sensor::Calibration calibration = scenario.calibration.empty()
-                                                ? sensor::default_hdl64e_calibration()
-                                                : sensor::load_calibration(scenario.calibration);
+    const sensor::Calibration& calibration = prepared.calibration;
     // The unit's calibration file, as a real unit ships with one: a capture of stops holds no
     // complete status-byte cycle, so `zenea map` needs it (--calib).
     sensor::write_ros_yaml(calibration, out_dir / "calibration.yaml");

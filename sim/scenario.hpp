@@ -14,9 +14,12 @@
 #include <string>
 #include <vector>
 
+#include "scenes/drivable_ground.hpp"
 #include "scenes/plaza_generator.hpp"
 #include "scenes/route.hpp"
 #include "scenes/scene_loader.hpp"
+#include "scenes/scene_rules.hpp"
+#include "sensor_model/calibration.hpp"
 #include "sim/lidar_simulator.hpp"
 #include "sim/mount.hpp"
 #include "sim/occupancy.hpp"
@@ -30,6 +33,8 @@ struct SceneSpec {
   scenes::PlazaConfig plaza;
   scenes::StreetCanyonConfig street_canyon;
   scenes::SceneLoadConfig load;
+  std::vector<scenes::ClassRule> classes;  // scene.classes: name patterns -> semantic classes
+  scenes::DrivableGroundConfig drivable;   // scene.drivable and the geometric rule's limits
 };
 
 struct StopAndGoSpec {
@@ -108,6 +113,19 @@ std::string scenario_text_with_absolute_paths(const std::string& yaml_text,
 DrivePath build_drive_path(const Scenario& scenario);
 scenes::Scene build_scene(const Scenario& scenario);
 
+/// What a run needs, built and checked before the drive and before anything is written: the
+/// calibration (64 lasers), the scene (with scene.classes applied), the route, the drivable
+/// ground the car starts on, the route on it (everywhere the rear wheels go, no grade steeper
+/// than the car climbs, no step higher than it mounts) and the outputs' sizes. Every error is a
+/// ConfigError "<scenario file>: <field>: <what> (and what to do)".
+struct PreparedScenario {
+  sensor::Calibration calibration;
+  scenes::Scene scene;
+  DrivePath path;
+  scenes::DrivableGround ground;
+};
+PreparedScenario prepare_scenario(const Scenario& scenario);
+
 struct ScenarioProgress {
   std::string stage;  // "scene", "drive", "lidar", "occupancy", "top view"
   double fraction = 0.0;
@@ -123,9 +141,9 @@ struct ScenarioResult {
   double wall_s = 0.0;
 };
 
-/// Builds the scene, drives the car, runs the ray caster and writes everything into `out_dir`
-/// (each file atomically), ending with manifest.json (what was written, the scenario, the seed,
-/// the figures and timings).
+/// prepare_scenario(), then drives the car, runs the ray caster and writes everything into
+/// `out_dir` (each file atomically), ending with manifest.json (what was written, the scenario, the
+/// seed, the figures and timings).
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
                             const std::function<void(const ScenarioProgress&)>& progress = {});
 

@@ -1,9 +1,12 @@
 #include "sim/top_view.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
@@ -56,11 +59,58 @@ void TopViewConfig::validate() const {
     throw ConfigError("top_view.margin_m: must be in [0, 100] m");
 }
 
-void write_top_view(const scenes::Scene& scene, const DrivePath& route, const DriveResult& drive,
-                    const TopViewConfig& config, const std::filesystem::path& png_path) {
+TopViewFrame top_view_frame(const scenes::Scene& scene, const DrivePath& route,
+                            const TopViewConfig& config) {
   config.validate();
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector2d hi = -lo;
+  std::size_t triangles = 0;
+  for (const auto& instance : scene.instances) {
+    const auto& mesh = scene.meshes.at(instance.mesh);
+    for (const auto& t : mesh.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d v = instance.T_world_mesh * mesh.vertices_m.at(t[k]).cast<double>();
+        lo = lo.cwiseMin(v.head<2>());
+        hi = hi.cwiseMax(v.head<2>());
+      }
+      ++triangles;
+    }
+  }
+  for (const auto& p : route.points_m) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  if (triangles == 0) throw InputError("top view: the scene has no triangles");
+  TopViewFrame frame;
+  frame.lo_m = lo.array() - config.margin_m;
+  frame.hi_m = hi.array() + config.margin_m;
+  const double res = config.resolution_m;
+  frame.width_px = static_cast<int>(std::ceil((frame.hi_m.x() - frame.lo_m.x()) / res));
+  frame.height_px = static_cast<int>(std::ceil((frame.hi_m.y() - frame.lo_m.y()) / res));
+  return frame;
+}
+
+std::string top_view_size_problem(const TopViewFrame& frame, const TopViewConfig& config) {
+  char text[400];
+  const double needed_m =
+      config.resolution_m * std::sqrt(frame.megapixels() / kTopViewMaxMegapixels);
+  std::snprintf(text, sizeof text,
+                "the top view of %.0f m x %.0f m at %g m per pixel would be %.0f Mpixel, more "
+                "than %.0f: make it at least %.2f m",
+                frame.hi_m.x() - frame.lo_m.x(), frame.hi_m.y() - frame.lo_m.y(),
+                config.resolution_m, frame.megapixels(), kTopViewMaxMegapixels,
+                std::ceil(needed_m * 100) / 100);
+  return text;
+}
+
+void write_top_view(const scenes::Scene& scene, const DrivePath& route, const DriveResult& drive,
+                    const TopViewConfig& config, const std::filesystem::path& png_path) {
+  const TopViewFrame frame = top_view_frame(scene, route, config);
+  if (frame.megapixels() > kTopViewMaxMegapixels)
+    throw ConfigError("top_view.resolution_m: " + top_view_size_problem(frame, config));
+  const Eigen::Vector2d lo = frame.lo_m, hi = frame.hi_m;
+  const double res = config.resolution_m;
+  const int width = frame.width_px, height = frame.height_px;
   std::vector<std::array<Eigen::Vector3d, 3>> world;
   std::vector<cv::Scalar> colours;
   for (const auto& instance : scene.instances) {
@@ -70,11 +120,8 @@ void write_top_view(const scenes::Scene& scene, const DrivePath& route, const Dr
                               : scenes::SemanticClass::kOther;
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
       std::array<Eigen::Vector3d, 3> v;
-      for (int k = 0; k < 3; ++k) {
+      for (int k = 0; k < 3; ++k)
         v[k] = instance.T_world_mesh * mesh.vertices_m.at(mesh.triangles[t][k]).cast<double>();
-        lo = lo.cwiseMin(v[k].head<2>());
-        hi = hi.cwiseMax(v[k].head<2>());
-      }
       world.push_back(v);
       const auto material = t < mesh.material_of_triangle.size() ? mesh.material_of_triangle[t] : 0;
       const double reflectivity =
@@ -82,18 +129,6 @@ void write_top_view(const scenes::Scene& scene, const DrivePath& route, const Dr
       colours.push_back(class_colour(semantic, reflectivity));
     }
   }
-  for (const auto& p : route.points_m) {
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  }
-  if (world.empty()) throw InputError("top view: the scene has no triangles");
-  lo.array() -= config.margin_m;
-  hi.array() += config.margin_m;
-  const double res = config.resolution_m;
-  const int width = static_cast<int>(std::ceil((hi.x() - lo.x()) / res));
-  const int height = static_cast<int>(std::ceil((hi.y() - lo.y()) / res));
-  if (static_cast<double>(width) * height > 400e6)
-    throw ConfigError("top_view.resolution_m: the picture would exceed 400 Mpixel");
   auto pixel = [&](const Eigen::Vector2d& p) {
     return cv::Point(static_cast<int>(std::floor((p.x() - lo.x()) / res)),
                      static_cast<int>(std::floor((hi.y() - p.y()) / res)));

@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -348,6 +349,36 @@ void ControllerConfig::validate() const {
                  "in [0, 600) s");
   positive(stall_time_s, 600, "stall_time_s", "in (0, 600) s");
   positive(stall_progress_m, 100, "stall_progress_m", "in (0, 100) m");
+  require_config(climb_reserve_mps2 >= 0 && climb_reserve_mps2 < 10,
+                 "controller.climb_reserve_mps2", "in [0, 10) m/s^2");
+}
+
+ClimbLimits climbable_grades(const VehicleConfig& vehicle, const ControllerConfig& controller) {
+  const double weight_n = vehicle.mass_kg * kGravity_mps2;
+  const double reserve_n = vehicle.mass_kg * controller.climb_reserve_mps2;
+  const auto grade_of_sin = [](double sin_slope) {
+    if (sin_slope <= 0) return 0.0;
+    if (sin_slope >= 1) return std::numeric_limits<double>::infinity();
+    return sin_slope / std::sqrt(1 - sin_slope * sin_slope);
+  };
+  ClimbLimits limits;
+  const double engine = grade_of_sin((vehicle.max_engine_force_n - reserve_n) / weight_n);
+  // Rear grip: m g sin = mu m g (cos / 2 + sin h / L)  ->  tan = mu / (2 (1 - mu h / L)).
+  const double lever =
+      vehicle.tyre_friction * vehicle.centre_of_mass_height_m / vehicle.wheelbase_m;
+  const double grip = lever < 1 ? vehicle.tyre_friction / (2 * (1 - lever))
+                                : std::numeric_limits<double>::infinity();
+  limits.uphill_grade = std::min(engine, grip);
+  limits.uphill_engine_bound = engine <= grip;
+  limits.downhill_grade = std::min(grade_of_sin((vehicle.max_brake_force_n - reserve_n) / weight_n),
+                                   vehicle.tyre_friction);
+  return limits;
+}
+
+double engine_force_for_grade_n(const VehicleConfig& vehicle, const ControllerConfig& controller,
+                                double grade) {
+  return vehicle.mass_kg *
+         (kGravity_mps2 * std::sin(std::atan(grade)) + controller.climb_reserve_mps2);
 }
 
 void DrivePath::validate() const {

@@ -84,6 +84,9 @@ struct ControllerConfig {
   double max_off_route_s = 1.0;
   double stall_time_s = 3.0;
   double stall_progress_m = 0.2;
+  // Before the drive, a route is refused where it is steeper than the car climbs (or descends)
+  // keeping this acceleration in reserve (climbable_grades).
+  double climb_reserve_mps2 = 0.5;
   void validate() const;
 };
 
@@ -185,6 +188,21 @@ DriveResult drive(const std::vector<scenes::WorldTriangle>& drivable_ground, con
                   const VehicleConfig& vehicle, const ControllerConfig& controller,
                   const DriveLimits& limits,
                   const std::function<void(double stamp_s)>& progress = {});
+
+/// The steepest grades (rise over run) the car drives at constant speed with
+/// `climb_reserve_mps2` to spare: uphill the engine (m g sin theta + m a <= max_engine_force_n)
+/// and the rear tyres' grip (rear axle load of a car whose centre of mass is midway between the
+/// axles, m g (cos theta / 2 + sin theta h / L), times tyre_friction); downhill the brakes and
+/// four tyres' grip (tan theta <= tyre_friction).
+struct ClimbLimits {
+  double uphill_grade = 0.0;
+  double downhill_grade = 0.0;
+  bool uphill_engine_bound = true;  // the engine limits the climb, not the tyres
+};
+ClimbLimits climbable_grades(const VehicleConfig& vehicle, const ControllerConfig& controller);
+/// The engine force the car needs to hold its speed up `grade` with the reserve to spare.
+double engine_force_for_grade_n(const VehicleConfig& vehicle, const ControllerConfig& controller,
+                                double grade);
 
 /// Height of the chassis centre of mass above a flat plane once the car has settled on its
 /// suspension (simulated, not from the spring formula): the vehicle frame sits this far below it.

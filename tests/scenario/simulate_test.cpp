@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -159,6 +161,69 @@ TEST(Simulate, GroundUnderTheVehicleFollowsTheSlope) {
   }
   EXPECT_GT(lines, 1000u);                    // 5 s at 240 Hz
   EXPECT_FALSE(std::getline(poses, header));  // as many lines as the trajectory
+}
+
+/// A square drivable plane of side `size_m` rising at `grade` along x, as OBJ.
+void write_plane_obj(const std::filesystem::path& path, double size_m, double grade = 0.0) {
+  const double h = size_m / 2;
+  std::ofstream(path) << "o ground.road.drivable\n"
+                      << "v " << -h << ' ' << -h << ' ' << -grade * h << "\nv " << h << ' ' << -h
+                      << ' ' << grade * h << "\nv " << h << ' ' << h << ' ' << grade * h << "\nv "
+                      << -h << ' ' << h << ' ' << -grade * h << "\nf 1 2 3\nf 1 3 4\n";
+}
+
+// Acceptance (issue 20): a misconfigured output, calibration, scene or route is rejected before
+// the drive, exit 2, the scenario file and the field first in the message, nothing written.
+TEST(Simulate, MisconfiguredRunsAreRejectedBeforeTheDriveWithNothingWritten) {
+  const auto dir = test::scratch_dir();
+  write_plane_obj(dir / "plane.obj", 100);
+  write_plane_obj(dir / "field_2km.obj", 2000);
+  write_plane_obj(dir / "steep.obj", 100, 0.5);
+  std::ofstream(dir / "wall.obj") << "o wall\nv 0 -5 0\nv 0 5 0\nv 0 5 3\nv 0 -5 3\nf 1 2 3\n"
+                                     "f 1 3 4\n";
+  std::ofstream calibration(dir / "vlp16.yaml");  // a 16-laser unit's file for the HDL-64E
+  calibration << "num_lasers: 16\ndistance_resolution: 0.002\nlasers:\n";
+  for (int id = 0; id < 16; ++id)
+    calibration << "  - {laser_id: " << id
+                << ", rot_correction: 0, vert_correction: 0, dist_correction: 0, "
+                   "dist_correction_x: 0, dist_correction_y: 0, two_pt_correction_available: "
+                   "false, vert_offset_correction: 0, horiz_offset_correction: 0, "
+                   "focal_distance: 0, focal_slope: 0, min_intensity: 0, max_intensity: 255}\n";
+  calibration.close();
+  const std::string route = "route: {waypoints: [[-20, 0], [20, 0]], closed: false}\n";
+  struct Case {
+    const char* name;
+    std::string yaml;
+    std::string message;
+  };
+  const Case cases[] = {
+      {"top_view", "scene: {file: field_2km.obj}\n" + route, "outputs.top_view_resolution_m: "},
+      {"calibration", "scene: {file: plane.obj}\nsensor: {calibration: vlp16.yaml}\n" + route,
+       "sensor.calibration: " + (dir / "vlp16.yaml").string() +
+           " has 16 lasers; the simulated HDL-64E has 64"},
+      {"off_ground", "scene: {file: plane.obj}\nroute: {waypoints: [[0, 0], [40, 0], [80, 0]]}\n",
+       "route.waypoints[1]..[2]: the route leaves the drivable ground at (50.25, 0.00)"},
+      {"steep", "scene: {file: steep.obj}\n" + route,
+       "route.waypoints[0]..[1]: the ground rises at 50.0 %"},
+      {"nothing_drivable", "scene: {file: wall.obj}\n" + route,
+       "scene.file (" + (dir / "wall.obj").string() + "): no drivable ground under the route"},
+  };
+  for (const auto& c : cases) {
+    const auto scenario_file = dir / (std::string(c.name) + ".yaml");
+    std::ofstream(scenario_file) << c.yaml;
+    const auto out = dir / (std::string(c.name) + "_out");
+    const auto start = std::chrono::steady_clock::now();
+    const auto r =
+        test::run_cli("simulate '" + scenario_file.string() + "' -o '" + out.string() + "'");
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("%s: rejected in %.2f s: %s", c.name, seconds, r.output.c_str());
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find("error: " + scenario_file.string() + ": " + c.message),
+              std::string::npos)
+        << c.name << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.name << ": something was written";
+  }
 }
 
 TEST(Simulate, BadScenarioFilesFailNamingTheField) {

@@ -22,7 +22,8 @@ TEST(SceneCommand, GeneratesAStreetWithItsRouteAndDescribesIt) {
   EXPECT_THAT(test::read_text(route), HasSubstr("waypoints:"));
   result = test::run_cli("scene info '" + glb.string() + "'");
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_THAT(result.output, HasSubstr("(1 drivable)"));
+  EXPECT_THAT(result.output, HasSubstr("(1 marked drivable)"));
+  EXPECT_THAT(result.output, HasSubstr(" triangles) by marked objects (the naming convention)"));
   EXPECT_THAT(result.output, HasSubstr("vehicle: "));
   EXPECT_THAT(result.output, HasSubstr("licence_plate"));
   EXPECT_THAT(result.output, ::testing::Not(HasSubstr("warning")));
@@ -42,6 +43,29 @@ TEST(SceneCommand, InfoPrintsFallbackWarningsAndFailsOnBadFiles) {
   result = test::run_cli("scene generate plaza --trees -3 -o '" + (dir / "p.glb").string() + "'");
   EXPECT_NE(result.exit_code, 0);
   EXPECT_THAT(result.output, HasSubstr("plaza.tree_count"));
+}
+
+TEST(SceneCommand, InfoShowsTheDrivableGroundAndSaysWhatToDoWhenThereIsNone) {
+  const auto dir = test::scratch_dir();
+  const auto obj = dir / "street.obj";
+  // One group, no names: a 100 m x 10 m road and a sidewalk 0.15 m above it.
+  std::ofstream(obj) << "v -50 -5 0\nv 50 -5 0\nv 50 5 0\nv -50 5 0\n"
+                        "v -50 5 0.15\nv 50 5 0.15\nv 50 8 0.15\nv -50 8 0.15\n"
+                        "usemtl Road\nf 1 2 3\nf 1 3 4\nusemtl Walk\nf 5 6 7\nf 5 7 8\n";
+  auto result = test::run_cli("scene info '" + obj.string() + "' --start 0,0");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("drivable ground: 1000.0 m^2 (2 triangles) by geometry"));
+  EXPECT_THAT(result.output, HasSubstr("2 connected regions: 1000.0 m^2, 300.0 m^2"));
+  result = test::run_cli("scene info '" + obj.string() + "' --drivable 'walk'");
+  EXPECT_THAT(result.output, HasSubstr("drivable ground: 300.0 m^2 (2 triangles) by selectors"));
+  result = test::run_cli("scene info '" + obj.string() + "' --class '*=building'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("building: 1"));
+  EXPECT_THAT(result.output, HasSubstr("warning: nothing is drivable: the scene has no "
+                                       "upward-facing surface"));
+  // The same, up the wrong axis: the hint names the up axis.
+  result = test::run_cli("scene info '" + obj.string() + "' --up y");
+  EXPECT_THAT(result.output, HasSubstr("check the up axis"));
 }
 
 }  // namespace

@@ -5,11 +5,17 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
+#include <sstream>
 
+#include "scenes/drivable_ground.hpp"
 #include "scenes/gltf_writer.hpp"
 #include "scenes/plaza_generator.hpp"
 #include "scenes/route.hpp"
 #include "scenes/scene_loader.hpp"
+#include "scenes/scene_rules.hpp"
+#include "sensor_model/errors.hpp"
+#include "sim/scenario.hpp"
 #include "tools/command.hpp"
 
 namespace zenea::cli {
@@ -23,6 +29,28 @@ struct GenerateOptions {
   scenes::PlazaConfig plaza;
   scenes::StreetCanyonConfig street;
 };
+
+void print_drivable(const scenes::DrivableGround& ground,
+                    const scenes::DrivableGroundConfig& config,
+                    const std::optional<Eigen::Vector2d>& start, std::ostream& out) {
+  out << std::fixed << std::setprecision(1) << "drivable ground: " << ground.area_m2 << " m^2 ("
+      << ground.triangles.size() << " triangles) by " << scenes::to_string(ground.rule);
+  if (ground.rule == scenes::DrivableGround::Rule::kGeometry) {
+    out << " (facing up within " << config.max_slope_deg << " deg, steps up to "
+        << std::setprecision(2) << config.max_step_m << " m)";
+    if (start) out << ", the region under the start (" << start->x() << ", " << start->y() << ")";
+    out << "\n  " << ground.candidate_triangles << " candidate triangles in "
+        << ground.region_areas_m2.size() << " connected regions" << std::setprecision(1);
+    for (std::size_t i = 0; i < std::min<std::size_t>(ground.region_areas_m2.size(), 5); ++i)
+      out << (i == 0 ? ": " : ", ") << ground.region_areas_m2[i] << " m^2";
+    if (ground.region_areas_m2.size() > 5) out << ", ...";
+    if (!start) out << " (the car drives on the region under its route's start)";
+  }
+  out << "\n";
+  if (ground.triangles.empty())
+    std::cerr << "warning: nothing is drivable" << (start ? " under the start" : "") << ": "
+              << scenes::nothing_drivable_hint(ground, config) << "\n";
+}
 
 void print_summary(const scenes::Scene& scene, std::ostream& out) {
   std::size_t triangles = 0, vertices = 0;
@@ -45,7 +73,7 @@ void print_summary(const scenes::Scene& scene, std::ostream& out) {
     ++objects[std::string(scenes::to_string(object.semantic))];
     drivable += object.drivable ? 1 : 0;
   }
-  out << "objects: " << scene.objects.size() << " (" << drivable << " drivable)\n";
+  out << "objects: " << scene.objects.size() << " (" << drivable << " marked drivable)\n";
   for (const auto& [name, count] : objects) out << "  " << name << ": " << count << "\n";
   out << "materials: " << scene.materials.size() << "\n";
   for (std::uint32_t m = 0; m < scene.materials.size(); ++m) {
@@ -56,6 +84,16 @@ void print_summary(const scenes::Scene& scene, std::ostream& out) {
         << " triangles\n";
   }
   for (const auto& warning : scene.warnings) std::cerr << "warning: " << warning << "\n";
+}
+
+/// "x,y" as a point.
+Eigen::Vector2d parse_point(const std::string& text) {
+  std::istringstream in(text);
+  Eigen::Vector2d p;
+  char comma = 0;
+  if (!(in >> p.x() >> comma >> p.y()) || comma != ',' || !(in >> std::ws).eof())
+    throw ConfigError("--start: expected X,Y in metres, got '" + text + "'");
+  return p;
 }
 
 void setup_generate(CLI::App& parent) {
@@ -105,23 +143,72 @@ void setup_generate(CLI::App& parent) {
                 << scenes::route_length_m(route) << " m)\n";
     }
     print_summary(scene, std::cout);
+    print_drivable(scenes::find_drivable_ground(scene, {}), {}, std::nullopt, std::cout);
   });
 }
 
+struct InfoOptions {
+  std::filesystem::path path;
+  std::string up = "auto";
+  double scale = 1.0;
+  std::vector<std::string> drivable;
+  std::vector<std::string> classes;  // PATTERN=CLASS
+  std::string start;
+  scenes::DrivableGroundConfig ground;
+};
+
 void setup_info(CLI::App& parent) {
-  auto path = std::make_shared<std::filesystem::path>();
-  auto up = std::make_shared<std::string>("auto");
-  auto scale = std::make_shared<double>(1.0);
-  auto* cmd = parent.add_subcommand("info", "Summarise a scene file (any format assimp reads)");
-  cmd->add_option("file", *path, "Scene file (.glb, .gltf, .obj, .ply, .stl, .dae, ...)")
+  auto options = std::make_shared<InfoOptions>();
+  auto* cmd = parent.add_subcommand(
+      "info",
+      "Summarise a scene file (any format assimp reads) or a scenario's scene: objects "
+      "per class, materials, the drivable ground");
+  cmd->add_option("file", options->path,
+                  "Scene file (.glb, .gltf, .obj, .ply, .stl, .dae, ...) or scenario (.yaml)")
       ->required();
-  cmd->add_option("--up", *up, "Up axis of the file: auto, y or z")->capture_default_str();
-  cmd->add_option("--scale", *scale, "File units to metres")->capture_default_str();
-  cmd->callback([path, up, scale] {
+  cmd->add_option("--up", options->up, "Up axis of the file: auto, y or z")->capture_default_str();
+  cmd->add_option("--scale", options->scale, "File units to metres")->capture_default_str();
+  cmd->add_option("--drivable", options->drivable,
+                  "Glob on object or material names marking drivable ground (repeatable)");
+  cmd->add_option("--class", options->classes,
+                  "PATTERN=CLASS: objects or materials matching the glob get the class "
+                  "(repeatable)");
+  cmd->add_option("--start", options->start,
+                  "X,Y: the drivable region under this point (a route's start)");
+  cmd->add_option("--max-slope", options->ground.max_slope_deg, "Steepest drivable triangle (deg)")
+      ->capture_default_str();
+  cmd->add_option("--max-step", options->ground.max_step_m, "Highest step the car mounts (m)")
+      ->capture_default_str();
+  cmd->callback([options] {
+    const std::string ext = options->path.extension().string();
+    scenes::Scene scene;
+    scenes::DrivableGroundConfig ground = options->ground;
+    std::optional<Eigen::Vector2d> start;
+    if (ext == ".yaml" || ext == ".yml") {  // a scenario: its scene, rules and route start
+      const sim::Scenario scenario = sim::load_scenario(options->path);
+      const sim::PreparedScenario prepared = sim::prepare_scenario(scenario);
+      print_summary(prepared.scene, std::cout);
+      print_drivable(prepared.ground, scenario.scene.drivable, prepared.path.points_m.front(),
+                     std::cout);
+      return;
+    }
     scenes::SceneLoadConfig config;
-    config.up_axis = scenes::up_axis_from_string(*up);
-    config.scale_to_m = *scale;
-    print_summary(scenes::load_scene(*path, config), std::cout);
+    config.up_axis = scenes::up_axis_from_string(options->up);
+    config.scale_to_m = options->scale;
+    scene = scenes::load_scene(options->path, config);
+    std::vector<scenes::ClassRule> rules;
+    for (const auto& rule : options->classes) {
+      const auto equals = rule.find('=');
+      if (equals == std::string::npos || equals == 0)
+        throw ConfigError("--class: expected PATTERN=CLASS, got '" + rule + "'");
+      rules.push_back(
+          {rule.substr(0, equals), scenes::semantic_class_from_string(rule.substr(equals + 1))});
+    }
+    scenes::apply_class_rules(scene, rules);
+    ground.selectors = options->drivable;
+    if (!options->start.empty()) start = parse_point(options->start);
+    print_summary(scene, std::cout);
+    print_drivable(scenes::find_drivable_ground(scene, ground, start), ground, start, std::cout);
   });
 }
 
