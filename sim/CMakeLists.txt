@@ -2,7 +2,7 @@
 file(GLOB sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB sim_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
 zenea_add_library(sim sim SOURCES ${sim_sources} HEADERS ${sim_headers})
-target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen PRIVATE embree TBB::tbb PkgConfig::BULLET nlohmann_json::nlohmann_json yaml-cpp
+target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen PRIVATE embree TBB::tbb PkgConfig::BULLET PkgConfig::ZSTD nlohmann_json::nlohmann_json yaml-cpp
                       # the top-view PNG (sim/top_view.cpp) only
                       ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
 zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/chunk_simulator.cpp

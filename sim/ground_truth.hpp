@@ -8,14 +8,22 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "sensor_model/calibration.hpp"
 #include "sensor_model/packet.hpp"
 
 namespace zenea::sim {
+
+/// The full record (every field, 11.3 kB a packet: 39 MB per second of drive) or the compact
+/// one (sim/compact_truth.hpp: the fields eval needs, the hit points recomputed from the
+/// calibration, no incidence angle; ~3.5 MB per second of drive). docs/ground-truth-format.md.
+enum class GroundTruthFormat { kFull, kCompact };
 
 /// Why a laser returned what it did (0 = a return, the others: distance 0 in the packet).
 enum class ReturnReason : std::uint8_t {
@@ -102,10 +110,15 @@ static_assert(sizeof(GroundTruthFileHeader) == 80);
 /// Writes "<path>.tmp-<pid>", renamed into place by close(). Packets go in one by one, in order
 /// (write), or encoded, as runs of consecutive packets at their place in the file
 /// (write_encoded: thread-safe, so that the simulator's workers write the chunks they simulated
-/// while those are in their core's cache). Either way every packet 0 .. n-1 exactly once.
+/// while those are in their core's cache). Either way every packet 0 .. n-1 exactly once. The
+/// compact format needs the unit's calibration (it is stored in the file); its chunks are
+/// compressed by the thread that completes them and written in order: the same bytes whatever
+/// the order the packets come in.
 class GroundTruthWriter {
  public:
-  GroundTruthWriter(const std::filesystem::path& path, const GroundTruthFileHeader& header);
+  GroundTruthWriter(const std::filesystem::path& path, const GroundTruthFileHeader& header,
+                    GroundTruthFormat format = GroundTruthFormat::kFull,
+                    const sensor::Calibration* calibration = nullptr);
   GroundTruthWriter(const GroundTruthWriter&) = delete;
   GroundTruthWriter& operator=(const GroundTruthWriter&) = delete;
   ~GroundTruthWriter();                   // without close(): removes the temporary
@@ -119,34 +132,58 @@ class GroundTruthWriter {
   void close();
 
  private:
+  void write_compact(std::uint64_t first_packet, std::span<const char> records);
+  void append_finished_chunks();  // with mutex_ held
+
   std::filesystem::path path_, temporary_;
   GroundTruthFileHeader header_;
+  GroundTruthFormat format_;
   std::size_t packet_bytes_ = 0;
   int fd_ = -1;
-  std::mutex mutex_;  // guards the two counts below
+  std::mutex mutex_;  // guards the counts and the compact chunks below
   std::uint64_t packets_written_ = 0, packets_end_ = 0;
   std::vector<char> next_record_;  // write()'s
+  // The compact format: chunks being filled (records, packets in), compressed chunks waiting for
+  // the ones before them, and where the next one goes.
+  std::map<std::uint64_t, std::pair<std::vector<char>, std::size_t>> filling_;
+  std::map<std::uint64_t, std::vector<char>> compressed_;
+  std::uint64_t next_chunk_ = 0;
+  std::uint64_t end_offset_ = 0;
+  std::uint32_t calibration_bytes_ = 0;
+  std::vector<std::uint64_t> chunk_offsets_;
 };
 
-/// Reads a ground-truth file; throws InputError naming the file and the offset on a bad magic,
-/// version, record size or truncation. Each return is expanded to a full ReturnTruth: firing,
-/// laser and return index from its position, time_offset_s from the HDL-64E firing timing,
-/// hit_world_m = T(t) * hit_sensor_m with the documented interpolation rule.
+/// Reads a ground-truth file, full or compact (by its magic); throws InputError naming the file
+/// and the offset on a bad magic, version, record size or truncation. Each return is expanded to
+/// a full ReturnTruth: firing, laser and return index from its position, time_offset_s from the
+/// HDL-64E firing timing, hit_world_m = T(t) * hit_sensor_m with the documented interpolation
+/// rule (compact files: hit_sensor_m recomputed, incidence_rad NaN).
 class GroundTruthReader {
  public:
   explicit GroundTruthReader(const std::filesystem::path& path);
-  const GroundTruthFileHeader& header() const { return header_; }
+  GroundTruthReader(GroundTruthReader&&) noexcept;
+  GroundTruthReader& operator=(GroundTruthReader&&) noexcept;
+  ~GroundTruthReader();
+  const GroundTruthFileHeader& header() const { return header_; }  // compact: its equivalent
+  GroundTruthFormat format() const {
+    return compact_ ? GroundTruthFormat::kCompact : GroundTruthFormat::kFull;
+  }
   std::uint64_t packet_count() const { return header_.packet_count; }
-  /// Packet `index` (random access).
+  /// Packet `index` (random access; compact files decode a chunk of packets at a time).
   PacketTruth packet(std::uint64_t index) const;
 
  private:
+  struct Compact;
+  void open_compact();
+  const char* full_record(std::uint64_t index) const;  // the packet's full-format record
+
   std::filesystem::path path_;
   GroundTruthFileHeader header_;
   mutable std::ifstream in_;
   mutable std::vector<char> buffer_;
   std::size_t packet_bytes_ = 0;
   double firing_period_s_ = 0.0;
+  std::unique_ptr<Compact> compact_;
 };
 
 /// One CSV line per return (header line first); written atomically.

@@ -10,7 +10,7 @@ packages=(
   libopencv-features2d-dev libopencv-calib3d-dev libopencv-flann-dev
   libgtest-dev libgmock-dev libbenchmark-dev libclang-rt-14-dev
   tshark
-  libboost-dev slurm-wlm munge
+  libboost-dev libzstd-dev slurm-wlm munge
 )
 
 missing=()
