@@ -7,8 +7,6 @@
 
 namespace zenea::sim {
 namespace {
-constexpr double kGravity_mps2 = 9.81;
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // project() walks the window in steps no longer than this, so that it visits every segment.
 constexpr double kProjectionStepM = 0.05;

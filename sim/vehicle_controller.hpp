@@ -8,12 +8,16 @@
 
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <numbers>
 #include <utility>
 #include <vector>
 
 #include "sim/vehicle_dynamics.hpp"
 
 namespace zenea::sim {
+
+inline constexpr double kGravity_mps2 = 9.81;
+inline constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
 /// The path as arc-length-parameterised segments with a planned speed limit per vertex (the
 /// route's speed, limited by the curvature: v^2 kappa <= max_lateral_accel_mps2).

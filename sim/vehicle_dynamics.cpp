@@ -18,8 +18,6 @@
 namespace zenea::sim {
 namespace {
 
-constexpr double kGravity_mps2 = 9.81;
-constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 constexpr double kSettleOnPlaneS = 6.0;  // settled_rest_height_m: the body mode has died out
 
 /// The Bullet objects of one simulation; members in construction order (destroyed in reverse).
