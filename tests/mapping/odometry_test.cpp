@@ -9,9 +9,11 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "sensor_model/errors.hpp"
 #include "tests/mapping/mapping_test_support.hpp"
+#include "tests/mapping/reference_icp.hpp"
 #include "tests/mapping/synthetic_revolution.hpp"
 
 namespace zenea::mapping {
@@ -227,6 +229,43 @@ TEST(Odometry, TooFewCorrespondencesFailWithTheReasonAndThePredictedPose) {
   EXPECT_FALSE(result.registered);
   EXPECT_NE(result.failure.find("correspondences"), std::string::npos) << result.failure;
   EXPECT_TRUE(result.T_world_sensor.isApprox(result.T_world_predicted));
+}
+
+// The six real KITTI HDL-64E scans (no per-point times: deskewed from the azimuth; no ground
+// truth exists for them): the chained motion over the five steps against an independent
+// point-to-plane ICP written in the test (tests/mapping/reference_icp.hpp).
+TEST(OdometryKitti, ChainedMotionAgreesWithAnIndependentPointToPlaneIcp) {
+  const auto folder = test::shared_data("kitti_hdl64e_scans");
+  if (!std::filesystem::is_directory(folder)) GTEST_SKIP() << folder << " is absent";
+  const auto scans = test::kitti_scans();
+  LidarOdometry odometry{OdometryConfig{}};
+  Eigen::Isometry3d T_odometry = Eigen::Isometry3d::Identity();
+  for (std::size_t k = 0; k < scans.size(); ++k) {
+    auto revolution = scans[k];
+    const OdometryResult result = odometry.add(revolution, kPeriod * double(k), kPeriod);
+    ASSERT_TRUE(result.registered) << k << ": " << result.failure;
+    EXPECT_TRUE(result.degenerate.empty()) << k << ": " << result.degenerate.front().name();
+    T_odometry = result.T_world_sensor;
+  }
+  // The reference registers each scan onto the first directly (chaining scan-to-scan
+  // registrations adds up their small biases), from the previous result advanced by its step.
+  Eigen::Isometry3d T_reference = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+  for (std::size_t k = 1; k < scans.size(); ++k) {
+    const Eigen::Isometry3d T = test::reference_icp(scans[0], scans[k], T_reference * step);
+    step = T_reference.inverse() * T;
+    T_reference = T;
+  }
+  const Eigen::Vector3d t = T_odometry.translation(), t_reference = T_reference.translation();
+  const double rotation_deg =
+      Eigen::AngleAxisd(T_reference.linear().transpose() * T_odometry.linear()).angle() / kDeg;
+  RecordProperty("translation_difference_percent",
+                 std::to_string(100.0 * (t - t_reference).norm() / t_reference.norm()));
+  RecordProperty("rotation_difference_deg", std::to_string(rotation_deg));
+  EXPECT_GT(t_reference.x(), 3.0);  // the car drives ahead at ~7.5 m/s
+  EXPECT_LT((t - t_reference).norm() / t_reference.norm(), 0.01)
+      << "odometry " << t.transpose() << " m, reference " << t_reference.transpose() << " m";
+  EXPECT_LT(rotation_deg, 0.1);
 }
 
 TEST(OdometryConfig, RejectsNonsense) {
