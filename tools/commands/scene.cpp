@@ -147,7 +147,7 @@ void setup_generate(CLI::App& parent) {
   });
 }
 
-struct InfoOptions {
+struct SceneInfoOptions {
   std::filesystem::path path;
   std::string up = "auto";
   double scale = 1.0;
@@ -158,7 +158,7 @@ struct InfoOptions {
 };
 
 void setup_info(CLI::App& parent) {
-  auto options = std::make_shared<InfoOptions>();
+  auto options = std::make_shared<SceneInfoOptions>();
   auto* cmd = parent.add_subcommand(
       "info",
       "Summarise a scene file (any format assimp reads) or a scenario's scene: objects "
