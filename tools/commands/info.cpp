@@ -15,13 +15,13 @@
 namespace zenea::cli {
 namespace {
 
-struct InfoOptions {
+struct CaptureInfoOptions {
   std::string capture;
   std::string calibration;
   std::optional<double> cut_azimuth_deg;
 };
 
-void info(const InfoOptions& options) {
+void info(const CaptureInfoOptions& options) {
   sensor::CaptureConfig config;
   config.revolution.cut_azimuth_deg = options.cut_azimuth_deg;
   config.default_hdl64e_calibration_fallback = options.calibration.empty();
@@ -78,7 +78,7 @@ void info(const InfoOptions& options) {
 }
 
 const CommandRegistration info_registration("info", [](CLI::App& app) {
-  auto options = std::make_shared<InfoOptions>();
+  auto options = std::make_shared<CaptureInfoOptions>();
   CLI::App* command = app.add_subcommand(
       "info",
       "Summarise a Velodyne pcap/pcapng capture: model, packets, revolutions, RPM, return mode, "
