@@ -124,7 +124,7 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
 
 LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
                                SimulatorConfig config, const VehicleBody* vehicle)
-    : config_(std::move(config)) {
+    : config_(std::move(config)), calibration_(calibration) {
   if (!cpu_runs_hot_path())
     throw ConfigError("simulator: this build's per-pulse path needs a CPU with " +
                       std::string(kHotPathSet) +
@@ -309,7 +309,9 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
   header.rpm = config.rpm;
   header.seed = config.seed;
   std::optional<GroundTruthWriter> truth;
-  if (options.ground_truth) truth.emplace(paths.ground_truth, header);
+  if (options.ground_truth)
+    truth.emplace(paths.ground_truth, header, options.ground_truth_format,
+                  &simulator.calibration());
 
   sensor::Trajectory per_packet, per_revolution;
   per_packet.reserve(simulator.packet_count(start_s, end_s));

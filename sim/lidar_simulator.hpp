@@ -108,11 +108,13 @@ class LidarSimulator {
   /// Number of packets run() will produce for [start_s, end_s).
   std::uint64_t packet_count(double start_s, double end_s) const;
   const SimulatorConfig& config() const { return config_; }
+  const sensor::Calibration& calibration() const { return calibration_; }
 
   struct Impl;  // the prepared scene, tables and physics (simulator_internals.hpp)
 
  private:
   SimulatorConfig config_;
+  sensor::Calibration calibration_;  // stored in the compact truth
   std::unique_ptr<Impl> impl_;
 };
 
@@ -130,6 +132,7 @@ struct SimulationOutputs {
 struct OutputOptions {
   bool ground_truth = true;
   bool ground_truth_csv = false;  // large: one line per return
+  GroundTruthFormat ground_truth_format = GroundTruthFormat::kFull;
 };
 
 /// Runs the simulator and writes, into `directory`: capture.pcap, ground_truth.bin

@@ -212,6 +212,16 @@ class YamlReader {
     else
       fail(field_name, "expected error or warning, got '" + s + "'");
   }
+  void convert(const YAML::Node& n, const std::string& field_name, GroundTruthFormat& v) const {
+    std::string s;
+    convert(n, field_name, s);
+    if (s == "full")
+      v = GroundTruthFormat::kFull;
+    else if (s == "compact")
+      v = GroundTruthFormat::kCompact;
+    else
+      fail(field_name, "expected full or compact, got '" + s + "'");
+  }
   void convert(const YAML::Node& n, const std::string& field_name, scenes::UpAxis& v) const {
     std::string s;
     convert(n, field_name, s);
@@ -288,7 +298,9 @@ class JsonWriter {
       for (const auto& rule : v)
         rules.push_back({{rule.pattern, scenes::to_string(rule.semantic)}});
       return rules;
-    } else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
+    } else if constexpr (std::is_same_v<T, GroundTruthFormat>)
+      return v == GroundTruthFormat::kFull ? "full" : "compact";
+    else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
       return v == DriveFailurePolicy::kError ? "error" : "warning";
     else if constexpr (std::is_same_v<T, scenes::UpAxis>)
       return v == scenes::UpAxis::kY ? "y" : v == scenes::UpAxis::kZ ? "z" : "auto";
@@ -493,6 +505,7 @@ void visit(V& v, Scenario& s) {
     c.field("pcap", q.pcap);
     c.field("ground_truth", q.ground_truth);
     c.field("ground_truth_csv", q.ground_truth_csv);
+    c.field("ground_truth_format", q.ground_truth_format);
     c.field("occupancy", q.occupancy);
     c.field("occupancy_resolution_m", q.occupancy_config.resolution_m);
     c.field("occupancy_min_height_m", q.occupancy_config.min_height_m);
@@ -1051,6 +1064,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
       OutputOptions options;
       options.ground_truth = scenario.outputs.ground_truth;
       options.ground_truth_csv = scenario.outputs.ground_truth_csv;
+      options.ground_truth_format = scenario.outputs.ground_truth_format;
       SimulationOutputs outputs;
       result.lidar = simulate_to_directory(simulator, sensor_trajectory, 0.0, end_s, out_dir,
                                            options, lidar_progress, &outputs);
@@ -1070,7 +1084,9 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
       header.rpm = config.rpm;
       header.seed = config.seed;
       std::optional<GroundTruthWriter> truth;
-      if (scenario.outputs.ground_truth) truth.emplace(out_dir / "ground_truth.bin", header);
+      if (scenario.outputs.ground_truth)
+        truth.emplace(out_dir / "ground_truth.bin", header, scenario.outputs.ground_truth_format,
+                      &calibration);
       std::uint64_t total = 0;
       for (const auto& stop : drive_result.stops)
         total += simulator.packet_count(stop.start_s, stop.end_s);

@@ -73,6 +73,7 @@ struct OutputSpec {
   bool pcap = true;  // capture.pcap (+ ground truth) from the ray caster
   bool ground_truth = true;
   bool ground_truth_csv = false;
+  GroundTruthFormat ground_truth_format = GroundTruthFormat::kFull;
   bool occupancy = true;
   OccupancyConfig occupancy_config;
   bool top_view = true;

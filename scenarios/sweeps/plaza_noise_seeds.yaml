@@ -4,6 +4,7 @@
 scenario: ../plaza_loop.yaml
 set:
   run.duration_s: 5
+  outputs.ground_truth_format: compact   # 3 MB of truth per second of drive instead of 39
 axes:
   noise.sigma_m: [0.005, 0.01, 0.0167, 0.03]
   seed: [1..25]

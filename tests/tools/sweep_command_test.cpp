@@ -1,5 +1,6 @@
 // `zenea sweep`, `sweep-job` and `sweep-report` end to end on tiny drives: the local pool, the
-// report, failed jobs, resuming after SIGKILL without redoing finished jobs, the Slurm script.
+// report, failed jobs, resuming after SIGKILL without redoing finished jobs, the Slurm script,
+// the compact truth's figures against the full one's.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -10,6 +11,7 @@
 #include <fcntl.h>
 #include <chrono>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -81,6 +83,38 @@ TEST(SweepCommand, RunsEveryJobAndReportsPerAxisValue) {
   EXPECT_NE(again.output.find("4 finished before, 0 to run"), std::string::npos) << again.output;
   EXPECT_EQ(test::read_text(job_records(dir / "out").front()), record);
   EXPECT_EQ(test::read_text(dir / "out/report/sweep_report.md"), before);
+}
+
+TEST(SweepCommand, CompactTruthLeavesEveryMetricUnchanged) {
+  const auto dir = test::scratch_dir();
+  const auto sweep = write_tiny_sweep(
+      dir, "  outputs.ground_truth_format: [full, compact]\nkeep_run_files: true\n");
+  const auto result = test::run_cli("sweep " + quoted(sweep) + " -o " + quoted(dir / "out"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+
+  // The compact job's truth is the small one (the format reached the simulator).
+  std::map<std::string, std::uintmax_t> truth_bytes;
+  for (const auto& record : job_records(dir / "out")) {
+    const std::string label = read_json(record).at("label");
+    const auto format = label.find("compact") != std::string::npos ? "compact" : "full";
+    truth_bytes[format] = fs::file_size(record.parent_path() / "run/ground_truth.bin");
+  }
+  ASSERT_EQ(truth_bytes.size(), 2u);
+  EXPECT_LT(truth_bytes["compact"] * 8, truth_bytes["full"]);
+
+  // Every metric of the evaluation, per format: the same figures from either truth.
+  std::map<std::string, std::map<std::string, double>> mean_by_format;
+  const auto report = read_json(dir / "out/report/sweep_report.json");
+  for (const auto& row : report.at("rows"))
+    if (row.at("axis") == "outputs.ground_truth_format")
+      mean_by_format[row.at("value")][row.at("method").get<std::string>() + " " +
+                                      row.at("metric").get<std::string>()] = row.at("mean");
+  ASSERT_EQ(mean_by_format.size(), 2u);
+  ASSERT_GT(mean_by_format["full"].size(), 20u);
+  EXPECT_EQ(mean_by_format["compact"].size(), mean_by_format["full"].size());
+  for (const auto& [metric, full] : mean_by_format["full"])
+    EXPECT_NEAR(mean_by_format["compact"][metric], full, 1e-9 * std::max(1.0, std::abs(full)))
+        << metric;
 }
 
 TEST(SweepCommand, FailedJobsAreListedWithTheirErrorAndExitNonZero) {
