@@ -1,7 +1,8 @@
 // The mapper's per-revolution pipeline (plane, segmentation, local maps, registration) on real
 // HDL-64E revolutions (the six KITTI scans, ~124,000 points each), one core. Target: >= 100
-// revolutions per second (ten times the sensor's real time at 600 RPM). docs/performance.md,
-// "Mapping pipeline".
+// revolutions per second (ten times the sensor's real time at 600 RPM); the refined method
+// (6-DoF odometry, robust plane, local maps, global maps) >= 30. docs/performance.md, "Mapping
+// pipeline".
 //
 //   build-*/tests/benchmark/zenea_mapping_pipeline_benchmark --benchmark_repetitions=5
 //       --benchmark_report_aggregates_only=true   (one command line)
@@ -14,6 +15,8 @@
 #include "mapping/ground_plane.hpp"
 #include "mapping/kitti_scan.hpp"
 #include "mapping/local_maps.hpp"
+#include "mapping/mapper.hpp"
+#include "mapping/odometry.hpp"
 #include "mapping/registration.hpp"
 #include "mapping/segmentation.hpp"
 
@@ -147,6 +150,47 @@ BENCHMARK(BM_Pipeline)
     ->Arg(int(PlaneMethod::kPaper))
     ->Arg(int(PlaneMethod::kRobust))
     ->Unit(benchmark::kMillisecond);
+
+/// The refined method's registration alone: the 6-DoF odometry (deskew from the azimuth,
+/// scan-to-map registration, map update) of scans 1-5 of the drive, started afresh on scan 0
+/// outside the clock (the scans are one drive: cycling them would jump back 3.6 m).
+void BM_Odometry(benchmark::State& state) {
+  scans();
+  for (auto _ : state) {
+    state.PauseTiming();
+    LidarOdometry odometry{OdometryConfig{}};
+    auto first = scans()[0];
+    odometry.add(first, 0.0, 0.1);
+    state.ResumeTiming();
+    for (std::size_t k = 1; k < scans().size(); ++k) {
+      auto revolution = scans()[k];
+      benchmark::DoNotOptimize(odometry.add(revolution, 0.1 * double(k), 0.1));
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * std::int64_t(scans().size() - 1));
+}
+BENCHMARK(BM_Odometry)->Unit(benchmark::kMillisecond);
+
+/// The whole refined method as `zenea map --plane robust --registration odometry` runs it per
+/// revolution (Mapper::add: odometry, plane, segmentation, local maps, the global 2D and 3D
+/// maps), same scans as BM_Odometry. items_per_second = revolutions per second.
+void BM_RefinedMapper(benchmark::State& state) {
+  MapperConfig config;
+  config.plane.method = PlaneMethod::kRobust;
+  config.method = RegistrationMethod::kOdometry;
+  scans();
+  for (auto _ : state) {
+    state.PauseTiming();
+    Mapper mapper(config);
+    mapper.add(scans()[0]);
+    state.ResumeTiming();
+    for (std::size_t k = 1; k < scans().size(); ++k) {
+      benchmark::DoNotOptimize(mapper.add(scans()[k]));
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * std::int64_t(scans().size() - 1));
+}
+BENCHMARK(BM_RefinedMapper)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace zenea::mapping
