@@ -14,6 +14,20 @@ std::filesystem::path shared_data(const std::string& relative) {
   return std::filesystem::path(ZENEA_SHARED_DATA_DIR) / relative;
 }
 
+std::string missing_shared_data(const std::string& relative) {
+  // The outermost missing folder: a bare checkout lacks ../shared itself.
+  std::filesystem::path path(ZENEA_SHARED_DATA_DIR);
+  if (!std::filesystem::exists(path))
+    return "no test data folder " + path.lexically_normal().string() +
+           " (README, \"Data and licences\")";
+  for (const auto& part : std::filesystem::path(relative)) {
+    path /= part;
+    if (!std::filesystem::exists(path))
+      return "no " + path.lexically_normal().string() + " in the test data folder";
+  }
+  return "";
+}
+
 std::filesystem::path source_dir(const std::string& relative) {
   return std::filesystem::path(ZENEA_SOURCE_DIR) / relative;
 }

@@ -295,6 +295,7 @@ TEST(GroundPlane, DeterministicForTheSameInput) {
 // next. The plane of a scan, computed after the other scans on this thread, equals the plane
 // computed on a fresh thread (the paper's bin by bin).
 TEST(GroundPlane, CallsOnOneThreadDoNotAffectEachOther) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto& scans = kitti_scans();
   ASSERT_GE(scans.size(), 2u);
   for (const PlaneMethod method : {PlaneMethod::kPaper, PlaneMethod::kRobust}) {
@@ -385,6 +386,7 @@ TEST(GroundPlaneConfig, ValidateNamesTheField) {
 // --- The acceptance figure on real data: KITTI's sensor height 1.73 m within 5 cm ---
 
 TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const GroundPlaneConfig config;
   for (const sensor::Revolution& scan : kitti_scans()) {
     const GroundPlane paper = estimate_ground_plane_paper(scan, config);
@@ -403,6 +405,7 @@ TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
 // not reach it (docs/mapping-plane-and-grids.md has its figures): it picks whichever azimuth
 // has the cleanest line, and KITTI's street is not one plane.
 TEST(GroundPlaneKitti, PaperHeightIsKittisSensorHeightWithin5cm) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   for (const sensor::Revolution& scan : kitti_scans()) {
     const GroundPlane plane = estimate_ground_plane_paper(scan, {});
     ASSERT_TRUE(plane.valid) << plane.failure;
@@ -414,6 +417,7 @@ TEST(GroundPlaneKitti, PaperHeightIsKittisSensorHeightWithin5cm) {
 }
 
 TEST(GroundPlaneKitti, MinimumSigmaAsWrittenGivesAFiniteValidPlaneOnEveryScan) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   // What the paper's minimum of sigma1 does deliver on real data: a valid plane below the head,
   // level within 20 deg, its height within 1 m of the truth (it is a real ground patch).
   GroundPlaneConfig config;

@@ -54,6 +54,7 @@ MapperConfig robust_config(RefineMethod refine = RefineMethod::kNone) {
 // forward, small and steady, and two independent estimators (Harris + RANSAC on M_INT, ICP on
 // the non-ground points) agree.
 TEST(MapperKitti, HarrisRegistrationChainsFiveForwardSteps) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto results = run(robust_config());
   print("harris", results);
   ASSERT_EQ(results.size(), 6u);
@@ -78,6 +79,7 @@ TEST(MapperKitti, HarrisRegistrationChainsFiveForwardSteps) {
 }
 
 TEST(MapperKitti, IcpRefinementAgreesWithTheHarrisEstimate) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto harris = run(robust_config());
   const auto icp = run(robust_config(RefineMethod::kIcp));
   print("icp", icp);
@@ -97,6 +99,7 @@ TEST(MapperKitti, IcpRefinementAgreesWithTheHarrisEstimate) {
 }
 
 TEST(MapperKitti, PaperPlaneRunsEndToEnd) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto results = run(MapperConfig{});
   print("paper", results);
   ASSERT_EQ(results.size(), 6u);
@@ -108,6 +111,7 @@ TEST(MapperKitti, PaperPlaneRunsEndToEnd) {
 }
 
 TEST(MapperDegenerate, EmptyAndPlanelessRevolutionsAreFlaggedWithFinitePoses) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   Mapper mapper(robust_config());
   mapper.add(scans()[0]);
   sensor::Revolution empty;
@@ -137,6 +141,7 @@ TEST(MapperDegenerate, EmptyAndPlanelessRevolutionsAreFlaggedWithFinitePoses) {
 }
 
 TEST(Mapper, APoseIsStampedAtItsRevolutionsMiddle) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   // Undeskewed, a revolution's points are measured on average at its middle; deskewed, they
   // are moved there. Either way the pose belongs to that time.
   Mapper mapper(robust_config());
@@ -147,6 +152,7 @@ TEST(Mapper, APoseIsStampedAtItsRevolutionsMiddle) {
 }
 
 TEST(MapperDegenerate, TooFewCornersFallBackToThePrediction) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   MapperConfig config = robust_config();
   config.registration.min_inliers = 100000;  // no pair of real maps can satisfy this
   Mapper mapper(config);

@@ -26,6 +26,7 @@ Eigen::Vector3d as_vector(const Point& p) { return {p.x_m, p.y_m, p.z_m}; }
 
 // The locus is the decoder's: straight pieces that join, through the decoded points.
 TEST(BeamGeometry, LocusPiecesAreStraightContiguousAndOnTheDecoder) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   std::size_t pieces_seen[4] = {0, 0, 0, 0};
   for (const Calibration& calibration : shipped_calibrations()) {
     for (const LaserCalibration& laser : calibration.lasers) {
@@ -61,6 +62,7 @@ TEST(BeamGeometry, LocusPiecesAreStraightContiguousAndOnTheDecoder) {
 // decode(encode(range)) lies within half a 2 mm quantum (times |dP/dd| of the piece) of the
 // true point at that range, for every laser of every shipped calibration and many angles.
 TEST(BeamGeometry, InverseRoundTripsThroughTheDecoderForEveryShippedLaser) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const ConversionConfig wide{.min_range_m = 0.0, .max_range_m = 200.0};
   std::size_t checked = 0;
   for (const Calibration& calibration : shipped_calibrations()) {
@@ -108,6 +110,7 @@ TEST(BeamGeometry, InverseRoundTripsThroughTheDecoderForEveryShippedLaser) {
 // The simulator's 16-lane first pieces are the scalar locus's, bit for bit (capture bytes
 // depend on every bit of the rays), near the axes and kinks too.
 TEST(BeamGeometry, FirstPiecesInLanesAreTheLocusFirstPiecesBitForBit) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   for (const Calibration& calibration : shipped_calibrations()) {
     const BeamGeometry geometry(calibration);
     for (std::size_t l = 0; l < geometry.laser_count(); ++l) {

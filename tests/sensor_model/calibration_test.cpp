@@ -32,6 +32,7 @@ void expect_close(double a, double b, const std::string& what) {
 }
 
 TEST(Calibration, LoadsEveryRealFileWith64LasersInIdOrder) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   for (const char* name :
        {"ros_64e_s2.1-sztaki.yaml", "ros_64e_s3-xiesc.yaml", "ros_64e_utexas.yaml",
         "ros_tests_64e_s2.1-sztaki.xml", "veloview_HDL-64.xml"}) {
@@ -44,6 +45,7 @@ TEST(Calibration, LoadsEveryRealFileWith64LasersInIdOrder) {
 }
 
 TEST(Calibration, DbXmlCentimetresAndDegreesAreConvertedToSi) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   // ros_tests_64e_s2.1-sztaki.xml, laser 0: rotCorrection_ -7.1559157 deg, vertCorrection_
   // -8.7686234 deg, distCorrection_ 151.95264 cm, focalDistance_ 1200 cm, focalSlope_ 1.4.
   const LaserCalibration l = shared("ros_tests_64e_s2.1-sztaki.xml").lasers[0];
@@ -67,6 +69,7 @@ TEST(Calibration, DbXmlCentimetresAndDegreesAreConvertedToSi) {
 }
 
 TEST(Calibration, SztakiYamlAndXmlHaveIdenticalGeometry) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration yaml = shared("ros_64e_s2.1-sztaki.yaml");
   const Calibration xml = shared("ros_tests_64e_s2.1-sztaki.xml");
   ASSERT_EQ(yaml.lasers.size(), xml.lasers.size());
@@ -89,6 +92,7 @@ TEST(Calibration, SztakiYamlAndXmlHaveIdenticalGeometry) {
 }
 
 TEST(Calibration, SztakiYamlIntensityShiftIsDetectedFromTheYamlAlone) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration yaml = shared("ros_64e_s2.1-sztaki.yaml");
   ASSERT_EQ(yaml.warnings.size(), 1u);
   EXPECT_THAT(yaml.warnings[0], AllOf(HasSubstr("ros_64e_s2.1-sztaki.yaml"),
@@ -108,6 +112,7 @@ TEST(Calibration, SztakiYamlIntensityShiftIsDetectedFromTheYamlAlone) {
 }
 
 TEST(Calibration, ComparingTheTwoSztakiFilesReportsOnlyTheIntensityMismatch) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration xml = shared("ros_tests_64e_s2.1-sztaki.xml");
   std::size_t expected = 0;
   for (const LaserCalibration& l : xml.lasers)
@@ -119,6 +124,7 @@ TEST(Calibration, ComparingTheTwoSztakiFilesReportsOnlyTheIntensityMismatch) {
 }
 
 TEST(Calibration, RawYamlIntensitiesDifferFromTheXmlByTheDocumentedShift) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   // Without the reset, the YAML's min_intensity of laser k is the xml's k-th non-zero value:
   // proven here on the raw text so that the detection rule is grounded in the real defect.
   const Calibration xml = shared("ros_tests_64e_s2.1-sztaki.xml");
@@ -139,6 +145,7 @@ TEST(Calibration, RawYamlIntensitiesDifferFromTheXmlByTheDocumentedShift) {
 }
 
 TEST(Calibration, UtexasTwoPointFlagWithoutCorrectionsIsReported) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration utexas = shared("ros_64e_utexas.yaml");
   EXPECT_TRUE(has_warning(utexas, "dist_correction_y are both 0 for lasers 0..63;"));
   EXPECT_FALSE(has_warning(utexas, "intensity shift"));
@@ -146,6 +153,7 @@ TEST(Calibration, UtexasTwoPointFlagWithoutCorrectionsIsReported) {
 }
 
 TEST(Calibration, DbXmlTwoPointCorrectionNeedsBothCorrections) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   std::string text =
       test::read_text(test::shared_data("hdl64e_calibration/ros_tests_64e_s2.1-sztaki.xml"));
   const std::string x_of_laser0 = "<distCorrectionX_>155.00304</distCorrectionX_>";
@@ -157,6 +165,7 @@ TEST(Calibration, DbXmlTwoPointCorrectionNeedsBothCorrections) {
 }
 
 TEST(Calibration, RingsSortLasersByElevationLowestFirst) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration calibration = shared("ros_tests_64e_s2.1-sztaki.xml");
   const std::vector<int> ring = calibration.ring_of_laser();
   ASSERT_EQ(ring.size(), 64u);
@@ -181,6 +190,7 @@ TEST(Calibration, RingsSortLasersByElevationLowestFirst) {
 }
 
 TEST(Calibration, XmlToYamlToXmlRoundTripKeepsEveryField) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration original = shared("ros_tests_64e_s2.1-sztaki.xml");
   const auto dir = test::scratch_dir();
   write_ros_yaml(original, dir / "unit.yaml");
@@ -201,6 +211,7 @@ TEST(Calibration, XmlToYamlToXmlRoundTripKeepsEveryField) {
 }
 
 TEST(Calibration, YamlToXmlToYamlRoundTripKeepsEveryField) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   for (const char* name : {"ros_64e_s3-xiesc.yaml", "ros_64e_s2.1-sztaki.yaml"}) {
     const Calibration original = shared(name);
     const auto dir = test::scratch_dir();
@@ -228,6 +239,7 @@ TEST(Calibration, WritersRejectUnwritablePathsAndUnknownExtensions) {
 }
 
 TEST(Calibration, ShippedDefaultIsTheSztakiXmlEmbeddedInTheLibrary) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration& calibration = default_hdl64e_calibration();
   ASSERT_EQ(calibration.lasers.size(), 64u);
   EXPECT_TRUE(calibration.warnings.empty());

@@ -134,6 +134,7 @@ struct Capture {
 // Every data packet of the real captures decodes, re-encodes to the same 1206 bytes, and is
 // recognised as its model although both carry factory byte 0x21.
 TEST(PacketCodec, RealCapturesDecodeReencodeAndAreRecognised) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const std::vector<Capture> captures{
       {"veloview_monterey-first-100-packets_HDL-32E.pcap", SensorModel::kHdl32e, 2702},
       {"veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap", SensorModel::kVlp16, 1902}};

@@ -67,6 +67,7 @@ std::string error_of(const std::filesystem::path& path) {
 }
 
 TEST(PcapReader, RealCapturesYieldTheDocumentedPacketCounts) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   // Counts from the captures' README (../shared/data/pcap_hdl32e_vlp16/README.md, by tshark).
   struct Expected {
     const char* file;
@@ -87,6 +88,7 @@ TEST(PcapReader, RealCapturesYieldTheDocumentedPacketCounts) {
 }
 
 TEST(PcapReader, EveryRealDataPacketDecodesAndReencodesByteExact) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   for (const char* file : {kHdl32eCapture, kVlp16Capture}) {
     PcapReader reader(test::shared_data(file));
     std::size_t packets = 0;
@@ -102,6 +104,7 @@ TEST(PcapReader, EveryRealDataPacketDecodesAndReencodesByteExact) {
 }
 
 TEST(PcapReader, PayloadsAndStampsMatchTheRawFrames) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto path = test::shared_data(kHdl32eCapture);
   const auto raw = raw_records(path);
   PcapReader reader(path);
@@ -120,6 +123,7 @@ TEST(PcapReader, PayloadsAndStampsMatchTheRawFrames) {
 }
 
 TEST(PcapReader, ReadsPcapngLikeClassicPcap) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   if (std::system("which editcap > /dev/null 2>&1") != 0) GTEST_SKIP() << "editcap not installed";
   const auto dir = test::scratch_dir();
   const auto pcapng = dir / "vlp16.pcapng";
@@ -218,6 +222,7 @@ TEST(PcapWriter, FrameHeaderMatchesTheRealSensorByteForByte) {
 }
 
 TEST(PcapWriter, RewritingRealCapturesGivesBackTheSameFrames) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   for (const char* file : {kHdl32eCapture, kVlp16Capture}) {
     const auto source = test::shared_data(file);
     const auto raw = raw_records(source);
@@ -279,6 +284,7 @@ TEST(PcapWriter, LeavesNoFileUnlessClosed) {
 }
 
 TEST(PcapWriter, TsharkFindsNoMalformedFrameOrBadChecksum) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   if (std::system("which tshark > /dev/null 2>&1") != 0) GTEST_SKIP() << "tshark not installed";
   const auto dir = test::scratch_dir();
   PcapReader reader(test::shared_data(kHdl32eCapture));

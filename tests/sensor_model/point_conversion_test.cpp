@@ -185,6 +185,7 @@ TEST(PointConversion, PacketPointsCarryFiringStampsLasersAndReturns) {
 // The real captures decode to plausible clouds: every point inside the range window, beams at
 // the manuals' elevations, per-point stamps inside the packet's firing window.
 TEST(PointConversion, RealHdl32eAndVlp16CapturesGivePlausibleClouds) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   struct Case {
     std::string file;
     SensorModel model;
@@ -225,6 +226,7 @@ TEST(PointConversion, RealHdl32eAndVlp16CapturesGivePlausibleClouds) {
 // Acceptance (issue 2): an HDL-64E stream written by the encoder, with the status cycle, decodes
 // to the same points, and its status cycle gives back the calibration it was written with.
 TEST(PointConversion, EncodedHdl64eStreamDecodesToTheSamePointsAndCalibration) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration calibration =
       load_calibration(test::shared_data("hdl64e_calibration/ros_64e_s2.1-sztaki.yaml"));
   const StatusCycleWriter status(calibration);

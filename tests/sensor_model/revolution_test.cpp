@@ -228,6 +228,7 @@ const CaptureFigures kDocumented[] = {
 };
 
 TEST(CaptureReader, RealCapturesGiveTheDocumentedFigures) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   for (const CaptureFigures& expected : kDocumented) {
     const auto path = test::shared_data(expected.file);
     CaptureReader reader(path);
@@ -259,6 +260,7 @@ TEST(CaptureReader, RealCapturesGiveTheDocumentedFigures) {
 }
 
 TEST(CaptureReader, ReportsProgressUpToTheFileSize) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto path = test::shared_data(kVlp16Capture);
   CaptureReader reader(path);
   std::uint64_t last = 0, calls = 0, total = 0;

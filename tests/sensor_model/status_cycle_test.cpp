@@ -65,6 +65,7 @@ void expect_calibration_within_wire_resolution(const Calibration& written,
 }
 
 TEST(StatusCycle, FixedEntriesAndUnitMarkerSitWhereTheManualPutsThem) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const StatusCycleWriter writer(sztaki(), unit_config());
   const StatusTime utc{2026, 12, 13, 4, 5, 6};
   const std::string fixed_types = "HMSDNYGTV";
@@ -87,6 +88,7 @@ TEST(StatusCycle, FixedEntriesAndUnitMarkerSitWhereTheManualPutsThem) {
 }
 
 TEST(StatusCycle, CalibrationWrittenThroughTheCycleIsReadBackWithinWireResolution) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const Calibration calibration = sztaki();
   const StatusConfig config = unit_config();
   const StatusCycleWriter writer(calibration, config);
@@ -121,6 +123,7 @@ TEST(StatusCycle, CalibrationWrittenThroughTheCycleIsReadBackWithinWireResolutio
 }
 
 TEST(StatusCycle, EveryShippedCalibrationRoundTrips) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   for (const std::string file : {"ros_64e_s3-xiesc.yaml", "ros_64e_utexas.yaml",
                                  "ros_tests_64e_s2.1-sztaki.xml", "veloview_HDL-64.xml"}) {
     SCOPED_TRACE(file);
@@ -135,6 +138,7 @@ TEST(StatusCycle, EveryShippedCalibrationRoundTrips) {
 }
 
 TEST(StatusCycle, DroppedPacketLosesSyncAndTheNextSequenceStillDecodes) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const StatusCycleWriter writer(sztaki(), unit_config());
   StatusCycleReader reader;
   feed_packets(reader, writer, 0, 2 * 4160, {}, 3004);  // a rolling packet lost
@@ -148,6 +152,7 @@ TEST(StatusCycle, DroppedPacketLosesSyncAndTheNextSequenceStillDecodes) {
 }
 
 TEST(StatusCycle, RejectsWhatTheWireCannotCarry) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   Calibration calibration = sztaki();
   calibration.lasers[5].focal_distance_m = 40.0;  // 40000 mm > int16
   EXPECT_THROW(StatusCycleWriter{calibration}, ConfigError);

@@ -51,6 +51,7 @@ TEST(Trajectory, KittiAndTumFilesRoundTrip) {
 }
 
 TEST(Trajectory, ReadsTheRealKittiGroundTruth) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto trajectory =
       read_kitti_poses(test::shared_data("kitti_odometry_poses/KITTI_00_gt_poses.txt"));
   EXPECT_EQ(trajectory.size(), 4541u);

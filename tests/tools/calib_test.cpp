@@ -24,6 +24,7 @@ TEST(CalibCommand, HelpListsTheSubcommands) {
 }
 
 TEST(CalibCommand, ConvertsXmlToYamlAndBackByExtension) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const auto dir = test::scratch_dir();
   const auto yaml = dir / "unit.yaml";
   const auto xml = dir / "unit.xml";
@@ -43,6 +44,7 @@ TEST(CalibCommand, ConvertsXmlToYamlAndBackByExtension) {
 }
 
 TEST(CalibCommand, ConvertReportsWhatTheOutputFormatCannotHold) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   // db.xml has no two_pt flag (it follows from the corrections): utexas's "true with zero
   // corrections" cannot survive, and the converter says so.
   const auto out = test::scratch_dir() / "utexas.xml";
@@ -55,6 +57,7 @@ TEST(CalibCommand, ConvertReportsWhatTheOutputFormatCannotHold) {
 }
 
 TEST(CalibCommand, RejectsBadInputAndUnknownOutputExtension) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   const auto dir = test::scratch_dir();
   auto result = test::run_cli("calib convert '" +
                               test::source_dir("tests/data/calibration/nan.yaml").string() + "' '" +
@@ -69,6 +72,7 @@ TEST(CalibCommand, RejectsBadInputAndUnknownOutputExtension) {
 }
 
 TEST(CalibCommand, ShowPrintsTheTableAndTheWarnings) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   auto result = test::run_cli("calib show " + shared_calibration("ros_64e_s2.1-sztaki.yaml"));
   EXPECT_EQ(result.exit_code, 0);
   EXPECT_THAT(result.output, HasSubstr("64 lasers"));
@@ -81,6 +85,7 @@ TEST(CalibCommand, ShowPrintsTheTableAndTheWarnings) {
 }
 
 TEST(CalibCommand, CompareOfTheTwoSztakiFilesReportsTheIntensityMismatch) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("hdl64e_calibration");
   auto result = test::run_cli("calib compare " + shared_calibration("ros_64e_s2.1-sztaki.yaml") +
                               " " + shared_calibration("ros_tests_64e_s2.1-sztaki.xml"));
   EXPECT_EQ(result.exit_code, 3);

@@ -71,6 +71,7 @@ TrajectoryEvaluationConfig config_for(const std::filesystem::path& estimate,
 }
 
 TEST(EvalTrajectory, CalibrationPutsTheTruthInTheVelodyneFrame) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   sensor::write_kitti_poses(velodyne_estimate(50, 1.0), dir / "estimate.txt");
   const auto evaluation = evaluate_trajectory(config_for(dir / "estimate.txt", dir));
@@ -85,6 +86,7 @@ TEST(EvalTrajectory, CalibrationPutsTheTruthInTheVelodyneFrame) {
 }
 
 TEST(EvalTrajectory, ExactEstimateHasNoErrorAndWithoutCalibrationAGreatOne) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   sensor::write_kitti_poses(velodyne_estimate(300, 1.0), dir / "estimate.txt");
   auto config = config_for(dir / "estimate.txt", dir);
@@ -100,6 +102,7 @@ TEST(EvalTrajectory, ExactEstimateHasNoErrorAndWithoutCalibrationAGreatOne) {
 }
 
 TEST(EvalTrajectory, ScaleErrorShowsAsDriftProportionalToIt) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   // A scale error s moves each segment's end by (s - 1) times the segment's chord, which is at
   // most its path length: the drift is linear in s - 1 and at most (s - 1) x 100 %.
   const auto dir = test::scratch_dir();
@@ -117,6 +120,7 @@ TEST(EvalTrajectory, ScaleErrorShowsAsDriftProportionalToIt) {
 }
 
 TEST(EvalTrajectory, TumEstimateIsMatchedByTimestampWithTheSequenceTimes) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   sensor::write_tum_poses(velodyne_estimate(100, 1.0), dir / "estimate.txt");
   auto config = config_for(dir / "estimate.txt", dir);
@@ -127,6 +131,7 @@ TEST(EvalTrajectory, TumEstimateIsMatchedByTimestampWithTheSequenceTimes) {
 }
 
 TEST(EvalTrajectory, OffsetMatchesASubsequence) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   const auto full = velodyne_estimate(120, 1.0);
   sensor::Trajectory tail;  // poses 20.. of the sequence, re-based on pose 20 as a mapper would
@@ -142,6 +147,7 @@ TEST(EvalTrajectory, OffsetMatchesASubsequence) {
 }
 
 TEST(EvalTrajectoryCommand, WritesTheReportAndPlots) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   sensor::write_kitti_poses(velodyne_estimate(200, 1.0), dir / "estimate.txt");
   const auto result =
@@ -158,6 +164,7 @@ TEST(EvalTrajectoryCommand, WritesTheReportAndPlots) {
 }
 
 TEST(EvalTrajectoryCommand, InputsThatDoNotFitAreNamed) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto dir = test::scratch_dir();
   sensor::write_kitti_poses(velodyne_estimate(30, 1.0), dir / "estimate.txt");
   sensor::write_kitti_poses(velodyne_estimate(10, 1.0), dir / "short_truth.txt");

@@ -19,6 +19,7 @@ std::string export_to(const std::filesystem::path& dir, const std::string& forma
 }
 
 TEST(ExportCommand, WritesOneFilePerRevolutionInEachFormat) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   // The revolutions as the library assembles them, to compare the files with.
   sensor::CaptureReader reader(test::shared_data(kVlp16Capture));
   std::vector<sensor::Revolution> revolutions;
@@ -57,6 +58,7 @@ TEST(ExportCommand, WritesOneFilePerRevolutionInEachFormat) {
 }
 
 TEST(ExportCommand, KeepPartialAddsTheFirstAndLastRevolutions) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto dir = test::scratch_dir();
   const auto result = test::run_cli(export_to(dir, "kitti") + " --keep-partial");
   ASSERT_EQ(result.exit_code, 0) << result.output;
@@ -65,6 +67,7 @@ TEST(ExportCommand, KeepPartialAddsTheFirstAndLastRevolutions) {
 }
 
 TEST(ExportCommand, RejectsBadOptions) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto dir = test::scratch_dir();
   const auto bad_format = test::run_cli(export_to(dir, "las"));
   EXPECT_NE(bad_format.exit_code, 0);

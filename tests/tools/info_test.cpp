@@ -16,6 +16,7 @@ std::string capture(const char* name) {
 }
 
 TEST(InfoCommand, SummarisesTheRealHdl32eCapture) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto result =
       test::run_cli("info " + capture("veloview_monterey-first-100-packets_HDL-32E.pcap"));
   ASSERT_EQ(result.exit_code, 0) << result.output;

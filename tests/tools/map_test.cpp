@@ -20,6 +20,7 @@ void expect_outputs(const fs::path& dir) {
 }
 
 TEST(MapCommand, MapsTheKittiFolder) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto dir = test::scratch_dir();
   const auto result = test::run_cli("map '" + test::shared_data("kitti_hdl64e_scans").string() +
                                     "' -o '" + dir.string() + "' --plane robust --local-maps");
@@ -32,6 +33,7 @@ TEST(MapCommand, MapsTheKittiFolder) {
 }
 
 TEST(MapCommand, MapsTheRealHdl32eCapture) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto dir = test::scratch_dir();
   const auto result = test::run_cli(
       "map '" +
@@ -46,6 +48,7 @@ TEST(MapCommand, MapsTheRealHdl32eCapture) {
 // The VeloView VLP-16 test capture ("90deg") shows no dominant ground plane: the mapper runs
 // to the end, flags every revolution with the reason and writes the trajectory and summary.
 TEST(MapCommand, RunsThroughTheRealVlp16CaptureAndFlagsItsRevolutions) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
   const auto dir = test::scratch_dir();
   const auto result = test::run_cli(
       "map '" +
