@@ -159,10 +159,13 @@ void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path)
     point.intensity = p.intensity;
     points.push_back(point);
   }
+  // Voxel centroids: no one return's ring or stamp.
+  const sensor::CloudContent content{.frame = "world frame (the first revolution's sensor frame)",
+                                     .ring_and_stamp = false};
   auto ply = path;
   auto pcd = path;
-  sensor::write_ply(points, ply.replace_extension(".ply"));
-  sensor::write_pcd(points, pcd.replace_extension(".pcd"), 0.0);
+  sensor::write_ply(points, ply.replace_extension(".ply"), content);
+  sensor::write_pcd(points, pcd.replace_extension(".pcd"), 0.0, content);
 }
 
 std::vector<std::pair<std::string, double>> stage_totals(

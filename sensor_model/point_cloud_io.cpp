@@ -199,18 +199,21 @@ std::string_view file_extension(CloudFormat format) {
   return "";
 }
 
-void write_ply(const std::vector<Point>& points, const std::filesystem::path& path) {
+void write_ply(const std::vector<Point>& points, const std::filesystem::path& path,
+               const CloudContent& content) {
   write_file_atomically(path, [&](std::ostream& out) {
-    out << "ply\nformat binary_little_endian 1.0\ncomment zenea: ROS sensor frame, metres, "
-           "stamp in seconds\nelement vertex "
+    out << "ply\nformat binary_little_endian 1.0\ncomment zenea: " << content.frame << ", metres"
+        << (content.ring_and_stamp ? ", stamp in seconds" : "") << "\nelement vertex "
         << points.size()
-        << "\nproperty float x\nproperty float y\nproperty float z\nproperty float intensity\n"
-           "property ushort ring\nproperty double stamp\nend_header\n";
+        << "\nproperty float x\nproperty float y\nproperty float z\nproperty float intensity\n";
+    if (content.ring_and_stamp) out << "property uint16 ring\nproperty double stamp\n";
+    out << "end_header\n";
     for (const Point& p : points) {
       put(out, p.x_m);
       put(out, p.y_m);
       put(out, p.z_m);
       put(out, p.intensity);
+      if (!content.ring_and_stamp) continue;
       put(out, p.ring);
       put(out, p.stamp_s);
     }
@@ -218,20 +221,26 @@ void write_ply(const std::vector<Point>& points, const std::filesystem::path& pa
 }
 
 void write_pcd(const std::vector<Point>& points, const std::filesystem::path& path,
-               double time_origin_s) {
+               double time_origin_s, const CloudContent& content) {
   write_file_atomically(path, [&](std::ostream& out) {
-    std::ostringstream origin;
-    origin << std::setprecision(17) << time_origin_s;
-    out << "# .PCD v0.7 - Point Cloud Data file format\n# time_origin_s " << origin.str()
-        << "\nVERSION 0.7\nFIELDS x y z intensity ring time\nSIZE 4 4 4 4 2 4\n"
-           "TYPE F F F F U F\nCOUNT 1 1 1 1 1 1\nWIDTH "
-        << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << points.size()
-        << "\nDATA binary\n";
+    out << "# .PCD v0.7 - Point Cloud Data file format\n# zenea: " << content.frame << ", metres\n";
+    if (content.ring_and_stamp) {
+      std::ostringstream origin;
+      origin << std::setprecision(17) << time_origin_s;
+      out << "# time_origin_s " << origin.str()
+          << "\nVERSION 0.7\nFIELDS x y z intensity ring time\nSIZE 4 4 4 4 2 4\n"
+             "TYPE F F F F U F\nCOUNT 1 1 1 1 1 1\n";
+    } else {
+      out << "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n";
+    }
+    out << "WIDTH " << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
+        << points.size() << "\nDATA binary\n";
     for (const Point& p : points) {
       put(out, p.x_m);
       put(out, p.y_m);
       put(out, p.z_m);
       put(out, p.intensity);
+      if (!content.ring_and_stamp) continue;
       put(out, p.ring);
       put(out, static_cast<float>(p.stamp_s - time_origin_s));
     }

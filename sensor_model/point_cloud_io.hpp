@@ -2,14 +2,18 @@
 // Point cloud files: writers for one revolution (or a map) and readers for point cloud
 // sequences. Points in the ROS sensor frame (x forward, y left, z up), metres. All writers go
 // through write_file_atomically (temporary file, then rename). Formats: docs/pcap.md.
-//  - PLY: binary little-endian, vertex properties float x y z intensity, ushort ring,
-//    double stamp (absolute seconds): CloudCompare and PCL read it.
+//  - PLY: binary little-endian, vertex properties float x y z intensity, uint16 ring,
+//    double stamp (absolute seconds): CloudCompare, PCL and Open3D read it (Open3D skips a
+//    ring spelt "ushort").
 //  - PCD v0.7 binary: FIELDS x y z intensity ring time, TYPE F F F F U F, time = float seconds
 //    since the cloud's time origin (the velodyne_pointcloud PointXYZIRT convention).
+//  A cloud that is not one revolution's returns (a map's voxel centroids) has no ring and no
+//  stamp: its files hold x y z intensity only (CloudContent).
 //  - KITTI .bin: float32 x, y, z, intensity / 255 (0..1) per point, nothing else.
 //  - CSV: header line, then one point per line.
 
 #include <filesystem>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -23,11 +27,18 @@ enum class CloudFormat { kPly, kPcd, kKitti, kCsv };
 CloudFormat parse_cloud_format(std::string_view name);
 std::string_view file_extension(CloudFormat format);  // ".ply", ".pcd", ".bin", ".csv"
 
-void write_ply(const std::vector<Point>& points, const std::filesystem::path& path);
+/// What a cloud file says about its points besides x y z intensity.
+struct CloudContent {
+  std::string frame = "ROS sensor frame";  // named in the file's header comment
+  bool ring_and_stamp = true;  // a revolution's returns have them; a map's centroids have none
+};
+
+void write_ply(const std::vector<Point>& points, const std::filesystem::path& path,
+               const CloudContent& content = {});
 /// `time_origin_s` is subtracted from each stamp (recorded in a "# time_origin_s" comment line,
 /// which read_pcd restores).
 void write_pcd(const std::vector<Point>& points, const std::filesystem::path& path,
-               double time_origin_s);
+               double time_origin_s, const CloudContent& content = {});
 void write_kitti_bin(const std::vector<Point>& points, const std::filesystem::path& path);
 void write_csv(const std::vector<Point>& points, const std::filesystem::path& path);
 /// Dispatches on `format`; the PCD time origin is the earliest stamp.

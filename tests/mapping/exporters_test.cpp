@@ -45,6 +45,7 @@ std::string first_line(const std::filesystem::path& path) {
 }
 
 TEST(Exporters, PngImagesOfLocalAndGlobalMaps) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto& dir = exported();
   for (const char* name : {"local/000000_bi.png", "local/000002_int.png", "global_occupancy.png",
                            "global_intensity.png"}) {
@@ -61,6 +62,7 @@ TEST(Exporters, PngImagesOfLocalAndGlobalMaps) {
 }
 
 TEST(Exporters, MapServerPairParsesAndPutsTheSensorInsideTheMap) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto& dir = exported();
   EXPECT_EQ(first_line(dir / "map.pgm"), "P5");
   const std::string yaml = test::read_text(dir / "map.yaml");
@@ -79,10 +81,20 @@ TEST(Exporters, MapServerPairParsesAndPutsTheSensorInsideTheMap) {
 }
 
 TEST(Exporters, ThreeDMapAsPlyAndPcd) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto& dir = exported();
   EXPECT_EQ(first_line(dir / "map.ply"), "ply");
   EXPECT_NE(test::read_text(dir / "map.ply").find("format binary_little_endian 1.0"),
             std::string::npos);
+  // The map's frame, as docs/mapping.md names it; voxel centroids have no ring or stamp.
+  const std::string text = test::read_text(dir / "map.ply");
+  const std::string header = text.substr(0, text.find("end_header"));
+  EXPECT_NE(
+      header.find("comment zenea: world frame (the first revolution's sensor frame), metres\n"),
+      std::string::npos);
+  EXPECT_EQ(header.find("ring"), std::string::npos);
+  EXPECT_EQ(header.find("stamp"), std::string::npos);
+  EXPECT_NE(test::read_text(dir / "map.pcd").find("FIELDS x y z intensity\n"), std::string::npos);
   const auto ply = sensor::read_ply(dir / "map.ply");
   const auto pcd = sensor::read_pcd(dir / "map.pcd");
   EXPECT_GT(ply.size(), 50000u);
@@ -90,6 +102,7 @@ TEST(Exporters, ThreeDMapAsPlyAndPcd) {
 }
 
 TEST(Exporters, TrajectoryInKittiAndTum) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto& dir = exported();
   const auto kitti = sensor::read_kitti_poses(dir / "trajectory_kitti.txt");
   const auto tum = sensor::read_tum_poses(dir / "trajectory_tum.txt");
@@ -100,6 +113,7 @@ TEST(Exporters, TrajectoryInKittiAndTum) {
 }
 
 TEST(Exporters, JsonSummaryHasThePerRevolutionRecord) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto summary = nlohmann::json::parse(test::read_text(exported() / "summary.json"));
   ASSERT_EQ(summary["revolutions"].size(), 3u);
   const auto& second = summary["revolutions"][1];

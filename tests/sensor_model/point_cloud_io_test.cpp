@@ -69,6 +69,39 @@ TEST(PointCloudIo, PcdRoundTripRestoresTheTimeOrigin) {
   }
 }
 
+TEST(PointCloudIo, RingIsSpeltUint16WhichOpen3dReads) {
+  const auto path = test::scratch_dir() / "cloud.ply";
+  write_ply(sample_points(), path);
+  const std::string text = test::read_text(path);
+  EXPECT_THAT(text, HasSubstr("comment zenea: ROS sensor frame, metres, stamp in seconds\n"));
+  EXPECT_THAT(text, HasSubstr("property uint16 ring\nproperty double stamp\nend_header\n"));
+}
+
+TEST(PointCloudIo, ACloudWithoutRingAndStampHasOnlyItsFourFields) {
+  const auto dir = test::scratch_dir();
+  const auto points = sample_points();
+  const CloudContent content{.frame = "world frame", .ring_and_stamp = false};
+  write_ply(points, dir / "map.ply", content);
+  write_pcd(points, dir / "map.pcd", 0.0, content);
+  const std::string ply = test::read_text(dir / "map.ply");
+  EXPECT_THAT(ply, HasSubstr("comment zenea: world frame, metres\nelement vertex 100\n"
+                             "property float x\nproperty float y\nproperty float z\n"
+                             "property float intensity\nend_header\n"));
+  EXPECT_EQ(ply.size(), ply.find("end_header\n") + 11 + points.size() * 4 * 4);
+  const std::string pcd = test::read_text(dir / "map.pcd");
+  EXPECT_THAT(pcd, HasSubstr("# zenea: world frame, metres\nVERSION 0.7\nFIELDS x y z intensity\n"
+                             "SIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 100\n"));
+  EXPECT_EQ(pcd.size(), pcd.find("DATA binary\n") + 12 + points.size() * 4 * 4);
+  for (const auto& back : {read_ply(dir / "map.ply"), read_pcd(dir / "map.pcd")}) {
+    ASSERT_EQ(back.size(), points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      EXPECT_EQ(back[i].x_m, points[i].x_m);
+      EXPECT_EQ(back[i].intensity, points[i].intensity);
+      EXPECT_EQ(back[i].ring, kUnknownLaser);  // none in the file
+    }
+  }
+}
+
 TEST(PointCloudIo, KittiAndCsv) {
   const auto dir = test::scratch_dir();
   const auto points = sample_points();
@@ -85,6 +118,7 @@ TEST(PointCloudIo, KittiAndCsv) {
 }
 
 TEST(PointCloudIo, ReadsCloudComparePly) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("registration_pair");
   // small_gicp's scans: binary little-endian, float x y z scalar_intensity, 69792 vertices.
   const auto points = read_ply(test::shared_data("registration_pair/small_gicp_source.ply"));
   ASSERT_EQ(points.size(), 69792u);
