@@ -938,8 +938,12 @@ PreparedScenario prepare_scenario(const Scenario& scenario) {
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
                             const std::function<void(const ScenarioProgress&)>& progress) {
   const auto wall_start = std::chrono::steady_clock::now();
+  auto report_count = [&](const char* stage, double done, double total, const char* unit) {
+    if (progress)
+      progress({stage, total > 0 ? std::min(1.0, done / total) : 0.0, done, total, unit});
+  };
   auto report = [&](const char* stage, double fraction) {
-    if (progress) progress({stage, fraction});
+    if (progress) progress({stage, fraction, 0.0, 0.0, ""});
   };
   auto elapsed = [](std::chrono::steady_clock::time_point since) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
@@ -969,9 +973,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   with_file(scenario.file, [&] {
     drive_result =
         drive(prepared.ground.triangles, path, scenario.vehicle, scenario.controller, limits,
-              [&](double stamp_s) {
-                report("drive", expected_s > 0 ? std::min(1.0, stamp_s / expected_s) : 0.0);
-              });
+              [&](double stamp_s) { report_count("drive", stamp_s, expected_s, "s"); });
   });
   timings["drive_s"] = elapsed(t0);
   result.drive = drive_result.statistics;
@@ -1058,7 +1060,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
     const LidarSimulator simulator(scene, calibration, scenario.sensor,
                                    scenario.vehicle_body ? &body : nullptr);
     auto lidar_progress = [&](const SimulationProgress& p) {
-      report("lidar", p.packets_total > 0 ? double(p.packets_done) / double(p.packets_total) : 0.0);
+      report_count("lidar", double(p.packets_done), double(p.packets_total), "packets");
     };
     if (scenario.run.capture == CaptureMode::kContinuous) {
       OutputOptions options;
@@ -1096,7 +1098,7 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
             sensor_trajectory, stop.start_s, stop.end_s,
             [&](const SimulatedPacket& packet) { pcap.write(packet.bytes); },
             [&](const SimulationProgress& p) {
-              report("lidar", total > 0 ? double(done + p.packets_done) / double(total) : 0.0);
+              report_count("lidar", double(done + p.packets_done), double(total), "packets");
             },
             [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
               if (truth) write_truth_chunk(*truth, done + first_packet, packets);

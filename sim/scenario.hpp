@@ -130,6 +130,10 @@ PreparedScenario prepare_scenario(const Scenario& scenario);
 struct ScenarioProgress {
   std::string stage;  // "scene", "drive", "lidar", "occupancy", "top view"
   double fraction = 0.0;
+  /// What the stage has worked through, of `total` (0 = not counted): the drive in simulated
+  /// seconds, the lidar in packets.
+  double done = 0.0, total = 0.0;
+  std::string unit;  // "s", "packets"; empty when not counted
 };
 
 struct ScenarioResult {

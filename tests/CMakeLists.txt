@@ -19,7 +19,8 @@ function(zenea_add_test_suite module)
     ZENEA_SHARED_DATA_DIR="${ZENEA_SHARED_DATA_DIR}"
     ZENEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     ZENEA_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    ZENEA_CLI="$<TARGET_FILE:zenea>")
+    ZENEA_CLI="$<TARGET_FILE:zenea>"
+    ZENEA_VERSION="${PROJECT_VERSION}")
   if(module STREQUAL "tools" OR module STREQUAL "scenario")
     add_dependencies(${target} zenea)  # these suites run the real command line
   endif()

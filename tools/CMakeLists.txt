@@ -16,6 +16,7 @@ zenea_target_defaults(zenea_tools)
 file(GLOB zenea_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/commands/*.cpp)
 add_executable(zenea main.cpp ${zenea_cli_sources})
 target_link_libraries(zenea PRIVATE zenea_tools CLI11::CLI11)
+target_compile_definitions(zenea PRIVATE ZENEA_VERSION="${PROJECT_VERSION}")
 zenea_target_defaults(zenea)
 install(TARGETS zenea RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

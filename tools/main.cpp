@@ -1,6 +1,7 @@
 // zenea: simulate HDL-64E captures, map them, evaluate the maps. `zenea --help` lists commands.
 
 #include <iostream>
+#include <string_view>
 
 #include "sensor_model/errors.hpp"
 #include "tools/command.hpp"
@@ -10,12 +11,34 @@ std::map<std::string, CommandSetup>& registered_commands() {
   static std::map<std::string, CommandSetup> commands;
   return commands;
 }
+
+namespace {
+
+/// CLI11 reports a word that is no subcommand as "A subcommand is required": name it instead.
+bool is_unknown_command(std::string_view word) {
+  return !word.empty() && word.front() != '-' && !registered_commands().contains(std::string(word));
+}
+
+std::string command_names() {
+  std::string names;
+  for (const auto& [name, setup] : registered_commands())
+    names += (names.empty() ? "" : ", ") + name;
+  return names;
+}
+
+}  // namespace
 }  // namespace zenea::cli
 
 int main(int argc, char** argv) {
   CLI::App app{"zenea: Velodyne HDL-64E simulation and map building"};
+  app.set_version_flag("--version", "zenea " ZENEA_VERSION);
   app.require_subcommand(1);
   for (const auto& [name, setup] : zenea::cli::registered_commands()) setup(app);
+  if (argc > 1 && zenea::cli::is_unknown_command(argv[1])) {
+    std::cerr << "zenea: unknown command '" << argv[1]
+              << "' (commands: " << zenea::cli::command_names() << "; zenea --help)\n";
+    return static_cast<int>(CLI::ExitCodes::ExtrasError);
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

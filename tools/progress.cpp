@@ -7,9 +7,10 @@
 
 namespace zenea::cli {
 
-ProgressBar::ProgressBar(std::string label, std::size_t total)
+ProgressBar::ProgressBar(std::string label, std::string unit, int decimals)
     : label_(std::move(label)),
-      total_(std::max<std::size_t>(total, 1)),
+      unit_(std::move(unit)),
+      decimals_(decimals),
       interactive_(isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {}
@@ -18,31 +19,58 @@ ProgressBar::~ProgressBar() {
   if (!finished_ && interactive_) std::fputs("\n", stderr);
 }
 
-void ProgressBar::update(std::size_t done) {
+void ProgressBar::update(double done, double total) {
+  done_ = done;
+  total_ = total;
+  fraction_ = total > 0 ? done / total : 1.0;
+  maybe_draw();
+}
+
+void ProgressBar::update_fraction(double fraction, double done) {
+  done_ = done;
+  fraction_ = fraction;
+  maybe_draw();
+}
+
+void ProgressBar::maybe_draw() {
   if (!interactive_) return;
   const auto now = std::chrono::steady_clock::now();
-  if (now - last_draw_ < std::chrono::milliseconds(100) && done < total_) return;
+  if (now - last_draw_ < std::chrono::milliseconds(100) && fraction_ < 1.0) return;
   last_draw_ = now;
-  draw(done);
+  draw();
 }
 
 void ProgressBar::finish() {
   if (finished_) return;
   finished_ = true;
-  draw(total_);
+  if (unit_.empty()) fraction_ = 1.0;  // nothing counted: finished is done
+  draw();
   std::fputs("\n", stderr);
 }
 
-void ProgressBar::draw(std::size_t done) {
+std::string ProgressBar::line() const {
   constexpr int kWidth = 30;
-  const double fraction = std::min(1.0, static_cast<double>(done) / static_cast<double>(total_));
-  const int filled = static_cast<int>(fraction * kWidth);
+  const double fraction = std::clamp(fraction_, 0.0, 1.0);
+  std::string bar(static_cast<std::size_t>(fraction * kWidth), '#');
+  bar.resize(kWidth, '.');
+  char count[96] = "";  // no unit: nothing counted
+  if (!unit_.empty() && total_) {
+    std::snprintf(count, sizeof count, " %.*f/%.*f %s", decimals_, done_, decimals_, *total_,
+                  unit_.c_str());
+  } else if (!unit_.empty()) {
+    std::snprintf(count, sizeof count, " %.*f %s", decimals_, done_, unit_.c_str());
+  }
   const double elapsed_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  std::string bar(static_cast<std::size_t>(filled), '#');
-  bar.resize(kWidth, '.');
-  std::fprintf(stderr, "\r%s [%s] %3.0f%% %zu/%zu %.1fs", label_.c_str(), bar.c_str(),
-               fraction * 100.0, std::min(done, total_), total_, elapsed_s);
+  char text[256];
+  std::snprintf(text, sizeof text, "%s [%s] %3.0f%%%s %.1fs", label_.c_str(), bar.c_str(),
+                fraction * 100.0, count, elapsed_s);
+  return text;
+}
+
+void ProgressBar::draw() {
+  // Trailing spaces clear what a longer previous line left.
+  std::fprintf(stderr, "\r%s   ", line().c_str());
   std::fflush(stderr);
 }
 

@@ -29,6 +29,19 @@ TEST(SceneCommand, GeneratesAStreetWithItsRouteAndDescribesIt) {
   EXPECT_THAT(result.output, ::testing::Not(HasSubstr("warning")));
 }
 
+TEST(SceneCommand, GenerateAndInfoSummariseTheFileAlike) {
+  const auto glb = test::scratch_dir() / "plaza.glb";
+  const auto generated = test::run_cli("scene generate plaza --trees 5 -o '" + glb.string() + "'");
+  ASSERT_EQ(generated.exit_code, 0) << generated.output;
+  const auto info = test::run_cli("scene info '" + glb.string() + "'");
+  ASSERT_EQ(info.exit_code, 0) << info.output;
+  // generate's output is "wrote FILE (N bytes)", then the summary that info prints.
+  const std::size_t summary = generated.output.find("triangles: ");
+  ASSERT_NE(summary, std::string::npos) << generated.output;
+  EXPECT_EQ(generated.output.substr(summary), info.output);
+  EXPECT_THAT(info.output, HasSubstr(" vertices), instances: "));
+}
+
 TEST(SceneCommand, InfoPrintsFallbackWarningsAndFailsOnBadFiles) {
   const auto dir = test::scratch_dir();
   const auto obj = dir / "odd.obj";

@@ -23,9 +23,9 @@ void run_eval(const EvalOptions& options) {
     if (name != stage) {
       if (bar) bar->finish();
       stage = name;
-      bar = std::make_unique<ProgressBar>(name, 1000);
+      bar = std::make_unique<ProgressBar>(name, "");
     }
-    bar->update(static_cast<std::size_t>(fraction * 1000.0));
+    bar->update_fraction(fraction);
   };
   const auto evaluation = evaluate_run(options.run_dir, config, progress);
   if (bar) bar->finish();

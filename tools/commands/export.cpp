@@ -43,12 +43,12 @@ void export_capture(const ExportOptions& options) {
 
   const std::filesystem::path dir(options.output_dir);
   std::filesystem::create_directories(dir);
-  ProgressBar progress("export", 1000);
+  ProgressBar progress("export", "revolutions");
+  std::uint64_t files = 0, points = 0;
   reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
-    progress.update(total > 0 ? static_cast<std::size_t>(1000 * done / total) : 1000);
+    progress.update_fraction(total > 0 ? double(done) / double(total) : 1.0, double(files));
   });
   sensor::Revolution revolution;
-  std::uint64_t files = 0, points = 0;
   while (reader.next(revolution)) {
     sensor::write_point_cloud(revolution.points, dir / file_name(revolution.index, format), format);
     ++files;

@@ -29,13 +29,13 @@ void info(const CaptureInfoOptions& options) {
   if (!options.calibration.empty()) calibration = sensor::load_calibration(options.calibration);
   sensor::CaptureReader reader(options.capture, calibration, config);
 
-  ProgressBar progress("info", 1000);
+  ProgressBar progress("info", "revolutions");
+  std::uint64_t revolutions = 0;
   reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
-    progress.update(total > 0 ? static_cast<std::size_t>(1000 * done / total) : 1000);
+    progress.update_fraction(total > 0 ? double(done) / double(total) : 1.0, double(revolutions));
   });
   sensor::Revolution revolution;
-  while (reader.next(revolution)) {
-  }
+  while (reader.next(revolution)) ++revolutions;
   progress.finish();
 
   const sensor::CaptureStats s = reader.stats();

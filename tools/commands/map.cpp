@@ -101,19 +101,20 @@ void map(MapOptions options) {
   };
   if (folder) {
     const auto scans = list_scans(input);
-    ProgressBar progress("map", scans.size());
+    ProgressBar progress("map", "scans");
     for (std::size_t k = 0; k < scans.size() && accept(k); ++k) {
       mapper.add(read_scan(scans[k], k));
-      progress.update(k + 1);
+      progress.update(double(k + 1), double(scans.size()));
     }
     progress.finish();
   } else {
     std::optional<sensor::Calibration> calibration;
     if (!options.calibration.empty()) calibration = sensor::load_calibration(options.calibration);
     sensor::CaptureReader reader(input, calibration);
-    ProgressBar progress("map", 1000);
+    ProgressBar progress("map", "revolutions");
     reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
-      progress.update(total > 0 ? std::size_t(1000 * done / total) : 1000);
+      progress.update_fraction(total > 0 ? double(done) / double(total) : 1.0,
+                               double(mapper.results().size()));
     });
     sensor::Revolution revolution;
     while (accept(mapper.results().size()) && reader.next(revolution)) mapper.add(revolution);

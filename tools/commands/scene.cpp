@@ -142,8 +142,11 @@ void setup_generate(CLI::App& parent) {
                 << " waypoints, " << std::fixed << std::setprecision(1)
                 << scenes::route_length_m(route) << " m)\n";
     }
-    print_summary(scene, std::cout);
-    print_drivable(scenes::find_drivable_ground(scene, {}), {}, std::nullopt, std::cout);
+    // The file as `scene info` reads it: the writer gives each material of a mesh its own
+    // vertices, so the file holds more vertices than the generator's meshes share.
+    const scenes::Scene written = scenes::load_scene(options->output);
+    print_summary(written, std::cout);
+    print_drivable(scenes::find_drivable_ground(written, {}), {}, std::nullopt, std::cout);
   });
 }
 

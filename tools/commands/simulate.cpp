@@ -41,7 +41,6 @@ void run(const SimulateOptions& options) {
   if (options.threads) scenario.sensor.threads = *options.threads;
   scenario.validate();
 
-  constexpr std::size_t kSteps = 1000;
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
   const auto result =
@@ -49,9 +48,13 @@ void run(const SimulateOptions& options) {
         if (p.stage != stage) {
           if (bar) bar->finish();
           stage = p.stage;
-          bar = std::make_unique<ProgressBar>(stage, kSteps);
+          bar = std::make_unique<ProgressBar>(stage, p.unit, p.unit == "s" ? 1 : 0);
         }
-        bar->update(static_cast<std::size_t>(p.fraction * kSteps));
+        if (p.total > 0) {
+          bar->update(p.done, p.total);
+        } else {
+          bar->update_fraction(p.fraction, p.done);
+        }
       });
   if (bar) bar->finish();
 
