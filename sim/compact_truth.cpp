@@ -2,10 +2,12 @@
 
 #include <zstd.h>
 
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <memory>
+#include <utility>
 
 #include "sensor_model/errors.hpp"
 
@@ -21,6 +23,9 @@ constexpr std::size_t kIncidenceOffset = 12;
 constexpr std::size_t kHitOffset = 16;
 // Per return: reason and flags, semantic class, material (2), object (4), true range (4).
 constexpr std::size_t kStoredReturnBytes = 12;
+/// Their {offset in the full record, width} in storage order.
+constexpr std::array<std::pair<std::size_t, std::size_t>, 5> kStoredFields = {
+    {{0, 1}, {1, 1}, {2, 2}, {4, 4}, {kRangeOffset, 4}}};
 constexpr int kCompressionLevel = 3;  // zstd's default: ~300 MB/s per core, this data 7x smaller
 
 struct Layout {
@@ -203,8 +208,8 @@ std::vector<char> encode_chunk(std::span<const char> records, std::size_t packet
   // Returns: the stored fields, each in byte planes over every return in storage order.
   const std::size_t count = packets * l.returns;
   std::vector<char> field(count * 4);
-  for (const auto& [offset, width] :
-       {std::pair<std::size_t, std::size_t>{0, 1}, {1, 1}, {2, 2}, {4, 4}, {kRangeOffset, 4}}) {
+  for (const auto& [field_offset, field_width] : kStoredFields) {
+    const std::size_t offset = field_offset, width = field_width;  // captured below (clang < 16)
     for_each_return(l, [&](std::size_t i, std::size_t at) {
       std::memcpy(field.data() + i * width, records.data() + at + offset, width);
     });
@@ -257,8 +262,8 @@ void decode_chunk(std::span<const char> chunk, std::size_t packets,
   }
   const std::size_t count = packets * l.returns;
   std::vector<char> field(count * 4);
-  for (const auto& [offset, width] :
-       {std::pair<std::size_t, std::size_t>{0, 1}, {1, 1}, {2, 2}, {4, 4}, {kRangeOffset, 4}}) {
+  for (const auto& [field_offset, field_width] : kStoredFields) {
+    const std::size_t offset = field_offset, width = field_width;  // captured below (clang < 16)
     join_planes(in, width, width, count, field.data());
     in += width * count;
     for_each_return(l, [&](std::size_t i, std::size_t at) {
