@@ -37,7 +37,7 @@ std::vector<Eigen::Vector2d> overlap(const WorldTriangle& a, const WorldTriangle
   const std::array<Eigen::Vector2d, 3> corners =
       ccw ? std::array{b0, b1, b2} : std::array{b0, b2, b1};
   for (int e = 0; e < 3 && !polygon.empty(); ++e) {
-    const Eigen::Vector2d p = corners[e], q = corners[(e + 1) % 3];
+    const Eigen::Vector2d &p = corners[e], &q = corners[(e + 1) % 3];
     const Eigen::Vector2d d = q - p;
     const double slack = gap_m * d.norm();
     const auto side = [&](const Eigen::Vector2d& x) {

@@ -77,6 +77,7 @@ float GroundRaster::height_at(const Eigen::Vector2d& p_m) const {
 
 void GroundRaster::emit(SceneBuilder& builder, const std::vector<SceneObject>& layers) const {
   std::vector<MeshBuilder> meshes;
+  meshes.reserve(layers.size());
   for (const auto& layer : layers) meshes.emplace_back(layer.name);
   const auto same = [&](std::size_t a, std::size_t b) {
     return layer_[a] == layer_[b] && material_[a] == material_[b] && height_m_[a] == height_m_[b];

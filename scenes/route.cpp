@@ -206,7 +206,7 @@ Route default_plaza_route(const PlazaConfig& config) {
   const double a = config.length_m / 2 + d - kRadius, b = config.width_m / 2 + d - kRadius;
   Route route;
   route.closed = true;
-  const auto straight = [&](Eigen::Vector2d from, Eigen::Vector2d to) {
+  const auto straight = [&](const Eigen::Vector2d& from, const Eigen::Vector2d& to) {
     const int n = static_cast<int>(std::ceil((to - from).norm() / kStep));
     for (int k = 0; k < n; ++k) {  // the end point is the next piece's start
       const Eigen::Vector2d p = from + (to - from) * (static_cast<double>(k) / n);

@@ -17,8 +17,8 @@ double xy_area2(const WorldTriangle& t) {
 
 }  // namespace
 
-SurfaceIndex::SurfaceIndex(std::vector<WorldTriangle> triangles) {
-  for (auto& t : triangles)
+SurfaceIndex::SurfaceIndex(const std::vector<WorldTriangle>& triangles) {
+  for (const auto& t : triangles)
     if (std::abs(xy_area2(t)) > 1e-12) triangles_.push_back(t);
   if (triangles_.empty()) return;
   Eigen::Vector2d lo = triangles_.front()[0].head<2>(), hi = lo;

@@ -16,7 +16,7 @@ class SurfaceIndex {
  public:
   /// Indexes `triangles` (world frame); those without an xy footprint (vertical walls) never
   /// appear in at().
-  explicit SurfaceIndex(std::vector<WorldTriangle> triangles);
+  explicit SurfaceIndex(const std::vector<WorldTriangle>& triangles);
 
   struct Level {
     double z_m = 0.0;                                   // the triangle's height over the point

@@ -180,6 +180,7 @@ Calibration parse_ros_yaml(std::string_view text, const std::string& source_name
                std::to_string(lasers.size()) + " entries but num_lasers is " +
                    std::to_string(num_lasers));
     std::vector<ParsedLaser> parsed;
+    parsed.reserve(lasers.size());
     for (std::size_t i = 0; i < lasers.size(); ++i)
       parsed.push_back(parse_laser(lasers[i], i, source_name, unknown));
     std::vector<std::string> warnings;

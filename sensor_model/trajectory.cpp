@@ -12,7 +12,7 @@
 
 namespace zenea::sensor {
 
-Trajectory::Trajectory(std::vector<StampedPose> poses) {
+Trajectory::Trajectory(const std::vector<StampedPose>& poses) {
   poses_.reserve(poses.size());
   for (const auto& pose : poses) append(pose);
 }
@@ -126,7 +126,8 @@ Trajectory read_kitti_poses(const std::filesystem::path& path,
   for (std::size_t i = 0; i < rows.size(); ++i) {
     Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) M(r, c) = rows[i][static_cast<std::size_t>(r * 4 + c)];
+      for (int c = 0; c < 4; ++c)
+        M(r, c) = rows[i][4 * static_cast<std::size_t>(r) + static_cast<std::size_t>(c)];
     StampedPose pose;
     pose.stamp_s = stamps_s.empty() ? 0.1 * static_cast<double>(i) : stamps_s[i];
     pose.T_world_sensor.matrix() = M;

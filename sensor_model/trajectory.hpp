@@ -17,7 +17,8 @@ struct StampedPose {
 class Trajectory {
  public:
   Trajectory() = default;
-  explicit Trajectory(std::vector<StampedPose> poses);  // throws ConfigError if not increasing
+  explicit Trajectory(
+      const std::vector<StampedPose>& poses);  // throws ConfigError if not increasing
 
   const std::vector<StampedPose>& poses() const { return poses_; }
   bool empty() const { return poses_.empty(); }

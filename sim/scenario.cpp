@@ -314,7 +314,8 @@ class JsonWriter {
 /// field as visit() names them; "built-in" and empty values stay as they are.
 class PathResolver {
  public:
-  PathResolver(YAML::Node node, const std::filesystem::path& file) : node_(node), file_(file) {}
+  PathResolver(const YAML::Node& node, const std::filesystem::path& file)
+      : node_(node), file_(file) {}
   template <typename Body>
   void section(const std::string& key, Body body) {
     if (const YAML::Node child = lookup(key); child && child.IsMap()) {
