@@ -384,6 +384,7 @@ void fit_profile(const GroundPlaneConfig& config, GroundPlane& plane) {
     return axis.back().first;
   };
   std::vector<std::pair<double, int>> axis;
+  axis.reserve(lines.size());
   for (const BinLine& l : lines) axis.emplace_back(l.axis_m, l.rows);
   ProfilePlane fit = fit_profile_level(lines, median_axis(axis), config);
   if (!fit.failure.empty()) {

@@ -85,7 +85,7 @@ std::vector<Eigen::Vector2d> line_normals(const std::vector<Eigen::Vector2d>& po
     const Eigen::Vector2d mean = sum / n;
     const Eigen::Matrix2d scatter = sum2 / n - mean * mean.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
-    const Eigen::Vector2d lambda = eigen.eigenvalues();  // ascending
+    const Eigen::Vector2d& lambda = eigen.eigenvalues();  // ascending
     if (lambda(0) < config.line_eigen_ratio * lambda(1)) normals[k] = eigen.eigenvectors().col(0);
   }
   return normals;
