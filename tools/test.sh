@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs the whole test suite: the normal build, the same suite under
-# ASan+UBSan, and a short run of every libFuzzer target. `--quick` runs the normal build only.
+# Sets up, builds and runs the whole test suite: the normal build, clang-tidy on the libraries,
+# the same suite under ASan+UBSan, and a short run of every libFuzzer target. `--quick` runs the
+# normal build only.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=${ZENEA_JOBS:-2}
@@ -50,9 +51,13 @@ timed formatting check_formatting
 # -g1 (line tables only) in both builds: stack traces and sanitizer reports keep file:line, and
 # the compile is about a third faster than with -g's full debug information.
 echo "== build and test (RelWithDebInfo)"
-timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
+timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
 timed tests ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
+
+echo "== lint (clang-tidy on the libraries, .clang-tidy)"
+timed lint "$root/tools/lint.sh" "$root/build"
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (clang)"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
