@@ -184,6 +184,7 @@ Calibration parse_ros_yaml(std::string_view text, const std::string& source_name
     for (std::size_t i = 0; i < lasers.size(); ++i)
       parsed.push_back(parse_laser(lasers[i], i, source_name, unknown));
     std::vector<std::string> warnings;
+    warnings.reserve(unknown.size());
     for (const std::string& key : unknown)
       warnings.push_back(source_name + ": unknown field '" + key + "' ignored");
     return detail::finish_calibration(std::move(parsed), distance_resolution_m, source_name,
