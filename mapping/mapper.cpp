@@ -107,7 +107,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   result.plane.profile.clear();
   result.times.plane_s = seconds_since(start);
 
-  const auto labels = segment_ground(*revolution, result.plane, config_.segmentation);
+  auto labels = segment_ground(*revolution, result.plane, config_.segmentation);
   for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
   result.times.segmentation_s = seconds_since(start);
 
@@ -195,6 +195,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   }
   if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
   last_maps_ = std::move(maps);
+  last_labels_ = std::move(labels);
   result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
   results_.push_back(std::move(result));
   return results_.back();

@@ -104,6 +104,9 @@ class Mapper {
   const std::vector<LocalMaps>& local_maps() const { return kept_local_maps_; }
   /// The last revolution's local maps (empty before the first add()).
   const LocalMaps& last_local_maps() const { return last_maps_; }
+  /// The last revolution's segmentation (segment_ground()'s labels, one per point of the
+  /// revolution as mapped: after motion compensation when that is on; empty before add()).
+  const std::vector<std::uint8_t>& last_labels() const { return last_labels_; }
 
  private:
   MapperConfig config_;
@@ -111,6 +114,7 @@ class Mapper {
   GlobalMap global_;
   std::vector<LocalMaps> kept_local_maps_;
   LocalMaps last_maps_;
+  std::vector<std::uint8_t> last_labels_;
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -149,6 +150,19 @@ TEST(Mapper, APoseIsStampedAtItsRevolutionsMiddle) {
   revolution.start_stamp_s = 100.0;
   revolution.end_stamp_s = 100.1;
   EXPECT_DOUBLE_EQ(mapper.add(revolution).stamp_s, 100.05);
+}
+
+TEST(Mapper, KeepsTheLastRevolutionsSegmentation) {
+  // The evaluation scores the labels the mapper used instead of segmenting again.
+  Mapper mapper(robust_config());
+  test::SyntheticSensor sensor;
+  sensor.T_world_sensor.translation() = Eigen::Vector3d(0.0, 0.0, 1.73);
+  const sensor::Revolution revolution = test::make_revolution(test::plaza_scene(), sensor);
+  const auto& result = mapper.add(revolution);
+  ASSERT_TRUE(result.plane.valid);
+  const auto& labels = mapper.last_labels();
+  EXPECT_EQ(labels, segment_ground(revolution, result.plane, robust_config().segmentation));
+  EXPECT_EQ(std::count(labels.begin(), labels.end(), kGroundLabel), result.ground_points);
 }
 
 TEST(MapperDegenerate, TooFewCornersFallBackToThePrediction) {
