@@ -217,7 +217,7 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   result.plane = estimate_ground_plane(deskewed_, config_.plane);
   result.plane.profile.clear();
   result.times.plane_s = seconds_since(start);
-  const auto labels = segment_ground(deskewed_, result.plane, config_.segmentation);
+  auto labels = segment_ground(deskewed_, result.plane, config_.segmentation);
   for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
   result.times.segmentation_s = seconds_since(start);
   LocalMaps maps = build_local_maps(deskewed_, result.plane, labels, config_.grids);
@@ -251,6 +251,7 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   result.times.global_map_s = seconds_since(start);
   if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
   last_maps_ = std::move(maps);
+  last_labels_ = std::move(labels);
 }
 
 Transform2d Mapper::predicted_motion(double dt_s, bool across_gap, double stamp_s) const {

@@ -6,10 +6,9 @@
 // free_thresh; a pixel's occupancy probability is (255 - value) / 255 unless negate.)
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
-
-#include "mapping/evaluation_metrics.hpp"
 
 namespace zenea::mapping {
 
@@ -31,16 +30,5 @@ struct OccupancyRaster {
 OccupancyRaster read_map_server(const std::filesystem::path& yaml_path);
 /// Writes `<stem>.pgm` and `<stem>.yaml` (occupied black, free white, unknown grey 205).
 void write_map_server(const OccupancyRaster& raster, const std::filesystem::path& yaml_path);
-
-/// Occupied-cell scores of `estimated` against `truth`. Each estimated cell that is known (free
-/// or occupied) is mapped by its centre through T_truth_estimated into the truth raster; cells
-/// falling outside the truth or on unknown truth are not scored. Positive = occupied.
-BinaryScores compare_occupancy(const OccupancyRaster& estimated, const OccupancyRaster& truth,
-                               const Eigen::Isometry2d& T_truth_estimated);
-
-/// The overlay picture: true positives green, false positives red, false negatives blue, known
-/// free grey, in the estimated raster's cells.
-cv::Mat occupancy_overlay(const OccupancyRaster& estimated, const OccupancyRaster& truth,
-                          const Eigen::Isometry2d& T_truth_estimated);
 
 }  // namespace zenea::mapping

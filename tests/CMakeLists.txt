@@ -11,7 +11,8 @@ function(zenea_add_test_suite module)
   if(NOT sources)
     return()
   endif()
-  set(target zenea_${module}_tests)
+  string(REPLACE "/" "_" name ${module})  # tools/evaluation -> zenea_tools_evaluation_tests
+  set(target zenea_${name}_tests)
   add_executable(${target} ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE GTest::gtest_main GTest::gmock ${ARGN})
@@ -35,7 +36,7 @@ function(zenea_add_test_suite module)
     set(cost 10)
   endif()
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 900 LABELS ${module} COST ${cost})
+                       PROPERTIES TIMEOUT 900 LABELS ${name} COST ${cost})
 endfunction()
 
 zenea_add_test_suite(sensor_model zenea::sensor)
@@ -43,6 +44,9 @@ zenea_add_test_suite(scenes zenea::scenes)
 zenea_add_test_suite(sim zenea::sim zenea::scenes embree)
 zenea_add_test_suite(mapping zenea::mapping ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
 zenea_add_test_suite(tools zenea_tools)
+zenea_add_test_suite(tools/evaluation zenea::evaluation)
+# The oracle's tests cast the mapping tests' synthetic revolutions.
+target_sources(zenea_tools_evaluation_tests PRIVATE mapping/synthetic_revolution.cpp)
 zenea_add_test_suite(scenario zenea::sensor zenea::mapping nlohmann_json::nlohmann_json)
 
 # A real single-node Slurm started and stopped by the test itself (slurm-wlm and munge): a sweep

@@ -1,15 +1,24 @@
+# zenea::evaluation (tools/evaluation/): the truths, the metrics (one function each), the oracle,
+# the evaluation of a run and its reports. It sees both the simulator's truth and the mapper, so
+# it sits above both, in tools/ (docs/architecture.md); the CLI's eval commands call it.
+file(GLOB evaluation_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/evaluation/*.cpp)
+file(GLOB evaluation_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/evaluation/*.hpp)
+zenea_add_library(evaluation tools/evaluation SOURCES ${evaluation_sources}
+                  HEADERS ${evaluation_headers})
+target_link_libraries(zenea_evaluation PUBLIC zenea::sensor zenea::scenes zenea::sim zenea::mapping
+                                              nlohmann_json::nlohmann_json ZeneaOpenCV::core
+                                       PRIVATE ZeneaOpenCV::imgproc TBB::tbb)
+
 # The `zenea` command line: main.cpp plus one file per subcommand in commands/, each registering
 # itself (tools/command.hpp), so adding a command touches no other file. zenea_tools holds what
-# the commands share and what the tool tests call directly (the evaluation, the report).
-# sweep/ holds the sweeps (the manifest, the job runner, the local pool, the Slurm job-array
-# writer and the sweep report) beside the commands that drive them (docs/sweeps.md).
+# the commands share and what the tool tests call directly. sweep/ holds the sweeps (the manifest,
+# the job runner, the local pool, the Slurm job-array writer and the sweep report) beside the
+# commands that drive them (docs/sweeps.md).
 file(GLOB zenea_sweep_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
 find_package(Boost REQUIRED)  # headers only: Boost.Math's Student t quantiles
-add_library(zenea_tools STATIC progress.cpp evaluation.cpp report.cpp report_format.cpp
-                               trajectory_evaluation.cpp ${zenea_sweep_sources})
+add_library(zenea_tools STATIC progress.cpp ${zenea_sweep_sources})
 target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(zenea_tools PUBLIC zenea::sensor zenea::scenes zenea::sim zenea::mapping
-                                         nlohmann_json::nlohmann_json
+target_link_libraries(zenea_tools PUBLIC zenea::evaluation
                                   PRIVATE ZeneaOpenCV::imgproc TBB::tbb yaml-cpp Boost::headers)
 zenea_target_defaults(zenea_tools)
 

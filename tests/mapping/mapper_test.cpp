@@ -153,16 +153,25 @@ TEST(Mapper, APoseIsStampedAtItsRevolutionsMiddle) {
 }
 
 TEST(Mapper, KeepsTheLastRevolutionsSegmentation) {
-  // The evaluation scores the labels the mapper used instead of segmenting again.
-  Mapper mapper(robust_config());
+  // The evaluation scores the labels the mapper used instead of segmenting again, with either
+  // registration.
   test::SyntheticSensor sensor;
   sensor.T_world_sensor.translation() = Eigen::Vector3d(0.0, 0.0, 1.73);
   const sensor::Revolution revolution = test::make_revolution(test::plaza_scene(), sensor);
-  const auto& result = mapper.add(revolution);
-  ASSERT_TRUE(result.plane.valid);
-  const auto& labels = mapper.last_labels();
-  EXPECT_EQ(labels, segment_ground(revolution, result.plane, robust_config().segmentation));
-  EXPECT_EQ(std::count(labels.begin(), labels.end(), kGroundLabel), result.ground_points);
+  for (const auto method : {RegistrationMethod::kHarris, RegistrationMethod::kOdometry}) {
+    MapperConfig config = robust_config();
+    config.method = method;
+    Mapper mapper(config);
+    const auto& result = mapper.add(revolution);
+    ASSERT_TRUE(result.plane.valid);
+    const auto& labels = mapper.last_labels();
+    ASSERT_EQ(labels.size(), revolution.points.size());
+    EXPECT_EQ(std::count(labels.begin(), labels.end(), kGroundLabel), result.ground_points);
+    EXPECT_GT(result.ground_points, 1000);
+    if (method == RegistrationMethod::kHarris) {  // the odometry segments the deskewed points
+      EXPECT_EQ(labels, segment_ground(revolution, result.plane, config.segmentation));
+    }
+  }
 }
 
 TEST(MapperDegenerate, TooFewCornersFallBackToThePrediction) {

@@ -43,22 +43,6 @@ TEST(OccupancyRaster, MapServerFilesRoundTrip) {
   EXPECT_TRUE(back.origin_m.isApprox(raster.origin_m));
 }
 
-TEST(OccupancyRaster, ComparisonScoresShiftedObstacle) {
-  auto truth = free_raster(20, 20, 1.0, {0.0, 0.0});
-  auto estimate = free_raster(20, 20, 1.0, {0.0, 0.0});
-  truth.cells(cv::Rect(5, 5, 4, 1)).setTo(kOccupied);     // 4 cells in one row
-  estimate.cells(cv::Rect(6, 5, 4, 1)).setTo(kOccupied);  // the same, one cell to the right
-  const auto scores = compare_occupancy(estimate, truth, Eigen::Isometry2d::Identity());
-  EXPECT_EQ(scores.true_positives, 3u);
-  EXPECT_EQ(scores.false_positives, 1u);
-  EXPECT_EQ(scores.false_negatives, 1u);
-  // Moving the estimate one metre left (its frame to the truth's) aligns them exactly.
-  const Eigen::Isometry2d shift(Eigen::Translation2d(-1.0, 0.0));
-  const auto aligned = compare_occupancy(estimate, truth, shift);
-  EXPECT_EQ(aligned.true_positives, 4u);
-  EXPECT_EQ(aligned.false_positives, 0u);
-}
-
 TEST(OccupancyRaster, MissingKeyIsNamed) {
   const auto yaml = test::scratch_dir() / "broken.yaml";
   std::ofstream(yaml) << "image: map.pgm\nresolution: 0.1\n";

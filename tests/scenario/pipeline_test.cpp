@@ -1,6 +1,6 @@
 // End to end, as a user runs it: `zenea simulate` a short version of every shipped scenario,
-// `zenea eval` it (which maps it with every method), and hold the figures of report.json to the
-// thresholds in thresholds.hpp.
+// `zenea eval` it (which maps it with every method and the oracle), and hold the figures of
+// report.json to the thresholds in thresholds.hpp and the ceilings to the truth.
 
 #include <gtest/gtest.h>
 
@@ -29,6 +29,11 @@ TEST_P(PipelineScenario, SimulateMapEvaluateMeetsItsThresholds) {
        {"trajectories.png", "error_vs_distance.png", "acquisition_spacing.png"}) {
     EXPECT_TRUE(std::filesystem::exists(run_dir / "report" / picture)) << picture;
   }
+  // The metric measures the mapper, not itself: a mapper given the true poses and labels (the
+  // oracle) reaches the truth on the grids (docs/evaluation.md, "Ceilings").
+  const auto& ceiling = report.at("ceiling");
+  EXPECT_GE(ceiling.at("local_grids_occupied").at("iou").get<double>(), 0.9);
+  EXPECT_GE(ceiling.at("global_grid_occupied").at("iou").get<double>(), 0.9);
   ASSERT_EQ(report.at("methods").size(), expected.methods.size());
   for (std::size_t m = 0; m < expected.methods.size(); ++m) {
     const auto& method = report.at("methods")[m];
@@ -42,6 +47,7 @@ TEST_P(PipelineScenario, SimulateMapEvaluateMeetsItsThresholds) {
               limit.max_plane_height_median_m);
     EXPECT_GE(method.at("segmentation_ground").at("f1").get<double>(), limit.min_ground_f1);
     EXPECT_GE(method.at("local_grids_occupied").at("iou").get<double>(), limit.min_local_grid_iou);
+    EXPECT_GE(method.at("global_grid_occupied").at("iou").get<double>(), limit.min_global_grid_iou);
     EXPECT_LE(method.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(),
               limit.max_ate_rmse_m);
     EXPECT_LE(method.at("map_to_surface_m").at("median").get<double>(),

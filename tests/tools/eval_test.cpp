@@ -1,9 +1,16 @@
-// `zenea eval` on inputs that do not fit: clear errors naming the file, non-zero exit.
+// `zenea eval`: it writes only into its output folder, its maps overlay the run's truth, and
+// inputs that do not fit give clear errors naming the file and a non-zero exit.
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <regex>
 
+#include "mapping/occupancy_raster.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea {
@@ -40,6 +47,97 @@ TEST(EvalCommand, TruthFromAShorterRunDoesNotMatchTheCapture) {
   const auto result = test::run_cli("eval '" + (dir / "long").string() + "'");
   EXPECT_NE(result.exit_code, 0);
   EXPECT_NE(result.output.find("not from the same run"), std::string::npos) << result.output;
+}
+
+/// Every file under `dir` with its size and modification time.
+std::map<std::string, std::pair<std::uintmax_t, std::filesystem::file_time_type>> listing(
+    const std::filesystem::path& dir) {
+  std::map<std::string, std::pair<std::uintmax_t, std::filesystem::file_time_type>> files;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    files[entry.path().lexically_relative(dir).string()] = {
+        entry.is_regular_file() ? entry.file_size() : 0, entry.last_write_time()};
+  }
+  return files;
+}
+
+TEST(EvalCommand, WritesOnlyIntoItsOutputFolderAndReadsARunItCannotWrite) {
+  const auto dir = test::scratch_dir();
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml").string();
+  ASSERT_EQ(test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                          "' --revolutions 8")
+                .exit_code,
+            0);
+  const auto before = listing(dir / "run");
+  namespace fs = std::filesystem;
+  const auto write = fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
+  fs::permissions(dir / "run", write, fs::perm_options::remove);
+  const auto eval =
+      test::run_cli("eval '" + (dir / "run").string() + "' -o '" + (dir / "out").string() + "'");
+  fs::permissions(dir / "run", fs::perms::owner_write, fs::perm_options::add);
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_EQ(listing(dir / "run"), before);  // not a file added, changed or touched
+  for (const char* file : {"report/report.md", "report/report.json", "report/trajectories.png",
+                           "map-paper/summary.json", "map-refined/map.yaml",
+                           "map-refined/T_world_map.yaml", "map-refined/trajectory_tum.txt"})
+    EXPECT_TRUE(fs::exists(dir / "out" / file)) << file;
+  const auto report = nlohmann::json::parse(test::read_text(dir / "out/report/report.json"));
+  EXPECT_GT(report.at("times").at("total_s").get<double>(), 0.0);
+  EXPECT_TRUE(report.at("ceiling").contains("global_grid_occupied"));
+}
+
+/// T_world_map_2d = [x, y, yaw_deg] of a T_world_map.yaml.
+Eigen::Vector3d planar_frame(const std::filesystem::path& yaml) {
+  const std::string text = test::read_text(yaml);
+  std::smatch match;
+  const std::regex line(R"(T_world_map_2d: \[([^,]+), ([^,]+), ([^\]]+)\])");
+  EXPECT_TRUE(std::regex_search(text, match, line)) << text;
+  return {std::stod(match[1]), std::stod(match[2]), std::stod(match[3])};
+}
+
+/// The share of the map's occupied cells that, placed in the world by (x, y, yaw), fall within
+/// one cell of an occupied cell of the run's occupancy raster.
+double overlay_share(const mapping::OccupancyRaster& map, const mapping::OccupancyRaster& world,
+                     const Eigen::Vector3d& frame) {
+  const double yaw = frame.z() * std::numbers::pi / 180.0;
+  const Eigen::Rotation2Dd R(yaw);
+  int occupied = 0, overlaid = 0;
+  for (int r = 0; r < map.cells.rows; ++r) {
+    for (int c = 0; c < map.cells.cols; ++c) {
+      if (map.cells.at<std::uint8_t>(r, c) != mapping::kOccupied) continue;
+      ++occupied;
+      const Eigen::Vector2d p = R * map.cell_center_m(r, c) + frame.head<2>();
+      int wr = 0, wc = 0;
+      if (!world.cell_of(p, wr, wc)) continue;
+      bool near = false;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int rr = wr + dr, cc = wc + dc;
+          near = near || (rr >= 0 && cc >= 0 && rr < world.cells.rows && cc < world.cells.cols &&
+                          world.cells.at<std::uint8_t>(rr, cc) == mapping::kOccupied);
+        }
+      overlaid += near;
+    }
+  }
+  EXPECT_GT(occupied, 100);
+  return occupied == 0 ? 0.0 : double(overlaid) / occupied;
+}
+
+TEST(EvalCommand, TheMapsFrameInTheWorldOverlaysTheRunsOccupancyRaster) {
+  const auto dir = test::scratch_dir();
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml").string();
+  ASSERT_EQ(test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                          "' --revolutions 8")
+                .exit_code,
+            0);
+  const auto eval = test::run_cli("eval '" + (dir / "run").string() + "'");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const auto map = mapping::read_map_server(dir / "run/map-refined/map.yaml");
+  const auto world = mapping::read_map_server(dir / "run/occupancy.yaml");
+  const Eigen::Vector3d frame = planar_frame(dir / "run/map-refined/T_world_map.yaml");
+  const double overlaid = overlay_share(map, world, frame);
+  EXPECT_GT(overlaid, 0.6);
+  // Without the transform the same map lands elsewhere (a negative control).
+  EXPECT_LT(overlay_share(map, world, Eigen::Vector3d::Zero()), overlaid / 3);
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 // the velodyne-camera calibration is applied, the metrics see what was done to an estimate, and
 // inputs that do not fit give clear errors.
 
-#include "tools/trajectory_evaluation.hpp"
+#include "tools/evaluation/trajectory_evaluation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 #include "sensor_model/trajectory.hpp"
 #include "tests/test_support.hpp"
 
-namespace zenea::cli {
+namespace zenea::evaluation {
 namespace {
 
 // Tr (velodyne -> cam0) of KITTI odometry sequences 00-02, from the sequence's calib.txt as
@@ -199,4 +199,4 @@ TEST(EvalTrajectoryCommand, InputsThatDoNotFitAreNamed) {
 }
 
 }  // namespace
-}  // namespace zenea::cli
+}  // namespace zenea::evaluation

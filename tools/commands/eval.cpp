@@ -4,7 +4,8 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "tools/command.hpp"
-#include "tools/evaluation.hpp"
+#include "tools/evaluation/evaluation.hpp"
+#include "tools/evaluation/report.hpp"
 #include "tools/progress.hpp"
 
 namespace zenea::cli {
@@ -12,11 +13,12 @@ namespace {
 
 struct EvalOptions {
   std::string run_dir;
-  std::string out_dir;  // default RUN_DIR/report
+  std::string out_dir;  // default RUN_DIR
+  evaluation::EvaluationConfig config;
 };
 
 void run_eval(const EvalOptions& options) {
-  EvaluationConfig config;
+  const evaluation::EvaluationConfig& config = options.config;
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
   const auto progress = [&](const std::string& name, double fraction) {
@@ -27,13 +29,12 @@ void run_eval(const EvalOptions& options) {
     }
     bar->update_fraction(fraction);
   };
-  const auto evaluation = evaluate_run(options.run_dir, config, progress);
+  const std::filesystem::path out = options.out_dir.empty() ? options.run_dir : options.out_dir;
+  const auto result = evaluation::evaluate_run(options.run_dir, out, config, progress);
   if (bar) bar->finish();
-  const std::filesystem::path out = options.out_dir.empty()
-                                        ? std::filesystem::path(options.run_dir) / "report"
-                                        : std::filesystem::path(options.out_dir);
-  write_report(evaluation, out);
-  std::cout << headline_table(evaluation) << "report: " << (out / "report.md").string() << "\n";
+  evaluation::write_report(result, out / "report");
+  std::cout << evaluation::headline_table(result)
+            << "report: " << (out / "report" / "report.md").string() << "\n";
 }
 
 const CommandRegistration eval_registration("eval", [](CLI::App& app) {
@@ -43,12 +44,17 @@ const CommandRegistration eval_registration("eval", [](CLI::App& app) {
                                      "method and evaluate it against its ground truth");
   command
       ->add_option("run_dir", options->run_dir,
-                   "Directory written by `zenea simulate SCENARIO -o DIR`")
+                   "Directory written by `zenea simulate SCENARIO -o DIR` (only read)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  command->add_option(
-      "-o,--output", options->out_dir,
-      "Where to write report.md, report.json and the plots (default RUN_DIR/report)");
+  command->add_option("-o,--output", options->out_dir,
+                      "Where to write: OUT/map-<method>/ (each method's maps) and OUT/report/ "
+                      "(report.md, report.json, the plots); default RUN_DIR");
+  command
+      ->add_option("--truth-min-returns", options->config.occupancy.min_obstacle_returns,
+                   "Obstacle returns a cell needs in one revolution to be occupied in the "
+                   "occupancy truth (0 = eq. 2's tau, the default; docs/evaluation.md)")
+      ->check(CLI::NonNegativeNumber);
   command->callback([options] { run_eval(*options); });
 });
 
@@ -69,7 +75,7 @@ const CommandRegistration accuracy_registration("accuracy", [](CLI::App& app) {
   command->add_option("--command", options->command, "The command to name as the table's source");
   command->callback([options] {
     std::vector<std::filesystem::path> reports(options->reports.begin(), options->reports.end());
-    const auto markdown = accuracy_markdown(reports, options->command);
+    const auto markdown = evaluation::accuracy_markdown(reports, options->command);
     sensor::write_file_atomically(options->output, [&](std::ostream& out) { out << markdown; });
   });
 });

@@ -4,13 +4,13 @@
 #include <iostream>
 
 #include "tools/command.hpp"
-#include "tools/trajectory_evaluation.hpp"
+#include "tools/evaluation/trajectory_evaluation.hpp"
 
 namespace zenea::cli {
 namespace {
 
 struct EvalTrajectoryOptions {
-  TrajectoryEvaluationConfig config;
+  evaluation::TrajectoryEvaluationConfig config;
   std::string out_dir = "trajectory_report";
 };
 
@@ -42,9 +42,9 @@ const CommandRegistration eval_trajectory_registration("eval-trajectory", [](CLI
   command->add_option("-o,--output", options->out_dir,
                       "Where to write trajectory_report.md/.json and the plots");
   command->callback([options] {
-    const auto evaluation = evaluate_trajectory(options->config);
-    write_trajectory_report(evaluation, options->out_dir);
-    std::cout << trajectory_headline(evaluation) << "report: "
+    const auto result = evaluation::evaluate_trajectory(options->config);
+    evaluation::write_trajectory_report(result, options->out_dir);
+    std::cout << evaluation::trajectory_headline(result) << "report: "
               << (std::filesystem::path(options->out_dir) / "trajectory_report.md").string()
               << "\n";
   });

@@ -13,7 +13,8 @@
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
 #include "sim/scenario.hpp"
-#include "tools/evaluation.hpp"
+#include "tools/evaluation/evaluation.hpp"
+#include "tools/evaluation/report.hpp"
 
 namespace zenea::cli {
 namespace {
@@ -145,12 +146,13 @@ JobState run_sweep_job(const std::filesystem::path& sweep_dir, std::size_t index
     scenario.sensor.threads = threads;
     sim::run_scenario(scenario, dir / "run");
 
-    EvaluationConfig config;
-    std::erase_if(config.methods, [&](const EvaluationMethod& m) {
+    evaluation::EvaluationConfig config;
+    std::erase_if(config.methods, [&](const evaluation::EvaluationMethod& m) {
       return std::find(sweep.methods.begin(), sweep.methods.end(), m.name) == sweep.methods.end();
     });
-    const RunEvaluation evaluation = evaluate_run(dir / "run", config);
-    write_report(evaluation, dir / "report");
+    // The map folders beside the run's files (docs/sweeps.md), the report beside the run.
+    const auto result = evaluation::evaluate_run(dir / "run", dir / "run", config);
+    evaluation::write_report(result, dir / "report");
     if (!sweep.keep_run_files) delete_run_bulk(dir / "run");
   } catch (const std::exception& e) {
     state = {JobStatus::kFailed, relative_to(e.what(), sweep_dir)};

@@ -12,7 +12,7 @@
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
 #include "sim/scenario.hpp"
-#include "tools/evaluation.hpp"
+#include "tools/evaluation/evaluation.hpp"
 
 namespace zenea::cli {
 
@@ -261,7 +261,7 @@ Sweep load_sweep(const std::filesystem::path& sweep_file) {
       sweep.axes.push_back(reader.axis(item.first.as<std::string>(), item.second));
   }
 
-  const auto available = default_evaluation_methods();
+  const auto available = evaluation::default_evaluation_methods();
   auto known = [&](const std::string& name) {
     return std::any_of(available.begin(), available.end(),
                        [&](const auto& m) { return m.name == name; });

@@ -14,7 +14,7 @@
 #include "mapping/plot.hpp"
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
-#include "tools/report_format.hpp"
+#include "tools/evaluation/report_format.hpp"
 #include "tools/sweep/job_runner.hpp"
 
 namespace zenea::cli {
@@ -120,8 +120,8 @@ cv::Mat metric_plot(const SweepReport& report, const SweepAxis& axis, const std:
     series.push_back(std::move(means));
   }
   return mapping::plot_series(
-      series,
-      plot_config(metric + " against " + axis.path + " (mean, 95 % interval)", x_label, metric));
+      series, evaluation::plot_config(metric + " against " + axis.path + " (mean, 95 % interval)",
+                                      x_label, metric));
 }
 
 std::string markdown(const SweepReport& report) {

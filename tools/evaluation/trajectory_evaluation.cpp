@@ -1,4 +1,4 @@
-#include "tools/trajectory_evaluation.hpp"
+#include "tools/evaluation/trajectory_evaluation.hpp"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -8,9 +8,9 @@
 #include "mapping/plot.hpp"
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
-#include "tools/report_format.hpp"
+#include "tools/evaluation/report_format.hpp"
 
-namespace zenea::cli {
+namespace zenea::evaluation {
 
 namespace {
 
@@ -96,7 +96,7 @@ void match_by_index(TrajectoryEvaluation& evaluation, const sensor::Trajectory& 
   evaluation.truth = std::move(matched_truth);
 }
 
-std::string summary_row(const std::string& name, const mapping::Summary& s, int decimals) {
+std::string summary_row(const std::string& name, const Summary& s, int decimals) {
   return "| " + name + " | " + fixed(s.rmse, decimals) + " | " + fixed(s.median, decimals) + " | " +
          fixed(s.p95, decimals) + " | " + fixed(s.max, decimals) + " |\n";
 }
@@ -125,7 +125,7 @@ std::string markdown(const TrajectoryEvaluation& evaluation) {
      << summary_row("RPE per step, translation [m]", t.rpe_translation_m, 4)
      << summary_row("RPE per step, rotation [deg]", t.rpe_rotation_deg, 4)
      << summary_row("step scale (estimated / true length, steps > " +
-                        fixed(mapping::TrajectoryErrors::kScaleMinStep_m, 1) + " m)",
+                        fixed(TrajectoryErrors::kScaleMinStep_m, 1) + " m)",
                     t.step_scale, 3)
      << "\n"
      << "KITTI-style drift over segments of";
@@ -246,7 +246,7 @@ TrajectoryEvaluation evaluate_trajectory(const TrajectoryEvaluationConfig& confi
     evaluation.truth = truth;
   }
   try {
-    evaluation.errors = mapping::trajectory_errors(evaluation.estimate, evaluation.truth);
+    evaluation.errors = trajectory_errors(evaluation.estimate, evaluation.truth);
   } catch (const InputError& error) {
     throw InputError(config.estimate.string() + " against " + config.truth.string() + ": " +
                      error.what());
@@ -276,4 +276,4 @@ std::string trajectory_headline(const TrajectoryEvaluation& evaluation) {
   return out.str();
 }
 
-}  // namespace zenea::cli
+}  // namespace zenea::evaluation

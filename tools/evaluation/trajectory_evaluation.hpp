@@ -10,10 +10,10 @@
 #include <optional>
 #include <string>
 
-#include "mapping/evaluation_metrics.hpp"
 #include "sensor_model/trajectory.hpp"
+#include "tools/evaluation/metrics.hpp"
 
-namespace zenea::cli {
+namespace zenea::evaluation {
 
 struct TrajectoryEvaluationConfig {
   std::filesystem::path estimate;     // KITTI (12 numbers a line) or TUM (8), detected
@@ -34,7 +34,7 @@ struct TrajectoryEvaluation {
   std::size_t truth_poses_in_file = 0;
   sensor::Trajectory estimate;  // as read (stamps replaced by the truth's when by index)
   sensor::Trajectory truth;     // in the estimate's frame, the matched span
-  mapping::TrajectoryErrors errors;
+  TrajectoryErrors errors;
 };
 
 /// Reads both files and measures; InputError names the file and what does not match.
@@ -50,4 +50,4 @@ std::string trajectory_headline(const TrajectoryEvaluation& evaluation);
 /// T_cam0_velo from a KITTI calib.txt ("Tr: " followed by the 12 numbers of the 3x4 matrix).
 Eigen::Isometry3d read_kitti_velo_to_cam(const std::filesystem::path& calib_txt);
 
-}  // namespace zenea::cli
+}  // namespace zenea::evaluation

@@ -1,8 +1,8 @@
-#include "tools/report_format.hpp"
+#include "tools/evaluation/report_format.hpp"
 
 #include <cstdio>
 
-namespace zenea::cli {
+namespace zenea::evaluation {
 
 std::string fixed(double value, int decimals) {
   char text[64];
@@ -10,12 +10,23 @@ std::string fixed(double value, int decimals) {
   return text;
 }
 
-nlohmann::json summary_json(const mapping::Summary& s) {
+nlohmann::json summary_json(const Summary& s) {
   return {{"count", s.count},   {"mean", s.mean}, {"rmse", s.rmse},
           {"median", s.median}, {"p95", s.p95},   {"max", s.max}};
 }
 
-nlohmann::json trajectory_json(const mapping::TrajectoryErrors& t) {
+nlohmann::json scores_json(const BinaryScores& s) {
+  return {{"true_positives", s.true_positives},
+          {"false_positives", s.false_positives},
+          {"false_negatives", s.false_negatives},
+          {"true_negatives", s.true_negatives},
+          {"precision", s.precision()},
+          {"recall", s.recall()},
+          {"f1", s.f1()},
+          {"iou", s.iou()}};
+}
+
+nlohmann::json trajectory_json(const TrajectoryErrors& t) {
   return {{"ate_unaligned_m", summary_json(t.ate_unaligned_m)},
           {"ate_first_pose_m", summary_json(t.ate_first_pose_m)},
           {"ate_best_fit_m", summary_json(t.ate_best_fit_m)},
@@ -28,8 +39,8 @@ nlohmann::json trajectory_json(const mapping::TrajectoryErrors& t) {
           {"path_length_m", t.path_length_m}};
 }
 
-/// Drift needs a path long enough for its segments (mapping::trajectory_errors).
-std::string drift_text(const mapping::TrajectoryErrors& t, bool rotation) {
+/// Drift needs a path long enough for its segments (trajectory_errors).
+std::string drift_text(const TrajectoryErrors& t, bool rotation) {
   if (t.segment_lengths_m.empty()) return "n/a";
   return fixed(rotation ? t.drift_rotation_deg_per_100m : t.drift_translation_percent, 2);
 }
@@ -44,4 +55,4 @@ mapping::PlotConfig plot_config(std::string title, std::string x_label, std::str
   return config;
 }
 
-}  // namespace zenea::cli
+}  // namespace zenea::evaluation

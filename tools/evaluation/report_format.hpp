@@ -4,19 +4,20 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "mapping/evaluation_metrics.hpp"
 #include "mapping/plot.hpp"
+#include "tools/evaluation/metrics.hpp"
 
-namespace zenea::cli {
+namespace zenea::evaluation {
 
 /// `value` with a fixed number of decimals.
 std::string fixed(double value, int decimals = 3);
-nlohmann::json summary_json(const mapping::Summary& summary);
+nlohmann::json summary_json(const Summary& summary);
+nlohmann::json scores_json(const BinaryScores& scores);
 /// ATE, RPE, drift and path length, as both reports write them.
-nlohmann::json trajectory_json(const mapping::TrajectoryErrors& errors);
+nlohmann::json trajectory_json(const TrajectoryErrors& errors);
 /// Drift in % (or deg/100 m), "n/a" when the path was too short for any segment.
-std::string drift_text(const mapping::TrajectoryErrors& errors, bool rotation);
+std::string drift_text(const TrajectoryErrors& errors, bool rotation);
 mapping::PlotConfig plot_config(std::string title, std::string x_label, std::string y_label,
                                 bool equal_axes = false);
 
-}  // namespace zenea::cli
+}  // namespace zenea::evaluation

@@ -1,4 +1,4 @@
-#include "mapping/evaluation_metrics.hpp"
+#include "tools/evaluation/metrics.hpp"
 
 #include <Eigen/Geometry>
 
@@ -6,11 +6,14 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
 #include <string>
 
+#include "mapping/occupancy_raster.hpp"
 #include "sensor_model/errors.hpp"
 
-namespace zenea::mapping {
+namespace zenea::evaluation {
 
 Summary summarize(std::vector<double> values) {
   Summary summary;
@@ -85,6 +88,88 @@ BinaryScores compare_labels(const std::vector<std::uint8_t>& estimated,
     if (!e && !t) ++scores.true_negatives;
   }
   return scores;
+}
+
+namespace {
+
+double share(std::uint64_t part, std::uint64_t whole) {
+  return whole == 0 ? 0.0 : static_cast<double>(part) / static_cast<double>(whole);
+}
+
+std::uint64_t count(const cv::Mat& mask) {
+  return static_cast<std::uint64_t>(cv::countNonZero(mask));
+}
+
+}  // namespace
+
+double GridScores::tolerant_precision() const {
+  return share(estimated_matched, estimated_occupied);
+}
+double GridScores::tolerant_recall() const { return share(true_matched, true_occupied); }
+double GridScores::tolerant_f1() const {
+  const double p = tolerant_precision();
+  const double r = tolerant_recall();
+  return p + r == 0.0 ? 0.0 : 2.0 * p * r / (p + r);
+}
+double GridScores::tolerant_iou() const {
+  const double f1 = tolerant_f1();
+  return f1 / (2.0 - f1);
+}
+
+GridScores& GridScores::operator+=(const GridScores& other) {
+  exact += other.exact;
+  estimated_occupied += other.estimated_occupied;
+  estimated_matched += other.estimated_matched;
+  true_occupied += other.true_occupied;
+  true_matched += other.true_matched;
+  return *this;
+}
+
+GridScores score_grid(const cv::Mat& estimated, const cv::Mat& truth) {
+  if (estimated.size() != truth.size() || estimated.type() != CV_8U || truth.type() != CV_8U) {
+    throw std::invalid_argument("score_grid: the estimate and the truth need the same CV_8U cells");
+  }
+  const cv::Mat known = truth != mapping::kUnknown;
+  const cv::Mat estimated_occupied = estimated == mapping::kOccupied;
+  const cv::Mat true_occupied = truth == mapping::kOccupied;
+  const cv::Mat scored_occupied = estimated_occupied & known;
+  GridScores scores;
+  scores.exact.true_positives = count(scored_occupied & true_occupied);
+  scores.exact.false_positives = count(scored_occupied) - scores.exact.true_positives;
+  scores.exact.false_negatives = count(true_occupied) - scores.exact.true_positives;
+  scores.exact.true_negatives = count(known) - scores.exact.true_positives -
+                                scores.exact.false_positives - scores.exact.false_negatives;
+  // One cell of tolerance: each side's occupied cells grown by one cell (3 x 3).
+  const cv::Mat neighbourhood = cv::Mat::ones(3, 3, CV_8U);
+  cv::Mat near_true, near_estimated;
+  cv::dilate(true_occupied, near_true, neighbourhood);
+  cv::dilate(estimated_occupied, near_estimated, neighbourhood);
+  scores.estimated_occupied = count(scored_occupied);
+  scores.estimated_matched = count(scored_occupied & near_true);
+  scores.true_occupied = count(true_occupied);
+  scores.true_matched = count(true_occupied & near_estimated);
+  return scores;
+}
+
+double Coverage::fraction() const { return share(covered_cells, footprint_cells); }
+
+Coverage& Coverage::operator+=(const Coverage& other) {
+  footprint_cells += other.footprint_cells;
+  covered_cells += other.covered_cells;
+  return *this;
+}
+
+Coverage coverage(const cv::Mat& estimated, const cv::Mat& footprint) {
+  if (estimated.size() != footprint.size() || estimated.type() != CV_8U ||
+      footprint.type() != CV_8U) {
+    throw std::invalid_argument(
+        "coverage: the estimate and the footprint need the same CV_8U cells");
+  }
+  const cv::Mat counted = (estimated != mapping::kUnknown) & (footprint == mapping::kOccupied);
+  Coverage result;
+  result.footprint_cells = count(counted);
+  result.covered_cells = count(counted & (estimated == mapping::kOccupied));
+  return result;
 }
 
 namespace {
@@ -214,4 +299,45 @@ TrajectoryErrors trajectory_errors(const sensor::Trajectory& estimated,
   return errors;
 }
 
-}  // namespace zenea::mapping
+void StepErrorLimit::validate() const {
+  if (!(max_displacement_m > 0.0))
+    throw ConfigError("evaluation.step_error.max_displacement_m: must be > 0");
+  if (!(lever_m > 0.0)) throw ConfigError("evaluation.step_error.lever_m: must be > 0");
+}
+
+std::vector<double> step_displacement_errors_m(const sensor::Trajectory& estimated,
+                                               const sensor::Trajectory& truth, double lever_m) {
+  std::vector<double> errors(estimated.size(), 0.0);
+  if (truth.empty()) return errors;
+  const auto& poses = estimated.poses();
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Eigen::Isometry3d true_step =
+        truth.interpolate(poses[i - 1].stamp_s).inverse() * truth.interpolate(poses[i].stamp_s);
+    const Eigen::Isometry3d error =
+        (poses[i - 1].T_world_sensor.inverse() * poses[i].T_world_sensor).inverse() * true_step;
+    errors[i] = error.translation().norm() + lever_m * Eigen::AngleAxisd(error.rotation()).angle();
+  }
+  return errors;
+}
+
+BinaryScores score_failure_flags(const std::vector<bool>& flagged,
+                                 const std::vector<double>& step_error_m,
+                                 const StepErrorLimit& limit) {
+  limit.validate();
+  if (flagged.size() != step_error_m.size()) {
+    throw InputError("failure flags: " + std::to_string(flagged.size()) + " flags against " +
+                     std::to_string(step_error_m.size()) + " step errors");
+  }
+  BinaryScores scores;
+  for (std::size_t i = 1; i < flagged.size(); ++i) {
+    const bool e = flagged[i];
+    const bool t = step_error_m[i] > limit.max_displacement_m;
+    scores.true_positives += e && t;
+    scores.false_positives += e && !t;
+    scores.false_negatives += !e && t;
+    scores.true_negatives += !e && !t;
+  }
+  return scores;
+}
+
+}  // namespace zenea::evaluation
