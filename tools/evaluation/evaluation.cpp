@@ -251,7 +251,7 @@ std::vector<std::string> read_health(const std::filesystem::path& summary_json) 
 }
 
 void finish_method(MethodRun& run, const RunInputs& inputs, const EvaluationConfig& config,
-                   const std::filesystem::path& out_dir, EvaluationTimes& times) {
+                   EvaluationTimes& times) {
   auto& result = run.result;
   const auto& mapper = *run.mapper;
   if (result.revolutions < 2) {
@@ -438,7 +438,7 @@ RunEvaluation evaluate_run(const std::filesystem::path& run_dir,
   for (auto& m : methods) {
     if (progress) progress("measuring (" + m.result.name + ")", 0.0);
     run.times.mapping_s += m.result.mapping_s;
-    finish_method(m, inputs, config, out_dir, run.times);
+    finish_method(m, inputs, config, run.times);
     run.methods.push_back(std::move(m.result));
   }
   if (oracle.oracle.started()) {

@@ -24,8 +24,8 @@ constexpr const char* kRunFigures = "run";  // the "method" of report.json's run
 
 /// Wall-clock figures of report.json: they differ from run to run and machine to machine.
 bool is_wall_clock(const std::string& key) {
-  static const std::set<std::string> kKeys = {"mapping_s", "revolutions_per_s", "wall_s",
-                                              "timings"};
+  static const std::set<std::string> kKeys = {"mapping_s", "revolutions_per_s", "wall_s", "timings",
+                                              "times"};
   return kKeys.count(key) > 0;
 }
 
