@@ -2,10 +2,13 @@
 // The 905 nm material table and the material naming convention (docs/materials.md).
 //
 // A material name resolves to a reflectivity in this order:
+//   0. a scenario's rule (`scene.materials: {"Road*": asphalt, "Panel": 0.42}`), first match;
 //   1. an explicit suffix: "<base>@<reflectivity>[+retro]", e.g. "sign_panel@0.65+retro";
-//   2. the name table: the lower-cased name with non-alphanumerics as '_', matched exactly or by
-//      its longest table name (or alias) prefix, so "Asphalt_01" and "asphalt.002" are asphalt;
-//   3. otherwise the caller falls back to the default (scene loader: with a warning).
+//   2. the name table: the name's words (split at non-alphanumerics, CamelCase and digits:
+//      "WoodPlanksWorn33_3K" -> wood planks worn 33 3 k) holding a table name's or alias's words
+//      in a row, singular or plural; the key with the most words wins, then the earliest: so
+//      "GrassMaterial" is grass, "Road" asphalt, "RoadMarkingWhite" white paint;
+//   3. otherwise the default (the scene loader warns).
 
 #include <optional>
 #include <span>
@@ -34,6 +37,24 @@ Material default_material(std::string_view name);
 /// Resolves `name` by the rules above; nullopt if neither a suffix nor the table applies.
 /// Throws ConfigError for a malformed "@" suffix (not a number in [0, 1]).
 std::optional<Material> material_from_name(std::string_view name);
+
+/// A scenario's material rule: names matching the glob `pattern` get `value`, a table name or
+/// alias ("asphalt", "white_paint") or a reflectivity ("0.42", "0.6+retro").
+struct MaterialRule {
+  std::string pattern;
+  std::string value;
+  void validate(const std::string& field) const;  // ConfigError "<field>.<pattern>: ..."
+};
+
+struct ResolvedMaterial {
+  Material material;
+  std::string reason;  // what it resolved by, for `zenea scene info`
+  bool fell_back = false;
+};
+
+/// Resolves `name` by the rules above (0 to 3). Throws ConfigError for a malformed suffix.
+ResolvedMaterial resolve_material(std::string_view name,
+                                  const std::vector<MaterialRule>& rules = {});
 
 /// The table entry for `name` (exact table name, no aliases); throws ConfigError if unknown.
 /// For the generators, which use table names only.

@@ -56,6 +56,9 @@ struct Scene {
   std::vector<Mesh> meshes;
   std::vector<Instance> instances;
   std::vector<std::string> warnings;  // e.g. materials that fell back to the default
+  /// Why each material has its value (the table by which word, a scenario rule, a texture), for
+  /// `zenea scene info`: parallel to `materials` when the loader filled it, else empty.
+  std::vector<std::string> material_origins;
 };
 
 }  // namespace zenea::scenes

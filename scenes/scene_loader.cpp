@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <sstream>
 
 #include "scenes/materials.hpp"
+#include "scenes/texture_reflectivity.hpp"
 #include "sensor_model/errors.hpp"
 
 namespace zenea::scenes {
@@ -187,20 +189,36 @@ class Loader {
     for (unsigned index : ai_meshes) {
       const aiMesh& ai_mesh = *ai_->mMeshes[index];
       if (mesh.name.empty()) mesh.name = ai_mesh.mName.C_Str();
-      const auto first = static_cast<int>(mesh.vertices_m.size());
+      const SourceMaterial& source = source_material(ai_mesh.mMaterialIndex);
+      TexturedMesh part;
       for (unsigned v = 0; v < ai_mesh.mNumVertices; ++v) {
         const aiVector3D& p = ai_mesh.mVertices[v];
-        mesh.vertices_m.push_back((baked * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>());
+        part.vertices_m.push_back((baked * Eigen::Vector3d(p.x, p.y, p.z)).cast<float>());
+        const aiVector3D uv =
+            ai_mesh.HasTextureCoords(0) ? ai_mesh.mTextureCoords[0][v] : aiVector3D(0, 0, 0);
+        part.uv.emplace_back(uv.x, uv.y);
       }
-      const std::uint32_t material = material_index(ai_mesh.mMaterialIndex);
       for (unsigned f = 0; f < ai_mesh.mNumFaces; ++f) {
         const aiFace& face = ai_mesh.mFaces[f];
         if (face.mNumIndices != 3) continue;  // points and lines have no surface
-        const int a = first + static_cast<int>(face.mIndices[0]);
-        const int b = first + static_cast<int>(face.mIndices[1]);
-        const int c = first + static_cast<int>(face.mIndices[2]);
-        mesh.triangles.emplace_back(a, mirrored ? c : b, mirrored ? b : c);
-        mesh.material_of_triangle.push_back(material);
+        const auto a = static_cast<int>(face.mIndices[0]), b = static_cast<int>(face.mIndices[1]),
+                   c = static_cast<int>(face.mIndices[2]);
+        part.triangles.emplace_back(a, mirrored ? c : b, mirrored ? b : c);
+      }
+      const bool textured = source.texture && ai_mesh.HasTextureCoords(0);
+      const bool coloured = !textured && ai_mesh.HasVertexColors(0);
+      if (textured) refine_for_texture(part, source);
+      const std::vector<double> luminance = textured   ? texture_factors(part, *source.texture)
+                                            : coloured ? colour_factors(ai_mesh, part)
+                                                       : std::vector<double>{};
+      const auto first = static_cast<int>(mesh.vertices_m.size());
+      mesh.vertices_m.insert(mesh.vertices_m.end(), part.vertices_m.begin(), part.vertices_m.end());
+      for (std::size_t t = 0; t < part.triangles.size(); ++t) {
+        mesh.triangles.push_back(part.triangles[t] + Eigen::Vector3i::Constant(first));
+        mesh.material_of_triangle.push_back(
+            luminance.empty() ? plain_index(ai_mesh.mMaterialIndex)
+                              : variant_index(ai_mesh.mMaterialIndex, luminance[t],
+                                              textured ? source.texture_name : "vertex colours"));
       }
     }
     if (mesh.triangles.empty()) return std::nullopt;
@@ -209,31 +227,156 @@ class Loader {
     return static_cast<std::uint32_t>(scene_.meshes.size() - 1);
   }
 
-  std::uint32_t material_index(unsigned ai_index) {
-    if (auto found = materials_.find(ai_index); found != materials_.end()) return found->second;
+  /// A material as the file names it: its resolution, and its texture when it has one that loads.
+  struct SourceMaterial {
+    ResolvedMaterial resolved;
+    std::optional<std::uint32_t> plain;  // index in scene_.materials, once a triangle uses it
+    std::optional<LuminanceTexture> texture;
+    std::string texture_name;
+  };
+
+  SourceMaterial& source_material(unsigned ai_index) {
+    if (auto found = sources_.find(ai_index); found != sources_.end()) return found->second;
+    const aiMaterial& ai_material = *ai_->mMaterials[ai_index];
     aiString ai_name;
-    ai_->mMaterials[ai_index]->Get(AI_MATKEY_NAME, ai_name);
+    ai_material.Get(AI_MATKEY_NAME, ai_name);
     const std::string name = ai_name.length > 0 ? std::string(ai_name.C_Str())
                                                 : "unnamed_material_" + std::to_string(ai_index);
-    std::optional<Material> material;
+    SourceMaterial source;
     try {
-      material = material_from_name(name);
+      source.resolved = resolve_material(name, config_.materials);
     } catch (const ConfigError& e) {
       fail(e.what());
     }
-    if (!material) {
-      material = default_material(name);
+    if (source.resolved.fell_back) {
       std::ostringstream warning;
       warning << path_.string() << ": material '" << name
               << "' is not in the 905 nm name table and has no '@<reflectivity>' suffix: using "
                  "the default reflectivity "
-              << material->reflectivity_905nm;
+              << source.resolved.material.reflectivity_905nm;
       scene_.warnings.push_back(warning.str());
     }
-    scene_.materials.push_back(*material);
-    const auto index = static_cast<std::uint32_t>(scene_.materials.size() - 1);
-    materials_.emplace(ai_index, index);
-    return index;
+    load_texture(ai_material, name, source);
+    return sources_.emplace(ai_index, std::move(source)).first->second;
+  }
+
+  /// The material's base-colour (glTF) or diffuse texture, from the file's folder or embedded; a
+  /// texture that does not load is a warning and the name's value stands.
+  void load_texture(const aiMaterial& material, const std::string& name, SourceMaterial& source) {
+    aiString ai_path;
+    if (material.GetTexture(aiTextureType_BASE_COLOR, 0, &ai_path) != aiReturn_SUCCESS &&
+        material.GetTexture(aiTextureType_DIFFUSE, 0, &ai_path) != aiReturn_SUCCESS)
+      return;
+    const std::string texture_path = ai_path.C_Str();
+    if (const aiTexture* embedded = ai_->GetEmbeddedTexture(ai_path.C_Str())) {
+      source.texture =
+          embedded->mHeight == 0
+              ? LuminanceTexture::from_encoded(std::span<const std::uint8_t>(
+                    reinterpret_cast<const std::uint8_t*>(embedded->pcData), embedded->mWidth))
+              : LuminanceTexture::from_bgra(
+                    static_cast<int>(embedded->mWidth), static_cast<int>(embedded->mHeight),
+                    reinterpret_cast<const std::uint8_t*>(embedded->pcData));
+      source.texture_name = "embedded texture " + texture_path;
+    } else {
+      std::filesystem::path file = texture_path;
+      if (file.is_relative()) file = path_.parent_path() / file;
+      source.texture = LuminanceTexture::from_file(file.lexically_normal());
+      source.texture_name = "texture " + file.filename().string();
+    }
+    if (source.texture && source.texture->mean() <= 0) source.texture.reset();  // all black
+    if (!source.texture)
+      scene_.warnings.push_back(path_.string() + ": material '" + name + "': its texture '" +
+                                texture_path + "' cannot be read: using the name's value " +
+                                std::to_string(source.resolved.material.reflectivity_905nm));
+  }
+
+  /// Splits the textured triangles to SceneLoadConfig::texture_cell_m, within the budget.
+  void refine_for_texture(TexturedMesh& part, const SourceMaterial& source) {
+    const std::size_t budget =
+        config_.texture_max_triangles > refined_triangles_
+            ? config_.texture_max_triangles - refined_triangles_ + part.triangles.size()
+            : part.triangles.size();
+    const std::size_t before = part.triangles.size();
+    if (!refine_longest_edges(part, config_.texture_cell_m, budget) && !budget_warned_) {
+      budget_warned_ = true;
+      scene_.warnings.push_back(
+          path_.string() + ": the textures' triangles were split to at most " +
+          std::to_string(config_.texture_max_triangles) +
+          " more triangles (texture_max_triangles), coarser than texture_cell_m from " +
+          source.texture_name + " on");
+    }
+    refined_triangles_ += part.triangles.size() - before;
+  }
+
+  /// Per triangle, the texture's mean luminance over it relative to the whole texture's.
+  static std::vector<double> texture_factors(const TexturedMesh& part,
+                                             const LuminanceTexture& texture) {
+    std::vector<double> factors;
+    for (const auto& t : part.triangles) {
+      const std::array<Eigen::Vector2d, 3> uv = {part.uv[static_cast<std::size_t>(t[0])],
+                                                 part.uv[static_cast<std::size_t>(t[1])],
+                                                 part.uv[static_cast<std::size_t>(t[2])]};
+      factors.push_back(texture.mean_over(uv) / texture.mean());
+    }
+    return factors;
+  }
+
+  /// Per triangle, its vertices' mean luminance relative to the area-weighted mean of the part.
+  static std::vector<double> colour_factors(const aiMesh& ai_mesh, const TexturedMesh& part) {
+    std::vector<double> luminance, area;
+    double sum = 0, total_area = 0;
+    for (const auto& t : part.triangles) {
+      double l = 0;
+      for (int k = 0; k < 3; ++k) {
+        const aiColor4D& c = ai_mesh.mColors[0][t[k]];
+        l += srgb_luminance(c.r, c.g, c.b) / 3;
+      }
+      const auto& v = part.vertices_m;
+      const double a =
+          0.5 * (v[static_cast<std::size_t>(t[1])] - v[static_cast<std::size_t>(t[0])])
+                    .cross(v[static_cast<std::size_t>(t[2])] - v[static_cast<std::size_t>(t[0])])
+                    .norm();
+      luminance.push_back(l);
+      area.push_back(a);
+      sum += l * a;
+      total_area += a;
+    }
+    const double mean = total_area > 0 ? sum / total_area : 0;
+    if (mean <= 0) return {};  // all black: no contrast to read
+    for (auto& l : luminance) l /= mean;
+    return luminance;
+  }
+
+  std::uint32_t add_material(Material material, std::string origin) {
+    scene_.materials.push_back(std::move(material));
+    scene_.material_origins.push_back(std::move(origin));
+    return static_cast<std::uint32_t>(scene_.materials.size() - 1);
+  }
+
+  std::uint32_t plain_index(unsigned ai_index) {
+    SourceMaterial& source = source_material(ai_index);
+    if (!source.plain)
+      source.plain = add_material(source.resolved.material, source.resolved.reason);
+    return *source.plain;
+  }
+
+  /// The material scaled by `factor`, its reflectivity rounded to 0.01: "<name>@0.42".
+  std::uint32_t variant_index(unsigned ai_index, double factor, const std::string& modulation) {
+    const SourceMaterial& source = source_material(ai_index);
+    const Material& base = source.resolved.material;
+    const long hundredths =
+        std::clamp(std::lround(base.reflectivity_905nm * factor * 100), 0L, 100L);
+    const auto key = std::make_pair(ai_index, hundredths);
+    if (auto found = variants_.find(key); found != variants_.end()) return found->second;
+    Material variant = base;
+    variant.reflectivity_905nm = static_cast<double>(hundredths) / 100;
+    char value[8];
+    std::snprintf(value, sizeof value, "@%.2f", variant.reflectivity_905nm);
+    variant.name = base.name.substr(0, base.name.rfind('@')) + value;  // read back as it is
+    return variants_
+        .emplace(key, add_material(std::move(variant),
+                                   source.resolved.reason + ", scaled by its " + modulation))
+        .first->second;
   }
 
   struct MeshKey {
@@ -247,7 +390,10 @@ class Loader {
   const aiScene* ai_ = nullptr;
   Scene scene_;
   std::map<MeshKey, std::optional<std::uint32_t>> meshes_;
-  std::map<unsigned, std::uint32_t> materials_;
+  std::map<unsigned, SourceMaterial> sources_;
+  std::map<std::pair<unsigned, long>, std::uint32_t> variants_;
+  std::size_t refined_triangles_ = 0;
+  bool budget_warned_ = false;
   std::size_t unlabelled_objects_ = 0;
   std::string first_unlabelled_;
 };
@@ -258,6 +404,11 @@ void SceneLoadConfig::validate() const {
   if (!std::isfinite(scale_to_m) || scale_to_m <= 0) {
     throw ConfigError("scene load scale_to_m must be a finite number > 0");
   }
+  require_config(texture_cell_m >= 0.01 && texture_cell_m <= 100, "scene.texture_cell_m",
+                 "in [0.01, 100] m");
+  require_config(texture_max_triangles <= 50'000'000, "scene.texture_max_triangles",
+                 "at most 50 000 000");
+  for (const auto& rule : materials) rule.validate("scene.materials");
 }
 
 Scene load_scene(const std::filesystem::path& path, const SceneLoadConfig& config) {

@@ -15,7 +15,9 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
+#include "scenes/materials.hpp"
 #include "scenes/scene.hpp"
 
 namespace zenea::scenes {
@@ -28,8 +30,13 @@ enum class UpAxis : std::uint8_t {
 
 struct SceneLoadConfig {
   UpAxis up_axis = UpAxis::kAuto;
-  double scale_to_m = 1.0;  // file units -> metres, applied after the up-axis rotation
-  void validate() const;    // throws ConfigError naming the field
+  double scale_to_m = 1.0;              // file units -> metres, applied after the up-axis rotation
+  std::vector<MaterialRule> materials;  // name patterns -> table materials or values, first wins
+  // Textured triangles are split until no edge is longer than this, so that the texture's
+  // variation reaches the reflectivity (docs/materials.md) ...
+  double texture_cell_m = 0.25;
+  std::size_t texture_max_triangles = 2'000'000;  // ... adding at most this many triangles
+  void validate() const;                          // throws ConfigError naming the field
 };
 
 /// One SceneObject per assimp node that holds meshes; the node's meshes become one Mesh with

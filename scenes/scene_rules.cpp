@@ -121,4 +121,14 @@ std::vector<ClassRuleMatches> apply_class_rules(Scene& scene, const std::vector<
   return matches;
 }
 
+void apply_material_rules(Scene& scene, const std::vector<MaterialRule>& rules) {
+  if (rules.empty()) return;
+  for (auto& material : scene.materials) {
+    const bool matched = std::any_of(rules.begin(), rules.end(), [&](const MaterialRule& rule) {
+      return glob_match(rule.pattern, material.name);
+    });
+    if (matched) material = resolve_material(material.name, rules).material;
+  }
+}
+
 }  // namespace zenea::scenes

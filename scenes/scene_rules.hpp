@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "scenes/materials.hpp"
 #include "scenes/scene.hpp"
 
 namespace zenea::scenes {
@@ -31,5 +32,9 @@ struct ClassRuleMatches {
   std::size_t triangles = 0;
 };
 std::vector<ClassRuleMatches> apply_class_rules(Scene& scene, const std::vector<ClassRule>& rules);
+
+/// Re-resolves the materials whose names match a rule (scenes/materials.hpp; the loader applies
+/// the rules itself, before textures scale them: this is for generated scenes).
+void apply_material_rules(Scene& scene, const std::vector<MaterialRule>& rules);
 
 }  // namespace zenea::scenes

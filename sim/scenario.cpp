@@ -180,6 +180,18 @@ class YamlReader {
       }
     }
   }
+  /// A map of glob patterns to table materials or reflectivities, in the file's order.
+  void convert(const YAML::Node& n, const std::string& field_name,
+               std::vector<scenes::MaterialRule>& v) const {
+    if (!n.IsMap()) fail(field_name, "expected a map of name patterns to materials");
+    v.clear();
+    for (const auto& item : n) {
+      const auto pattern = item.first.as<std::string>();
+      std::string value;
+      convert(item.second, field_name + "." + pattern, value);
+      v.push_back({pattern, value});
+    }
+  }
   void convert(const YAML::Node& n, const std::string& field_name, sensor::ReturnMode& v) const {
     std::string s;
     convert(n, field_name, s);
@@ -298,6 +310,10 @@ class JsonWriter {
       for (const auto& rule : v)
         rules.push_back({{rule.pattern, scenes::to_string(rule.semantic)}});
       return rules;
+    } else if constexpr (std::is_same_v<T, std::vector<scenes::MaterialRule>>) {
+      auto rules = nlohmann::json::array();
+      for (const auto& rule : v) rules.push_back({{rule.pattern, rule.value}});
+      return rules;
     } else if constexpr (std::is_same_v<T, GroundTruthFormat>)
       return v == GroundTruthFormat::kFull ? "full" : "compact";
     else if constexpr (std::is_same_v<T, DriveFailurePolicy>)
@@ -355,6 +371,8 @@ void visit(V& v, Scenario& s) {
     c.field("up_axis", s.scene.load.up_axis);
     c.field("scale_to_m", s.scene.load.scale_to_m);
     c.field("classes", s.scene.classes);
+    c.field("materials", s.scene.load.materials);
+    c.field("texture_cell_m", s.scene.load.texture_cell_m);
     c.field("drivable", s.scene.drivable.selectors);
     c.field("drivable_max_slope_deg", s.scene.drivable.max_slope_deg);
     c.field("drivable_max_step_m", s.scene.drivable.max_step_m);
@@ -687,6 +705,7 @@ scenes::Scene build_scene(const Scenario& scenario) {
     config.seed = scenario.seed;
     scene = scenes::generate_plaza(config);
   }
+  if (scenario.scene.file.empty()) scenes::apply_material_rules(scene, scenario.scene.load.materials);
   scenes::apply_class_rules(scene, scenario.scene.classes);
   return scene;
 }

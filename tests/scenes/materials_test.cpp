@@ -63,5 +63,25 @@ TEST(Materials, EncodedNamesResolveBackExactly) {
   EXPECT_DOUBLE_EQ(default_material("x").reflectivity_905nm, Material{}.reflectivity_905nm);
 }
 
+// Names as asset libraries write them: split at CamelCase, digits and separators, matched by
+// whole words (plural too), the key with the most words first.
+TEST(Materials, NamesMatchTheTableByTheirWords) {
+  const auto value = [](const char* name) {
+    const auto material = material_from_name(name);
+    return material ? material->reflectivity_905nm : -1.0;
+  };
+  EXPECT_DOUBLE_EQ(value("GrassMaterial"), table_material("grass").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("WoodPlanksWorn33_3K"), table_material("wood").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("Road"), table_material("asphalt").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("RoadMarkingWhite"), table_material("white_paint").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("Concrete"), table_material("concrete").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("HDRBricks_02"), table_material("brick").reflectivity_905nm);
+  EXPECT_DOUBLE_EQ(value("asphalt.002"), table_material("asphalt").reflectivity_905nm);
+  EXPECT_EQ(value("Broadway"), -1.0);  // "road" inside a word is not the word road
+  const auto resolved = resolve_material("GrassMaterial");
+  EXPECT_EQ(resolved.reason, "the table's grass by the word 'grass' in 'GrassMaterial'");
+  EXPECT_TRUE(resolve_material("Mystery").fell_back);
+}
+
 }  // namespace
 }  // namespace zenea::scenes

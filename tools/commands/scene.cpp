@@ -76,12 +76,39 @@ void print_summary(const scenes::Scene& scene, std::ostream& out) {
   out << "objects: " << scene.objects.size() << " (" << drivable << " marked drivable)\n";
   for (const auto& [name, count] : objects) out << "  " << name << ": " << count << "\n";
   out << "materials: " << scene.materials.size() << "\n";
+  // One line per material, or per material scaled by a texture or vertex colours (its values
+  // "<name>@0.42" in a range), with what its value comes from.
+  struct Line {
+    std::string name, origin;
+    double lo = 2, hi = -1;
+    std::size_t values = 0, triangles = 0;
+    bool retro = false;
+  };
+  std::vector<Line> lines;
+  std::map<std::pair<std::string, std::string>, std::size_t> line_of;
   for (std::uint32_t m = 0; m < scene.materials.size(); ++m) {
     const auto& material = scene.materials[m];
-    out << "  " << std::left << std::setw(24) << material.name << std::right
-        << " reflectivity_905nm " << std::setprecision(3) << material.reflectivity_905nm
-        << (material.retroreflective ? " retroreflective" : "") << ", " << triangles_of_material[m]
-        << " triangles\n";
+    const std::string origin = m < scene.material_origins.size() ? scene.material_origins[m] : "";
+    const bool scaled = origin.find(", scaled by") != std::string::npos;
+    const std::string name = scaled ? material.name.substr(0, material.name.rfind('@'))
+                                    : material.name;
+    auto [it, added] = line_of.emplace(std::pair{scaled ? name : std::to_string(m), origin},
+                                       lines.size());
+    if (added) lines.push_back({name, origin});
+    Line& line = lines[it->second];
+    line.lo = std::min(line.lo, material.reflectivity_905nm);
+    line.hi = std::max(line.hi, material.reflectivity_905nm);
+    line.values++;
+    line.triangles += triangles_of_material[m];
+    line.retro = material.retroreflective;
+  }
+  for (const auto& line : lines) {
+    out << "  " << std::left << std::setw(24) << line.name << std::right
+        << " reflectivity_905nm " << std::setprecision(3) << line.lo;
+    if (line.values > 1) out << " .. " << line.hi << " (" << line.values << " values)";
+    out << (line.retro ? " retroreflective" : "") << ", " << line.triangles << " triangles";
+    if (!line.origin.empty()) out << ": " << line.origin;
+    out << "\n";
   }
   for (const auto& warning : scene.warnings) std::cerr << "warning: " << warning << "\n";
 }
