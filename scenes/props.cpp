@@ -210,7 +210,7 @@ void Props::statue(const Eigen::Isometry3d& T_world_statue) {
 }
 
 void Props::building(const Eigen::AlignedBox2d& footprint, double height_m, unsigned faces,
-                     SplitMix& rng, bool balconies) {
+                     SplitMix& rng, bool balconies, double base_z_m) {
   constexpr const char* kFacades[] = {"plaster", "plaster", "brick", "concrete_light"};
   const auto facade = builder_.material(kFacades[rng.below(4)]);
   const auto glass = builder_.material("glass"), door = builder_.material("dark_paint");
@@ -262,7 +262,9 @@ void Props::building(const Eigen::AlignedBox2d& footprint, double height_m, unsi
       }
     }
   }
-  place(builder_.add_mesh(m.take()), "building.facade", Eigen::Isometry3d::Identity());
+  Eigen::Isometry3d T_world_building = Eigen::Isometry3d::Identity();
+  T_world_building.translation().z() = base_z_m;
+  place(builder_.add_mesh(m.take()), "building.facade", T_world_building);
 }
 
 }  // namespace zenea::scenes

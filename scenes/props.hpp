@@ -56,10 +56,10 @@ class Props {
   void kiosk(const Eigen::Isometry3d& T_world_kiosk);
   void fountain(const Eigen::Isometry3d& T_world_fountain);
   void statue(const Eigen::Isometry3d& T_world_statue);
-  /// A box building on `footprint` (world xy, base at z = 0) of `height_m`, with windows and a
-  /// door on the `faces` (FacadeSide bits), balconies on upper floors if `balconies`.
+  /// A box building on `footprint` (world xy, base at z = base_z_m) of `height_m`, with windows
+  /// and a door on the `faces` (FacadeSide bits), balconies on upper floors if `balconies`.
   void building(const Eigen::AlignedBox2d& footprint, double height_m, unsigned faces,
-                SplitMix& rng, bool balconies = false);
+                SplitMix& rng, bool balconies = false, double base_z_m = 0.0);
 
  private:
   std::uint32_t shared(const std::string& key, const std::function<Mesh()>& make);

@@ -405,6 +405,39 @@ void visit(V& v, Scenario& s) {
       p.field("parked_car_share", q.parked_car_share);
       p.field("ground_cell_m", q.ground_cell_m);
     });
+    c.section("hills", [&](auto& p) {
+      auto& q = s.scene.hills;
+      p.field("wavelength_x_m", q.wavelength_x_m);
+      p.field("wavelength_y_m", q.wavelength_y_m);
+      p.field("max_grade_x", q.max_grade_x);
+      p.field("max_grade_y", q.max_grade_y);
+      p.field("building_count", q.building_count);
+      p.field("tree_count", q.tree_count);
+      p.field("ground_cell_m", q.ground_cell_m);
+    });
+    c.section("tunnel", [&](auto& p) {
+      auto& q = s.scene.tunnel;
+      p.field("length_m", q.length_m);
+      p.field("walkway_width_m", q.walkway_width_m);
+      p.field("height_m", q.height_m);
+      p.field("approach_m", q.approach_m);
+    });
+    c.section("open_field", [&](auto& p) {
+      auto& q = s.scene.open_field;
+      p.field("size_m", q.size_m);
+      p.field("tree_count", q.tree_count);
+      p.field("bale_count", q.bale_count);
+      p.field("post_count", q.post_count);
+      p.field("ground_cell_m", q.ground_cell_m);
+    });
+    c.section("interchange", [&](auto& p) {
+      auto& q = s.scene.interchange;
+      p.field("deck_height_m", q.deck_height_m);
+      p.field("ramp_length_m", q.ramp_length_m);
+      p.field("deck_length_m", q.deck_length_m);
+      p.field("tree_count", q.tree_count);
+      p.field("building_count", q.building_count);
+    });
   });
   v.section("route", [&](auto& c) {
     c.field("source", s.route.source);
@@ -571,15 +604,21 @@ double polyline_length(const std::vector<Eigen::Vector2d>& p, bool closed) {
 
 void Scenario::validate() const {
   with_file(file, [&] {
-    if (scene.file.empty() && scene.generator != "plaza" && scene.generator != "street_canyon")
+    const auto& names = scene_generators();
+    if (scene.file.empty() && std::find(names.begin(), names.end(), scene.generator) == names.end())
       throw ConfigError(
-          "scene.generator: expected plaza or street_canyon (or give scene.file), got '" +
+          "scene.generator: expected plaza, street_canyon, hills, tunnel, "
+          "open_field or interchange (or give scene.file), got '" +
           scene.generator + "'");
     if (!scene.file.empty() && !std::filesystem::is_regular_file(scene.file))
       throw ConfigError("scene.file: no such file: " + scene.file.string());
     scene.load.validate();
     scene.plaza.validate();
     scene.street_canyon.validate();
+    scene.hills.validate();
+    scene.tunnel.validate();
+    scene.open_field.validate();
+    scene.interchange.validate();
     if (route.source != "default" && route.source != "inline" && route.source != "file")
       throw ConfigError("route.source: expected default, inline or file, got '" + route.source +
                         "'");
@@ -692,20 +731,44 @@ Scenario load_scenario(const std::filesystem::path& path) {
   return parse_scenario(text.str(), std::filesystem::absolute(path).lexically_normal());
 }
 
+const std::vector<std::string>& scene_generators() {
+  static const std::vector<std::string> names = {"plaza",  "street_canyon", "hills",
+                                                 "tunnel", "open_field",    "interchange"};
+  return names;
+}
+
+GeneratedScene generated_scene(const SceneSpec& spec, std::uint64_t seed, bool with_scene) {
+  GeneratedScene out;
+  const auto make = [&](auto config, auto generate, auto route) {
+    config.seed = seed;
+    if (with_scene) out.scene = generate(config);
+    out.route = route(config);
+  };
+  const std::string& name = spec.generator;
+  if (name == "street_canyon")
+    make(spec.street_canyon, scenes::generate_street_canyon, scenes::default_street_canyon_route);
+  else if (name == "hills")
+    make(spec.hills, scenes::generate_hills, scenes::default_hills_route);
+  else if (name == "tunnel")
+    make(spec.tunnel, scenes::generate_tunnel, scenes::default_tunnel_route);
+  else if (name == "open_field")
+    make(spec.open_field, scenes::generate_open_field, scenes::default_open_field_route);
+  else if (name == "interchange")
+    make(spec.interchange, scenes::generate_interchange, scenes::default_interchange_route);
+  else
+    make(spec.plaza, scenes::generate_plaza, scenes::default_plaza_route);
+  return out;
+}
+
 scenes::Scene build_scene(const Scenario& scenario) {
   scenes::Scene scene;
   if (!scenario.scene.file.empty()) {
     scene = scenes::load_scene(scenario.scene.file, scenario.scene.load);
-  } else if (scenario.scene.generator == "street_canyon") {
-    auto config = scenario.scene.street_canyon;
-    config.seed = scenario.seed;
-    scene = scenes::generate_street_canyon(config);
   } else {
-    auto config = scenario.scene.plaza;
-    config.seed = scenario.seed;
-    scene = scenes::generate_plaza(config);
+    scene = generated_scene(scenario.scene, scenario.seed).scene;
   }
-  if (scenario.scene.file.empty()) scenes::apply_material_rules(scene, scenario.scene.load.materials);
+  if (scenario.scene.file.empty())
+    scenes::apply_material_rules(scene, scenario.scene.load.materials);
   scenes::apply_class_rules(scene, scenario.scene.classes);
   return scene;
 }
@@ -715,16 +778,8 @@ DrivePath build_drive_path(const Scenario& scenario) {
   const auto& route = scenario.route;
   std::optional<scenes::StopAndGo> route_stops = route.file_stop_and_go;
   if (route.source == "default") {
-    scenes::Route generated;
-    if (scenario.scene.generator == "street_canyon") {
-      auto config = scenario.scene.street_canyon;
-      config.seed = scenario.seed;
-      generated = scenes::default_street_canyon_route(config);
-    } else {
-      auto config = scenario.scene.plaza;
-      config.seed = scenario.seed;
-      generated = scenes::default_plaza_route(config);
-    }
+    const scenes::Route generated =
+        generated_scene(scenario.scene, scenario.seed, /*with_scene=*/false).route;
     for (const auto& w : generated.waypoints) {
       path.points_m.emplace_back(w.x_m, w.y_m);
       path.speeds_mps.push_back(w.speed_mps);

@@ -19,6 +19,7 @@
 #include "scenes/route.hpp"
 #include "scenes/scene_loader.hpp"
 #include "scenes/scene_rules.hpp"
+#include "scenes/terrain_generators.hpp"
 #include "sensor_model/calibration.hpp"
 #include "sim/lidar_simulator.hpp"
 #include "sim/mount.hpp"
@@ -28,10 +29,15 @@
 namespace zenea::sim {
 
 struct SceneSpec {
-  std::string generator = "plaza";  // "plaza" or "street_canyon"; empty when `file` is set
-  std::filesystem::path file;       // any assimp format (absolute after loading)
+  // plaza, street_canyon, hills, tunnel, open_field or interchange; ignored when `file` is set
+  std::string generator = "plaza";
+  std::filesystem::path file;  // any assimp format (absolute after loading)
   scenes::PlazaConfig plaza;
   scenes::StreetCanyonConfig street_canyon;
+  scenes::HillsConfig hills;
+  scenes::TunnelConfig tunnel;
+  scenes::OpenFieldConfig open_field;
+  scenes::InterchangeConfig interchange;
   scenes::SceneLoadConfig load;
   std::vector<scenes::ClassRule> classes;  // scene.classes: name patterns -> semantic classes
   scenes::DrivableGroundConfig drivable;   // scene.drivable and the geometric rule's limits
@@ -113,6 +119,16 @@ std::string scenario_text_with_absolute_paths(const std::string& yaml_text,
 /// its stop stations.
 DrivePath build_drive_path(const Scenario& scenario);
 scenes::Scene build_scene(const Scenario& scenario);
+
+/// The names scene.generator accepts.
+const std::vector<std::string>& scene_generators();
+/// A generated scene and its default route, from `spec`'s generator and its config with `seed`
+/// (the route alone when `with_scene` is false).
+struct GeneratedScene {
+  scenes::Scene scene;
+  scenes::Route route;
+};
+GeneratedScene generated_scene(const SceneSpec& spec, std::uint64_t seed, bool with_scene = true);
 
 /// What a run needs, built and checked before the drive and before anything is written: the
 /// calibration (64 lasers), the scene (with scene.classes applied), the route, the drivable

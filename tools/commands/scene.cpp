@@ -1,5 +1,6 @@
-// `zenea scene generate plaza|street -o FILE.glb` and `zenea scene info FILE`: procedural scenes
-// written as binary glTF, and a summary of any scene file assimp reads (docs/scenes.md).
+// `zenea scene generate plaza|street|hills|tunnel|open_field|interchange -o FILE.glb` and `zenea
+// scene info FILE`: procedural scenes written as binary glTF, and a summary of any scene file
+// assimp reads (docs/scenes.md).
 
 #include <iomanip>
 #include <iostream>
@@ -90,10 +91,10 @@ void print_summary(const scenes::Scene& scene, std::ostream& out) {
     const auto& material = scene.materials[m];
     const std::string origin = m < scene.material_origins.size() ? scene.material_origins[m] : "";
     const bool scaled = origin.find(", scaled by") != std::string::npos;
-    const std::string name = scaled ? material.name.substr(0, material.name.rfind('@'))
-                                    : material.name;
-    auto [it, added] = line_of.emplace(std::pair{scaled ? name : std::to_string(m), origin},
-                                       lines.size());
+    const std::string name =
+        scaled ? material.name.substr(0, material.name.rfind('@')) : material.name;
+    auto [it, added] =
+        line_of.emplace(std::pair{scaled ? name : std::to_string(m), origin}, lines.size());
     if (added) lines.push_back({name, origin});
     Line& line = lines[it->second];
     line.lo = std::min(line.lo, material.reflectivity_905nm);
@@ -103,8 +104,8 @@ void print_summary(const scenes::Scene& scene, std::ostream& out) {
     line.retro = material.retroreflective;
   }
   for (const auto& line : lines) {
-    out << "  " << std::left << std::setw(24) << line.name << std::right
-        << " reflectivity_905nm " << std::setprecision(3) << line.lo;
+    out << "  " << std::left << std::setw(24) << line.name << std::right << " reflectivity_905nm "
+        << std::setprecision(3) << line.lo;
     if (line.values > 1) out << " .. " << line.hi << " (" << line.values << " values)";
     out << (line.retro ? " retroreflective" : "") << ", " << line.triangles << " triangles";
     if (!line.origin.empty()) out << ": " << line.origin;
@@ -126,9 +127,12 @@ Eigen::Vector2d parse_point(const std::string& text) {
 void setup_generate(CLI::App& parent) {
   auto options = std::make_shared<GenerateOptions>();
   auto* cmd = parent.add_subcommand("generate", "Write a procedural scene as binary glTF (.glb)");
-  cmd->add_option("kind", options->kind, "plaza (the Zenea-like garden square) or street")
+  cmd->add_option("kind", options->kind,
+                  "plaza (the Zenea-like garden square), street (the street canyon), hills, "
+                  "tunnel, open_field or interchange (docs/scenes.md)")
       ->required()
-      ->check(CLI::IsMember({"plaza", "street"}));
+      ->check(CLI::IsMember(
+          {"plaza", "street", "street_canyon", "hills", "tunnel", "open_field", "interchange"}));
   cmd->add_option("-o,--output", options->output, "Output .glb file")->required();
   cmd->add_option("--route", options->route, "Also write the scene's default route (YAML)");
   cmd->add_option("--seed", options->seed, "Random seed")->capture_default_str();
@@ -148,18 +152,12 @@ void setup_generate(CLI::App& parent) {
   cmd->add_option("--ground-cell", options->plaza.ground_cell_m, "ground texture resolution (m)")
       ->capture_default_str();
   cmd->callback([options] {
-    scenes::Scene scene;
-    scenes::Route route;
-    if (options->kind == "plaza") {
-      options->plaza.seed = options->seed;
-      scene = scenes::generate_plaza(options->plaza);
-      route = scenes::default_plaza_route(options->plaza);
-    } else {
-      options->street.seed = options->seed;
-      options->street.ground_cell_m = options->plaza.ground_cell_m;
-      scene = scenes::generate_street_canyon(options->street);
-      route = scenes::default_street_canyon_route(options->street);
-    }
+    sim::SceneSpec spec;
+    spec.generator = options->kind == "street" ? "street_canyon" : options->kind;
+    spec.plaza = options->plaza;
+    spec.street_canyon = options->street;
+    spec.street_canyon.ground_cell_m = options->plaza.ground_cell_m;
+    auto [scene, route] = sim::generated_scene(spec, options->seed);
     scenes::write_gltf(scene, options->output);
     std::cout << "wrote " << options->output.string() << " ("
               << std::filesystem::file_size(options->output) << " bytes)\n";
@@ -173,7 +171,8 @@ void setup_generate(CLI::App& parent) {
     // vertices, so the file holds more vertices than the generator's meshes share.
     const scenes::Scene written = scenes::load_scene(options->output);
     print_summary(written, std::cout);
-    print_drivable(scenes::find_drivable_ground(written, {}), {}, std::nullopt, std::cout);
+    const Eigen::Vector2d start(route.waypoints.front().x_m, route.waypoints.front().y_m);
+    print_drivable(scenes::find_drivable_ground(written, {}, start), {}, start, std::cout);
   });
 }
 
