@@ -38,3 +38,18 @@ add_custom_command(OUTPUT ${zenea_default_scenes}
                    COMMAND zenea scene generate street -o ${PROJECT_BINARY_DIR}/scenes/street_canyon.glb
                    DEPENDS zenea COMMENT "Generating the default scenes" VERBATIM)
 add_custom_target(zenea_default_scenes ALL DEPENDS ${zenea_default_scenes})
+
+# Top views of the shipped scenarios' scenes (docs/scenes.md), on demand:
+# cmake --build build --target zenea_scene_pictures writes build/scenes/<scenario>/top_view.png.
+set(zenea_scene_pictures)
+foreach(scenario plaza_loop street_canyon hills tunnel open_field interchange)
+  set(picture ${PROJECT_BINARY_DIR}/scenes/${scenario}/top_view.png)
+  add_custom_command(OUTPUT ${picture}
+                     COMMAND ${CMAKE_COMMAND} -E rm -rf ${PROJECT_BINARY_DIR}/scenes/${scenario}
+                     COMMAND zenea simulate ${PROJECT_SOURCE_DIR}/scenarios/${scenario}.yaml
+                             -o ${PROJECT_BINARY_DIR}/scenes/${scenario} --duration 0.1
+                     DEPENDS zenea ${PROJECT_SOURCE_DIR}/scenarios/${scenario}.yaml
+                     COMMENT "Top view of ${scenario}" VERBATIM)
+  list(APPEND zenea_scene_pictures ${picture})
+endforeach()
+add_custom_target(zenea_scene_pictures DEPENDS ${zenea_scene_pictures})
