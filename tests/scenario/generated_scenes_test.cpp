@@ -17,15 +17,15 @@
 namespace zenea {
 namespace {
 
-std::string scenario(const std::string& name) {
+std::string shipped_scenario(const std::string& name) {
   return "'" + test::source_dir("scenarios/" + name).string() + "'";
 }
 
-nlohmann::json manifest_of(const std::filesystem::path& dir) {
+nlohmann::json manifest_in(const std::filesystem::path& dir) {
   return nlohmann::json::parse(test::read_text(dir / "manifest.json"));
 }
 
-struct Sample {
+struct DriveSample {
   std::string stamp;
   Eigen::Vector3d position_m;
   Eigen::Quaterniond q_world_vehicle;
@@ -34,13 +34,13 @@ struct Sample {
 };
 
 /// trajectory_vehicle.txt (TUM) and ground_under_vehicle.txt, line by line.
-std::vector<Sample> samples_of(const std::filesystem::path& dir) {
+std::vector<DriveSample> samples_of(const std::filesystem::path& dir) {
   std::ifstream poses(dir / "trajectory_vehicle.txt"), ground(dir / "ground_under_vehicle.txt");
   std::string pose_line, ground_line;
   std::getline(ground, ground_line);  // header
-  std::vector<Sample> out;
+  std::vector<DriveSample> out;
   while (std::getline(poses, pose_line) && std::getline(ground, ground_line)) {
-    Sample s;
+    DriveSample s;
     std::istringstream p(pose_line), g(ground_line);
     std::string ground_stamp;
     double qx = 0, qy = 0, qz = 0, qw = 1;
@@ -68,13 +68,13 @@ std::filesystem::path write_drive_only(const std::filesystem::path& dir, const s
 TEST(GeneratedScenes, ShippedScenariosRunShort) {
   for (const char* name : {"hills", "tunnel", "open_field", "interchange"}) {
     const auto dir = test::scratch_dir() / name;
-    const auto r = test::run_cli("simulate " + scenario(std::string(name) + ".yaml") + " -o '" +
-                                 dir.string() + "' --duration 1.5");
+    const auto r = test::run_cli("simulate " + shipped_scenario(std::string(name) + ".yaml") +
+                                 " -o '" + dir.string() + "' --duration 1.5");
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.output;
     for (const char* file : {"capture.pcap", "ground_truth.bin", "trajectory_sensor.txt",
                              "ground_under_vehicle.txt", "occupancy.yaml", "top_view.png"})
       EXPECT_TRUE(std::filesystem::exists(dir / file)) << name << ": " << file;
-    const auto manifest = manifest_of(dir);
+    const auto manifest = manifest_in(dir);
     EXPECT_EQ(manifest["drive"]["steps_off_surface"].get<int>(), 0) << name;
     EXPECT_GT(manifest["lidar"]["packets"].get<int>(), 0) << name;
   }
@@ -121,8 +121,8 @@ TEST(GeneratedScenes, HillsCarClimbsAndTheGroundUnderItFollowsTheSlope) {
   EXPECT_LT(worst_deg, 0.5);
   EXPECT_LT(worst_dz, 0.03);
   // Up the 20 % climb from standstill: past 4.5 m/s and 30 m on within 12 s.
-  EXPECT_GT(manifest_of(out)["drive"]["max_speed_mps"].get<double>(), 4.5);
-  EXPECT_GT(manifest_of(out)["drive"]["distance_m"].get<double>(), 30.0);
+  EXPECT_GT(manifest_in(out)["drive"]["max_speed_mps"].get<double>(), 4.5);
+  EXPECT_GT(manifest_in(out)["drive"]["distance_m"].get<double>(), 30.0);
 }
 
 // Round the interchange: up the ramp onto the deck 6 m above the through road, over it and down.
@@ -142,7 +142,7 @@ TEST(GeneratedScenes, InterchangeLapCrossesAboveTheThroughRoad) {
     EXPECT_GT(s.ground_normal.z(), 0.9999) << s.stamp;
   }
   EXPECT_GT(over_the_road, 300u);  // 7.5 m at 5 m/s, 240 Hz
-  const auto manifest = manifest_of(out);
+  const auto manifest = manifest_in(out);
   EXPECT_GT(manifest["drive"]["distance_m"].get<double>(), 690.0);  // the whole lap
   EXPECT_EQ(manifest["drive"]["steps_off_surface"].get<int>(), 0);
 }

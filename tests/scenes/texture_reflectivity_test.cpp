@@ -15,7 +15,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::filesystem::path write(const std::filesystem::path& path, const std::string& text) {
+std::filesystem::path write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
@@ -103,22 +103,22 @@ TEST(TextureReflectivity, MeanOverATriangleReadsItsPartOfTheImage) {
 TEST(TextureReflectivity, LoaderScalesTheMaterialByItsTexture) {
   const auto dir = test::scratch_dir();
   write_ppm(dir / "road.ppm", 16, 16, 60, 200);
-  write(dir / "road.mtl", "newmtl Asphalt\nKd 1 1 1\nmap_Kd road.ppm\n");
-  const auto obj = write(dir / "road.obj",
-                         "mtllib road.mtl\no ground.road\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\n"
-                         "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl Asphalt\nf 1/1 2/2 3/3 4/4\n");
+  write_text(dir / "road.mtl", "newmtl Asphalt\nKd 1 1 1\nmap_Kd road.ppm\n");
+  const auto obj =
+      write_text(dir / "road.obj",
+                 "mtllib road.mtl\no ground.road\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\n"
+                 "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl Asphalt\nf 1/1 2/2 3/3 4/4\n");
   SceneLoadConfig config;
   config.texture_cell_m = 0.5;
   const Scene scene = load_scene(obj, config);
   EXPECT_TRUE(scene.warnings.empty());
-  double dark = 0, bright = 0;
-  std::size_t n_dark = 0, n_bright = 0;
+  double dark = 0, bright = 0, n_dark = 0, n_bright = 0;
   for (const auto& [x, reflectivity] : reflectivity_by_x(scene)) {
     if (x < -0.5) dark += reflectivity, ++n_dark;
     if (x > 0.5) bright += reflectivity, ++n_bright;
   }
-  ASSERT_GT(n_dark, 10u);
-  ASSERT_GT(n_bright, 10u);
+  ASSERT_GT(n_dark, 10);
+  ASSERT_GT(n_bright, 10);
   // Linear luminances 0.045 and 0.578 about their mean 0.31: factors 0.14 and 1.86.
   EXPECT_NEAR(dark / n_dark, 0.12 * 0.045 / 0.311, 0.011);
   EXPECT_NEAR(bright / n_bright, 0.12 * 0.578 / 0.311, 0.011);
@@ -128,10 +128,11 @@ TEST(TextureReflectivity, LoaderScalesTheMaterialByItsTexture) {
 
 TEST(TextureReflectivity, AMissingTextureWarnsAndKeepsTheNamesValue) {
   const auto dir = test::scratch_dir();
-  write(dir / "road.mtl", "newmtl Asphalt\nKd 1 1 1\nmap_Kd gone.png\n");
-  const auto obj = write(dir / "road.obj",
-                         "mtllib road.mtl\no ground.road\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\n"
-                         "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl Asphalt\nf 1/1 2/2 3/3 4/4\n");
+  write_text(dir / "road.mtl", "newmtl Asphalt\nKd 1 1 1\nmap_Kd gone.png\n");
+  const auto obj =
+      write_text(dir / "road.obj",
+                 "mtllib road.mtl\no ground.road\nv -4 -4 0\nv 4 -4 0\nv 4 4 0\nv -4 4 0\n"
+                 "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl Asphalt\nf 1/1 2/2 3/3 4/4\n");
   const Scene scene = load_scene(obj);
   ASSERT_EQ(scene.warnings.size(), 1u);
   EXPECT_THAT(scene.warnings[0], HasSubstr("'gone.png' cannot be read"));
@@ -143,14 +144,14 @@ TEST(TextureReflectivity, AMissingTextureWarnsAndKeepsTheNamesValue) {
 // area-weighted mean scales the material's value.
 TEST(TextureReflectivity, VertexColoursScaleTheMaterial) {
   const auto dir = test::scratch_dir();
-  const auto ply = write(dir / "ground.ply",
-                         "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\n"
-                         "property float y\nproperty float z\nproperty uchar red\n"
-                         "property uchar green\nproperty uchar blue\nelement face 2\n"
-                         "property list uchar int vertex_indices\nend_header\n"
-                         "-3 0 0 60 60 60\n-1 0 0 60 60 60\n-2 1 0 60 60 60\n"
-                         "1 0 0 200 200 200\n3 0 0 200 200 200\n2 1 0 200 200 200\n"
-                         "3 0 1 2\n3 3 4 5\n");
+  const auto ply = write_text(dir / "ground.ply",
+                              "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\n"
+                              "property float y\nproperty float z\nproperty uchar red\n"
+                              "property uchar green\nproperty uchar blue\nelement face 2\n"
+                              "property list uchar int vertex_indices\nend_header\n"
+                              "-3 0 0 60 60 60\n-1 0 0 60 60 60\n-2 1 0 60 60 60\n"
+                              "1 0 0 200 200 200\n3 0 0 200 200 200\n2 1 0 200 200 200\n"
+                              "3 0 1 2\n3 3 4 5\n");
   const Scene scene = load_scene(ply);
   const auto by_x = reflectivity_by_x(scene);
   ASSERT_EQ(by_x.size(), 2u);
@@ -163,10 +164,10 @@ TEST(TextureReflectivity, VertexColoursScaleTheMaterial) {
 // A scenario's material rules come before the name: first match wins, a table name or a value.
 TEST(TextureReflectivity, MaterialRulesOverrideTheName) {
   const auto dir = test::scratch_dir();
-  write(dir / "m.mtl", "newmtl RoadArrow\nKd 1 1 1\nnewmtl Panel_07\nKd 1 1 1\n");
-  const auto obj = write(dir / "m.obj",
-                         "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nusemtl RoadArrow\n"
-                         "f 1 2 3\nusemtl Panel_07\nf 1 2 4\n");
+  write_text(dir / "m.mtl", "newmtl RoadArrow\nKd 1 1 1\nnewmtl Panel_07\nKd 1 1 1\n");
+  const auto obj = write_text(dir / "m.obj",
+                              "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nusemtl RoadArrow\n"
+                              "f 1 2 3\nusemtl Panel_07\nf 1 2 4\n");
   SceneLoadConfig config;
   config.materials = {{"*Arrow", "white_paint"}, {"Panel*", "0.6+retro"}, {"Road*", "asphalt"}};
   const Scene scene = load_scene(obj, config);
