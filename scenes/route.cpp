@@ -200,7 +200,6 @@ std::vector<Eigen::Vector2d> stop_points(const Route& route) {
 
 Route default_plaza_route(const PlazaConfig& config) {
   config.validate();
-  constexpr double kPi = std::numbers::pi;
   constexpr double kRadius = 6.0, kStraightMps = 5.0, kCornerMps = 3.0, kStep = 2.0;
   const double d = plaza_route_offset_m(config);
   const double a = config.length_m / 2 + d - kRadius, b = config.width_m / 2 + d - kRadius;
@@ -216,7 +215,7 @@ Route default_plaza_route(const PlazaConfig& config) {
   const auto corner = [&](Eigen::Vector2d centre, double from_rad) {
     constexpr int n = 6;  // 1.6 m steps on a 6 m radius
     for (int k = 0; k < n; ++k) {
-      const double angle = from_rad - (kPi / 2) * k / n;  // clockwise
+      const double angle = from_rad - (std::numbers::pi / 2) * k / n;  // clockwise
       route.waypoints.push_back({centre.x() + kRadius * std::cos(angle),
                                  centre.y() + kRadius * std::sin(angle), kCornerMps});
     }
@@ -224,13 +223,13 @@ Route default_plaza_route(const PlazaConfig& config) {
   const double R = kRadius;
   // North street eastwards, east street southwards, south westwards, west northwards.
   straight({0, b + R}, {a, b + R});
-  corner({a, b}, kPi / 2);
+  corner({a, b}, std::numbers::pi / 2);
   straight({a + R, b}, {a + R, -b});
   corner({a, -b}, 0);
   straight({a, -b - R}, {-a, -b - R});
-  corner({-a, -b}, -kPi / 2);
+  corner({-a, -b}, -std::numbers::pi / 2);
   straight({-a - R, -b}, {-a - R, b});
-  corner({-a, b}, kPi);
+  corner({-a, b}, std::numbers::pi);
   straight({-a, b + R}, {0, b + R});
   route.waypoints.front().speed_mps = kStraightMps;
   route.validate();

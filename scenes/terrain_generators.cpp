@@ -51,13 +51,13 @@ struct Sample {
 /// (the last sample is not the first).
 std::vector<Sample> rounded_loop(double a, double b, double r, double step_m, int corner_steps) {
   std::vector<Sample> out;
-  const auto straight = [&](P2 from, P2 to) {
+  const auto straight = [&](const P2& from, const P2& to) {
     const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / step_m)));
     const P2 left = P2(-(to - from).y(), (to - from).x()).normalized();
     for (int k = 0; k < n; ++k)
       out.push_back({from + (to - from) * (static_cast<double>(k) / n), 0, left, false});
   };
-  const auto corner = [&](P2 centre, double from_rad) {
+  const auto corner = [&](const P2& centre, double from_rad) {
     for (int k = 0; k < corner_steps; ++k) {
       const double angle = from_rad + (kPi / 2) * k / corner_steps;
       const P2 radial(std::cos(angle), std::sin(angle));
