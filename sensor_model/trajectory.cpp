@@ -12,35 +12,66 @@
 
 namespace zenea::sensor {
 
+namespace {
+
+const Eigen::Isometry3d& transform_of(const StampedPose& pose) { return pose.T_world_sensor; }
+const Eigen::Isometry3d& transform_of(const StampedVehiclePose& pose) {
+  return pose.T_world_vehicle;
+}
+
+template <typename Pose>
+void append_increasing(std::vector<Pose>& poses, const Pose& pose) {
+  if (!poses.empty() && !(pose.stamp_s > poses.back().stamp_s)) {
+    throw ConfigError("trajectory: stamps must increase (" + std::to_string(pose.stamp_s) +
+                      " after " + std::to_string(poses.back().stamp_s) + ")");
+  }
+  poses.push_back(pose);
+}
+
+template <typename Pose>
+Eigen::Isometry3d interpolate_poses(const std::vector<Pose>& poses, double stamp_s) {
+  if (poses.empty()) throw ConfigError("trajectory: interpolate on an empty trajectory");
+  if (stamp_s <= poses.front().stamp_s) return transform_of(poses.front());
+  if (stamp_s >= poses.back().stamp_s) return transform_of(poses.back());
+  const auto after =
+      std::upper_bound(poses.begin(), poses.end(), stamp_s,
+                       [](double stamp, const Pose& pose) { return stamp < pose.stamp_s; });
+  const Eigen::Isometry3d& b = transform_of(*after);
+  const Eigen::Isometry3d& a = transform_of(*(after - 1));
+  const double s = (stamp_s - (after - 1)->stamp_s) / (after->stamp_s - (after - 1)->stamp_s);
+  const Eigen::Quaterniond qa(a.rotation());
+  const Eigen::Quaterniond qb(b.rotation());
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = qa.slerp(s, qb).toRotationMatrix();
+  T.translation() = (1.0 - s) * a.translation() + s * b.translation();
+  return T;
+}
+
+}  // namespace
+
 Trajectory::Trajectory(const std::vector<StampedPose>& poses) {
   poses_.reserve(poses.size());
   for (const auto& pose : poses) append(pose);
 }
 
-void Trajectory::append(const StampedPose& pose) {
-  if (!poses_.empty() && !(pose.stamp_s > poses_.back().stamp_s)) {
-    throw ConfigError("trajectory: stamps must increase (" + std::to_string(pose.stamp_s) +
-                      " after " + std::to_string(poses_.back().stamp_s) + ")");
-  }
-  poses_.push_back(pose);
-}
+void Trajectory::append(const StampedPose& pose) { append_increasing(poses_, pose); }
 
 Eigen::Isometry3d Trajectory::interpolate(double stamp_s) const {
-  if (poses_.empty()) throw ConfigError("trajectory: interpolate on an empty trajectory");
-  if (stamp_s <= poses_.front().stamp_s) return poses_.front().T_world_sensor;
-  if (stamp_s >= poses_.back().stamp_s) return poses_.back().T_world_sensor;
-  const auto after =
-      std::upper_bound(poses_.begin(), poses_.end(), stamp_s,
-                       [](double stamp, const StampedPose& pose) { return stamp < pose.stamp_s; });
-  const auto& b = *after;
-  const auto& a = *(after - 1);
-  const double s = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
-  const Eigen::Quaterniond qa(a.T_world_sensor.rotation());
-  const Eigen::Quaterniond qb(b.T_world_sensor.rotation());
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = qa.slerp(s, qb).toRotationMatrix();
-  T.translation() = (1.0 - s) * a.T_world_sensor.translation() + s * b.T_world_sensor.translation();
-  return T;
+  return interpolate_poses(poses_, stamp_s);
+}
+
+void VehicleTrajectory::append(const StampedVehiclePose& pose) { append_increasing(poses_, pose); }
+
+Eigen::Isometry3d VehicleTrajectory::interpolate(double stamp_s) const {
+  return interpolate_poses(poses_, stamp_s);
+}
+
+Trajectory VehicleTrajectory::sensor_trajectory(const Eigen::Isometry3d& T_vehicle_sensor) const {
+  Trajectory sensor;
+  sensor.reserve(poses_.size());
+  for (const auto& pose : poses_)
+    sensor.append({pose.stamp_s, pose.T_world_vehicle * T_vehicle_sensor});
+  return sensor;
 }
 
 Trajectory shift_stamps(const Trajectory& trajectory, double offset_s) {
@@ -48,6 +79,14 @@ Trajectory shift_stamps(const Trajectory& trajectory, double offset_s) {
   shifted.reserve(trajectory.size());
   for (const auto& pose : trajectory.poses())
     shifted.append({pose.stamp_s + offset_s, pose.T_world_sensor});
+  return shifted;
+}
+
+VehicleTrajectory shift_stamps(const VehicleTrajectory& trajectory, double offset_s) {
+  VehicleTrajectory shifted;
+  shifted.reserve(trajectory.size());
+  for (const auto& pose : trajectory.poses())
+    shifted.append({pose.stamp_s + offset_s, pose.T_world_vehicle});
   return shifted;
 }
 
@@ -76,17 +115,31 @@ void write_kitti_poses(const Trajectory& trajectory, const std::filesystem::path
   write_file_atomically(path, [&](std::ostream& out) { out << text; });
 }
 
-void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
+namespace {
+
+template <typename Pose>
+void write_tum(const std::vector<Pose>& poses, const std::filesystem::path& path) {
   std::string text;
-  for (const auto& pose : trajectory.poses()) {
-    const Eigen::Vector3d t = pose.T_world_sensor.translation();
-    const Eigen::Quaterniond q(pose.T_world_sensor.rotation());
+  for (const auto& pose : poses) {
+    const Eigen::Isometry3d& T = transform_of(pose);
+    const Eigen::Vector3d t = T.translation();
+    const Eigen::Quaterniond q(T.rotation());
     append_number(text, pose.stamp_s, 9, ' ', std::chars_format::fixed);
     for (const double value : {t.x(), t.y(), t.z(), q.x(), q.y(), q.z()})
       append_number(text, value, 15, ' ');
     append_number(text, q.w(), 15, '\n');
   }
   write_file_atomically(path, [&](std::ostream& out) { out << text; });
+}
+
+}  // namespace
+
+void write_tum_poses(const Trajectory& trajectory, const std::filesystem::path& path) {
+  write_tum(trajectory.poses(), path);
+}
+
+void write_tum_poses(const VehicleTrajectory& trajectory, const std::filesystem::path& path) {
+  write_tum(trajectory.poses(), path);
 }
 
 namespace {
@@ -136,16 +189,26 @@ Trajectory read_kitti_poses(const std::filesystem::path& path,
   return trajectory;
 }
 
+namespace {
+
+Eigen::Isometry3d tum_transform(const std::vector<double>& row) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(row[1], row[2], row[3]);
+  T.linear() = Eigen::Quaterniond(row[7], row[4], row[5], row[6]).normalized().toRotationMatrix();
+  return T;
+}
+
+}  // namespace
+
 Trajectory read_tum_poses(const std::filesystem::path& path) {
   Trajectory trajectory;
-  for (const auto& row : read_number_rows(path, 8)) {
-    StampedPose pose;
-    pose.stamp_s = row[0];
-    pose.T_world_sensor.translation() = Eigen::Vector3d(row[1], row[2], row[3]);
-    pose.T_world_sensor.linear() =
-        Eigen::Quaterniond(row[7], row[4], row[5], row[6]).normalized().toRotationMatrix();
-    trajectory.append(pose);
-  }
+  for (const auto& row : read_number_rows(path, 8)) trajectory.append({row[0], tum_transform(row)});
+  return trajectory;
+}
+
+VehicleTrajectory read_tum_vehicle_poses(const std::filesystem::path& path) {
+  VehicleTrajectory trajectory;
+  for (const auto& row : read_number_rows(path, 8)) trajectory.append({row[0], tum_transform(row)});
   return trajectory;
 }
 

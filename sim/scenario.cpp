@@ -1056,9 +1056,8 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
     result.drive_warning = scenario.file.string() + ": " + drive_result.failure->message;
   result.acquisitions = drive_result.stops.size();
   const Eigen::Isometry3d T_vehicle_sensor = mount_transform(scenario.mount);
-  sensor::Trajectory sensor_trajectory;
-  for (const auto& pose : drive_result.vehicle.poses())
-    sensor_trajectory.append({pose.stamp_s, pose.T_world_sensor * T_vehicle_sensor});
+  const sensor::Trajectory sensor_trajectory =
+      drive_result.vehicle.sensor_trajectory(T_vehicle_sensor);
   const double end_s = drive_result.vehicle.poses().back().stamp_s;
   result.simulated_s = end_s;
 

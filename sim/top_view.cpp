@@ -152,7 +152,7 @@ void write_top_view(const scenes::Scene& scene, const DrivePath& route, const Dr
   cv::polylines(image, line, route.closed, cv::Scalar(0, 220, 255), thickness, cv::LINE_AA);
   line.clear();
   for (const auto& pose : drive.vehicle.poses())
-    line.push_back(pixel(pose.T_world_sensor.translation().head<2>()));
+    line.push_back(pixel(pose.T_world_vehicle.translation().head<2>()));
   cv::polylines(image, line, false, cv::Scalar(0, 0, 230), std::max(1, thickness / 2), cv::LINE_AA);
   for (const auto& stop : drive.stops)
     cv::circle(image, pixel(stop.T_world_vehicle.translation().head<2>()), 2 * thickness,

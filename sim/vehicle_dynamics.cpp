@@ -544,7 +544,7 @@ DriveResult drive(const std::vector<scenes::WorldTriangle>& drivable_ground, con
   stats.cross_track_rms_m =
       driving_steps > 0 ? std::sqrt(sum_sq_cross / static_cast<double>(driving_steps)) : 0.0;
   for (std::size_t i = 0; i < result.vehicle.size(); ++i) {
-    const Eigen::Matrix3d R = result.vehicle.poses()[i].T_world_sensor.linear();
+    const Eigen::Matrix3d R = result.vehicle.poses()[i].T_world_vehicle.linear();
     stats.max_abs_pitch_deg = std::max(stats.max_abs_pitch_deg, std::abs(pitch_deg_of(R)));
     stats.max_abs_roll_deg = std::max(stats.max_abs_roll_deg, std::abs(roll_deg_of(R)));
   }

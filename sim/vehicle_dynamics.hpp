@@ -167,7 +167,7 @@ class DriveError : public ConfigError {
 };
 
 struct DriveResult {
-  sensor::Trajectory vehicle;  // T_world_vehicle at the physics rate
+  sensor::VehicleTrajectory vehicle;  // at the physics rate
   std::vector<StopEvent> stops;
   std::vector<double> speed_mps;      // per pose of `vehicle`
   std::vector<double> pitch_deg;      // per pose, + nose down

@@ -50,6 +50,32 @@ TEST(Trajectory, KittiAndTumFilesRoundTrip) {
   }
 }
 
+TEST(VehicleTrajectory, GivesTheMountedSensorsTrajectoryAndRoundTripsThroughTum) {
+  VehicleTrajectory vehicle;
+  vehicle.append({0.0, Eigen::Isometry3d(Eigen::Translation3d(1.0, 0.0, 0.0))});
+  vehicle.append({1.0, Eigen::Translation3d(3.0, 0.0, 0.0) *
+                           Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitZ())});
+  EXPECT_THROW(vehicle.append({1.0, Eigen::Isometry3d::Identity()}), ConfigError);
+  EXPECT_NEAR(vehicle.interpolate(0.5).translation().x(), 2.0, 1e-12);
+
+  // A head 1 m ahead of the rear axle and 1.7 m up: at the second pose (turned 90 deg left)
+  // it is 1 m to the left of the vehicle's origin in the world.
+  const Eigen::Isometry3d T_vehicle_sensor(Eigen::Translation3d(1.0, 0.0, 1.7));
+  const Trajectory sensor = vehicle.sensor_trajectory(T_vehicle_sensor);
+  ASSERT_EQ(sensor.size(), 2u);
+  EXPECT_DOUBLE_EQ(sensor.poses()[1].stamp_s, 1.0);
+  EXPECT_TRUE(sensor.poses()[1].T_world_sensor.translation().isApprox(
+      Eigen::Vector3d(3.0, 1.0, 1.7), 1e-12));
+
+  const auto path = test::scratch_dir() / "vehicle.tum";
+  write_tum_poses(vehicle, path);
+  const VehicleTrajectory read = read_tum_vehicle_poses(path);
+  ASSERT_EQ(read.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_TRUE(read.poses()[i].T_world_vehicle.isApprox(vehicle.poses()[i].T_world_vehicle, 1e-9));
+  }
+}
+
 TEST(Trajectory, ReadsTheRealKittiGroundTruth) {
   ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_odometry_poses");
   const auto trajectory =

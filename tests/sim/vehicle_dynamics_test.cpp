@@ -109,8 +109,8 @@ TEST(VehicleDynamics, SameInputsGiveTheSameTrajectory) {
   const auto b = drive(drivable_triangles(scene), rounded_loop(4.0), {}, {}, limits);
   ASSERT_EQ(a.vehicle.size(), b.vehicle.size());
   for (std::size_t i = 0; i < a.vehicle.size(); ++i)
-    ASSERT_TRUE(a.vehicle.poses()[i].T_world_sensor.matrix() ==
-                b.vehicle.poses()[i].T_world_sensor.matrix())
+    ASSERT_TRUE(a.vehicle.poses()[i].T_world_vehicle.matrix() ==
+                b.vehicle.poses()[i].T_world_vehicle.matrix())
         << i;
 }
 
@@ -161,7 +161,7 @@ SpeedSpan speed_between(const DriveResult& result, const Eigen::Vector2d& along,
   SpeedSpan span;
   std::size_t n = 0;
   for (std::size_t i = 0; i < result.vehicle.size(); ++i) {
-    const double s = along.dot(result.vehicle.poses()[i].T_world_sensor.translation().head<2>());
+    const double s = along.dot(result.vehicle.poses()[i].T_world_vehicle.translation().head<2>());
     if (s < from_m || s > to_m) continue;
     span.mean_mps += result.speed_mps[i];
     span.min_mps = std::min(span.min_mps, result.speed_mps[i]);
@@ -213,7 +213,7 @@ TEST(VehicleDynamics, GroundUnderTheVehicleIsTheSlopeItStandsOn) {
   EXPECT_LT(worst_angle, 1e-6);
   EXPECT_LT(worst_offset, 1e-4);  // the contact points in Bullet's float precision
   // The car lies on the slope from the start: its up axis is the plane's normal.
-  const Eigen::Vector3d up0 = result.vehicle.poses().front().T_world_sensor.linear().col(2);
+  const Eigen::Vector3d up0 = result.vehicle.poses().front().T_world_vehicle.linear().col(2);
   EXPECT_LT(std::acos(std::min(1.0, up0.dot(n))), 1e-6);
 }
 
@@ -235,7 +235,7 @@ TEST(VehicleDynamics, AGradeTooSteepForTheEngineFailsNamingThePlaceAndTheLimit) 
   strong.tyre_friction = 1.6;
   const auto result = drive(ground, straight(100, 0.0, 5.0), strong, {}, {});
   EXPECT_FALSE(result.failure);
-  EXPECT_GT(result.vehicle.poses().back().T_world_sensor.translation().x(), 95);
+  EXPECT_GT(result.vehicle.poses().back().T_world_vehicle.translation().x(), 95);
 }
 
 TEST(VehicleDynamics, LeavingTheRouteFailsOrWarnsWhenAsked) {
