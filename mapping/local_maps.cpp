@@ -37,22 +37,6 @@ Eigen::Affine2d LocalMaps::metres_from_cell() const {
   return T;
 }
 
-Eigen::Isometry3d plane_from_sensor(const GroundPlane& plane) {
-  const Eigen::Vector3d z = plane.normal_sensor.normalized();
-  const Eigen::Vector3d x_projected = Eigen::Vector3d::UnitX() - z.x() * z;  // sensor x on plane
-  if (!(x_projected.norm() > 1e-6)) {
-    throw std::invalid_argument("plane_from_sensor: the plane's normal is the sensor's x axis");
-  }
-  const Eigen::Vector3d x = x_projected.normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear().row(0) = x.transpose();
-  T.linear().row(1) = y.transpose();
-  T.linear().row(2) = z.transpose();
-  T.translation() = Eigen::Vector3d(0.0, 0.0, plane.height_m);  // z' = signed distance
-  return T;
-}
-
 LocalMaps build_local_maps(const sensor::Revolution& revolution, const GroundPlane& plane,
                            const std::vector<std::uint8_t>& labels, const LocalMapConfig& config) {
   config.validate();

@@ -23,7 +23,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "mapping/ground_plane.hpp"
+#include "mapping/plane.hpp"
 #include "sensor_model/point.hpp"
 
 namespace zenea::mapping {
@@ -81,10 +81,6 @@ struct LocalMaps {
   /// (col, row) with cell centres at integer positions -> plane-frame (x', y') metres.
   Eigen::Affine2d metres_from_cell() const;
 };
-
-/// The rotation and translation into the plane frame (see the header comment). Requires a
-/// valid plane whose normal is not parallel to the sensor's x axis.
-Eigen::Isometry3d plane_from_sensor(const GroundPlane& plane);
 
 /// Builds M_IN, M_BI, T_INT and M_INT. `labels` is segment_ground()'s output (one per
 /// point); throws std::invalid_argument if its size differs from the revolution's.

@@ -19,38 +19,38 @@ const sensor::Revolution& scan() {
 }
 
 void BM_PlanePaper(benchmark::State& state) {
-  const GroundPlaneConfig config;
+  const PaperPlaneConfig config;
   for (auto _ : state) benchmark::DoNotOptimize(estimate_ground_plane_paper(scan(), config));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(scan().points.size()));
 }
 BENCHMARK(BM_PlanePaper)->Unit(benchmark::kMillisecond);
 
 void BM_PlaneRobustUnseeded(benchmark::State& state) {
-  const GroundPlaneConfig config;
+  const RobustPlaneConfig config;
   for (auto _ : state)
-    benchmark::DoNotOptimize(estimate_ground_plane_robust(scan(), config, nullptr));
+    benchmark::DoNotOptimize(estimate_ground_plane_robust(scan(), config, {}, nullptr));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(scan().points.size()));
 }
 BENCHMARK(BM_PlaneRobustUnseeded)->Unit(benchmark::kMillisecond);
 
 void BM_PlaneRobustSeeded(benchmark::State& state) {
-  const GroundPlaneConfig config;
-  const GroundPlane seed = estimate_ground_plane_paper(scan(), config);
+  const RobustPlaneConfig config;
+  const GroundPlane seed = estimate_ground_plane_paper(scan(), {});
   for (auto _ : state)
-    benchmark::DoNotOptimize(estimate_ground_plane_robust(scan(), config, &seed));
+    benchmark::DoNotOptimize(estimate_ground_plane_robust(scan(), config, {}, &seed));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(scan().points.size()));
 }
 BENCHMARK(BM_PlaneRobustSeeded)->Unit(benchmark::kMillisecond);
 
 void BM_Segmentation(benchmark::State& state) {
-  const GroundPlane plane = estimate_ground_plane_robust(scan(), {}, nullptr);
+  const GroundPlane plane = estimate_ground_plane_robust(scan(), {}, {}, nullptr);
   for (auto _ : state) benchmark::DoNotOptimize(segment_ground(scan(), plane, {}));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(scan().points.size()));
 }
 BENCHMARK(BM_Segmentation)->Unit(benchmark::kMillisecond);
 
 void BM_LocalMaps(benchmark::State& state) {
-  const GroundPlane plane = estimate_ground_plane_robust(scan(), {}, nullptr);
+  const GroundPlane plane = estimate_ground_plane_robust(scan(), {}, {}, nullptr);
   const std::vector<std::uint8_t> labels = segment_ground(scan(), plane, {});
   const LocalMapConfig config;
   for (auto _ : state) benchmark::DoNotOptimize(build_local_maps(scan(), plane, labels, config));

@@ -65,7 +65,7 @@ TEST(GroundPlanePaper, PerAzimuthSolutionOfEquation1MatchesTheGeometryExactly) {
   test::SyntheticScene ground_only;
   const sensor::Revolution revolution = tilted_revolution(ground_only, 0.0);
   GroundPlaneConfig config;
-  const GroundPlane plane = estimate_ground_plane_paper(revolution, config);
+  const GroundPlane plane = estimate_ground_plane_paper(revolution, config.paper, config.limits);
   ASSERT_TRUE(plane.valid) << plane.failure;
   int checked = 0;
   for (const PlaneProfileSample& s : plane.profile) {
@@ -159,9 +159,9 @@ TEST(GroundPlanePaper, TiltedLikeThePapersRevolution) {
 TEST(GroundPlanePaper, MinimumSigmaAsWrittenIsOnlyBoundedOnATiltedHead) {
   const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
   GroundPlaneConfig config;
-  config.selection = PaperSelection::kMinimumSigma;
-  const GroundPlane plane =
-      estimate_ground_plane_paper(tilted_revolution(test::plaza_scene(), 0.05), config);
+  config.paper.selection = PaperSelection::kMinimumSigma;
+  const GroundPlane plane = estimate_ground_plane_paper(
+      tilted_revolution(test::plaza_scene(), 0.05), config.paper, config.limits);
   ASSERT_TRUE(plane.valid) << plane.failure;
   // Since eq. (1) holds at every azimuth (test above), sigma1's minimum does not pin theta
   // on a clean plane: the estimate is some bin's (phi(theta), h(theta)), which bounds it:
@@ -190,10 +190,12 @@ TEST(GroundPlane, PrefersTheRoadTheCarStandsOnToALargerRaisedPavement) {
     sensor.T_world_sensor = test::sensor_pose_over_ground(n_true, kPaperHeight);
     const sensor::Revolution revolution = test::make_revolution(scene, sensor);
     const GroundPlaneConfig config;
-    const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+    const GroundPlane paper = estimate_ground_plane_paper(revolution, config.paper, config.limits);
     ASSERT_TRUE(paper.valid) << paper.failure;
-    const GroundPlane robust = estimate_ground_plane_robust(revolution, config, &paper);
-    const GroundPlane unseeded = estimate_ground_plane_robust(revolution, config, nullptr);
+    const GroundPlane robust =
+        estimate_ground_plane_robust(revolution, config.robust, config.limits, &paper);
+    const GroundPlane unseeded =
+        estimate_ground_plane_robust(revolution, config.robust, config.limits, nullptr);
     // The paper's profile fit is not asserted here: its row-weighted median H follows the
     // level most rows see, the pavement (measured: h 1.597 m at 1 deg tilt), a known limit
     // (docs/mapping-plane-and-grids.md). The robust method's lowest-large-plane rule must hold.
@@ -216,9 +218,10 @@ TEST(GroundPlaneRobust, TiltedLikeThePapersRevolutionSeededAndNot) {
   const Eigen::Vector3d n_true = normal_from_spherical(kPaperTheta, kPaperPhi);
   const sensor::Revolution revolution = tilted_revolution(test::plaza_scene(), 0.05);
   const GroundPlaneConfig config;
-  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config.paper, config.limits);
   for (const GroundPlane* seed : {&paper, static_cast<const GroundPlane*>(nullptr)}) {
-    const GroundPlane plane = estimate_ground_plane_robust(revolution, config, seed);
+    const GroundPlane plane =
+        estimate_ground_plane_robust(revolution, config.robust, config.limits, seed);
     ASSERT_TRUE(plane.valid) << plane.failure;
     // Tens of thousands of inliers with 2.9 cm noise: sub-millimetre standard error; 1 cm and
     // 0.3 deg leave room for the few obstacle points at the boxes' feet inside the band.
@@ -260,9 +263,10 @@ TEST(GroundPlane, SixteenLaserHeadFindsThePlane) {
     }
   }
   const GroundPlaneConfig config;
-  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config.paper, config.limits);
   ASSERT_TRUE(paper.valid) << paper.failure;
-  const GroundPlane robust = estimate_ground_plane_robust(revolution, config, &paper);
+  const GroundPlane robust =
+      estimate_ground_plane_robust(revolution, config.robust, config.limits, &paper);
   ASSERT_TRUE(robust.valid) << robust.failure;
   for (const GroundPlane* plane : {&paper, &robust}) {
     // Hundreds of bins with 5-8 rows (paper) or ~10,000 points (robust), sd 1.7 cm.
@@ -280,13 +284,13 @@ TEST(GroundPlane, SelectableMethod) {
   EXPECT_NEAR(robust.height_m, kPaperHeight, 0.01);
   config.method = PlaneMethod::kPaper;
   EXPECT_EQ(estimate_ground_plane(revolution, config).profile.size(),
-            static_cast<std::size_t>(config.azimuth_bins));
+            static_cast<std::size_t>(config.paper.azimuth_bins));
 }
 
 TEST(GroundPlane, DeterministicForTheSameInput) {
   const sensor::Revolution revolution = tilted_revolution(test::plaza_scene(), 0.05, false);
-  const GroundPlane a = estimate_ground_plane_robust(revolution, {}, nullptr);
-  const GroundPlane b = estimate_ground_plane_robust(revolution, {}, nullptr);
+  const GroundPlane a = estimate_ground_plane_robust(revolution, {}, {}, nullptr);
+  const GroundPlane b = estimate_ground_plane_robust(revolution, {}, {}, nullptr);
   EXPECT_EQ(a.height_m, b.height_m);
   EXPECT_EQ(a.normal_sensor, b.normal_sensor);
 }
@@ -321,8 +325,9 @@ TEST(GroundPlane, CallsOnOneThreadDoNotAffectEachOther) {
 
 void expect_invalid(const sensor::Revolution& revolution, const std::string& what) {
   const GroundPlaneConfig config;
-  const GroundPlane paper = estimate_ground_plane_paper(revolution, config);
-  const GroundPlane robust = estimate_ground_plane_robust(revolution, config, nullptr);
+  const GroundPlane paper = estimate_ground_plane_paper(revolution, config.paper, config.limits);
+  const GroundPlane robust =
+      estimate_ground_plane_robust(revolution, config.robust, config.limits, nullptr);
   for (const GroundPlane* plane : {&paper, &robust}) {
     EXPECT_FALSE(plane->valid) << what << ": h " << plane->height_m;
     EXPECT_FALSE(plane->failure.empty()) << what;
@@ -367,7 +372,7 @@ TEST(GroundPlaneDegenerate, AllPointsOnOneLine) {
 
 TEST(GroundPlaneConfig, ValidateNamesTheField) {
   GroundPlaneConfig config;
-  config.azimuth_bins = 2;
+  config.paper.azimuth_bins = 2;
   try {
     config.validate();
     FAIL() << "no ConfigError";
@@ -375,10 +380,10 @@ TEST(GroundPlaneConfig, ValidateNamesTheField) {
     EXPECT_NE(std::string(error.what()).find("azimuth_bins"), std::string::npos);
   }
   config = {};
-  config.max_tilt_deg = 90.0;
+  config.limits.max_tilt_deg = 90.0;
   EXPECT_THROW(config.validate(), ConfigError);
   config = {};
-  config.max_range_m = 1.0;  // below min_range_m
+  config.limits.max_range_m = 1.0;  // below min_range_m
   EXPECT_THROW(config.validate(), ConfigError);
   EXPECT_NO_THROW(GroundPlaneConfig{}.validate());
 }
@@ -389,9 +394,10 @@ TEST(GroundPlaneKitti, RobustHeightIsKittisSensorHeightWithin5cm) {
   ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const GroundPlaneConfig config;
   for (const sensor::Revolution& scan : kitti_scans()) {
-    const GroundPlane paper = estimate_ground_plane_paper(scan, config);
+    const GroundPlane paper = estimate_ground_plane_paper(scan, config.paper, config.limits);
     for (const GroundPlane* seed : {&paper, static_cast<const GroundPlane*>(nullptr)}) {
-      const GroundPlane plane = estimate_ground_plane_robust(scan, config, seed);
+      const GroundPlane plane =
+          estimate_ground_plane_robust(scan, config.robust, config.limits, seed);
       ASSERT_TRUE(plane.valid) << plane.failure;
       EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 0.05) << (seed ? "seeded" : "unseeded");
       EXPECT_LT(plane.phi_rad, 5.0 * kDeg);  // KITTI's head is mounted level
@@ -421,9 +427,9 @@ TEST(GroundPlaneKitti, MinimumSigmaAsWrittenGivesAFiniteValidPlaneOnEveryScan) {
   // What the paper's minimum of sigma1 does deliver on real data: a valid plane below the head,
   // level within 20 deg, its height within 1 m of the truth (it is a real ground patch).
   GroundPlaneConfig config;
-  config.selection = PaperSelection::kMinimumSigma;
+  config.paper.selection = PaperSelection::kMinimumSigma;
   for (const sensor::Revolution& scan : kitti_scans()) {
-    const GroundPlane plane = estimate_ground_plane_paper(scan, config);
+    const GroundPlane plane = estimate_ground_plane_paper(scan, config.paper, config.limits);
     ASSERT_TRUE(plane.valid) << plane.failure;
     EXPECT_NEAR(plane.height_m, kKittiSensorHeight, 1.0);
     EXPECT_LT(plane.phi_rad, 20.0 * kDeg);
