@@ -32,7 +32,15 @@ nlohmann::json to_json(const StageTimes& t) {
 }
 
 const char* plane_method_name(PlaneMethod method) {
-  return method == PlaneMethod::kPaper ? "paper" : "robust";
+  switch (method) {
+    case PlaneMethod::kPaper:
+      return "paper";
+    case PlaneMethod::kRobust:
+      return "robust";
+    case PlaneMethod::kRegional:
+      return "regional";
+  }
+  return "?";
 }
 
 /// Registration health (docs/mapping.md, "summary.json"): "failed" when the revolution was not

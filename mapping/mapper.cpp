@@ -103,11 +103,20 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   }
   result.times.deskew_s = seconds_since(start);
 
-  result.plane = estimate_ground_plane(*revolution, config_.plane);  // section 1.1
-  result.plane.profile.clear();
+  GroundModel ground;
+  if (config_.plane.method == PlaneMethod::kRegional) {
+    ground = estimate_ground_model(*revolution, config_.plane.regional, config_.plane.limits,
+                                   &ground_prior_);
+    result.plane = ground.under_vehicle;
+    if (ground.valid) ground_prior_ = ground.under_vehicle;
+  } else {
+    result.plane = estimate_ground_plane(*revolution, config_.plane);  // section 1.1
+    result.plane.profile.clear();
+  }
   result.times.plane_s = seconds_since(start);
 
-  auto labels = segment_ground(*revolution, result.plane, config_.segmentation);
+  auto labels = ground.valid ? segment_ground(*revolution, ground, config_.segmentation)
+                             : segment_ground(*revolution, result.plane, config_.segmentation);
   for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
   result.times.segmentation_s = seconds_since(start);
 

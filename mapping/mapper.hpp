@@ -115,6 +115,9 @@ class Mapper {
   std::vector<LocalMaps> kept_local_maps_;
   LocalMaps last_maps_;
   std::vector<std::uint8_t> last_labels_;
+  // kRegional: the plane the car stood on in the last revolution that had one, the next one's
+  // prior (the head is fixed to the car: in the sensor frame it moves little).
+  GroundPlane ground_prior_;
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;

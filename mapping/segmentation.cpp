@@ -42,4 +42,24 @@ std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
   return labels;
 }
 
+std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
+                                         const GroundModel& model,
+                                         const SegmentationConfig& config) {
+  if (!model.valid) return segment_ground(revolution, model.under_vehicle, config);
+  config.validate();
+  std::vector<std::uint8_t> labels(revolution.points.size(), kOtherLabel);
+  const double own_range2 = config.own_vehicle_range_m * config.own_vehicle_range_m;
+  for (std::size_t k = 0; k < labels.size(); ++k) {
+    const sensor::Point& p = revolution.points[k];
+    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
+    if (std::abs(model.height_above_ground(model.T_ground_sensor * q)) <=
+        config.ground_threshold_m) {
+      labels[k] = kGroundLabel;
+    } else if (q.squaredNorm() < own_range2) {
+      labels[k] = kOwnVehicleLabel;
+    }
+  }
+  return labels;
+}
+
 }  // namespace zenea::mapping

@@ -1,12 +1,14 @@
 #pragma once
 // Segmentation of a revolution into the main plane's points and the rest (paper section 1.2,
-// figure 5), by the signed distance to the ground plane; beyond the paper, the returns from the
-// sensor's own vehicle, by their range.
+// figure 5), by the signed distance to the ground plane, or beyond the paper by the height above
+// the ground model's region under each return (mapping/ground_model.hpp); also beyond the paper,
+// the returns from the sensor's own vehicle, by their range.
 
 #include <cstdint>
 #include <vector>
 
-#include "mapping/ground_plane.hpp"
+#include "mapping/ground_model.hpp"
+#include "mapping/plane.hpp"
 #include "sensor_model/point.hpp"
 
 namespace zenea::mapping {
@@ -33,6 +35,12 @@ struct SegmentationConfig {
 /// ground.
 std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
                                          const GroundPlane& plane,
+                                         const SegmentationConfig& config);
+
+/// The same with the ground model: ground where |height above its region's plane| <= the
+/// threshold. An invalid model puts no point on the ground.
+std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
+                                         const GroundModel& model,
                                          const SegmentationConfig& config);
 
 }  // namespace zenea::mapping

@@ -97,10 +97,10 @@ TEST(Segmentation, ReturnsOffThePlaneNearTheSensorAreTheOwnVehicle) {
 TEST(Segmentation, ConfigValidation) {
   SegmentationConfig config;
   config.ground_threshold_m = 0.0;
-  EXPECT_THROW(segment_ground({}, {}, config), ConfigError);
+  EXPECT_THROW(segment_ground({}, GroundPlane{}, config), ConfigError);
   config = {};
   config.own_vehicle_range_m = -1.0;
-  EXPECT_THROW(segment_ground({}, {}, config), ConfigError);
+  EXPECT_THROW(segment_ground({}, GroundPlane{}, config), ConfigError);
 }
 
 }  // namespace

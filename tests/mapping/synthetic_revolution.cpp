@@ -61,6 +61,33 @@ double ray_pole(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Synthe
   const double z = o.z() + t * d.z();
   return z >= 0.0 && z <= p.height_m ? t : -1.0;
 }
+double ray_terrain(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                   const std::function<double(double, double)>& terrain, double max_t) {
+  // Steps of the height above the terrain over 2 (the terrain's slope is at most 1), so that no
+  // step crosses it; then halving to 1 mm.
+  const auto above = [&](double t) {
+    const Eigen::Vector3d p = o + t * d;
+    return p.z() - terrain(p.x(), p.y());
+  };
+  double t = 0.0;
+  double h = above(t);
+  if (h <= 0.0) return -1.0;
+  while (t < max_t) {
+    const double step = std::max(0.005, 0.5 * h);
+    const double next = above(t + step);
+    if (next <= 0.0) {
+      double lo = t, hi = t + step;
+      while (hi - lo > 1e-3) {
+        const double mid = 0.5 * (lo + hi);
+        (above(mid) > 0.0 ? lo : hi) = mid;
+      }
+      return 0.5 * (lo + hi);
+    }
+    t += step;
+    h = next;
+  }
+  return -1.0;
+}
 }  // namespace detail
 
 Eigen::Isometry3d pose_at(const SyntheticSensor& sensor, double tau_s) {
@@ -116,7 +143,10 @@ sensor::Revolution make_revolution(const SyntheticScene& scene, const SyntheticS
       const Eigen::Vector3d d = R * d_sensor;
       double t = std::numeric_limits<double>::infinity();
       float intensity = 0.0f;
-      if (scene.ground && d.z() < 0.0) {
+      if (scene.ground && scene.terrain) {
+        const double tt = detail::ray_terrain(o, d, scene.terrain, sensor.max_range_m);
+        if (tt > 0.0) t = tt, intensity = scene.ground_intensity;
+      } else if (scene.ground && d.z() < 0.0) {
         t = -o.z() / d.z();
         intensity = scene.ground_intensity;
       }

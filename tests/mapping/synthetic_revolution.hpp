@@ -1,10 +1,12 @@
 #pragma once
-// Synthetic HDL-64E-like revolutions for the mapping tests: a ground plane z = 0 in a world
-// frame, axis-aligned boxes and vertical poles on it, a sensor at a known pose, 64 rings with
-// HDL-64E-like elevations (+2 deg to -24.9 deg), uniform range noise from a fixed seed.
-// Exact ray casting (slab test for boxes, quadratic for poles), no simulator involved.
+// Synthetic HDL-64E-like revolutions for the mapping tests: a ground plane z = 0 (or a terrain
+// z = f(x, y)) in a world frame, axis-aligned boxes and vertical poles on it, a sensor at a known
+// pose, 64 rings with HDL-64E-like elevations (+2 deg to -24.9 deg), uniform range noise from a
+// fixed seed. Exact ray casting (slab test for boxes, quadratic for poles, a terrain to 1 mm),
+// no simulator involved.
 
 #include <Eigen/Geometry>
+#include <functional>
 #include <vector>
 
 #include "sensor_model/point.hpp"
@@ -24,6 +26,9 @@ struct SyntheticPole {
 
 struct SyntheticScene {
   bool ground = true;
+  // When set, the ground is z = terrain(x, y) instead of z = 0 (slopes up to 45 deg; boxes and
+  // poles still stand on z = 0).
+  std::function<double(double x_m, double y_m)> terrain;
   float ground_intensity = 40.0f;
   std::vector<SyntheticBox> boxes;
   std::vector<SyntheticPole> poles;
@@ -61,6 +66,10 @@ namespace detail {
 /// The ray parameter t > 0 of the first hit of o + t d on the box or the pole, -1 on a miss.
 double ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const SyntheticBox& b);
 double ray_pole(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const SyntheticPole& p);
+/// The ray parameter of the first crossing of o + t d (unit d) below z = terrain(x, y) within
+/// max_t, to 1 mm; -1 if none.
+double ray_terrain(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                   const std::function<double(double, double)>& terrain, double max_t);
 }  // namespace detail
 
 /// One revolution of `sensor` in `scene`, cast exactly, with the sensor's range noise.

@@ -84,6 +84,7 @@ void print_timing_table(const std::vector<mapping::RevolutionResult>& results) {
 
 void map(MapOptions options) {
   if (options.plane == "robust") options.config.plane.method = mapping::PlaneMethod::kRobust;
+  if (options.plane == "regional") options.config.plane.method = mapping::PlaneMethod::kRegional;
   if (options.refine == "icp") options.config.refine = mapping::RefineMethod::kIcp;
   if (options.registration == "odometry")
     options.config.method = mapping::RegistrationMethod::kOdometry;
@@ -158,8 +159,11 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
                    "calibration (.yaml/.xml); default: built-in for HDL-32E/VLP-16, the status "
                    "bytes' for an HDL-64E")
       ->check(CLI::ExistingFile);
-  command->add_option("--plane", options->plane, "ground plane: paper (eq. 1) or robust")
-      ->check(CLI::IsMember({"paper", "robust"}))
+  command
+      ->add_option("--plane", options->plane,
+                   "ground plane: paper (eq. 1), robust, or regional (the plane the car stands "
+                   "on and a plane per region around it)")
+      ->check(CLI::IsMember({"paper", "robust", "regional"}))
       ->capture_default_str();
   command
       ->add_option("--registration", options->registration,
