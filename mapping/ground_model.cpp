@@ -4,23 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 
 #include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
-
-template <typename T>
-void require(bool ok, const char* field, T value, const char* range) {
-  if (ok) return;
-  std::ostringstream message;
-  message << "GroundModelConfig." << field << " = " << value << ": must be " << range;
-  throw ConfigError(message.str());
-}
 
 double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::atan2(a.cross(b).norm(), a.dot(b));
@@ -209,7 +197,7 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
   if (count < config.min_region_points) return continued;
   const double inner_edge = config.ring_edges_m[ring];
   const double outer_edge = config.ring_edges_m[ring + 1];
-  const double tan_slope = std::tan(config.max_slope_change_deg * kDeg);
+  const double tan_slope = std::tan(config.max_slope_change_deg * kRadiansPerDegree);
   const double search_m = config.max_step_m + tan_slope * (outer_edge - inner_edge);
 
   // The region's returns near the inner plane, by their height above it; the seed level is the
@@ -266,8 +254,8 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
   const Eigen::Vector3d n_inner(-inner.slope_x, -inner.slope_y, 1.0);
   const double edge_x = inner_edge * std::cos(angle_rad), edge_y = inner_edge * std::sin(angle_rad);
   const bool continues =
-      angle_between(n_plane, n_inner) <= config.max_slope_change_deg * kDeg &&
-      angle_between(n_plane, Eigen::Vector3d::UnitZ()) <= limits.max_tilt_deg * kDeg &&
+      angle_between(n_plane, n_inner) <= config.max_slope_change_deg * kRadiansPerDegree &&
+      angle_between(n_plane, Eigen::Vector3d::UnitZ()) <= limits.max_tilt_deg * kRadiansPerDegree &&
       std::abs(plane.height_at(edge_x, edge_y) - inner.height_at(edge_x, edge_y)) <=
           config.max_step_m;
   return continues ? plane : continued;
@@ -281,12 +269,12 @@ void fit_regions(const GroundModelConfig& config, const PlaneLimits& limits, Mod
     const int sectors = model.ring_sectors[ring];
     const int first = model.ring_first_region[ring];
     for (int sector = 0; sector < sectors; ++sector) {
-      const double angle = (sector + 0.5) * 2.0 * kPi / sectors;
+      const double angle = (sector + 0.5) * 2.0 * std::numbers::pi / sectors;
       const RegionPlane* inner = &vehicle_plane;
       if (ring > 0) {
         const int inner_sectors = model.ring_sectors[ring - 1];
-        const int inner_sector =
-            std::min(inner_sectors - 1, static_cast<int>(angle / (2.0 * kPi / inner_sectors)));
+        const int inner_sector = std::min(
+            inner_sectors - 1, static_cast<int>(angle / (2.0 * std::numbers::pi / inner_sectors)));
         inner = &model.regions[model.ring_first_region[ring - 1] + inner_sector];
       }
       const int r = first + sector;
@@ -301,42 +289,50 @@ void fit_regions(const GroundModelConfig& config, const PlaneLimits& limits, Mod
 }  // namespace
 
 void GroundModelConfig::validate() const {
-  require(vehicle_radius_m > 0.0, "vehicle_radius_m", vehicle_radius_m, "> 0");
-  require(prior_band_m > 0.0, "prior_band_m", prior_band_m, "> 0");
-  require(min_band_m > 0.0 && min_band_m <= prior_band_m, "min_band_m", min_band_m,
-          "in (0, prior_band_m]");
-  require(band_sigmas > 0.0, "band_sigmas", band_sigmas, "> 0");
-  require(fit_iterations >= 1 && fit_iterations <= 100, "fit_iterations", fit_iterations,
-          "in [1, 100]");
-  require(min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
-  require(min_extent_m >= 0.0, "min_extent_m", min_extent_m, ">= 0");
-  require(level_search_m > 0.0 && level_search_m <= 5.0, "level_search_m", level_search_m,
-          "in (0, 5]");
-  require(level_half_width_m > 0.0 && level_half_width_m < level_search_m, "level_half_width_m",
-          level_half_width_m, "in (0, level_search_m)");
-  require(level_min_fraction > 0.0 && level_min_fraction <= 1.0, "level_min_fraction",
-          level_min_fraction, "in (0, 1]");
-  require(max_prior_change_deg > 0.0 && max_prior_change_deg <= 90.0, "max_prior_change_deg",
-          max_prior_change_deg, "in (0, 90]");
+  require_field("GroundModelConfig", vehicle_radius_m > 0.0, "vehicle_radius_m", vehicle_radius_m,
+                "> 0");
+  require_field("GroundModelConfig", prior_band_m > 0.0, "prior_band_m", prior_band_m, "> 0");
+  require_field("GroundModelConfig", min_band_m > 0.0 && min_band_m <= prior_band_m, "min_band_m",
+                min_band_m, "in (0, prior_band_m]");
+  require_field("GroundModelConfig", band_sigmas > 0.0, "band_sigmas", band_sigmas, "> 0");
+  require_field("GroundModelConfig", fit_iterations >= 1 && fit_iterations <= 100, "fit_iterations",
+                fit_iterations, "in [1, 100]");
+  require_field("GroundModelConfig", min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
+  require_field("GroundModelConfig", min_extent_m >= 0.0, "min_extent_m", min_extent_m, ">= 0");
+  require_field("GroundModelConfig", level_search_m > 0.0 && level_search_m <= 5.0,
+                "level_search_m", level_search_m, "in (0, 5]");
+  require_field("GroundModelConfig",
+                level_half_width_m > 0.0 && level_half_width_m < level_search_m,
+                "level_half_width_m", level_half_width_m, "in (0, level_search_m)");
+  require_field("GroundModelConfig", level_min_fraction > 0.0 && level_min_fraction <= 1.0,
+                "level_min_fraction", level_min_fraction, "in (0, 1]");
+  require_field("GroundModelConfig", max_prior_change_deg > 0.0 && max_prior_change_deg <= 90.0,
+                "max_prior_change_deg", max_prior_change_deg, "in (0, 90]");
   bootstrap.validate();
-  require(ring_edges_m.size() >= 2, "ring_edges_m", ring_edges_m.size(), "at least 2 edges");
-  require(ring_sectors.size() + 1 == ring_edges_m.size(), "ring_sectors", ring_sectors.size(),
-          "one entry per ring (ring_edges_m.size() - 1)");
+  require_field("GroundModelConfig", ring_edges_m.size() >= 2, "ring_edges_m",
+                static_cast<double>(ring_edges_m.size()), "at least 2 edges");
+  require_field("GroundModelConfig", ring_sectors.size() + 1 == ring_edges_m.size(), "ring_sectors",
+                static_cast<double>(ring_sectors.size()),
+                "one entry per ring (ring_edges_m.size() - 1)");
   for (std::size_t k = 0; k < ring_edges_m.size(); ++k) {
-    require(ring_edges_m[k] > 0.0 && (k == 0 || ring_edges_m[k] > ring_edges_m[k - 1]),
-            "ring_edges_m", ring_edges_m[k], "positive and increasing");
+    require_field("GroundModelConfig",
+                  ring_edges_m[k] > 0.0 && (k == 0 || ring_edges_m[k] > ring_edges_m[k - 1]),
+                  "ring_edges_m", ring_edges_m[k], "positive and increasing");
   }
   for (const int sectors : ring_sectors)
-    require(sectors >= 1 && sectors <= 720, "ring_sectors", sectors, "in [1, 720]");
-  require(lowest_points >= 1, "lowest_points", lowest_points, ">= 1");
-  require(seed_band_m > 0.0, "seed_band_m", seed_band_m, "> 0");
-  require(region_inlier_m > 0.0, "region_inlier_m", region_inlier_m, "> 0");
-  require(region_iterations >= 0 && region_iterations <= 100, "region_iterations",
-          region_iterations, "in [0, 100]");
-  require(min_region_points >= 3, "min_region_points", min_region_points, ">= 3");
-  require(max_step_m > 0.0, "max_step_m", max_step_m, "> 0");
-  require(max_slope_change_deg > 0.0 && max_slope_change_deg < 90.0, "max_slope_change_deg",
-          max_slope_change_deg, "in (0, 90)");
+    require_field("GroundModelConfig", sectors >= 1 && sectors <= 720, "ring_sectors", sectors,
+                  "in [1, 720]");
+  require_field("GroundModelConfig", lowest_points >= 1, "lowest_points", lowest_points, ">= 1");
+  require_field("GroundModelConfig", seed_band_m > 0.0, "seed_band_m", seed_band_m, "> 0");
+  require_field("GroundModelConfig", region_inlier_m > 0.0, "region_inlier_m", region_inlier_m,
+                "> 0");
+  require_field("GroundModelConfig", region_iterations >= 0 && region_iterations <= 100,
+                "region_iterations", region_iterations, "in [0, 100]");
+  require_field("GroundModelConfig", min_region_points >= 3, "min_region_points", min_region_points,
+                ">= 3");
+  require_field("GroundModelConfig", max_step_m > 0.0, "max_step_m", max_step_m, "> 0");
+  require_field("GroundModelConfig", max_slope_change_deg > 0.0 && max_slope_change_deg < 90.0,
+                "max_slope_change_deg", max_slope_change_deg, "in (0, 90)");
 }
 
 int GroundModel::region_of(double x_m, double y_m) const {
@@ -347,9 +343,10 @@ int GroundModel::region_of(double x_m, double y_m) const {
       static_cast<std::size_t>(std::upper_bound(ring_edges_m.begin(), ring_edges_m.end(), radius) -
                                ring_edges_m.begin() - 1);
   double angle = std::atan2(y_m, x_m);
-  if (angle < 0.0) angle += 2.0 * kPi;
+  if (angle < 0.0) angle += 2.0 * std::numbers::pi;
   const int sectors = ring_sectors[ring];
-  const int sector = std::min(sectors - 1, static_cast<int>(angle / (2.0 * kPi / sectors)));
+  const int sector =
+      std::min(sectors - 1, static_cast<int>(angle / (2.0 * std::numbers::pi / sectors)));
   return ring_first_region[ring] + sector;
 }
 
@@ -380,7 +377,7 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     model.under_vehicle = fit_vehicle_plane(scratch.points, *prior, config);
     model.from_prior = model.under_vehicle.valid &&
                        angle_between(model.under_vehicle.normal_sensor, prior->normal_sensor) <=
-                           config.max_prior_change_deg * kDeg;
+                           config.max_prior_change_deg * kRadiansPerDegree;
   }
   if (!model.from_prior) {
     const GroundPlane seed = bootstrap_plane(revolution, config, limits, scratch);
@@ -394,7 +391,7 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     model.failure = model.under_vehicle.failure;
     return model;
   }
-  if (model.under_vehicle.phi_rad > limits.max_tilt_deg * kDeg) {
+  if (model.under_vehicle.phi_rad > limits.max_tilt_deg * kRadiansPerDegree) {
     model.failure = "ground model: the plane under the vehicle is tilted more than " +
                     std::to_string(limits.max_tilt_deg) + " deg";
     model.under_vehicle.valid = false;

@@ -5,24 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 
 #include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
-
-template <typename T>
-void require(bool ok, const char* field, T value, const char* range) {
-  if (ok) return;
-  std::ostringstream message;
-  message << "GroundPlaneConfig.paper." << field << " = " << value << ": must be " << range;
-  throw ConfigError(message.str());
-}
 
 double wrap_two_pi(double angle_rad) {
   angle_rad = std::fmod(angle_rad, kTwoPi);
@@ -40,8 +29,8 @@ inline double fast_atan2(double y, double x) {
   const double t2 = t * t;
   double a =
       t * (0.9998660 + t2 * (-0.3302995 + t2 * (0.1801410 + t2 * (-0.0851330 + t2 * 0.0208351))));
-  if (ay > ax) a = kPi / 2.0 - a;
-  if (x < 0.0) a = kPi - a;
+  if (ay > ax) a = std::numbers::pi / 2.0 - a;
+  if (x < 0.0) a = std::numbers::pi - a;
   return y < 0.0 ? -a : a;
 }
 
@@ -177,7 +166,7 @@ PlaneProfileSample sample_of(const BinFit& fit, int rows, double theta_rad,
   sample.phi_rad = fit.phi0_rad;
   sample.h_m = fit.h_m;
   sample.valid = sample.rows >= config.min_rows &&
-                 std::abs(fit.phi0_rad) <= limits.max_tilt_deg * kDeg && fit.h_m > 0.0;
+                 std::abs(fit.phi0_rad) <= limits.max_tilt_deg * kRadiansPerDegree && fit.h_m > 0.0;
   return sample;
 }
 
@@ -233,7 +222,7 @@ bool fit_polynomial(const std::vector<double>& u, const std::vector<double>& y, 
 /// Sets theta, phi >= 0 and the upward normal from a signed phi_0 at azimuth theta.
 void set_orientation(GroundPlane& plane, double theta_rad, double phi0_rad) {
   if (phi0_rad < 0.0) {  // the same plane, seen in the opposite half of the vertical plane
-    theta_rad += kPi;
+    theta_rad += std::numbers::pi;
     phi0_rad = -phi0_rad;
   }
   plane.theta_rad = wrap_two_pi(theta_rad);
@@ -247,8 +236,8 @@ void set_orientation(GroundPlane& plane, double theta_rad, double phi0_rad) {
 void refine(const std::vector<PlaneProfileSample>& profile, int best,
             const PaperPlaneConfig& config, GroundPlane& plane) {
   const int bins = static_cast<int>(profile.size());
-  const int half_window =
-      static_cast<int>(std::floor(config.minimum_sigma.refine_window_deg * kDeg / (kTwoPi / bins)));
+  const int half_window = static_cast<int>(
+      std::floor(config.minimum_sigma.refine_window_deg * kRadiansPerDegree / (kTwoPi / bins)));
   std::vector<double> u, sigma, phi, h;
   for (int offset = -half_window; offset <= half_window; ++offset) {
     const PlaneProfileSample& s = profile[((best + offset) % bins + bins) % bins];
@@ -396,7 +385,7 @@ void fit_profile(const PaperPlaneConfig& config, const PlaneLimits& limits, Grou
     plane.support += l->rows;
   }
   plane.residual = std::sqrt(squares / static_cast<double>(fit.inliers.size()));
-  plane.valid = plane.phi_rad <= limits.max_tilt_deg * kDeg && plane.height_m > 0.0;
+  plane.valid = plane.phi_rad <= limits.max_tilt_deg * kRadiansPerDegree && plane.height_m > 0.0;
   if (!plane.valid) plane.failure = "paper plane: fitted plane too steep or not below the sensor";
 }
 
@@ -428,8 +417,8 @@ BinnedRows bin_rows(const sensor::Revolution& revolution, const PaperPlaneConfig
   rows.resize(bins);
   for (std::vector<Row>& bin : rows) bin.clear();
   BinnedRows binned;
-  const double max_row_angle_rad = config.max_row_angle_deg * kDeg;
-  const double merge_rad = config.same_laser_deg * kDeg;
+  const double max_row_angle_rad = config.max_row_angle_deg * kRadiansPerDegree;
+  const double merge_rad = config.same_laser_deg * kRadiansPerDegree;
   const double min_range2 = limits.min_range_m * limits.min_range_m;
   const double max_range2 = limits.max_range_m * limits.max_range_m;
   for (const sensor::Point& p : revolution.points) {
@@ -489,29 +478,34 @@ void refit_bins_on_plane(const PaperPlaneConfig& config, const PlaneLimits& limi
 }  // namespace
 
 void PaperPlaneConfig::validate() const {
-  require(azimuth_bins >= 8 && azimuth_bins <= 36000, "azimuth_bins", azimuth_bins,
-          "in [8, 36000]");
-  require(max_row_angle_deg > 0.0 && max_row_angle_deg <= 180.0, "max_row_angle_deg",
-          max_row_angle_deg, "in (0, 180]");
-  require(seed_rows >= 3 && seed_rows <= 64, "seed_rows", seed_rows, "in [3, 64]");
-  require(same_laser_deg >= 0.0 && same_laser_deg <= 5.0, "same_laser_deg", same_laser_deg,
-          "in [0, 5]");
-  require(row_inlier_m > 0.0, "row_inlier_m", row_inlier_m, "> 0");
-  require(row_iterations >= 1 && row_iterations <= 100, "row_iterations", row_iterations,
-          "in [1, 100]");
-  require(min_rows >= 3, "min_rows", min_rows, ">= 3");
-  require(min_valid_bins >= 1 && min_valid_bins <= azimuth_bins, "min_valid_bins", min_valid_bins,
-          "in [1, azimuth_bins]");
-  require(profile.band_m > 0.0, "profile.band_m", profile.band_m, "> 0");
-  require(profile.slope > 0.0, "profile.slope", profile.slope, "> 0");
-  require(profile.plane_rows_rounds >= 0 && profile.plane_rows_rounds <= 10,
-          "profile.plane_rows_rounds", profile.plane_rows_rounds, "in [0, 10]");
-  require(profile.plane_rows_band_m > 0.0, "profile.plane_rows_band_m", profile.plane_rows_band_m,
-          "> 0");
-  require(profile.iterations >= 0 && profile.iterations <= 100, "profile.iterations",
-          profile.iterations, "in [0, 100]");
-  require(minimum_sigma.refine_window_deg >= 0.0 && minimum_sigma.refine_window_deg <= 90.0,
-          "minimum_sigma.refine_window_deg", minimum_sigma.refine_window_deg, "in [0, 90]");
+  require_field("GroundPlaneConfig.paper", azimuth_bins >= 8 && azimuth_bins <= 36000,
+                "azimuth_bins", azimuth_bins, "in [8, 36000]");
+  require_field("GroundPlaneConfig.paper", max_row_angle_deg > 0.0 && max_row_angle_deg <= 180.0,
+                "max_row_angle_deg", max_row_angle_deg, "in (0, 180]");
+  require_field("GroundPlaneConfig.paper", seed_rows >= 3 && seed_rows <= 64, "seed_rows",
+                seed_rows, "in [3, 64]");
+  require_field("GroundPlaneConfig.paper", same_laser_deg >= 0.0 && same_laser_deg <= 5.0,
+                "same_laser_deg", same_laser_deg, "in [0, 5]");
+  require_field("GroundPlaneConfig.paper", row_inlier_m > 0.0, "row_inlier_m", row_inlier_m, "> 0");
+  require_field("GroundPlaneConfig.paper", row_iterations >= 1 && row_iterations <= 100,
+                "row_iterations", row_iterations, "in [1, 100]");
+  require_field("GroundPlaneConfig.paper", min_rows >= 3, "min_rows", min_rows, ">= 3");
+  require_field("GroundPlaneConfig.paper", min_valid_bins >= 1 && min_valid_bins <= azimuth_bins,
+                "min_valid_bins", min_valid_bins, "in [1, azimuth_bins]");
+  require_field("GroundPlaneConfig.paper", profile.band_m > 0.0, "profile.band_m", profile.band_m,
+                "> 0");
+  require_field("GroundPlaneConfig.paper", profile.slope > 0.0, "profile.slope", profile.slope,
+                "> 0");
+  require_field("GroundPlaneConfig.paper",
+                profile.plane_rows_rounds >= 0 && profile.plane_rows_rounds <= 10,
+                "profile.plane_rows_rounds", profile.plane_rows_rounds, "in [0, 10]");
+  require_field("GroundPlaneConfig.paper", profile.plane_rows_band_m > 0.0,
+                "profile.plane_rows_band_m", profile.plane_rows_band_m, "> 0");
+  require_field("GroundPlaneConfig.paper", profile.iterations >= 0 && profile.iterations <= 100,
+                "profile.iterations", profile.iterations, "in [0, 100]");
+  require_field("GroundPlaneConfig.paper",
+                minimum_sigma.refine_window_deg >= 0.0 && minimum_sigma.refine_window_deg <= 90.0,
+                "minimum_sigma.refine_window_deg", minimum_sigma.refine_window_deg, "in [0, 90]");
 }
 
 GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
@@ -539,7 +533,8 @@ GroundPlane estimate_ground_plane_paper(const sensor::Revolution& revolution,
   int valid_bins = 0;
   for (int bin = 0; bin < bins; ++bin) {
     std::vector<Row>& rows = scratch.rows[bin];
-    prepare_rows(rows, config.same_laser_deg * kDeg, scratch.nearest_of_ring, scratch.nearest_rows);
+    prepare_rows(rows, config.same_laser_deg * kRadiansPerDegree, scratch.nearest_of_ring,
+                 scratch.nearest_rows);
     plane.profile[bin] = fit_bin(rows, (bin + 0.5) * bin_width, config, limits,
                                  scratch.fitted_rows[bin], scratch.inliers);
     const PlaneProfileSample& s = plane.profile[bin];

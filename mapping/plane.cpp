@@ -3,11 +3,20 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 #include <stdexcept>
 
 #include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
+
+void require_field(const char* config, bool ok, const char* field, double value,
+                   const char* range) {
+  if (ok) return;
+  std::ostringstream message;
+  message << config << '.' << field << " = " << value << ": must be " << range;
+  throw ConfigError(message.str());
+}
 
 void PlaneLimits::validate() const {
   const auto require = [](bool ok, const char* field, const char* range) {

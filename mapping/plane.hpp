@@ -19,10 +19,16 @@
 //   normal_sensor . p + height_m is positive above the ground (on the sensor's side).
 
 #include <Eigen/Geometry>
+#include <numbers>
 #include <string>
 #include <vector>
 
 namespace zenea::mapping {
+
+inline constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
+
+/// Config validation: throws ConfigError "<config>.<field> = <value>: must be <range>" unless ok.
+void require_field(const char* config, bool ok, const char* field, double value, const char* range);
 
 /// Which returns and which planes every estimator considers at all.
 struct PlaneLimits {

@@ -3,24 +3,12 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <random>
-#include <sstream>
 
 #include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-template <typename T>
-void require(bool ok, const char* field, T value, const char* range) {
-  if (ok) return;
-  std::ostringstream message;
-  message << "GroundPlaneConfig.robust." << field << " = " << value << ": must be " << range;
-  throw ConfigError(message.str());
-}
 
 struct PlaneFit {
   Eigen::Vector3d n = Eigen::Vector3d::UnitZ();  // upward unit normal
@@ -128,7 +116,7 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const RobustPlaneCo
         name + std::to_string(candidates.size()) +
         " candidate points, need min_inliers = " + std::to_string(config.min_inliers));
   }
-  const double cos_max_tilt = std::cos(limits.max_tilt_deg * kDeg);
+  const double cos_max_tilt = std::cos(limits.max_tilt_deg * kRadiansPerDegree);
   PlaneFit fit = ransac_plane(candidates, config, cos_max_tilt);
   if (fit.inliers == 0) {
     return invalid_plane(name + "no RANSAC hypothesis with tilt <= " +
@@ -181,18 +169,23 @@ GroundPlane fit_robust(const sensor::Revolution& revolution, const RobustPlaneCo
 }  // namespace
 
 void RobustPlaneConfig::validate() const {
-  require(ransac_iterations >= 1, "ransac_iterations", ransac_iterations, ">= 1");
-  require(ransac_inlier_m > 0.0, "ransac_inlier_m", ransac_inlier_m, "> 0");
-  require(seed_band_m > 0.0, "seed_band_m", seed_band_m, "> 0");
-  require(min_extent_m >= 0.0, "min_extent_m", min_extent_m, ">= 0");
-  require(refine_iterations >= 0 && refine_iterations <= 100, "refine_iterations",
-          refine_iterations, "in [0, 100]");
-  require(min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
-  require(min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0, "min_inlier_fraction",
-          min_inlier_fraction, "in [0, 1]");
-  require(level_separation_m > 0.0, "level_separation_m", level_separation_m, "> 0");
-  require(level_min_fraction > 0.0 && level_min_fraction <= 1.0, "level_min_fraction",
-          level_min_fraction, "in (0, 1]");
+  require_field("GroundPlaneConfig.robust", ransac_iterations >= 1, "ransac_iterations",
+                ransac_iterations, ">= 1");
+  require_field("GroundPlaneConfig.robust", ransac_inlier_m > 0.0, "ransac_inlier_m",
+                ransac_inlier_m, "> 0");
+  require_field("GroundPlaneConfig.robust", seed_band_m > 0.0, "seed_band_m", seed_band_m, "> 0");
+  require_field("GroundPlaneConfig.robust", min_extent_m >= 0.0, "min_extent_m", min_extent_m,
+                ">= 0");
+  require_field("GroundPlaneConfig.robust", refine_iterations >= 0 && refine_iterations <= 100,
+                "refine_iterations", refine_iterations, "in [0, 100]");
+  require_field("GroundPlaneConfig.robust", min_inliers >= 3, "min_inliers", min_inliers, ">= 3");
+  require_field("GroundPlaneConfig.robust",
+                min_inlier_fraction >= 0.0 && min_inlier_fraction <= 1.0, "min_inlier_fraction",
+                min_inlier_fraction, "in [0, 1]");
+  require_field("GroundPlaneConfig.robust", level_separation_m > 0.0, "level_separation_m",
+                level_separation_m, "> 0");
+  require_field("GroundPlaneConfig.robust", level_min_fraction > 0.0 && level_min_fraction <= 1.0,
+                "level_min_fraction", level_min_fraction, "in (0, 1]");
 }
 
 GroundPlane estimate_ground_plane_robust(const sensor::Revolution& revolution,
