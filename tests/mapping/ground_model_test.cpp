@@ -17,13 +17,10 @@ namespace {
 
 using test::kDeg;
 
-constexpr double kPaperTheta = 130.7 * kDeg;
-constexpr double kPaperPhi = 18.82 * kDeg;
-constexpr double kPaperHeight = 1.745;
-
-double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::atan2(a.cross(b).norm(), a.dot(b));
-}
+using test::angle_between;
+using test::kPaperHeight;
+using test::kPaperPhi;
+using test::kPaperTheta;
 
 // A street like the plaza's: a road 7 m wide, raised pavements (+0.15 m) 3.5 m wide either side,
 // then grass (+0.20 m), a kerb top (+0.25 m) along each pavement, parked cars and walls. The

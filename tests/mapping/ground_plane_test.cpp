@@ -20,15 +20,11 @@ namespace {
 using test::kDeg;
 using test::kitti_scans;
 
-// The paper's example revolution: theta = 130.7 deg, phi = 18.82 deg, h = 174.5 cm.
-constexpr double kPaperTheta = 130.7 * kDeg;
-constexpr double kPaperPhi = 18.82 * kDeg;
-constexpr double kPaperHeight = 1.745;
+using test::angle_between;
+using test::kPaperHeight;
+using test::kPaperPhi;
+using test::kPaperTheta;
 constexpr double kKittiSensorHeight = 1.73;  // KITTI setup: Velodyne 1.73 m above the road
-
-double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
-}
 
 sensor::Point point_at(double x, double y, double z) {
   sensor::Point p;
