@@ -18,5 +18,6 @@ const std::string_view kDefaultCalibrationName = "sensor_model/data/hdl64e_s2.1-
 ]=])
 zenea_add_library(sensor sensor_model HEADERS ${sensor_headers}
                   SOURCES ${sensor_sources} ${CMAKE_CURRENT_BINARY_DIR}/default_calibration_data.cpp)
-target_link_libraries(zenea_sensor PUBLIC Eigen3::Eigen PRIVATE yaml-cpp pugixml::pugixml PkgConfig::PCAP)
+target_link_libraries(zenea_sensor PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+                      PRIVATE yaml-cpp pugixml::pugixml PkgConfig::PCAP PkgConfig::XXHASH)
 zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/beam_geometry.cpp)

@@ -320,7 +320,8 @@ void PcapWriter::write(const PacketBytes& payload) {
 void PcapWriter::close() {
   if (dumper_ == nullptr) return;
   auto* dumper = static_cast<pcap_dumper_t*>(dumper_);
-  const bool flushed = pcap_dump_flush(dumper) == 0;
+  // pcap_dump() reports nothing: a failed fwrite() shows in the stream's error flag.
+  const bool flushed = pcap_dump_flush(dumper) == 0 && std::ferror(pcap_dump_file(dumper)) == 0;
   pcap_dump_close(dumper);
   dumper_ = nullptr;
   std::error_code ec;

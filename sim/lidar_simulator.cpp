@@ -280,12 +280,29 @@ void write_truth_chunk(GroundTruthWriter& file, std::uint64_t first_file_packet,
   file.write_encoded(first_file_packet, records);
 }
 
+SimulationReport& SimulationReport::operator+=(const SimulationReport& part) {
+  packets += part.packets;
+  pulses += part.pulses;
+  rays += part.rays;
+  for (std::size_t i = 0; i < returns_by_reason.size(); ++i)
+    returns_by_reason[i] += part.returns_by_reason[i];
+  simulated_s += part.simulated_s;
+  wall_s += part.wall_s;
+  return *this;
+}
+
 SimulationReport simulate_to_directory(const LidarSimulator& simulator,
-                                       const sensor::Trajectory& trajectory, double start_s,
-                                       double end_s, const std::filesystem::path& directory,
+                                       const sensor::Trajectory& trajectory,
+                                       std::span<const TimeWindow> windows,
+                                       const std::filesystem::path& directory,
                                        const OutputOptions& options,
                                        const LidarSimulator::Progress& progress,
                                        SimulationOutputs* outputs) {
+  if (windows.empty()) throw ConfigError("simulator: no time window to simulate");
+  for (std::size_t i = 1; i < windows.size(); ++i)
+    if (windows[i].start_s < windows[i - 1].end_s)
+      throw ConfigError("simulator: time window " + std::to_string(i) +
+                        " starts before the previous one ends");
   std::filesystem::create_directories(directory);
   SimulationOutputs paths;
   paths.pcap = directory / "capture.pcap";
@@ -299,7 +316,7 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
   sensor::PcapWriterConfig pcap_config;
   pcap_config.hour_start_unix_s =
       config.hour_start_unix_s +
-      3600 * static_cast<std::int64_t>(std::floor(std::max(start_s, 0.0) / 3600.0));
+      3600 * static_cast<std::int64_t>(std::floor(std::max(windows.front().start_s, 0.0) / 3600.0));
   sensor::PcapWriter pcap(paths.pcap, pcap_config);
   GroundTruthFileHeader header;
   header.firings_per_packet = static_cast<std::uint32_t>(
@@ -313,8 +330,11 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
     truth.emplace(paths.ground_truth, header, options.ground_truth_format,
                   &simulator.calibration());
 
+  std::uint64_t total = 0;
+  for (const TimeWindow& window : windows)
+    total += simulator.packet_count(window.start_s, window.end_s);
   sensor::Trajectory per_packet, per_revolution;
-  per_packet.reserve(simulator.packet_count(start_s, end_s));
+  per_packet.reserve(total);
   std::vector<double> revolution_stamps;
   std::optional<std::uint16_t> last_rotation;
   const auto pose_of = [](const FiringPose& f) {
@@ -327,27 +347,41 @@ SimulationReport simulate_to_directory(const LidarSimulator& simulator,
         Eigen::Vector3d(f.translation_m[0], f.translation_m[1], f.translation_m[2]);
     return pose;
   };
-  const SimulationReport report = simulator.run(
-      trajectory, start_s, end_s,
-      [&](const SimulatedPacket& packet) {
-        pcap.write(packet.bytes);
-        sensor::StampedPose at_stamp = pose_of(packet.truth.firings.back());
-        at_stamp.stamp_s = packet.truth.header.stamp_s;
-        at_stamp.T_world_sensor = trajectory.interpolate(at_stamp.stamp_s);
-        per_packet.append(at_stamp);
-        for (const FiringPose& firing : packet.truth.firings) {
-          // A revolution starts where the encoder wraps (and at the first firing).
-          if (!last_rotation || firing.rotation_raw < *last_rotation) {
-            per_revolution.append(pose_of(firing));
-            revolution_stamps.push_back(firing.stamp_s);
-          }
-          last_rotation = firing.rotation_raw;
-        }
-      },
-      progress,
-      [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
-        if (truth) write_truth_chunk(*truth, first_packet, packets);
-      });
+  const auto record_poses = [&](const SimulatedPacket& packet) {
+    sensor::StampedPose at_stamp = pose_of(packet.truth.firings.back());
+    at_stamp.stamp_s = packet.truth.header.stamp_s;
+    at_stamp.T_world_sensor = trajectory.interpolate(at_stamp.stamp_s);
+    per_packet.append(at_stamp);
+    for (const FiringPose& firing : packet.truth.firings) {
+      // A revolution starts where the encoder wraps (and at a window's first firing).
+      if (!last_rotation || firing.rotation_raw < *last_rotation) {
+        per_revolution.append(pose_of(firing));
+        revolution_stamps.push_back(firing.stamp_s);
+      }
+      last_rotation = firing.rotation_raw;
+    }
+  };
+
+  SimulationReport report;
+  std::uint64_t done = 0;  // packets of the windows before
+  for (const TimeWindow& window : windows) {
+    if (!(window.end_s > window.start_s)) continue;
+    last_rotation.reset();
+    report += simulator.run(
+        trajectory, window.start_s, window.end_s,
+        [&](const SimulatedPacket& packet) {
+          pcap.write(packet.bytes);
+          record_poses(packet);
+        },
+        [&](const SimulationProgress& p) {
+          if (progress)
+            progress({done + p.packets_done, total, report.simulated_s + p.simulated_s});
+        },
+        [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
+          if (truth) write_truth_chunk(*truth, done + first_packet, packets);
+        });
+    done = report.packets;
+  }
   pcap.close();
   if (truth) truth->close();
   const double capture_clock_s = config.capture_clock_offset_s();

@@ -78,6 +78,7 @@ struct SimulationReport {
   double real_time_factor() const { return wall_s > 0 ? simulated_s / wall_s : 0.0; }
   double pulses_per_s() const { return wall_s > 0 ? static_cast<double>(pulses) / wall_s : 0.0; }
   double rays_per_s() const { return wall_s > 0 ? static_cast<double>(rays) / wall_s : 0.0; }
+  SimulationReport& operator+=(const SimulationReport& part);  // the counts and times summed
 };
 
 class LidarSimulator {
@@ -135,14 +136,23 @@ struct OutputOptions {
   GroundTruthFormat ground_truth_format = GroundTruthFormat::kFull;
 };
 
-/// Runs the simulator and writes, into `directory`: capture.pcap, ground_truth.bin
-/// (+ ground_truth.csv on request), poses_tum.txt (sensor pose at every packet stamp),
-/// poses_kitti.txt with poses_kitti_times.txt (sensor pose at the start of every revolution).
-/// The text files' stamps are on the capture's clock (SimulatorConfig::capture_clock_offset_s),
-/// ground_truth.bin's on the simulation clock.
+/// A span [start_s, end_s) of the trajectory's clock during which the sensor records.
+struct TimeWindow {
+  double start_s = 0.0;
+  double end_s = 0.0;
+};
+
+/// Runs the simulator over `windows` (in time order, not overlapping: one for a continuous
+/// drive, one per stop for acquisitions) and writes one capture of them all into `directory`:
+/// capture.pcap, ground_truth.bin (+ ground_truth.csv on request), poses_tum.txt (sensor pose
+/// at every packet stamp), poses_kitti.txt with poses_kitti_times.txt (sensor pose at the start
+/// of every revolution, and at the start of every window). The capture's hour starts at the
+/// top of the hour of the first window's start. The text files' stamps are on the capture's
+/// clock (SimulatorConfig::capture_clock_offset_s), ground_truth.bin's on the simulation clock.
 SimulationReport simulate_to_directory(const LidarSimulator& simulator,
-                                       const sensor::Trajectory& trajectory, double start_s,
-                                       double end_s, const std::filesystem::path& directory,
+                                       const sensor::Trajectory& trajectory,
+                                       std::span<const TimeWindow> windows,
+                                       const std::filesystem::path& directory,
                                        const OutputOptions& options = {},
                                        const LidarSimulator::Progress& progress = {},
                                        SimulationOutputs* outputs = nullptr);

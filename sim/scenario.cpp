@@ -20,6 +20,7 @@
 #include "sensor_model/errors.hpp"
 #include "sensor_model/firing_timing.hpp"
 #include "sensor_model/pcap_io.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "sim/embree_scene.hpp"
 #include "sim/top_view.hpp"
 #include "sim/vehicle_controller.hpp"
@@ -1010,31 +1011,51 @@ PreparedScenario prepare_scenario(const Scenario& scenario) {
   return prepared;
 }
 
-ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
-                            const std::function<void(const ScenarioProgress&)>& progress) {
-  const auto wall_start = std::chrono::steady_clock::now();
-  auto report_count = [&](const char* stage, double done, double total, const char* unit) {
-    if (progress)
-      progress({stage, total > 0 ? std::min(1.0, done / total) : 0.0, done, total, unit});
-  };
-  auto report = [&](const char* stage, double fraction) {
-    if (progress) progress({stage, fraction, 0.0, 0.0, ""});
-  };
-  auto elapsed = [](std::chrono::steady_clock::time_point since) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-  };
-  ScenarioResult result;
-  nlohmann::json timings;
-  report("scene", 0.0);
-  auto t0 = std::chrono::steady_clock::now();
-  // Everything is checked before the drive and before anything is written.
-  const PreparedScenario prepared = prepare_scenario(scenario);
-  const scenes::Scene& scene = prepared.scene;
-  const DrivePath& path = prepared.path;
-  timings["scene_s"] = elapsed(t0);
-  std::filesystem::create_directories(out_dir);
+namespace {
 
-  // Drive.
+/// A stage's progress: `done` of `total` `unit`s (total 0: not counted).
+using Report =
+    std::function<void(const char* stage, double done, double total, const char* unit)>;
+
+/// Writes a stage's wall time into the manifest's timings ("top view" -> "top_view_s").
+class StageTimer {
+ public:
+  StageTimer(nlohmann::json& timings, std::string name)
+      : timings_(timings), key_(std::move(name) + "_s") {
+    std::replace(key_.begin(), key_.end(), ' ', '_');
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+  ~StageTimer() {
+    timings_[key_] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  nlohmann::json& timings_;
+  std::string key_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+/// The drive: the car's and the sensor's trajectories and its stops.
+struct DriveStage {
+  DriveResult result;
+  Eigen::Isometry3d T_vehicle_sensor = Eigen::Isometry3d::Identity();
+  sensor::Trajectory sensor_trajectory;
+  std::string warning;  // run.on_drive_failure: warning, the drive ended early: why
+  nlohmann::json manifest;
+};
+
+// A stamp on the capture's clock, as every text file of a run writes it (docs/evaluation.md,
+// "One clock").
+std::string capture_stamp(double simulation_s, double capture_clock_s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6f", simulation_s + capture_clock_s);
+  return text;
+}
+
+DriveStage drive_stage(const Scenario& scenario, const PreparedScenario& prepared,
+                       const std::filesystem::path& dir, const Report& report) {
   DriveLimits limits;
   limits.duration_s = scenario.run.duration_s;
   if (scenario.run.revolutions > 0)
@@ -1042,68 +1063,81 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
   limits.acquisitions = scenario.run.acquisitions;
   limits.laps = scenario.run.laps;
   limits.on_failure = scenario.run.on_drive_failure;
-  t0 = std::chrono::steady_clock::now();
   const double expected_s = limits.duration_s > 0 ? limits.duration_s : 0.0;
-  DriveResult drive_result;
+  DriveStage stage;
   with_file(scenario.file, [&] {
-    drive_result =
-        drive(prepared.ground.triangles, path, scenario.vehicle, scenario.controller, limits,
-              [&](double stamp_s) { report_count("drive", stamp_s, expected_s, "s"); });
+    stage.result =
+        drive(prepared.ground.triangles, prepared.path, scenario.vehicle, scenario.controller,
+              limits, [&](double stamp_s) { report("drive", stamp_s, expected_s, "s"); });
   });
-  timings["drive_s"] = elapsed(t0);
-  result.drive = drive_result.statistics;
+  const DriveResult& drive_result = stage.result;
   if (drive_result.failure)
-    result.drive_warning = scenario.file.string() + ": " + drive_result.failure->message;
-  result.acquisitions = drive_result.stops.size();
-  const Eigen::Isometry3d T_vehicle_sensor = mount_transform(scenario.mount);
-  const sensor::Trajectory sensor_trajectory =
-      drive_result.vehicle.sensor_trajectory(T_vehicle_sensor);
-  const double end_s = drive_result.vehicle.poses().back().stamp_s;
-  result.simulated_s = end_s;
+    stage.warning = scenario.file.string() + ": " + drive_result.failure->message;
+  stage.T_vehicle_sensor = mount_transform(scenario.mount);
+  stage.sensor_trajectory = drive_result.vehicle.sensor_trajectory(stage.T_vehicle_sensor);
 
-  auto written = [&](const std::filesystem::path& p) { result.written.push_back(p); };
-  // Every stamp written is on the capture's clock (docs/evaluation.md, "One clock").
   const double capture_clock_s = scenario.sensor.capture_clock_offset_s();
-  const auto capture_stamp = [&](double simulation_s) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.6f", simulation_s + capture_clock_s);
-    return std::string(text);
-  };
   sensor::write_tum_poses(sensor::shift_stamps(drive_result.vehicle, capture_clock_s),
-                          out_dir / "trajectory_vehicle.txt");
-  written(out_dir / "trajectory_vehicle.txt");
-  sensor::write_tum_poses(sensor::shift_stamps(sensor_trajectory, capture_clock_s),
-                          out_dir / "trajectory_sensor.txt");
-  written(out_dir / "trajectory_sensor.txt");
-  write_ground_under_vehicle(drive_result, capture_clock_s, out_dir / "ground_under_vehicle.txt");
-  written(out_dir / "ground_under_vehicle.txt");
-  sensor::write_file_atomically(out_dir / "vehicle_state.csv", [&](std::ostream& out) {
+                          dir / "trajectory_vehicle.txt");
+  sensor::write_tum_poses(sensor::shift_stamps(stage.sensor_trajectory, capture_clock_s),
+                          dir / "trajectory_sensor.txt");
+  write_ground_under_vehicle(drive_result, capture_clock_s, dir / "ground_under_vehicle.txt");
+  sensor::write_file_atomically(dir / "vehicle_state.csv", [&](std::ostream& out) {
     out << "stamp_s,speed_mps,pitch_deg,cross_track_m\n" << std::setprecision(9);
     for (std::size_t i = 0; i < drive_result.vehicle.size(); ++i)
-      out << capture_stamp(drive_result.vehicle.poses()[i].stamp_s) << ','
+      out << capture_stamp(drive_result.vehicle.poses()[i].stamp_s, capture_clock_s) << ','
           << drive_result.speed_mps[i] << ',' << drive_result.pitch_deg[i] << ','
           << drive_result.cross_track_m[i] << '\n';
   });
-  written(out_dir / "vehicle_state.csv");
+  const auto& d = drive_result.statistics;
+  stage.manifest = {{"simulated_s", drive_result.vehicle.poses().back().stamp_s},
+                    {"distance_m", d.distance_m},
+                    {"acquisitions", drive_result.stops.size()},
+                    {"cross_track_rms_m", d.cross_track_rms_m},
+                    {"cross_track_max_m", d.cross_track_max_m},
+                    {"max_abs_pitch_deg", d.max_abs_pitch_deg},
+                    {"max_abs_roll_deg", d.max_abs_roll_deg},
+                    {"max_speed_mps", d.max_speed_mps},
+                    {"physics_steps", d.steps},
+                    {"steps_off_surface", d.steps_off_surface},
+                    {"max_abs_grade", d.max_abs_grade},
+                    {"rest_height_m", drive_result.rest_height_m}};
+  if (drive_result.failure) {
+    const auto& f = *drive_result.failure;
+    stage.manifest["failure"] = {
+        {"kind", f.kind == DriveFailure::Kind::kStalled ? "stalled" : "left_route"},
+        {"stamp_s", f.stamp_s},
+        {"position_m", {f.position_m.x(), f.position_m.y(), f.position_m.z()}},
+        {"progress_m", f.progress_m},
+        {"grade", f.grade},
+        {"cross_track_m", f.cross_track_m},
+        {"message", f.message}};
+  }
+  return stage;
+}
 
-  // The acquisitions and the ground plane under the sensor, measured in the scene geometry.
-  const EmbreeScene embree(scene);
+/// acquisitions.csv: every stop and the ground plane under the sensor there, measured in the
+/// scene geometry. Its part of the manifest: the planes' means.
+nlohmann::json acquisitions_stage(const Scenario& scenario, const PreparedScenario& prepared,
+                                  const DriveStage& driven, const std::filesystem::path& dir) {
+  const double capture_clock_s = scenario.sensor.capture_clock_offset_s();
+  const EmbreeScene embree(prepared.scene);
   nlohmann::json plane_summary;
-  sensor::write_file_atomically(out_dir / "acquisitions.csv", [&](std::ostream& out) {
+  sensor::write_file_atomically(dir / "acquisitions.csv", [&](std::ostream& out) {
     out << "index,start_s,end_s,x_m,y_m,yaw_deg,plane_height_m,plane_normal_angle_deg,"
            "plane_normal_azimuth_deg\n"
         << std::setprecision(9);
     double sum_h = 0, sum_phi = 0;
     std::size_t n = 0;
-    for (const auto& stop : drive_result.stops) {
+    for (const auto& stop : driven.result.stops) {
       const double mid_s = (stop.start_s + stop.end_s) / 2;
-      const Eigen::Isometry3d T_ws = sensor_trajectory.interpolate(mid_s);
+      const Eigen::Isometry3d T_ws = driven.sensor_trajectory.interpolate(mid_s);
       const auto plane = plane_under_sensor(embree, T_ws);
       const Eigen::Vector3d x_axis = stop.T_world_vehicle.linear().col(0);
-      out << stop.index << ',' << capture_stamp(stop.start_s) << ',' << capture_stamp(stop.end_s)
-          << ',' << stop.T_world_vehicle.translation().x() << ','
-          << stop.T_world_vehicle.translation().y() << ','
-          << std::atan2(x_axis.y(), x_axis.x()) * 180 / kPi << ',';
+      out << stop.index << ',' << capture_stamp(stop.start_s, capture_clock_s) << ','
+          << capture_stamp(stop.end_s, capture_clock_s) << ','
+          << stop.T_world_vehicle.translation().x() << ',' << stop.T_world_vehicle.translation().y()
+          << ',' << std::atan2(x_axis.y(), x_axis.x()) * 180 / kPi << ',';
       if (plane) {
         out << plane->height_m << ',' << plane->normal_angle_deg << ','
             << plane->normal_azimuth_deg;
@@ -1120,152 +1154,109 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
       plane_summary["mean_normal_angle_deg"] = sum_phi / static_cast<double>(n);
     }
   });
-  written(out_dir / "acquisitions.csv");
+  return plane_summary;
+}
 
-  // The ray caster.
-  if (scenario.outputs.pcap) {
-    t0 = std::chrono::steady_clock::now();
-    const sensor::Calibration& calibration = prepared.calibration;
-    // The unit's calibration file, as a real unit ships with one: a capture of stops holds no
-    // complete status-byte cycle, so `zenea map` needs it (--calib).
-    sensor::write_ros_yaml(calibration, out_dir / "calibration.yaml");
-    written(out_dir / "calibration.yaml");
-    VehicleBody body{vehicle_body_scene(scenario.vehicle), T_vehicle_sensor};
-    const LidarSimulator simulator(scene, calibration, scenario.sensor,
-                                   scenario.vehicle_body ? &body : nullptr);
-    auto lidar_progress = [&](const SimulationProgress& p) {
-      report_count("lidar", double(p.packets_done), double(p.packets_total), "packets");
-    };
-    if (scenario.run.capture == CaptureMode::kContinuous) {
-      OutputOptions options;
-      options.ground_truth = scenario.outputs.ground_truth;
-      options.ground_truth_csv = scenario.outputs.ground_truth_csv;
-      options.ground_truth_format = scenario.outputs.ground_truth_format;
-      SimulationOutputs outputs;
-      result.lidar = simulate_to_directory(simulator, sensor_trajectory, 0.0, end_s, out_dir,
-                                           options, lidar_progress, &outputs);
-      for (const auto& p : {outputs.pcap, outputs.ground_truth, outputs.ground_truth_csv,
-                            outputs.poses_tum, outputs.poses_kitti, outputs.poses_kitti_times})
-        if (!p.empty() && std::filesystem::exists(p)) written(p);
-    } else {
-      // Only the acquisitions: the packets of every stop window, one capture.
-      const SimulatorConfig& config = simulator.config();
-      sensor::PcapWriterConfig pcap_config;
-      pcap_config.hour_start_unix_s = config.hour_start_unix_s;
-      sensor::PcapWriter pcap(out_dir / "capture.pcap", pcap_config);
-      GroundTruthFileHeader header;
-      header.firings_per_packet = static_cast<std::uint32_t>(
-          sensor::firings_per_packet(sensor::SensorModel::kHdl64e, config.return_mode));
-      header.return_mode = static_cast<std::uint32_t>(config.return_mode);
-      header.rpm = config.rpm;
-      header.seed = config.seed;
-      std::optional<GroundTruthWriter> truth;
-      if (scenario.outputs.ground_truth)
-        truth.emplace(out_dir / "ground_truth.bin", header, scenario.outputs.ground_truth_format,
-                      &calibration);
-      std::uint64_t total = 0;
-      for (const auto& stop : drive_result.stops)
-        total += simulator.packet_count(stop.start_s, stop.end_s);
-      std::uint64_t done = 0;
-      for (const auto& stop : drive_result.stops) {
-        const auto part = simulator.run(
-            sensor_trajectory, stop.start_s, stop.end_s,
-            [&](const SimulatedPacket& packet) { pcap.write(packet.bytes); },
-            [&](const SimulationProgress& p) {
-              report_count("lidar", double(done + p.packets_done), double(total), "packets");
-            },
-            [&](std::uint64_t first_packet, std::span<const SimulatedPacket> packets) {
-              if (truth) write_truth_chunk(*truth, done + first_packet, packets);
-            });
-        done += part.packets;
-        result.lidar.packets += part.packets;
-        result.lidar.pulses += part.pulses;
-        result.lidar.rays += part.rays;
-        for (std::size_t i = 0; i < part.returns_by_reason.size(); ++i)
-          result.lidar.returns_by_reason[i] += part.returns_by_reason[i];
-        result.lidar.simulated_s += part.simulated_s;
-        result.lidar.wall_s += part.wall_s;
-      }
-      pcap.close();
-      written(out_dir / "capture.pcap");
-      if (truth) {
-        truth->close();
-        written(out_dir / "ground_truth.bin");
-        if (scenario.outputs.ground_truth_csv) {
-          write_ground_truth_csv(GroundTruthReader(out_dir / "ground_truth.bin"),
-                                 out_dir / "ground_truth.csv");
-          written(out_dir / "ground_truth.csv");
-        }
-      }
-    }
-    timings["lidar_s"] = elapsed(t0);
-  }
+/// The ray caster over the drive (continuous) or over its stops (acquisitions): the unit's
+/// calibration.yaml, capture.pcap, the ground truth and the sensor poses.
+SimulationReport lidar_stage(const Scenario& scenario, const PreparedScenario& prepared,
+                             const DriveStage& driven, const std::filesystem::path& dir,
+                             const Report& report) {
+  const sensor::Calibration& calibration = prepared.calibration;
+  // The unit's calibration file, as a real unit ships with one: a capture of stops holds no
+  // complete status-byte cycle, so `zenea map` needs it (--calib).
+  sensor::write_ros_yaml(calibration, dir / "calibration.yaml");
+  VehicleBody body{vehicle_body_scene(scenario.vehicle), driven.T_vehicle_sensor};
+  const LidarSimulator simulator(prepared.scene, calibration, scenario.sensor,
+                                 scenario.vehicle_body ? &body : nullptr);
+  std::vector<TimeWindow> windows;
+  if (scenario.run.capture == CaptureMode::kContinuous)
+    windows.push_back({0.0, driven.result.vehicle.poses().back().stamp_s});
+  else
+    for (const auto& stop : driven.result.stops) windows.push_back({stop.start_s, stop.end_s});
+  OutputOptions options;
+  options.ground_truth = scenario.outputs.ground_truth;
+  options.ground_truth_csv = scenario.outputs.ground_truth_csv;
+  options.ground_truth_format = scenario.outputs.ground_truth_format;
+  return simulate_to_directory(
+      simulator, driven.sensor_trajectory, windows, dir, options, [&](const SimulationProgress& p) {
+        report("lidar", double(p.packets_done), double(p.packets_total), "packets");
+      });
+}
 
-  if (scenario.outputs.occupancy) {
-    report("occupancy", 0.0);
-    t0 = std::chrono::steady_clock::now();
-    const OccupancyGrid grid = compute_occupancy(scene, scenario.outputs.occupancy_config);
-    write_occupancy(grid, out_dir / "occupancy.yaml");
-    written(out_dir / "occupancy.yaml");
-    written(out_dir / "occupancy.pgm");
-    timings["occupancy_s"] = elapsed(t0);
-  }
-  if (scenario.outputs.top_view) {
-    report("top view", 0.0);
-    t0 = std::chrono::steady_clock::now();
-    TopViewConfig view;
-    view.resolution_m = scenario.outputs.top_view_resolution_m;
-    write_top_view(scene, path, drive_result, view, out_dir / "top_view.png");
-    written(out_dir / "top_view.png");
-    timings["top_view_s"] = elapsed(t0);
-  }
+void occupancy_stage(const Scenario& scenario, const PreparedScenario& prepared,
+                     const std::filesystem::path& dir) {
+  const OccupancyGrid grid = compute_occupancy(prepared.scene, scenario.outputs.occupancy_config);
+  write_occupancy(grid, dir / "occupancy.yaml");  // and occupancy.pgm
+}
 
-  result.wall_s = elapsed(wall_start);
-  timings["total_s"] = result.wall_s;
+void top_view_stage(const Scenario& scenario, const PreparedScenario& prepared,
+                    const DriveStage& driven, const std::filesystem::path& dir) {
+  TopViewConfig view;
+  view.resolution_m = scenario.outputs.top_view_resolution_m;
+  write_top_view(prepared.scene, prepared.path, driven.result, view, dir / "top_view.png");
+}
+
+}  // namespace
+
+ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
+                            const std::function<void(const ScenarioProgress&)>& progress,
+                            bool replace_existing) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  const Report report = [&](const char* stage, double done, double total, const char* unit) {
+    if (progress)
+      progress({stage, total > 0 ? std::min(1.0, done / total) : 0.0, done, total, unit});
+  };
   nlohmann::json manifest;
   manifest["scenario_file"] = scenario.file.string();
   manifest["seed"] = scenario.seed;
-  manifest["capture_clock_offset_s"] = capture_clock_s;  // capture clock - simulation clock
+  // capture clock - simulation clock
+  manifest["capture_clock_offset_s"] = scenario.sensor.capture_clock_offset_s();
   Scenario effective = scenario;
   JsonWriter writer(manifest["config"] = nlohmann::json::object());
   visit(writer, effective);
-  auto& files = manifest["files"] = nlohmann::json::array();
-  for (const auto& p : result.written)
-    files.push_back({{"name", p.filename().string()}, {"bytes", std::filesystem::file_size(p)}});
-  const auto& d = result.drive;
-  manifest["drive"] = {{"simulated_s", result.simulated_s},
-                       {"distance_m", d.distance_m},
-                       {"acquisitions", result.acquisitions},
-                       {"cross_track_rms_m", d.cross_track_rms_m},
-                       {"cross_track_max_m", d.cross_track_max_m},
-                       {"max_abs_pitch_deg", d.max_abs_pitch_deg},
-                       {"max_abs_roll_deg", d.max_abs_roll_deg},
-                       {"max_speed_mps", d.max_speed_mps},
-                       {"physics_steps", d.steps},
-                       {"steps_off_surface", d.steps_off_surface},
-                       {"max_abs_grade", d.max_abs_grade},
-                       {"rest_height_m", drive_result.rest_height_m}};
-  if (drive_result.failure) {
-    const auto& f = *drive_result.failure;
-    manifest["drive"]["failure"] = {
-        {"kind", f.kind == DriveFailure::Kind::kStalled ? "stalled" : "left_route"},
-        {"stamp_s", f.stamp_s},
-        {"position_m", {f.position_m.x(), f.position_m.y(), f.position_m.z()}},
-        {"progress_m", f.progress_m},
-        {"grade", f.grade},
-        {"cross_track_m", f.cross_track_m},
-        {"message", f.message}};
-  }
-  manifest["ground_plane_at_acquisitions"] = plane_summary;
+  nlohmann::json& timings = manifest["timings"];
+  // Runs one named stage: its progress starts at 0, its wall time goes into the timings.
+  const auto stage = [&](const char* name, const auto& run) {
+    report(name, 0.0, 0.0, "");
+    const StageTimer timer(timings, name);
+    return run();
+  };
+
+  // Everything is checked before the drive and before anything is written.
+  const PreparedScenario prepared = stage("scene", [&] { return prepare_scenario(scenario); });
+  sensor::OutputDirectory out(out_dir, replace_existing);
+  const std::filesystem::path& dir = out.staging();
+  ScenarioResult result;
+  result.notices = out.notices();
+  const DriveStage driven =
+      stage("drive", [&] { return drive_stage(scenario, prepared, dir, report); });
+  manifest["drive"] = driven.manifest;
+  manifest["ground_plane_at_acquisitions"] =
+      stage("acquisitions", [&] { return acquisitions_stage(scenario, prepared, driven, dir); });
+  if (scenario.outputs.pcap)
+    result.lidar =
+        stage("lidar", [&] { return lidar_stage(scenario, prepared, driven, dir, report); });
   manifest["lidar"] = {{"packets", result.lidar.packets},
                        {"pulses", result.lidar.pulses},
                        {"rays", result.lidar.rays},
                        {"real_time_factor", result.lidar.real_time_factor()},
                        {"rays_per_s", result.lidar.rays_per_s()}};
-  manifest["timings"] = timings;
-  sensor::write_file_atomically(out_dir / "manifest.json",
-                                [&](std::ostream& out) { out << manifest.dump(2) << '\n'; });
-  written(out_dir / "manifest.json");
+  if (scenario.outputs.occupancy)
+    stage("occupancy", [&] { occupancy_stage(scenario, prepared, dir); });
+  if (scenario.outputs.top_view)
+    stage("top view", [&] { top_view_stage(scenario, prepared, driven, dir); });
+
+  report("manifest", 0.0, 0.0, "");  // the last point at which the run can stop without a trace
+  result.drive = driven.result.statistics;
+  result.drive_warning = driven.warning;
+  result.acquisitions = driven.result.stops.size();
+  result.simulated_s = driven.result.vehicle.poses().back().stamp_s;
+  result.wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  timings["total_s"] = result.wall_s;
+  for (const auto& file : out.commit(manifest)) result.written.push_back(out.path() / file.name);
+  result.written.push_back(out.path() / sensor::kManifestName);
   return result;
 }
 

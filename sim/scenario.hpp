@@ -144,7 +144,7 @@ struct PreparedScenario {
 PreparedScenario prepare_scenario(const Scenario& scenario);
 
 struct ScenarioProgress {
-  std::string stage;  // "scene", "drive", "lidar", "occupancy", "top view"
+  std::string stage;  // run_scenario's stages
   double fraction = 0.0;
   /// What the stage has worked through, of `total` (0 = not counted): the drive in simulated
   /// seconds, the lidar in packets.
@@ -153,7 +153,8 @@ struct ScenarioProgress {
 };
 
 struct ScenarioResult {
-  std::vector<std::filesystem::path> written;
+  std::vector<std::filesystem::path> written;  // every file of the run directory
+  std::vector<std::string> notices;            // what interrupted runs left, removed
   DriveStatistics drive;
   std::string drive_warning;  // run.on_drive_failure: warning, the drive ended early: why
   std::size_t acquisitions = 0;
@@ -162,10 +163,17 @@ struct ScenarioResult {
   double wall_s = 0.0;
 };
 
-/// prepare_scenario(), then drives the car, runs the ray caster and writes everything into
-/// `out_dir` (each file atomically), ending with manifest.json (what was written, the scenario, the
-/// seed, the figures and timings).
+/// prepare_scenario() (nothing is written before it passes), then drives the car, runs the ray
+/// caster and writes the run directory `out_dir` as one transaction
+/// (sensor_model/run_directory.hpp): every stage writes into a staging directory, and
+/// manifest.json (each file with its size and checksum, the effective scenario, the seed, each
+/// stage's figures and timings) is written last, before the staging directory replaces
+/// `out_dir`. An existing non-empty `out_dir` is refused unless `replace_existing`. The stages,
+/// each reported to `progress` as it starts (a callback that throws stops the run and leaves
+/// `out_dir` as it was): "scene", "drive", "acquisitions", "lidar", "occupancy", "top view",
+/// "manifest".
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
-                            const std::function<void(const ScenarioProgress&)>& progress = {});
+                            const std::function<void(const ScenarioProgress&)>& progress = {},
+                            bool replace_existing = false);
 
 }  // namespace zenea::sim

@@ -1,8 +1,14 @@
 #pragma once
 // Paths and helpers shared by the test suites.
 
+#include <sys/types.h>
+
+#include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace zenea::test {
 
@@ -30,6 +36,35 @@ struct CommandResult {
 CommandResult run_cli(const std::string& arguments);
 
 std::string read_text(const std::filesystem::path& path);
+
+/// The built `zenea` executable as a child process, for tests that signal it at a chosen point
+/// or limit what it may write. Its stdout and stderr go to a file (output()).
+class CliProcess {
+ public:
+  struct Limits {
+    /// RLIMIT_FSIZE with SIGXFSZ ignored: writes past this size fail with EFBIG, as on a full
+    /// disk.
+    std::optional<std::uint64_t> file_size_bytes;
+  };
+  explicit CliProcess(const std::vector<std::string>& arguments, Limits limits = {});
+  ~CliProcess();  // a child still running is killed
+  CliProcess(const CliProcess&) = delete;
+  CliProcess& operator=(const CliProcess&) = delete;
+
+  pid_t pid() const { return pid_; }
+  void send(int signal) const;
+  /// Waits for the end: its exit code, or 128 + the signal that ended it (as shells say).
+  int wait();
+  std::string output() const;
+
+ private:
+  pid_t pid_ = -1;
+  std::optional<int> status_;
+  std::filesystem::path log_;
+};
+
+/// Polls `condition` every 10 ms for up to `timeout_s`; true once it holds.
+bool eventually(const std::function<bool()>& condition, double timeout_s = 300);
 
 }  // namespace zenea::test
 

@@ -16,7 +16,7 @@ target_link_libraries(zenea_evaluation PUBLIC zenea::sensor zenea::scenes zenea:
 # commands that drive them (docs/sweeps.md).
 file(GLOB zenea_sweep_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
 find_package(Boost REQUIRED)  # headers only: Boost.Math's Student t quantiles
-add_library(zenea_tools STATIC progress.cpp ${zenea_sweep_sources})
+add_library(zenea_tools STATIC progress.cpp interruption.cpp ${zenea_sweep_sources})
 target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(zenea_tools PUBLIC zenea::evaluation
                                   PRIVATE ZeneaOpenCV::imgproc TBB::tbb yaml-cpp Boost::headers)

@@ -18,11 +18,11 @@ cmake --build "$root/build-release" -j "$jobs" --target zenea
 zenea="$root/build-release/tools/zenea"
 
 echo "== simulate $(basename "$scenario") -> $out"
-rm -rf "$out"
 duration=${ZENEA_DEMO_DURATION_S:-30}
 duration_option=()
 [ "$duration" != "0" ] && duration_option=(--duration "$duration")
-"$zenea" simulate "$scenario" -o "$out" "${duration_option[@]}"
+# --force: the previous demo's run directory is replaced as a whole (docs/run-directories.md)
+"$zenea" simulate "$scenario" -o "$out" --force "${duration_option[@]}"
 echo "== map and evaluate"
 "$zenea" eval "$out"
 echo "maps: $out/map-*/   pictures: $out/report/*.png   capture: $out/capture.pcap"

@@ -4,7 +4,7 @@ set -euo pipefail
 
 packages=(
   cmake g++ make pkg-config clang clang-format clang-tidy
-  libeigen3-dev libpcap-dev libyaml-cpp-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
+  libeigen3-dev libpcap-dev libxxhash-dev libyaml-cpp-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
   libembree-dev libtbb-dev libbullet-dev libassimp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libopencv-features2d-dev libopencv-calib3d-dev libopencv-flann-dev

@@ -5,6 +5,7 @@
 
 #include "sensor_model/errors.hpp"
 #include "tools/command.hpp"
+#include "tools/interruption.hpp"
 
 namespace zenea::cli {
 std::map<std::string, CommandSetup>& registered_commands() {
@@ -39,10 +40,16 @@ int main(int argc, char** argv) {
               << "' (commands: " << zenea::cli::command_names() << "; zenea --help)\n";
     return static_cast<int>(CLI::ExitCodes::ExtrasError);
   }
+  zenea::cli::install_interruption_handlers();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const zenea::cli::Interrupted& e) {
+    // 128 + SIGINT, as shells report a command ended by Ctrl-C (for SIGTERM too: stopped, and
+    // cleaned up, on request).
+    std::cerr << "zenea: " << e.what() << ": stopped; no output written, temporaries removed\n";
+    return 130;
   } catch (const zenea::InputError& e) {
     std::cerr << "zenea: error: " << e.what() << "\n";
     return 1;

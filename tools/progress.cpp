@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "tools/interruption.hpp"
+
 namespace zenea::cli {
 
 ProgressBar::ProgressBar(std::string label, std::string unit, int decimals)
@@ -33,6 +35,7 @@ void ProgressBar::update_fraction(double fraction, double done) {
 }
 
 void ProgressBar::maybe_draw() {
+  throw_if_interrupted();
   if (!interactive_) return;
   const auto now = std::chrono::steady_clock::now();
   if (now - last_draw_ < std::chrono::milliseconds(100) && fraction_ < 1.0) return;

@@ -15,7 +15,8 @@ class ProgressBar {
   /// `unit`: what is counted, e.g. "revolutions"; `decimals` of the count shown (0 for counts).
   ProgressBar(std::string label, std::string unit, int decimals = 0);
   ~ProgressBar();
-  /// `done` of `total` units. Cheap: redraws at most every 100 ms.
+  /// `done` of `total` units. Cheap: redraws at most every 100 ms. Where a command stops on
+  /// SIGINT/SIGTERM: both updates throw Interrupted (tools/interruption.hpp) once one arrived.
   void update(double done, double total);
   /// `done` units so far, with `fraction` of the work done by another measure (no unit: only
   /// the fraction is shown).

@@ -111,7 +111,8 @@ void BM_SimulatorDrive10s(benchmark::State& state) {
   options.ground_truth = state.range(0) != 0;
   sim::SimulationReport report;
   for (auto _ : state)
-    report = sim::simulate_to_directory(simulator, drive(), 0.0, 10.0, dir, options);
+    report = sim::simulate_to_directory(simulator, drive(),
+                                        std::vector<sim::TimeWindow>{{0.0, 10.0}}, dir, options);
   set_counters(state, report);
   std::filesystem::remove_all(dir);
 }

@@ -119,7 +119,8 @@ TEST(GroundTruth, ReferenceDecoderGivesTheGroundTruthPoints) {
   SimulatorConfig config = test::exact_config();
   const LidarSimulator simulator(scene, calibration(), config);
   const auto dir = test::scratch_dir();
-  const SimulationReport report = simulate_to_directory(simulator, drive(), 0.0, 0.05, dir);
+  const SimulationReport report =
+      simulate_to_directory(simulator, drive(), std::vector<TimeWindow>{{0.0, 0.05}}, dir);
   const GroundTruthReader truth(dir / "ground_truth.bin");
   ASSERT_EQ(truth.packet_count(), report.packets);
   const auto points = reference_decode(read_bytes(dir / "capture.pcap"), calibration());
@@ -151,7 +152,7 @@ TEST(GroundTruth, SameSeedSameBytesAtOneAndTwoThreads) {
     config.intensity.dropout_probability = 0.01;
     const LidarSimulator simulator(scene, calibration(), config);
     const auto dir = test::scratch_dir() / std::to_string(threads);
-    simulate_to_directory(simulator, drive(), 0.0, 0.06, dir);
+    simulate_to_directory(simulator, drive(), std::vector<TimeWindow>{{0.0, 0.06}}, dir);
     pcaps.push_back(read_bytes(dir / "capture.pcap"));
     truths.push_back(read_bytes(dir / "ground_truth.bin"));
     poses.push_back(read_bytes(dir / "poses_tum.txt"));
@@ -170,7 +171,7 @@ TEST(GroundTruth, ReaderGivesBackTheSimulatorsRecords) {
     config.return_mode = mode;
     const LidarSimulator simulator(scene, calibration(), config);
     const auto dir = test::scratch_dir();
-    simulate_to_directory(simulator, drive(), 0.0, 0.02, dir);
+    simulate_to_directory(simulator, drive(), std::vector<TimeWindow>{{0.0, 0.02}}, dir);
     const auto packets = test::simulate(simulator, drive(), 0.02);
     const GroundTruthReader reader(dir / "ground_truth.bin");
     ASSERT_EQ(reader.packet_count(), packets.size());
@@ -252,7 +253,7 @@ TEST(GroundTruth, ReaderRoundTripCsvAndCorruptFiles) {
   const auto dir = test::scratch_dir();
   OutputOptions options;
   options.ground_truth_csv = true;
-  simulate_to_directory(simulator, drive(), 0.0, 0.01, dir, options);
+  simulate_to_directory(simulator, drive(), std::vector<TimeWindow>{{0.0, 0.01}}, dir, options);
   const GroundTruthReader reader(dir / "ground_truth.bin");
   ASSERT_EQ(reader.packet_count(), 34u);
   const PacketTruth last = reader.packet(33);

@@ -20,6 +20,7 @@ struct SimulateOptions {
   std::optional<std::size_t> revolutions, acquisitions, laps;
   std::optional<std::uint64_t> seed;
   std::optional<int> threads;
+  bool force = false;
 };
 
 void run(const SimulateOptions& options) {
@@ -43,8 +44,9 @@ void run(const SimulateOptions& options) {
 
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
-  const auto result =
-      sim::run_scenario(scenario, options.out_dir, [&](const sim::ScenarioProgress& p) {
+  const auto result = sim::run_scenario(
+      scenario, options.out_dir,
+      [&](const sim::ScenarioProgress& p) {
         if (p.stage != stage) {
           if (bar) bar->finish();
           stage = p.stage;
@@ -55,8 +57,10 @@ void run(const SimulateOptions& options) {
         } else {
           bar->update_fraction(p.fraction, p.done);
         }
-      });
+      },
+      options.force);
   if (bar) bar->finish();
+  for (const auto& notice : result.notices) std::fprintf(stderr, "zenea: %s\n", notice.c_str());
 
   const auto& d = result.drive;
   std::printf(
@@ -86,7 +90,11 @@ const CommandRegistration simulate_registration("simulate", [](CLI::App& app) {
   cmd->add_option("scenario", options->scenario, "Scenario YAML file (docs/scenarios.md)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", options->out_dir, "Output directory")->required();
+  cmd->add_option("-o,--output", options->out_dir,
+                  "Output directory (written as a whole at the end; docs/run-directories.md)")
+      ->required();
+  cmd->add_flag("--force", options->force,
+                "Replace an existing run directory as a whole (refused otherwise)");
   cmd->add_option("--duration", options->duration_s, "Override run.duration_s (seconds)");
   cmd->add_option("--revolutions", options->revolutions, "Override run.revolutions");
   cmd->add_option("--acquisitions", options->acquisitions, "Override run.acquisitions");
