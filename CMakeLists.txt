@@ -19,7 +19,7 @@ option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
 option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ZENEA_BUILD_TESTS "Build the test suite" ON)
 option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(ZENEA_FUZZ "Build only the sensor model and the libFuzzer targets (needs clang)" OFF)
+option(ZENEA_FUZZ "Build only the parsing libraries and the libFuzzer targets (needs clang)" OFF)
 # A unity build compiles each target's sources a few at a time in one unit, parsing the shared
 # headers (Eigen, OpenCV, gtest, CLI11) once per unit instead of once per file: a full build
 # takes far less CPU, a rebuild after editing one file recompiles its whole unit. tools/test.sh
@@ -103,23 +103,24 @@ pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 find_package(nlohmann_json 3 REQUIRED)
 
-add_subdirectory(sensor_model)
-
-if(ZENEA_FUZZ)
-  add_subdirectory(tests/fuzz)
-  return()
-endif()
-
 find_package(TBB REQUIRED)
 find_package(embree 3 REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(assimp REQUIRED)
 find_package(ZeneaOpenCV REQUIRED)
-find_package(CLI11 REQUIRED)
 
+add_subdirectory(sensor_model)
 add_subdirectory(scenes)
 add_subdirectory(sim)
+
+if(ZENEA_FUZZ)  # the parsers live in these three libraries (and mapping/kitti_scan.cpp)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
+find_package(CLI11 REQUIRED)
+
 add_subdirectory(mapping)
 add_subdirectory(tools)
 

@@ -10,6 +10,7 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/yaml_document.hpp"
 
 namespace zenea::scenes {
 
@@ -101,6 +102,8 @@ Route parse_route(const std::string& yaml, const std::string& source) {
   } catch (const YAML::Exception& e) {
     throw InputError(source + ": not valid YAML: " + e.what());
   }
+  if (const auto problem = sensor::yaml_document_problem(root); !problem.empty())
+    throw ConfigError(source + ": " + problem);
   if (!root.IsMap()) throw ConfigError(source + ": a route must be a YAML map");
   check_keys(root, {"closed", "stop_and_go", "waypoints"}, "", source);
   Route route;

@@ -129,6 +129,22 @@ void require_xyz(const std::vector<Field>& fields, const std::string& where) {
 std::vector<Point> read_records(const std::string& data, std::size_t start, std::size_t n,
                                 const std::vector<Field>& fields, bool ascii, bool swap,
                                 const std::string& name, double time_offset_s = 0.0) {
+  // The header's count against what the file can hold, before anything is allocated for it:
+  // a binary record takes `record` bytes, a text one at least a character and a separator per
+  // value.
+  const std::size_t available = data.size() - std::min(data.size(), start);
+  std::size_t record = 0, values = 0;
+  for (const Field& f : fields) {
+    record += f.scalar.size * f.count;
+    values += f.count;
+  }
+  const std::size_t least_bytes = ascii ? 2 * values - 1 : record;
+  if (n > 0 && (least_bytes == 0 || (available + (ascii ? 1 : 0)) / least_bytes < n))
+    throw InputError(name + ": truncated: " + std::to_string(n) + " points of " +
+                     (ascii ? "at least " + std::to_string(least_bytes) + " characters"
+                            : std::to_string(record) + " bytes") +
+                     " (the header's count) need more than the " + std::to_string(available) +
+                     " bytes after the header at byte offset " + std::to_string(start));
   std::vector<Point> points(n);
   if (ascii) {
     std::istringstream in(data.substr(start));
@@ -146,13 +162,6 @@ std::vector<Point> read_records(const std::string& data, std::size_t start, std:
     }
     return points;
   }
-  std::size_t record = 0;
-  for (const Field& f : fields) record += f.scalar.size * f.count;
-  if (data.size() < start || (data.size() - start) / record < n)
-    throw InputError(name + ": truncated: " + std::to_string(n) + " points of " +
-                     std::to_string(record) + " bytes need " + std::to_string(n * record) +
-                     " bytes after the header at byte offset " + std::to_string(start) +
-                     ", found " + std::to_string(data.size() - std::min(data.size(), start)));
   const char* base = data.data() + start;
   for (std::size_t i = 0; i < n; ++i) {
     const char* rec = base + i * record;
@@ -351,10 +360,23 @@ std::vector<Point> read_ply(const std::filesystem::path& path) {
   if (!ascii && format != "binary_little_endian" && format != "binary_big_endian")
     throw InputError(name + ": unknown PLY format '" + format + "'");
   std::size_t start = body + 1;
+  const auto truncated_before_vertices = [&] {
+    return InputError(name + ": truncated: the elements before the vertices need more than the " +
+                      std::to_string(data.size() - std::min(data.size(), body + 1)) +
+                      " bytes after the header");
+  };
   if (ascii) {
-    for (std::size_t i = 0; i < skip_lines; ++i) start = data.find('\n', start) + 1;
+    for (std::size_t i = 0; i < skip_lines; ++i) {
+      start = data.find('\n', start);
+      if (start == std::string::npos) throw truncated_before_vertices();
+      ++start;
+    }
   } else {
-    for (const auto& [count, bytes] : before) start += count * bytes;
+    for (const auto& [count, bytes] : before) {
+      if (bytes > 0 && (data.size() - std::min(data.size(), start)) / bytes < count)
+        throw truncated_before_vertices();
+      start += count * bytes;
+    }
   }
   return read_records(data, start, vertices, fields, ascii, format == "binary_big_endian", name);
 }
@@ -425,6 +447,10 @@ std::vector<Point> read_pcd(const std::filesystem::path& path) {
                         (s.size == 1 || s.size == 2 || s.size == 4 || s.size == 8));
     if (!valid) throw InputError(name + ": field '" + names[i] + "' has an invalid TYPE/SIZE");
     const std::size_t count = i < counts.size() ? counts[i] : 1;
+    constexpr std::size_t kMaxCount = 1 << 16;  // keeps the record size far from overflowing
+    if (count == 0 || count > kMaxCount)
+      throw InputError(name + ": field '" + names[i] + "' has COUNT " + std::to_string(count) +
+                       " (expected 1 to " + std::to_string(kMaxCount) + ")");
     fields.push_back({role_of(names[i]), s, count, offset});
     offset += s.size * count;
   }

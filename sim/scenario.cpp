@@ -21,6 +21,7 @@
 #include "sensor_model/firing_timing.hpp"
 #include "sensor_model/pcap_io.hpp"
 #include "sensor_model/run_directory.hpp"
+#include "sensor_model/yaml_document.hpp"
 #include "sim/embree_scene.hpp"
 #include "sim/top_view.hpp"
 #include "sim/vehicle_controller.hpp"
@@ -648,6 +649,11 @@ void Scenario::validate() const {
       throw ConfigError("run.duration_s: must be in [0, 36000] s");
     if (run.duration_s > 0 && run.revolutions > 0)
       throw ConfigError("run: give duration_s or revolutions, not both");
+    if (route.closed && run.laps == 0 && run.duration_s == 0 && run.revolutions == 0 &&
+        run.acquisitions == 0)
+      throw ConfigError(
+          "run.laps: 0 drives a closed route until run.duration_s, run.revolutions or "
+          "run.acquisitions ends the run, and none is given (the drive would never end)");
     if (run.capture == CaptureMode::kAcquisitions && g.spacing_m == 0 && g.count == 0 &&
         !route.file_stop_and_go)
       throw ConfigError("run.capture: 'acquisitions' needs route.stop_and_go.spacing_m or count");
@@ -670,6 +676,8 @@ Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::pat
   } catch (const YAML::Exception& e) {
     throw ConfigError(file.string() + ": not valid YAML: " + e.what());
   }
+  if (const auto problem = sensor::yaml_document_problem(root); !problem.empty())
+    throw ConfigError(file.string() + ": " + problem);
   Scenario s;
   s.file = file;
   s.name = file.stem().string();

@@ -92,16 +92,20 @@ same_simulation_bytes() {
 }
 timed "same bytes from both builds" same_simulation_bytes
 
-echo "== fuzz targets (libFuzzer, ${ZENEA_FUZZ_SECONDS:-20} s each)"
+# Every parser, 60 s each (ZENEA_FUZZ_SECONDS), a per-input timeout and a memory limit, so that a
+# hang or a header that makes a reader allocate gigabytes fails like a crash does.
+fuzz_seconds=${ZENEA_FUZZ_SECONDS:-60}
+echo "== fuzz targets (libFuzzer, $fuzz_seconds s each)"
 CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo
 # One target on a scratch copy of its seed corpus, its output in $2 (the corpus stays as committed).
 run_fuzzer() {
   local name=$1 log=$2 work status=0
   work=$(mktemp -d)
-  cp "$root/tests/fuzz/corpus/$name"/* "$work"/
-  "$root/build-fuzz/tests/fuzz/$name" -max_total_time="${ZENEA_FUZZ_SECONDS:-20}" \
-    -print_final_stats=1 "$work" >"$log" 2>&1 || status=$?
+  mkdir "$work/corpus"
+  cp "$root/tests/fuzz/corpus/$name"/* "$work/corpus"/
+  TMPDIR="$work" "$root/build-fuzz/tests/fuzz/$name" -max_total_time="$fuzz_seconds" \
+    -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 "$work/corpus" >"$log" 2>&1 || status=$?
   rm -rf "$work"
   return $status
 }

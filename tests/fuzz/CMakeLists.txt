@@ -1,5 +1,5 @@
 # libFuzzer targets (configure with CXX=clang++ -DZENEA_FUZZ=ON): tests/fuzz/<name>_fuzz.cpp,
-# seed corpus in tests/fuzz/corpus/<name>/. tools/test.sh runs each one briefly.
+# seed corpus in tests/fuzz/corpus/<name>/. tools/test.sh runs each one for a minute.
 file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp)
 foreach(source ${fuzz_sources})
   get_filename_component(name ${source} NAME_WE)
@@ -7,5 +7,7 @@ foreach(source ${fuzz_sources})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(${name} PRIVATE zenea::sensor)
+  target_link_libraries(${name} PRIVATE zenea::sensor zenea::scenes zenea::sim)
 endforeach()
+# The KITTI reader of the mapping library, without the rest of it (OpenCV).
+target_sources(kitti_bin_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/mapping/kitti_scan.cpp)

@@ -86,6 +86,9 @@ TEST(Route, BadFilesNameTheFileAndTheField) {
   EXPECT_THAT(config_error("waypoints:\n  - {x_m: 0, y_m: 0, speed_mps: 0}\n"
                            "  - {x_m: 1, y_m: 0, speed_mps: 0}\n"),
               HasSubstr("every speed_mps is 0"));
+  EXPECT_THAT(config_error("closed: true\nclosed: false\n"),
+              HasSubstr("r.yaml: line 2: key 'closed' given twice (first on line 1)"));
+  EXPECT_THAT(config_error(""), HasSubstr("r.yaml: empty file"));
   EXPECT_THROW(parse_route("waypoints: [", "r.yaml"), InputError);
   EXPECT_THAT([] { load_route("/nonexistent/route.yaml"); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("/nonexistent/route.yaml")));

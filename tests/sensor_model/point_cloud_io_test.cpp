@@ -179,6 +179,31 @@ TEST(PointCloudIo, BadFilesNameTheProblem) {
   write_text(dir / "s.pcd", "FIELDS x y z\nSIZE 4 four 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n");
   EXPECT_THAT(error_of(read_pcd, dir / "s.pcd"),
               HasSubstr("s.pcd: header line 2: 'four' is not a count"));
+  // Header counts are checked against the file before anything is allocated for them: a
+  // 1 KB file claiming 10^12 points is refused at once, naming the file (not std::bad_alloc).
+  write_text(dir / "huge.pcd",
+             "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1000000000000\n"
+             "DATA binary\n" +
+                 std::string(1000, '\0'));
+  EXPECT_THAT(error_of(read_pcd, dir / "huge.pcd"),
+              HasSubstr("huge.pcd: truncated: 1000000000000 points of 12 bytes"));
+  write_text(dir / "huge_ascii.pcd",
+             "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 200000000\nDATA ascii\n1 2 3\n");
+  EXPECT_THAT(error_of(read_pcd, dir / "huge_ascii.pcd"),
+              HasSubstr("huge_ascii.pcd: truncated: 200000000 points of at least 5 characters"));
+  write_text(dir / "huge.ply",
+             "ply\nformat ascii 1.0\nelement vertex 1000000000000\nproperty float x\n"
+             "property float y\nproperty float z\nend_header\n1 2 3\n");
+  EXPECT_THAT(error_of(read_ply, dir / "huge.ply"), HasSubstr("huge.ply: truncated"));
+  write_text(dir / "skip.ply",
+             "ply\nformat ascii 1.0\nelement face 1000000000\nproperty float a\nelement vertex 1\n"
+             "property float x\nproperty float y\nproperty float z\nend_header\n1\n");
+  EXPECT_THAT(error_of(read_ply, dir / "skip.ply"),
+              HasSubstr("skip.ply: truncated: the elements before the vertices"));
+  write_text(dir / "count.pcd",
+             "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 100000000000\n"
+             "POINTS 1\nDATA binary\n");
+  EXPECT_THAT(error_of(read_pcd, dir / "count.pcd"), HasSubstr("count.pcd: field 'z' has COUNT"));
   write_text(dir / "k.bin", std::string(17, '\0'));
   EXPECT_THAT(error_of(read_kitti_bin, dir / "k.bin"), HasSubstr("not a multiple of 16 bytes"));
   EXPECT_THROW(parse_cloud_format("las"), ConfigError);

@@ -36,6 +36,33 @@ TEST(Scenario, EmptyFileGivesTheComponentDefaults) {
   EXPECT_EQ(s.sensor.seed, s.seed);
 }
 
+std::string error_of(const std::string& yaml) {
+  try {
+    parse_scenario(yaml, "x.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Scenario, DuplicateKeysAndEmptyFilesAreErrorsNamingTheFile) {
+  EXPECT_EQ(error_of("run: {laps: 1}\nseed: 3\nrun: {laps: 2}\n"),
+            "x.yaml: line 3: key 'run' given twice (first on line 1)");
+  EXPECT_EQ(error_of("route:\n  speed_mps: 2\n  speed_mps: 3\n"),
+            "x.yaml: line 3: key 'speed_mps' given twice (first on line 2)");
+  EXPECT_EQ(error_of(""), "x.yaml: empty file (no YAML document)");
+  EXPECT_EQ(error_of("# only a comment\n"), "x.yaml: empty file (no YAML document)");
+}
+
+TEST(Scenario, NoLapLimitNeedsAnotherLimit) {
+  // laps: 0 drives a closed route until another limit ends the run; without one it would never
+  // end.
+  EXPECT_EQ(error_of("run: {laps: 0}").rfind("x.yaml: run.laps: 0 drives a closed route", 0), 0u)
+      << error_of("run: {laps: 0}");
+  EXPECT_EQ(parse_scenario("run: {laps: 0, duration_s: 2}", "x.yaml").run.laps, 0u);
+  EXPECT_EQ(parse_scenario("run: {laps: 0, revolutions: 3}", "x.yaml").run.laps, 0u);
+}
+
 TEST(Scenario, ReadsEverySection) {
   const auto s = parse_scenario(R"(
 seed: 42

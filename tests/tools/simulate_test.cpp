@@ -206,5 +206,15 @@ TEST(SimulateCommand, AFullDiskLeavesTheEarlierRunAsItWas) {
   EXPECT_THAT(test::read_text(scratch / "listing"), Not(HasSubstr("staging")));
 }
 
+// Finding 1: `--laps 0` without another limit would drive forever; it is refused at once
+// (exit 2) and nothing is written.
+TEST(SimulateCommand, LapsZeroWithoutAnotherLimitIsRefused) {
+  const auto dir = test::scratch_dir() / "run";
+  const auto result =
+      test::run_cli("simulate '" + kScenario + "' -o '" + dir.string() + "' --laps 0");
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("run.laps: 0 drives a closed route"));
+  EXPECT_FALSE(fs::exists(dir));
+}
 }  // namespace
 }  // namespace zenea

@@ -1,0 +1,2 @@
+route:
+  waypoints: [[0, 0]]

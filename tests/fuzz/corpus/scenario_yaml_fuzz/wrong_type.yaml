@@ -1,0 +1,2 @@
+route:
+  speed_mps: fast
