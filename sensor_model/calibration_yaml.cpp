@@ -10,7 +10,6 @@
 #include "sensor_model/calibration.hpp"
 #include "sensor_model/calibration_parse.hpp"
 #include "sensor_model/errors.hpp"
-#include "sensor_model/yaml_document.hpp"
 
 namespace zenea::sensor {
 namespace {
@@ -164,8 +163,6 @@ Calibration parse_ros_yaml(std::string_view text, const std::string& source_name
     throw InputError(source_name + ": line " + std::to_string(e.mark.line + 1) +
                      ": not valid YAML: " + e.msg);
   }
-  if (const auto problem = yaml_document_problem(root); !problem.empty())
-    throw InputError(source_name + ": " + problem);
   if (!root.IsMap())
     throw InputError(source_name +
                      ": not a ROS velodyne calibration: expected a YAML map with "

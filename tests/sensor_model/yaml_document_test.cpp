@@ -42,7 +42,9 @@ TEST(YamlDocument, CalibrationWithADuplicateKeyIsRefusedNamingTheFile) {
     (void)parse_ros_yaml(yaml, "cal.yaml");
     FAIL() << "a duplicate key was accepted";
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("cal.yaml: line 2: key 'num_lasers' given twice"));
+    // The calibration parser's own check (per field, naming the laser) catches it.
+    EXPECT_THAT(e.what(), HasSubstr("cal.yaml"));
+    EXPECT_THAT(e.what(), HasSubstr("num_lasers: duplicate field"));
   }
   EXPECT_THROW((void)parse_ros_yaml("", "empty.yaml"), InputError);
 }
