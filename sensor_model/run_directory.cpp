@@ -38,7 +38,7 @@ std::string staging_prefix(const fs::path& directory) {
   return "." + directory.filename().string() + ".staging-";
 }
 
-std::string system_error(const std::string& what) {
+std::string errno_message(const std::string& what) {
   return what + " (" + std::strerror(errno) + ")";
 }
 
@@ -117,7 +117,7 @@ void verify_entry(const fs::path& directory, const nlohmann::json& entry) {
 
 std::uint64_t file_checksum(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw InputError(system_error(path.string() + ": cannot open for reading"));
+  if (fd < 0) throw InputError(errno_message(path.string() + ": cannot open for reading"));
   const std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(),
                                                                        &XXH3_freeState);
   XXH3_64bits_reset(state.get());
@@ -126,7 +126,7 @@ std::uint64_t file_checksum(const fs::path& path) {
     const ssize_t n = ::read(fd, buffer.data(), buffer.size());
     if (n < 0 && errno == EINTR) continue;
     if (n < 0) {
-      const std::string message = system_error(path.string() + ": read failed");
+      const std::string message = errno_message(path.string() + ": read failed");
       ::close(fd);
       throw InputError(message);
     }
@@ -151,7 +151,7 @@ DirectoryLock::DirectoryLock(const fs::path& directory, Mode mode) {
   fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     if (mode == Mode::kShared) return;  // not writable: no zenea process writes there either
-    throw InputError(system_error(lock.string() + ": cannot create the lock"));
+    throw InputError(errno_message(lock.string() + ": cannot create the lock"));
   }
   if (::flock(fd_, (mode == Mode::kExclusive ? LOCK_EX : LOCK_SH) | LOCK_NB) != 0) {
     const std::string holder = lock_holder(fd_);
@@ -258,8 +258,8 @@ std::vector<ManifestFile> OutputDirectory::commit(nlohmann::json manifest) {
   } else if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, path_.c_str(), RENAME_EXCHANGE) !=
              0) {
     if (errno != EINVAL && errno != ENOSYS)
-      throw InputError(system_error(path_.string() + ": cannot exchange it with its staging "
-                                                     "directory"));
+      throw InputError(errno_message(path_.string() + ": cannot exchange it with its staging "
+                                                      "directory"));
     const fs::path aside =
         path_.parent_path() / (staging_prefix(path_) + "old-" + std::to_string(::getpid()));
     fs::rename(path_, aside, error);

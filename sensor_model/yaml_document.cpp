@@ -7,7 +7,7 @@
 namespace zenea::sensor {
 namespace {
 
-std::string line_of(const YAML::Node& node) { return std::to_string(node.Mark().line + 1); }
+std::string key_line(const YAML::Node& node) { return std::to_string(node.Mark().line + 1); }
 
 // Depth-first over maps and sequences; the first duplicate key found.
 std::string duplicate_key(const YAML::Node& node) {
@@ -21,8 +21,8 @@ std::string duplicate_key(const YAML::Node& node) {
       if (key.IsScalar()) {
         const auto [first, inserted] = seen.emplace(key.Scalar(), key);
         if (!inserted)
-          return "line " + line_of(key) + ": key '" + key.Scalar() +
-                 "' given twice (first on line " + line_of(first->second) + ")";
+          return "line " + key_line(key) + ": key '" + key.Scalar() +
+                 "' given twice (first on line " + key_line(first->second) + ")";
       }
       if (auto problem = duplicate_key(entry.second); !problem.empty()) return problem;
     }

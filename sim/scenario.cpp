@@ -1022,8 +1022,7 @@ PreparedScenario prepare_scenario(const Scenario& scenario) {
 namespace {
 
 /// A stage's progress: `done` of `total` `unit`s (total 0: not counted).
-using Report =
-    std::function<void(const char* stage, double done, double total, const char* unit)>;
+using Report = std::function<void(const char* stage, double done, double total, const char* unit)>;
 
 /// Writes a stage's wall time into the manifest's timings ("top view" -> "top_view_s").
 class StageTimer {

@@ -92,10 +92,10 @@ same_simulation_bytes() {
 }
 timed "same bytes from both builds" same_simulation_bytes
 
-# Every parser, 60 s each (ZENEA_FUZZ_SECONDS), a per-input timeout and a memory limit, so that a
-# hang or a header that makes a reader allocate gigabytes fails like a crash does.
+# Every parser, 60 s (ZENEA_FUZZ_SECONDS), a per-input timeout and a memory limit, so that a hang
+# or a header that makes a reader allocate gigabytes fails like a crash does.
 fuzz_seconds=${ZENEA_FUZZ_SECONDS:-60}
-echo "== fuzz targets (libFuzzer, $fuzz_seconds s each)"
+echo "== fuzz targets (libFuzzer, all at once for $fuzz_seconds s)"
 CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo
 # One target on a scratch copy of its seed corpus, its output in $2 (the corpus stays as committed).
@@ -109,29 +109,29 @@ run_fuzzer() {
   rm -rf "$work"
   return $status
 }
-# The targets $jobs at a time, each on a core of its own for its whole time (the time limit is
-# wall time: more at once would fuzz each less).
+# Every target at once, for the same wall time: the step costs $fuzz_seconds s however many
+# parsers there are (each gets its share of the cores; the counts of runs are in the logs).
 fuzz_start=$SECONDS
 fuzz_logs=$(mktemp -d)
 fuzz_targets=()
-for corpus in "$root"/tests/fuzz/corpus/*/; do fuzz_targets+=("$(basename "$corpus")"); done
-for ((first = 0; first < ${#fuzz_targets[@]}; first += jobs)); do
-  pids=()
-  for name in "${fuzz_targets[@]:first:jobs}"; do
-    run_fuzzer "$name" "$fuzz_logs/$name.log" &
-    pids+=($!)
-  done
-  for k in "${!pids[@]}"; do
-    name=${fuzz_targets[first + k]}
-    if ! wait "${pids[k]}"; then
-      kill "${pids[@]}" 2>/dev/null || true
-      tail -n 40 "$fuzz_logs/$name.log"
-      echo "fuzz: $name failed (its log above)"
-      exit 1
-    fi
-    echo "$name:" && tail -n 3 "$fuzz_logs/$name.log"
-  done
+pids=()
+for corpus in "$root"/tests/fuzz/corpus/*/; do
+  name=$(basename "$corpus")
+  fuzz_targets+=("$name")
+  run_fuzzer "$name" "$fuzz_logs/$name.log" &
+  pids+=($!)
 done
+fuzz_failed=()
+for k in "${!pids[@]}"; do
+  name=${fuzz_targets[k]}
+  if wait "${pids[k]}"; then
+    echo "$name: $(grep -o 'stat::number_of_executed_units: [0-9]*' "$fuzz_logs/$name.log")"
+  else
+    tail -n 40 "$fuzz_logs/$name.log"
+    fuzz_failed+=("$name")
+  fi
+done
+[ ${#fuzz_failed[@]} -eq 0 ] || { echo "fuzz: ${fuzz_failed[*]} failed (logs above)"; exit 1; }
 rm -rf "$fuzz_logs"
 echo "-- fuzz runs: $((SECONDS - fuzz_start)) s"
 echo "fuzz: all targets ran without a crash (total $SECONDS s)"

@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-void write_text(const fs::path& path, const std::string& text) {
+void write_run_file(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
   std::ofstream(path, std::ios::binary) << text;
 }
@@ -40,7 +40,7 @@ std::string message_of(const std::function<void()>& call) {
 
 TEST(FileChecksum, IsXxh3Of64Bits) {
   const auto dir = test::scratch_dir();
-  write_text(dir / "empty", "");
+  write_run_file(dir / "empty", "");
   EXPECT_EQ(checksum_hex(file_checksum(dir / "empty")), "2d06800538d394c2");  // XXH3-64 of ""
   EXPECT_THAT(message_of([&] { file_checksum(dir / "missing"); }), HasSubstr("missing"));
 }
@@ -49,8 +49,8 @@ TEST(OutputDirectory, NothingAppearsUntilCommitAndThenEveryFileIsListed) {
   const auto out = test::scratch_dir() / "run";
   {
     OutputDirectory run(out, false);
-    write_text(run.staging() / "a.txt", "alpha");
-    write_text(run.staging() / "sub" / "b.bin", "beta!");
+    write_run_file(run.staging() / "a.txt", "alpha");
+    write_run_file(run.staging() / "sub" / "b.bin", "beta!");
     EXPECT_FALSE(fs::exists(out));
     const auto files = run.commit({{"tool", "test"}});
     ASSERT_EQ(files.size(), 2u);
@@ -70,7 +70,7 @@ TEST(OutputDirectory, AnUncommittedRunLeavesNothing) {
   const auto out = test::scratch_dir() / "run";
   {
     OutputDirectory run(out, false);
-    write_text(run.staging() / "capture.pcap", "half");
+    write_run_file(run.staging() / "capture.pcap", "half");
   }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(companions(out), std::vector<std::string>{".run.lock"});
@@ -80,14 +80,14 @@ TEST(OutputDirectory, AnEarlierRunIsRefusedUnlessReplacedAsAWhole) {
   const auto out = test::scratch_dir() / "run";
   {
     OutputDirectory run(out, false);
-    write_text(run.staging() / "old_only.txt", "old");
-    write_text(run.staging() / "shared.txt", "old");
+    write_run_file(run.staging() / "old_only.txt", "old");
+    write_run_file(run.staging() / "shared.txt", "old");
     run.commit({});
   }
   EXPECT_THAT(message_of([&] { OutputDirectory again(out, false); }), HasSubstr("--force"));
   {
     OutputDirectory run(out, true);
-    write_text(run.staging() / "shared.txt", "new");
+    write_run_file(run.staging() / "shared.txt", "new");
     EXPECT_EQ(test::read_text(out / "shared.txt"), "old");  // untouched until the commit
     run.commit({});
   }
@@ -102,11 +102,11 @@ TEST(OutputDirectory, AnEmptyDirectoryIsUsedButAForeignOneIsNeverReplaced) {
   fs::create_directories(dir / "empty");
   {
     OutputDirectory run(dir / "empty", false);
-    write_text(run.staging() / "x", "x");
+    write_run_file(run.staging() / "x", "x");
     run.commit({});
   }
   EXPECT_TRUE(fs::is_regular_file(dir / "empty" / "x"));
-  write_text(dir / "mine" / "thesis.tex", "years of work");
+  write_run_file(dir / "mine" / "thesis.tex", "years of work");
   EXPECT_THAT(message_of([&] { OutputDirectory run(dir / "mine", true); }),
               HasSubstr("not a directory zenea wrote"));
   EXPECT_TRUE(fs::is_regular_file(dir / "mine" / "thesis.tex"));
@@ -132,7 +132,7 @@ TEST(OutputDirectory, OneWriterAtATimeAndNoWriterWhileReading) {
 
 TEST(OutputDirectory, TheNextRunRemovesAndReportsWhatAKilledRunLeft) {
   const auto out = test::scratch_dir() / "run";
-  write_text(out.parent_path() / ".run.staging-4242" / "capture.pcap", "12345678");
+  write_run_file(out.parent_path() / ".run.staging-4242" / "capture.pcap", "12345678");
   OutputDirectory run(out, false);
   ASSERT_EQ(run.notices().size(), 1u);
   EXPECT_THAT(run.notices()[0], HasSubstr(".run.staging-4242 (8 bytes)"));
@@ -144,18 +144,18 @@ TEST(VerifyManifest, NamesTheFileThatDiffers) {
   const auto out = test::scratch_dir() / "run";
   {
     OutputDirectory run(out, false);
-    write_text(run.staging() / "capture.pcap", "0123456789");
-    write_text(run.staging() / "trajectory.txt", "poses");
+    write_run_file(run.staging() / "capture.pcap", "0123456789");
+    write_run_file(run.staging() / "trajectory.txt", "poses");
     run.commit({});
   }
   verify_manifest(out);
   verify_listed_file(out / "capture.pcap");
-  write_text(out / "capture.pcap", "0123456780");  // one byte changed
+  write_run_file(out / "capture.pcap", "0123456780");  // one byte changed
   EXPECT_THAT(message_of([&] { verify_manifest(out); }),
               AllOf(HasSubstr("capture.pcap"), HasSubstr("checksum")));
   EXPECT_THAT(message_of([&] { verify_listed_file(out / "capture.pcap"); }),
               HasSubstr("capture.pcap: checksum"));
-  write_text(out / "capture.pcap", "01234");  // cut
+  write_run_file(out / "capture.pcap", "01234");  // cut
   EXPECT_THAT(message_of([&] { verify_manifest(out); }), HasSubstr("capture.pcap: 5 bytes"));
   fs::remove(out / "capture.pcap");
   EXPECT_THAT(message_of([&] { verify_manifest(out); }), HasSubstr("capture.pcap: missing"));
@@ -166,8 +166,8 @@ TEST(VerifyManifest, NamesTheFileThatDiffers) {
 
 TEST(VerifyManifest, RefusesPathsOutsideTheDirectory) {
   const auto dir = test::scratch_dir();
-  write_text(dir / "run" / "manifest.json",
-             R"({"files": [{"name": "../secret", "bytes": 1, "xxh3_64": "0"}]})");
+  write_run_file(dir / "run" / "manifest.json",
+                 R"({"files": [{"name": "../secret", "bytes": 1, "xxh3_64": "0"}]})");
   EXPECT_THAT(message_of([&] { verify_manifest(dir / "run"); }), HasSubstr("outside"));
 }
 
