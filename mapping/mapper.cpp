@@ -89,8 +89,13 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   // this revolution: the motion across it says nothing about the motion during a revolution.
   const double period_s =
       std::max(config_.nominal_period_s, input.end_stamp_s - input.start_stamp_s);
-  const bool across_gap = have_reference_ && dt_s > kGapPeriods * period_s;
-  const Transform2d predicted = predicted_motion(dt_s, across_gap, result.stamp_s);
+  // After a sensor-clock jump or reset the stamps say nothing about the time since the
+  // reference: nothing is extrapolated across it, registration places the revolution from the
+  // reference's pose (a new trajectory segment, sensor::Revolution::segment_start).
+  const bool new_segment = have_reference_ && input.segment_start;
+  const bool across_gap = have_reference_ && (new_segment || dt_s > kGapPeriods * period_s);
+  const Transform2d predicted =
+      new_segment ? Transform2d{} : predicted_motion(dt_s, across_gap, result.stamp_s);
   result.T_reference_predicted = predicted;
 
   // Motion compensation (beyond the paper): points moved to the revolution's middle.
@@ -180,7 +185,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   if (maps.valid && result.registered) {
     result.in_global_map =
         global_.add(maps, result.T_map_plane, result.T_world_sensor, *revolution, labels);
-    if (have_reference_ && dt_s > 0.0) {
+    if (have_reference_ && dt_s > 0.0 && !new_segment) {
       if (across_gap) {
         gap_step_ = result.T_reference_current;
         gap_step_dt_s_ = dt_s;
@@ -215,7 +220,7 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   const double period_s =
       std::max(config_.nominal_period_s, input.end_stamp_s - input.start_stamp_s);
   deskewed_ = input;
-  result.odometry = odometry_->add(deskewed_, result.stamp_s, period_s);
+  result.odometry = odometry_->add(deskewed_, result.stamp_s, period_s, input.segment_start);
   result.first = result.odometry.first;
   result.registered = result.odometry.registered;
   result.T_world_sensor = result.odometry.T_world_sensor;

@@ -13,7 +13,9 @@
 // the previous step (constant velocity) and is not added to the global maps; the next revolution
 // registers against the last one that had local maps. Across a gap in the capture (stop-and-go
 // acquisitions) the prediction is the last step across a gap, and the velocity that motion
-// compensation uses comes only from steps without a gap.
+// compensation uses comes only from steps without a gap. Across a sensor-clock jump or reset
+// (sensor::Revolution::segment_start) nothing is predicted: the revolution is registered from
+// the reference's pose, and its step teaches no velocity.
 
 #include <chrono>
 #include <memory>

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <string_view>
 #include <system_error>
 
 #include "sensor_model/errors.hpp"
@@ -134,13 +135,25 @@ struct PcapReader::Impl {
     offset = static_cast<std::uint64_t>(std::ftell(pcap_file(pcap)));
   }
 
+  // libpcap says "truncated" when the file ends inside a record (header or data, pcap and
+  // pcapng); anything else (a record longer than the snapshot length, a bad block) is corrupt.
+  bool is_cut(const char* error, std::uint64_t record_offset) const {
+    return record_offset < size && std::string_view(error).find("truncated") != std::string::npos;
+  }
+
   bool next(CapturedPacket& packet) {
     for (;;) {
       pcap_pkthdr* header = nullptr;
       const u_char* data = nullptr;
       const std::uint64_t record_offset = offset;
+      if (stats.cut_at_offset) return false;
       const int status = pcap_next_ex(pcap, &header, &data);
       if (status == PCAP_ERROR_BREAK) return false;
+      if (status != 1 && !config.strict && is_cut(pcap_geterr(pcap), record_offset)) {
+        stats.cut_at_offset = record_offset;
+        stats.cut_bytes = size - record_offset;
+        return false;
+      }
       if (status != 1) {
         throw InputError(name + ": corrupt or truncated record " + std::to_string(stats.records) +
                          " at byte offset " + std::to_string(record_offset) +

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -31,7 +32,11 @@ using Ipv4Address = std::array<std::uint8_t, 4>;
 struct PcapReaderConfig {
   std::uint16_t data_port = kDataPort;          // UDP destination port of data packets
   std::uint16_t position_port = kPositionPort;  // counted separately, then skipped
-  void validate() const;                        // ports 1..65535 and distinct
+  /// A file cut inside its last record (a recorder killed mid-write): false reads every
+  /// complete record before the cut and reports where it was (PcapStats::cut_at_offset), as
+  /// tcpdump and Wireshark do; true throws InputError naming the offset (--strict).
+  bool strict = false;
+  void validate() const;  // ports 1..65535 and distinct
 };
 
 /// One data packet as it was captured.
@@ -51,11 +56,16 @@ struct PcapStats {
   std::uint64_t foreign_packets = 0;     // non-IPv4, non-UDP, IP fragments, other ports
   std::uint64_t truncated_frames = 0;    // caplen < len, or shorter than its headers say
   std::uint64_t wrong_size_packets = 0;  // to the data port, but payload != 1206 bytes
+  /// Set when the file ends inside a record (not strict): that record's byte offset; the
+  /// cut_bytes from there to the end were not read.
+  std::optional<std::uint64_t> cut_at_offset;
+  std::uint64_t cut_bytes = 0;
 };
 
 /// Reads a pcap or pcapng file with Ethernet (optionally one 802.1Q tag) or Linux "cooked"
-/// link layer. A corrupt or truncated FILE (bad magic, truncated header or record) throws
-/// InputError naming the file, the record number and the byte offset.
+/// link layer. A corrupt FILE (bad magic, truncated file header, a record libpcap cannot read)
+/// throws InputError naming the file, the record number and the byte offset; a file cut inside
+/// its last record ends there (PcapReaderConfig::strict).
 class PcapReader {
  public:
   explicit PcapReader(const std::filesystem::path& path, PcapReaderConfig config = {});

@@ -33,6 +33,9 @@ struct Revolution {
   std::vector<Point> points;
   std::size_t packets = 0;          // packets that contributed
   std::size_t dropped_packets = 0;  // gaps detected inside this revolution
+  /// The first revolution after a sensor-clock jump or reset (revolution.hpp): it starts a new
+  /// trajectory segment, and the time since the revolution before says nothing about the motion.
+  bool segment_start = false;
 };
 
 }  // namespace zenea::sensor

@@ -1,9 +1,12 @@
 #include "sensor_model/revolution.hpp"
 
+#include <xxhash.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "sensor_model/errors.hpp"
 #include "sensor_model/firing_timing.hpp"
@@ -94,9 +97,19 @@ void RevolutionAssembler::check_gaps(const DataPacket& packet, ReturnMode mode, 
   }
 }
 
-void RevolutionAssembler::add(const DataPacket& packet) {
+void RevolutionAssembler::add(const DataPacket& packet, bool after_clock_jump) {
   const ReturnMode mode = detect_return_mode(packet, converter_.model());
   const double stamp_s = clock_.unwrap(packet.stamp_us_since_hour);
+  if (after_clock_jump && stats_.packets > 0) {
+    close_current(false);
+    last_rotation_.reset();
+    last_first_rotation_.reset();
+    last_stamp_s_.reset();
+    segment_start_pending_ = true;
+    ++stats_.clock_jumps;
+    stats_.earlier_segments_s += stats_.last_stamp_s - stats_.segment_start_s;
+    stats_.segment_start_s = stamp_s;
+  }
   check_gaps(packet, mode, stamp_s);
   if (last_stamp_s_ && stamp_s - *last_stamp_s_ > config_.split_gap_s) {
     close_current(false);
@@ -112,7 +125,7 @@ void RevolutionAssembler::add(const DataPacket& packet) {
       stats_.rotation_time_s += stamp_s - *last_stamp_s_;
     }
   }
-  if (stats_.packets == 0) stats_.first_stamp_s = stamp_s;
+  if (stats_.packets == 0) stats_.first_stamp_s = stats_.segment_start_s = stamp_s;
   stats_.last_stamp_s = stamp_s;
   ++stats_.packets;
 
@@ -179,6 +192,7 @@ void RevolutionAssembler::close_current(bool ended_at_cut) {
   const std::size_t capacity = current_.points.size();
   if (complete || config_.keep_partial_revolutions) {
     current_.index = next_index_++;
+    current_.segment_start = std::exchange(segment_start_pending_, false);
     if (current_.points.empty()) {
       current_.start_stamp_s = current_.end_stamp_s = last_stamp_s_.value_or(0.0);
     } else {
@@ -215,6 +229,10 @@ void CaptureConfig::validate() const {
   if (status_scan_packets < kStatusSequencePackets)
     throw ConfigError("CaptureConfig.status_scan_packets: must be >= 4160 (one sequence), got " +
                       std::to_string(status_scan_packets));
+  require_config(reorder_window_packets >= 1 && reorder_window_packets <= 4096,
+                 "CaptureConfig.reorder_window_packets", "in [1, 4096]");
+  require_config(clock_jump_s >= 0.01 && clock_jump_s <= 3600.0, "CaptureConfig.clock_jump_s",
+                 "in [0.01, 3600] s");
 }
 
 namespace {
@@ -258,7 +276,7 @@ CaptureReader::CaptureReader(const std::filesystem::path& pcap,
     }
     if (pending_.empty()) first_captured = captured;
     ++votes[static_cast<std::size_t>(model)];
-    pending_.push_back(*packet);
+    pending_.push_back(arrival_of(*packet, captured));
   }
   if (pending_.empty()) {
     const PcapStats& s = reader_.stats();
@@ -268,21 +286,24 @@ CaptureReader::CaptureReader(const std::filesystem::path& pcap,
                      std::to_string(s.foreign_packets) + " foreign, " +
                      std::to_string(s.truncated_frames) + " truncated, " +
                      std::to_string(s.wrong_size_packets) + " of the wrong size, " +
-                     std::to_string(undecodable_) + " undecodable)");
+                     std::to_string(undecodable_) + " undecodable)" +
+                     (s.cut_at_offset ? "; the file is cut inside the record at byte offset " +
+                                            std::to_string(*s.cut_at_offset)
+                                      : ""));
   }
   model_ = static_cast<SensorModel>(std::max_element(votes.begin(), votes.end()) - votes.begin());
   // Packets of the other block layout (64E vs. 32E/VLP-16) cannot be decoded as this model.
-  std::erase_if(pending_, [&](const DataPacket& packet) {
-    const bool mismatch = is_hdl64e_layout(packet) != (model_ == SensorModel::kHdl64e);
+  std::erase_if(pending_, [&](const Arrival& arrival) {
+    const bool mismatch = is_hdl64e_layout(arrival.packet) != (model_ == SensorModel::kHdl64e);
     mismatched_ += mismatch ? 1 : 0;
     return mismatch;
   });
-  return_mode_ = detect_return_mode(pending_.front(), model_);
+  return_mode_ = detect_return_mode(pending_.front().packet, model_);
 
   double hour_start_s = 0.0;
   if (config_.absolute_time) {
     const double record_s = static_cast<double>(first_captured.record_stamp_ns) * 1e-9;
-    const double in_hour_s = pending_.front().stamp_us_since_hour * 1e-6;
+    const double in_hour_s = pending_.front().packet.stamp_us_since_hour * 1e-6;
     hour_start_s = std::round((record_s - in_hour_s) / 3600.0) * 3600.0;
   }
 
@@ -311,7 +332,13 @@ CaptureReader::CaptureReader(const std::filesystem::path& pcap,
       PointConverter(calibration_, model_, config_.conversion), config_.revolution, hour_start_s);
 }
 
-bool CaptureReader::read_packet(DataPacket& packet) {
+CaptureReader::Arrival CaptureReader::arrival_of(DataPacket packet,
+                                                 const CapturedPacket& captured) {
+  return {std::move(packet), static_cast<double>(captured.record_stamp_ns) * 1e-9,
+          XXH3_64bits(captured.payload.data(), captured.payload.size())};
+}
+
+bool CaptureReader::read_arrival(Arrival& arrival) {
   CapturedPacket captured;
   while (reader_.next(captured)) {
     if (progress_ && reader_.stats().data_packets % kProgressEveryPackets == 0)
@@ -325,33 +352,106 @@ bool CaptureReader::read_packet(DataPacket& packet) {
       ++mismatched_;
       continue;
     }
-    packet = *decoded;
+    arrival = arrival_of(std::move(*decoded), captured);
     return true;
   }
   return false;
+}
+
+void CaptureReader::receive(Arrival arrival) {
+  constexpr double kHourS = 3600.0;
+  const double stamp_s = arrival.packet.stamp_us_since_hour * 1e-6;
+  double sensor_s = stamp_s;
+  if (last_received_) {
+    // The step on the sensor clock (across its hourly wrap) against the record clock's.
+    double step_s = std::remainder(stamp_s - last_received_->stamp_s, kHourS);
+    const double record_step_s = arrival.record_s - last_received_->record_s;
+    if (std::abs(step_s - record_step_s) > config_.clock_jump_s) {
+      // A jump or reset: what came before it goes out first, in order, and the window starts
+      // afresh on the record clock's step.
+      while (!window_.empty()) release_oldest();
+      jump_before_next_release_ = true;
+      last_released_s_.reset();
+      step_s = record_step_s;
+    }
+    sensor_s = last_received_->sensor_s + step_s;
+  }
+  last_received_ = Received{sensor_s, stamp_s, arrival.record_s};
+
+  const auto same = [&](std::uint64_t hash) { return hash == arrival.payload_hash; };
+  if (std::any_of(window_.begin(), window_.end(),
+                  [&](const Waiting& w) { return same(w.arrival.payload_hash); }) ||
+      std::any_of(released_hashes_.begin(), released_hashes_.end(), same)) {
+    ++duplicates_;
+    return;
+  }
+  if (last_released_s_ && sensor_s < *last_released_s_) {
+    ++late_;
+    return;
+  }
+  const auto place = std::upper_bound(window_.begin(), window_.end(), sensor_s,
+                                      [](double s, const Waiting& w) { return s < w.sensor_s; });
+  if (place != window_.end()) ++reordered_;
+  window_.insert(place, Waiting{sensor_s, std::move(arrival)});
+  if (window_.size() > config_.reorder_window_packets) release_oldest();
+}
+
+void CaptureReader::release_oldest() {
+  Waiting oldest = std::move(window_.front());
+  window_.pop_front();
+  last_released_s_ = oldest.sensor_s;
+  released_hashes_.push_back(oldest.arrival.payload_hash);
+  if (released_hashes_.size() > config_.reorder_window_packets) released_hashes_.pop_front();
+  if (model_ == SensorModel::kHdl64e) status_.feed(oldest.arrival.packet);
+  assembler_->add(oldest.arrival.packet, std::exchange(jump_before_next_release_, false));
 }
 
 bool CaptureReader::next(Revolution& revolution) {
   for (;;) {
     if (assembler_->pop(revolution)) return true;
     if (finished_) return false;
-    DataPacket packet;
+    Arrival arrival;
     if (!pending_.empty()) {
-      packet = pending_.front();
+      receive(std::move(pending_.front()));
       pending_.pop_front();
-    } else if (!read_packet(packet)) {
+    } else if (read_arrival(arrival)) {
+      receive(std::move(arrival));
+    } else if (!window_.empty()) {
+      release_oldest();
+    } else {
       assembler_->finish();
       finished_ = true;
       if (progress_) progress_(reader_.bytes_read(), reader_.file_size());
-      continue;
     }
-    if (model_ == SensorModel::kHdl64e) status_.feed(packet);
-    assembler_->add(packet);
   }
 }
 
 CaptureStats CaptureReader::stats() const {
-  return {reader_.stats(), assembler_->stats(), undecodable_, mismatched_};
+  return {reader_.stats(), assembler_->stats(), undecodable_, mismatched_,
+          duplicates_,     reordered_,          late_};
+}
+
+std::vector<std::string> CaptureReader::warnings() const {
+  const std::string file = path_.string() + ": ";
+  const std::string window = std::to_string(config_.reorder_window_packets);
+  const auto n = [](std::uint64_t count) { return std::to_string(count); };
+  const PcapStats& pcap = reader_.stats();
+  std::vector<std::string> lines;
+  if (pcap.cut_at_offset)
+    lines.push_back(file + "cut inside the record at byte offset " + n(*pcap.cut_at_offset) +
+                    " (its last " + n(pcap.cut_bytes) + " bytes): read the " +
+                    n(pcap.data_packets) + " data packets before it (--strict refuses)");
+  if (duplicates_ > 0) lines.push_back(file + n(duplicates_) + " duplicate packets dropped");
+  if (reordered_ > 0)
+    lines.push_back(file + n(reordered_) + " packets out of sensor-clock order put back in order");
+  if (late_ > 0)
+    lines.push_back(file + n(late_) + " packets further out of order than the reorder window (" +
+                    window + " packets) dropped");
+  if (const auto jumps = assembler_->stats().clock_jumps; jumps > 0)
+    lines.push_back(file + n(jumps) +
+                    " sensor-clock jumps or resets (against the pcap record clock): the "
+                    "trajectory starts a new segment after each");
+  return lines;
 }
 
 }  // namespace zenea::sensor

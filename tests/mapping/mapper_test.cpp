@@ -250,5 +250,24 @@ TEST(MapperStopAndGo, IcpFindsATurnBetweenTwoStops) {
   EXPECT_NEAR(after_turn.T_reference_current.y_m, 2.5 * std::sin(heading), 0.1);
 }
 
+// Finding 3: the sensor clock jumps 600 s between two revolutions (revolution assembly marks the
+// second sensor::Revolution::segment_start). The step across it is registered from the
+// reference's pose, not predicted from 600 s of the last velocity (5 m/s: 3 km), and the
+// velocity is not learnt from it.
+TEST(MapperClockJump, TheRevolutionAfterAJumpIsRegisteredNotExtrapolated) {
+  Mapper mapper(robust_config(RefineMethod::kIcp));
+  unsigned seed = 1;
+  for (int k = 0; k < 5; ++k) mapper.add(revolution_at_stop(0.5 * k, 0.0, 0.0, 0.1 * k, seed++));
+  sensor::Revolution after_jump = revolution_at_stop(2.5, 0.0, 0.0, 600.5, seed++);
+  after_jump.segment_start = true;
+  const RevolutionResult after = mapper.add(after_jump);
+  EXPECT_NEAR(after.T_reference_predicted.x_m, 0.0, 1e-12);
+  ASSERT_TRUE(after.registered) << after.failure;
+  EXPECT_NEAR(after.T_map_plane.x_m, 2.5, 0.1);
+  EXPECT_NEAR(after.T_map_plane.y_m, 0.0, 0.1);
+  const RevolutionResult next = mapper.add(revolution_at_stop(3.0, 0.0, 0.0, 600.6, seed++));
+  EXPECT_NEAR(next.T_reference_predicted.x_m, 0.5, 0.05);  // the velocity from before the jump
+  EXPECT_NEAR(next.T_map_plane.x_m, 3.0, 0.1);
+}
 }  // namespace
 }  // namespace zenea::mapping

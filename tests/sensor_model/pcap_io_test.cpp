@@ -54,9 +54,11 @@ std::vector<CapturedPacket> read_all(PcapReader& reader) {
   return packets;
 }
 
-std::string error_of(const std::filesystem::path& path) {
+std::string error_of(const std::filesystem::path& path, bool strict = false) {
   try {
-    PcapReader reader(path);
+    PcapReaderConfig config;
+    config.strict = strict;
+    PcapReader reader(path, config);
     CapturedPacket packet;
     while (reader.next(packet)) {
     }
@@ -163,6 +165,21 @@ TEST(PcapReader, CountsAndSkipsEverythingButDataPackets) {
   EXPECT_EQ(s.truncated_frames, 2u);  // caplen < len, IP header cut short
 }
 
+// A file cut inside a record, as a killed recorder leaves it: every record before the cut is
+// read, and the cut is reported (as tcpdump and Wireshark do); strict refuses it (above).
+TEST(PcapReader, ACutFileIsReadUpToItsLastCompleteRecord) {
+  PcapReader cut_in_data(bad("truncated_record.pcap"));
+  EXPECT_TRUE(read_all(cut_in_data).empty());
+  EXPECT_EQ(cut_in_data.stats().cut_at_offset, std::optional<std::uint64_t>(24));
+  EXPECT_EQ(cut_in_data.stats().cut_bytes, 16u + 100u);
+  PcapReader cut_in_header(bad("truncated_record_header.pcap"));
+  EXPECT_EQ(read_all(cut_in_header).size(), 1u);
+  EXPECT_EQ(cut_in_header.stats().cut_at_offset, std::optional<std::uint64_t>(1288));
+  PcapReader whole(test::shared_data(kVlp16Capture));
+  read_all(whole);
+  EXPECT_FALSE(whole.stats().cut_at_offset.has_value());
+}
+
 TEST(PcapReader, OtherDataPortIsConfigurable) {
   PcapReaderConfig config;
   config.data_port = 9999;
@@ -181,9 +198,9 @@ TEST(PcapReader, CorruptFilesThrowNamingFileAndOffset) {
   EXPECT_THAT(error_of(bad("truncated_header.pcap")), HasSubstr("truncated"));
   EXPECT_THAT(error_of(bad("bad_magic.pcap")), HasSubstr("bad_magic.pcap: not a readable pcap"));
   EXPECT_THAT(error_of(bad("bad_magic.pcap")), HasSubstr("unknown file format"));
-  EXPECT_THAT(error_of(bad("truncated_record.pcap")),
+  EXPECT_THAT(error_of(bad("truncated_record.pcap"), true),
               HasSubstr("truncated_record.pcap: corrupt or truncated record 0 at byte offset 24"));
-  EXPECT_THAT(error_of(bad("truncated_record_header.pcap")),
+  EXPECT_THAT(error_of(bad("truncated_record_header.pcap"), true),
               HasSubstr("corrupt or truncated record 1 at byte offset 1288"));
   EXPECT_THAT(error_of(bad("bad_record_length.pcap")),
               HasSubstr("bad_record_length.pcap: corrupt or truncated record 0 at byte offset 24"));
@@ -198,10 +215,16 @@ TEST(PcapReader, ReadsFromMemoryWithTheSameResult) {
   auto reader = PcapReader::from_memory(bytes, "memory");
   EXPECT_EQ(read_all(reader).size(), 2u);
   EXPECT_EQ(reader.stats().records, 11u);
+  // Cut inside its first record: read up to the cut, or refused when strict.
   const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + 100);
   auto truncated = PcapReader::from_memory(cut, "cut");
   CapturedPacket packet;
-  EXPECT_THROW(truncated.next(packet), InputError);
+  EXPECT_FALSE(truncated.next(packet));
+  EXPECT_EQ(truncated.stats().cut_at_offset, std::optional<std::uint64_t>(24));
+  PcapReaderConfig strict;
+  strict.strict = true;
+  auto refused = PcapReader::from_memory(cut, "cut", strict);
+  EXPECT_THROW(refused.next(packet), InputError);
 }
 
 TEST(PcapWriter, FrameHeaderMatchesTheRealSensorByteForByte) {

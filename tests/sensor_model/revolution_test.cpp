@@ -3,7 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <numeric>
+#include <random>
 
 #include "sensor_model/errors.hpp"
 #include "sensor_model/firing_timing.hpp"
@@ -367,7 +371,183 @@ TEST(CaptureReader, NoDataPacketsIsAnInputError) {
     CaptureReader reader(test::source_dir("tests/data/pcap/truncated_record.pcap"));
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_THAT(e.what(), HasSubstr("record 0 at byte offset 24"));
+    EXPECT_THAT(e.what(), HasSubstr("truncated_record.pcap: no Velodyne data packet"));
+    EXPECT_THAT(e.what(), HasSubstr("the file is cut inside the record at byte offset 24"));
+  }
+}
+
+// Captures as a switch, a recorder or a GPS-synchronised sensor deliver them: the same packets
+// duplicated, reordered, or with the sensor clock stepping while the recorder's does not.
+struct WrittenCapture {
+  std::filesystem::path path;
+  std::size_t packets = 0;
+};
+
+// 3.5 revolutions of the synthetic HDL-64E stream in the order `order` gives (indices into the
+// stream, repeats allowed), record times following the packet clock as PcapWriter writes them.
+WrittenCapture write_stream(const std::filesystem::path& path, const std::vector<int>& order) {
+  Stream s;
+  std::vector<PacketBytes> packets;
+  for (int i = 0; i < 3 * 348 + 174; ++i) packets.push_back(encode_packet(s.next()));
+  PcapWriter writer(path);
+  for (const int i : order) writer.write(packets[static_cast<std::size_t>(i)]);
+  writer.close();
+  return {path, order.size()};
+}
+
+std::vector<int> in_order() {
+  std::vector<int> order(3 * 348 + 174);
+  std::iota(order.begin(), order.end(), 0);
+  return order;
+}
+
+struct ReadBack {
+  std::vector<Revolution> revolutions;
+  CaptureStats stats;
+  std::vector<std::string> warnings;
+};
+
+ReadBack read_back(const std::filesystem::path& path) {
+  CaptureReader reader(path, default_hdl64e_calibration());
+  ReadBack out;
+  Revolution revolution;
+  while (reader.next(revolution)) out.revolutions.push_back(std::move(revolution));
+  out.stats = reader.stats();
+  out.warnings = reader.warnings();
+  return out;
+}
+
+void expect_same_revolutions(const ReadBack& a, const ReadBack& b) {
+  ASSERT_EQ(a.revolutions.size(), b.revolutions.size());
+  for (std::size_t r = 0; r < a.revolutions.size(); ++r) {
+    ASSERT_EQ(a.revolutions[r].points.size(), b.revolutions[r].points.size()) << r;
+    EXPECT_DOUBLE_EQ(a.revolutions[r].start_stamp_s, b.revolutions[r].start_stamp_s) << r;
+    EXPECT_DOUBLE_EQ(a.revolutions[r].end_stamp_s, b.revolutions[r].end_stamp_s) << r;
+  }
+}
+
+TEST(CaptureReader, DuplicatePacketsAreDroppedAndCounted) {
+  const auto dir = test::scratch_dir();
+  const auto clean = read_back(write_stream(dir / "clean.pcap", in_order()).path);
+  std::vector<int> doubled;
+  for (const int i : in_order()) {
+    doubled.push_back(i);
+    if (i % 10 == 3) doubled.push_back(i);                               // right after it
+    if (i % 50 == 7 && i + 5 < 3 * 348 + 174) doubled.push_back(i - 5);  // a few packets late
+  }
+  const auto read = read_back(write_stream(dir / "doubled.pcap", doubled).path);
+  expect_same_revolutions(clean, read);
+  EXPECT_EQ(read.stats.duplicate_packets, doubled.size() - in_order().size());
+  EXPECT_EQ(read.stats.assembly.dropped_packets, 0u);
+  ASSERT_FALSE(read.warnings.empty());
+  EXPECT_THAT(read.warnings.front(),
+              HasSubstr("doubled.pcap: " + std::to_string(read.stats.duplicate_packets) +
+                        " duplicate packets dropped"));
+}
+
+TEST(CaptureReader, PacketsReorderedWithinTheWindowArePutBackInOrder) {
+  const auto dir = test::scratch_dir();
+  const auto clean = read_back(write_stream(dir / "clean.pcap", in_order()).path);
+  std::vector<int> order = in_order();
+  for (std::size_t first = 0; first + 8 <= order.size(); first += 8)
+    std::reverse(order.begin() + static_cast<std::ptrdiff_t>(first),
+                 order.begin() + static_cast<std::ptrdiff_t>(first + 8));
+  const auto read = read_back(write_stream(dir / "reordered.pcap", order).path);
+  expect_same_revolutions(clean, read);
+  EXPECT_EQ(read.stats.assembly.dropped_packets, 0u);
+  EXPECT_EQ(read.stats.assembly.stamp_regressions, 0u);
+  EXPECT_EQ(read.stats.late_packets, 0u);
+  EXPECT_GT(read.stats.reordered_packets, order.size() / 2);
+}
+
+TEST(CaptureReader, AShuffledCaptureHasNoNegativeDurationAndSaysWhatItDropped) {
+  const auto dir = test::scratch_dir();
+  std::vector<int> order = in_order();
+  std::mt19937 random(3);
+  std::shuffle(order.begin(), order.end(), random);
+  const auto read = read_back(write_stream(dir / "shuffled.pcap", order).path);
+  EXPECT_GE(read.stats.assembly.duration_s(), 0.0);
+  EXPECT_GT(read.stats.late_packets, 0u);
+  EXPECT_EQ(read.stats.late_packets + read.stats.assembly.packets, order.size());
+  EXPECT_THAT(read.warnings.back(), HasSubstr("further out of order than the reorder window"));
+}
+
+// Adds `delta_us` to the sensor stamp of every packet from record `first` on, leaving the pcap
+// record times alone: the sensor clock jumps, the recorder's does not.
+void shift_sensor_clock(const std::filesystem::path& path, std::size_t first,
+                        std::int64_t delta_us) {
+  std::fstream file(path, std::ios::binary | std::ios::in | std::ios::out);
+  constexpr std::size_t kGlobalHeader = 24, kRecordHeader = 16;
+  constexpr std::size_t kStampInFrame =
+      kFrameBytes - 6;  // the payload's last 6 bytes: stamp, factory
+  for (std::size_t record = first;; ++record) {
+    const auto at = static_cast<std::streamoff>(
+        kGlobalHeader + record * (kRecordHeader + kFrameBytes) + kRecordHeader + kStampInFrame);
+    file.seekg(at);
+    std::uint8_t bytes[4];
+    if (!file.read(reinterpret_cast<char*>(bytes), 4)) break;
+    std::uint32_t stamp = static_cast<std::uint32_t>(bytes[0] | bytes[1] << 8 | bytes[2] << 16 |
+                                                     static_cast<std::uint32_t>(bytes[3]) << 24);
+    constexpr std::int64_t kHourUs = 3'600'000'000LL;
+    stamp = static_cast<std::uint32_t>(((stamp + delta_us) % kHourUs + kHourUs) % kHourUs);
+    for (int b = 0; b < 4; ++b) bytes[b] = static_cast<std::uint8_t>(stamp >> (8 * b));
+    file.seekp(at);
+    file.write(reinterpret_cast<const char*>(bytes), 4);
+  }
+}
+
+TEST(CaptureReader, ASensorClockJumpStartsANewSegment) {
+  const auto dir = test::scratch_dir();
+  const auto clean = read_back(write_stream(dir / "clean.pcap", in_order()).path);
+  for (const std::int64_t jump_us : {600'000'000LL, -200'000'000LL}) {
+    const auto path = dir / "jump.pcap";
+    write_stream(path, in_order());
+    shift_sensor_clock(path, 2 * 348 + 100, jump_us);  // in the third revolution
+    const auto read = read_back(path);
+    EXPECT_EQ(read.stats.assembly.clock_jumps, 1u) << jump_us;
+    EXPECT_EQ(read.stats.assembly.dropped_packets, 0u) << jump_us;
+    // The revolution the jump cut is partial: two complete ones before it, the next after.
+    ASSERT_EQ(read.revolutions.size(), 2u) << jump_us;
+    EXPECT_FALSE(read.revolutions[0].segment_start);
+    EXPECT_FALSE(read.revolutions[1].segment_start);
+    EXPECT_NEAR(read.stats.assembly.duration_s(), clean.stats.assembly.duration_s(), 0.001)
+        << "a jump is not time";
+    EXPECT_THAT(read.warnings.back(), HasSubstr("1 sensor-clock jumps or resets"));
+  }
+  // One more revolution after the jump: it is the new segment's first.
+  const auto path = dir / "jump_early.pcap";
+  write_stream(path, in_order());
+  shift_sensor_clock(path, 348 + 100, 600'000'000LL);
+  const auto read = read_back(path);
+  ASSERT_EQ(read.revolutions.size(), 2u);
+  EXPECT_FALSE(read.revolutions[0].segment_start);
+  EXPECT_TRUE(read.revolutions[1].segment_start);
+  EXPECT_NEAR(read.revolutions[1].start_stamp_s - read.revolutions[0].end_stamp_s, 600.1, 0.01);
+}
+
+TEST(CaptureReader, ACutCaptureIsReadUpToItsLastCompleteRecord) {
+  const auto dir = test::scratch_dir();
+  const auto path = write_stream(dir / "whole.pcap", in_order()).path;
+  const auto whole = read_back(path);
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size - 500);  // the recorder killed inside the last record
+  const auto cut = read_back(path);
+  EXPECT_EQ(cut.stats.pcap.data_packets, whole.stats.pcap.data_packets - 1);
+  ASSERT_TRUE(cut.stats.pcap.cut_at_offset.has_value());
+  const auto last_record = size - (16 + kFrameBytes);
+  EXPECT_EQ(*cut.stats.pcap.cut_at_offset, last_record);
+  EXPECT_THAT(cut.warnings.front(), HasSubstr("whole.pcap: cut inside the record at byte offset " +
+                                              std::to_string(last_record)));
+  CaptureConfig strict;
+  strict.pcap.strict = true;
+  try {
+    CaptureReader reader(path, default_hdl64e_calibration(), strict);
+    Revolution revolution;
+    while (reader.next(revolution)) {
+    }
+    FAIL() << "--strict read a cut capture";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("at byte offset " + std::to_string(last_record)));
   }
 }
 

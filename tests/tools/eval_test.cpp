@@ -11,15 +11,19 @@
 #include <regex>
 
 #include "mapping/occupancy_raster.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea {
 namespace {
 
 TEST(EvalCommand, MissingGroundTruthFileIsNamed) {
-  const auto dir = test::scratch_dir();
-  std::ofstream(dir / "manifest.json") << "{}";
-  std::ofstream(dir / "capture.pcap") << "";
+  const auto dir = test::scratch_dir() / "run";
+  {
+    sensor::OutputDirectory run(dir, false);
+    std::ofstream(run.staging() / "capture.pcap") << "";
+    run.commit({{"scenario_file", "test"}});
+  }
   const auto result = test::run_cli("eval '" + dir.string() + "'");
   EXPECT_NE(result.exit_code, 0);
   EXPECT_NE(result.output.find("ground_truth.bin: missing"), std::string::npos) << result.output;
@@ -46,7 +50,9 @@ TEST(EvalCommand, TruthFromAShorterRunDoesNotMatchTheCapture) {
                              std::filesystem::copy_options::overwrite_existing);
   const auto result = test::run_cli("eval '" + (dir / "long").string() + "'");
   EXPECT_NE(result.exit_code, 0);
-  EXPECT_NE(result.output.find("not from the same run"), std::string::npos) << result.output;
+  // The manifest of the longer run lists its own truth: the copy is caught before it is read.
+  EXPECT_NE(result.output.find("ground_truth.bin"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("manifest.json says"), std::string::npos) << result.output;
 }
 
 /// Every file under `dir` with its size and modification time.
@@ -140,5 +146,25 @@ TEST(EvalCommand, TheMapsFrameInTheWorldOverlaysTheRunsOccupancyRaster) {
   EXPECT_LT(overlay_share(map, world, Eigen::Vector3d::Zero()), overlaid / 3);
 }
 
+// Finding 4: a run directory mixed with another run's files (one changed since its manifest was
+// written) is refused, naming the file, before anything is mapped or written.
+TEST(EvalCommand, RefusesARunWhoseFilesDifferFromItsManifest) {
+  const auto dir = test::scratch_dir() / "run";
+  {
+    sensor::OutputDirectory run(dir, false);
+    std::ofstream(run.staging() / "trajectory_sensor.txt") << "# stamp_s x y z\n0 0 0 0\n";
+    std::ofstream(run.staging() / "capture.pcap") << "";
+    run.commit({{"scenario_file", "test"}});
+  }
+  std::ofstream(dir / "trajectory_sensor.txt") << "# stamp_s x y z\n0 5 5 5\n";
+  const auto result = test::run_cli("eval '" + dir.string() + "'");
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find((dir / "trajectory_sensor.txt").string()), std::string::npos)
+      << result.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "report"));
+  std::filesystem::remove(dir / "manifest.json");
+  EXPECT_NE(test::run_cli("eval '" + dir.string() + "'").output.find("manifest.json: missing"),
+            std::string::npos);
+}
 }  // namespace
 }  // namespace zenea

@@ -61,7 +61,8 @@ TEST(InfoCommand, BadInputFailsWithTheFileNamed) {
   const auto bad = test::source_dir("tests/data/pcap/truncated_record.pcap");
   const auto result = test::run_cli("info '" + bad.string() + "'");
   EXPECT_NE(result.exit_code, 0);
-  EXPECT_THAT(result.output, HasSubstr("truncated_record.pcap: corrupt or truncated record 0"));
+  EXPECT_THAT(result.output, HasSubstr("truncated_record.pcap: no Velodyne data packet"));
+  EXPECT_THAT(result.output, HasSubstr("cut inside the record at byte offset 24"));
   const auto help = test::run_cli("info --help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_THAT(help.output, HasSubstr("--calib"));

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 
+#include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea {
@@ -45,22 +47,22 @@ TEST(MapCommand, MapsTheRealHdl32eCapture) {
   expect_outputs(dir);
 }
 
-// The VeloView VLP-16 test capture ("90deg") shows no dominant ground plane: the mapper runs
-// to the end, flags every revolution with the reason and writes the trajectory and summary.
-TEST(MapCommand, RunsThroughTheRealVlp16CaptureAndFlagsItsRevolutions) {
+// The VeloView VLP-16 test capture ("90deg", the head on its side) shows no ground plane: no
+// revolution can be placed in the map, and a run that maps nothing is an error, not a success
+// with 50 identity poses.
+TEST(MapCommand, ACaptureOfWhichNothingMapsIsAnError) {
   ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
-  const auto dir = test::scratch_dir();
+  const auto dir = test::scratch_dir() / "out";
   const auto result = test::run_cli(
       "map '" +
       test::shared_data("pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap")
           .string() +
       "' -o '" + dir.string() + "' --plane robust");
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_NE(result.output.find("revolutions: 50"), std::string::npos) << result.output;
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find("nothing mapped: none of its 50 revolutions"), std::string::npos)
+      << result.output;
   EXPECT_NE(result.output.find("no ground plane"), std::string::npos) << result.output;
-  for (const char* name : {"summary.json", "trajectory_kitti.txt", "trajectory_tum.txt"}) {
-    EXPECT_TRUE(fs::is_regular_file(dir / name)) << name;
-  }
+  EXPECT_FALSE(fs::exists(dir)) << "no output passed off as a map";
 }
 
 TEST(MapCommand, ClearErrorsForMissingOrEmptyInput) {
@@ -94,5 +96,117 @@ TEST(MapCommand, ClearErrorsForMissingOrEmptyInput) {
   EXPECT_NE(result.output.find("--refine"), std::string::npos);
 }
 
+const std::string kHdl32e =
+    test::shared_data("pcap_hdl32e_vlp16/veloview_monterey-first-100-packets_HDL-32E.pcap")
+        .string();
+
+std::vector<std::string> staging_left_beside(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir.parent_path()))
+    if (entry.path().filename().string().find(".staging-") != std::string::npos)
+      names.push_back(entry.path().filename().string());
+  return names;
+}
+
+// Finding 4 for `zenea map`: its output folder is one transaction. An older map folder is
+// refused unless --force, which replaces it as a whole (no PNG, no summary of the older run
+// survives); the new folder's manifest lists every file.
+TEST(MapCommand, AnOlderMapFolderIsReplacedOnlyAsAWholeWithForce) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
+  const auto dir = test::scratch_dir() / "map";
+  const std::string map = "map '" + kHdl32e + "' -o '" + dir.string() + "' --max-revolutions 3";
+  ASSERT_EQ(test::run_cli(map).exit_code, 0);
+  std::ofstream(dir / "stale_from_an_older_method.png") << "old";
+  const auto refused = test::run_cli(map);
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("holds the files of an earlier run; pass --force"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_TRUE(fs::exists(dir / "stale_from_an_older_method.png"));
+  const auto replaced = test::run_cli(map + " --force");
+  ASSERT_EQ(replaced.exit_code, 0) << replaced.output;
+  EXPECT_FALSE(fs::exists(dir / "stale_from_an_older_method.png"));
+  const auto manifest = sensor::verify_manifest(dir);
+  EXPECT_NE(manifest["files"].dump().find("summary.json"), std::string::npos);
+  EXPECT_TRUE(staging_left_beside(dir).empty());
+}
+
+// Finding 4: `zenea map` interrupted into an old map folder leaves it as it was, and no
+// temporary beside it.
+TEST(MapCommand, SigintLeavesTheOlderMapFolderAsItWas) {
+  const auto scans = test::shared_data("kitti_hdl64e_scans");
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
+  const auto dir = test::scratch_dir() / "map";
+  ASSERT_EQ(
+      test::run_cli("map '" + scans.string() + "' -o '" + dir.string() + "' --max-revolutions 2")
+          .exit_code,
+      0);
+  const std::string before = test::read_text(dir / "summary.json");
+  test::CliProcess run({"map", scans.string(), "-o", dir.string(), "--force", "--plane", "robust",
+                        "--refine", "icp"});
+  ASSERT_TRUE(test::eventually([&] { return !staging_left_beside(dir).empty(); })) << run.output();
+  run.send(SIGINT);
+  EXPECT_EQ(run.wait(), 130) << run.output();
+  EXPECT_EQ(test::read_text(dir / "summary.json"), before);
+  sensor::verify_manifest(dir);
+  EXPECT_TRUE(staging_left_beside(dir).empty());
+}
+
+// Finding 12: an output folder inside the scan folder would be read back as two more scans.
+TEST(MapCommand, RefusesAnOutputFolderInsideItsScanFolder) {
+  const auto scans = test::shared_data("kitti_hdl64e_scans");
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
+  const auto folder = test::scratch_dir() / "scans";
+  fs::create_directories(folder);
+  for (const auto& entry : fs::directory_iterator(scans))
+    if (entry.path().extension() == ".bin") {
+      fs::copy_file(entry.path(), folder / entry.path().filename());
+      break;
+    }
+  const auto result =
+      test::run_cli("map '" + folder.string() + "' -o '" + (folder / "map").string() + "'");
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find("lies inside the scan folder"), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(folder / "map"));
+}
+
+// Finding 4: a capture of a run directory whose bytes no longer match its manifest is refused,
+// naming the file.
+TEST(MapCommand, RefusesACaptureThatDiffersFromItsManifest) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
+  const auto run = test::scratch_dir() / "run";
+  {
+    sensor::OutputDirectory out(run, false);
+    fs::copy_file(kHdl32e, out.staging() / "capture.pcap");
+    out.commit({{"scenario_file", "test"}});
+  }
+  std::ofstream(run / "capture.pcap", std::ios::app) << "appended by another run";
+  const auto result = test::run_cli("map '" + (run / "capture.pcap").string() + "' -o '" +
+                                    (run.parent_path() / "map").string() + "'");
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find((run / "capture.pcap").string()), std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find("manifest.json says"), std::string::npos) << result.output;
+}
+
+// Finding 8: a capture cut inside its last record (a recorder killed) is read up to the cut,
+// with a warning naming the offset; --strict refuses it.
+TEST(MapCommand, ACutCaptureIsMappedUpToTheCutAndStrictRefusesIt) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
+  const auto dir = test::scratch_dir();
+  fs::copy_file(kHdl32e, dir / "cut.pcap");
+  fs::resize_file(dir / "cut.pcap", fs::file_size(dir / "cut.pcap") - 700);
+  const auto read = test::run_cli("map '" + (dir / "cut.pcap").string() + "' -o '" +
+                                  (dir / "map").string() + "'");
+  EXPECT_EQ(read.exit_code, 0) << read.output;
+  EXPECT_NE(read.output.find("cut.pcap: cut inside the record at byte offset"), std::string::npos)
+      << read.output;
+  const auto strict = test::run_cli("map '" + (dir / "cut.pcap").string() + "' -o '" +
+                                    (dir / "strict").string() + "' --strict");
+  EXPECT_EQ(strict.exit_code, 1) << strict.output;
+  EXPECT_NE(strict.output.find("cut.pcap: corrupt or truncated record"), std::string::npos)
+      << strict.output;
+  EXPECT_FALSE(fs::exists(dir / "strict"));
+}
 }  // namespace
 }  // namespace zenea

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "sensor_model/atomic_file.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/evaluation/evaluation.hpp"
 #include "tools/evaluation/report.hpp"
@@ -18,6 +19,10 @@ struct EvalOptions {
 };
 
 void run_eval(const EvalOptions& options) {
+  // Held against a simulate replacing the run meanwhile; every file as its manifest lists it
+  // (docs/run-directories.md).
+  const sensor::DirectoryReadLock lock(options.run_dir);
+  sensor::verify_manifest(options.run_dir);
   const evaluation::EvaluationConfig& config = options.config;
   std::unique_ptr<ProgressBar> bar;
   std::string stage;

@@ -37,6 +37,8 @@ void info(const CaptureInfoOptions& options) {
   sensor::Revolution revolution;
   while (reader.next(revolution)) ++revolutions;
   progress.finish();
+  for (const auto& warning : reader.warnings())
+    std::fprintf(stderr, "zenea: warning: %s\n", warning.c_str());
 
   const sensor::CaptureStats s = reader.stats();
   const sensor::AssemblyStats& a = s.assembly;
@@ -61,6 +63,12 @@ void info(const CaptureInfoOptions& options) {
               static_cast<unsigned long long>(a.dropped_packets),
               static_cast<unsigned long long>(a.gaps));
   std::printf("azimuth jumps: %llu\n", static_cast<unsigned long long>(a.azimuth_jumps));
+  std::printf("duplicate packets dropped: %llu\n",
+              static_cast<unsigned long long>(s.duplicate_packets));
+  std::printf("packets put back in order: %llu (%llu too late, dropped)\n",
+              static_cast<unsigned long long>(s.reordered_packets),
+              static_cast<unsigned long long>(s.late_packets));
+  std::printf("clock jumps: %llu\n", static_cast<unsigned long long>(a.clock_jumps));
   std::printf("calibration: %s\n", reader.calibration().source.c_str());
   if (reader.model() == sensor::SensorModel::kHdl64e) {
     const auto& unit = reader.status().unit_info();

@@ -18,6 +18,7 @@
 #include "sensor_model/errors.hpp"
 #include "sensor_model/point_cloud_io.hpp"
 #include "sensor_model/revolution.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/progress.hpp"
 
@@ -35,9 +36,22 @@ struct MapOptions {
   std::string registration = "harris";
   bool motion_compensation = false;
   bool local_maps = false;
+  bool strict = false;
+  bool force = false;
   std::size_t max_revolutions = 0;
   mapping::MapperConfig config;
 };
+
+/// An output folder inside the scan folder would be read back as scans (its map.ply, map.pcd).
+void require_not_inside(const fs::path& output, const fs::path& folder) {
+  const fs::path out = fs::weakly_canonical(fs::absolute(output));
+  const fs::path in = fs::weakly_canonical(fs::absolute(folder));
+  if (std::mismatch(in.begin(), in.end(), out.begin(), out.end()).first == in.end())
+    throw InputError(out.string() + ": the output folder lies inside the scan folder " +
+                     in.string() +
+                     ", whose map.ply and map.pcd would be read as scans next "
+                     "time; write elsewhere");
+}
 
 /// The scan files of a folder: KITTI .bin, else .ply/.pcd, sorted by name.
 std::vector<fs::path> list_scans(const fs::path& folder) {
@@ -97,6 +111,18 @@ void map(MapOptions options) {
   if (!folder && !fs::is_regular_file(input)) {
     throw InputError(input.string() + ": no such capture file or scan folder");
   }
+  // The output folder is one transaction (docs/run-directories.md): staged beside it, renamed
+  // into place once everything is written; never inside the input, nor holding it.
+  sensor::require_outside(options.output, input, "the input");
+  if (folder) require_not_inside(options.output, input);
+  // A capture of a zenea run directory: held against a simulate replacing it meanwhile, and
+  // checked against its manifest (a folder of someone else's data is neither).
+  const fs::path input_dir = folder ? input : fs::absolute(input).parent_path();
+  std::optional<sensor::DirectoryReadLock> input_lock;
+  if (fs::is_regular_file(input_dir / sensor::kManifestName)) input_lock.emplace(input_dir);
+  if (!folder) sensor::verify_listed_file(input);
+  sensor::OutputDirectory output(options.output, options.force);
+  for (const auto& notice : output.notices()) std::fprintf(stderr, "zenea: %s\n", notice.c_str());
   const auto accept = [&](std::size_t done) {
     return options.max_revolutions == 0 || done < options.max_revolutions;
   };
@@ -111,7 +137,9 @@ void map(MapOptions options) {
   } else {
     std::optional<sensor::Calibration> calibration;
     if (!options.calibration.empty()) calibration = sensor::load_calibration(options.calibration);
-    sensor::CaptureReader reader(input, calibration);
+    sensor::CaptureConfig capture;
+    capture.pcap.strict = options.strict;
+    sensor::CaptureReader reader(input, calibration, capture);
     ProgressBar progress("map", "revolutions");
     reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
       progress.update_fraction(total > 0 ? double(done) / double(total) : 1.0,
@@ -120,12 +148,22 @@ void map(MapOptions options) {
     sensor::Revolution revolution;
     while (accept(mapper.results().size()) && reader.next(revolution)) mapper.add(revolution);
     progress.finish();
+    for (const auto& warning : reader.warnings())
+      std::fprintf(stderr, "zenea: warning: %s\n", warning.c_str());
   }
   if (mapper.results().empty()) {
     throw InputError(input.string() + ": no complete revolution to map (empty capture?)");
   }
+  const auto& results = mapper.results();
+  if (mapper.global_map().revolutions() == 0) {
+    const std::string first_failure = results.front().failure;
+    throw InputError(input.string() + ": nothing mapped: none of its " +
+                     std::to_string(results.size()) + " revolutions could be placed in the map" +
+                     (first_failure.empty() ? "" : " (the first: " + first_failure + ")"));
+  }
 
-  mapping::export_all(mapper, options.output);
+  mapping::export_all(mapper, output.staging());
+  output.commit({{"command", "zenea map"}, {"input", fs::absolute(input).string()}});
 
   int flagged = 0;
   for (const auto& result : mapper.results()) {
@@ -153,7 +191,10 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
       "scans (KITTI .bin, PLY, PCD): the paper's plane, local maps, Harris registration, chaining");
   command->add_option("input", options->input, "pcap/pcapng capture, or a folder of scans")
       ->required();
-  command->add_option("-o,--output", options->output, "output folder (created)")->required();
+  command
+      ->add_option("-o,--output", options->output,
+                   "output folder (created; an existing one is replaced only with --force)")
+      ->required();
   command
       ->add_option("--calib", options->calibration,
                    "calibration (.yaml/.xml); default: built-in for HDL-32E/VLP-16, the status "
@@ -179,6 +220,11 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
   command->add_flag("--local-maps", options->local_maps,
                     "also write every revolution's M_BI and M_INT as PNG (local/)");
   command->add_option("--max-revolutions", options->max_revolutions, "stop after N (0 = all)");
+  command->add_flag("--strict", options->strict,
+                    "refuse a capture cut inside its last record (default: read up to the cut "
+                    "and warn)");
+  command->add_flag("--force", options->force,
+                    "replace an existing output folder (one zenea wrote) as a whole");
   command->add_option("--tau", options->config.grids.tau, "eq. (2) threshold on M_IN")
       ->capture_default_str();
   command->add_option("--half-extent", options->config.grids.half_extent_m, "ROI Delta [m]")
