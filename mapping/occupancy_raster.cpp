@@ -25,6 +25,35 @@ bool OccupancyRaster::cell_of(const Eigen::Vector2d& position_m, int& row, int& 
 
 namespace {
 
+// A PGM's (P5 binary, P2 text) width and height against its file size, before OpenCV allocates
+// the image for them: a few corrupt header bytes must not claim gigabytes.
+void check_pgm_fits(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic;
+  if (!(in >> magic) || (magic != "P5" && magic != "P2")) return;  // not a PGM: imread decides
+  const auto number = [&]() -> unsigned long long {
+    in >> std::ws;
+    while (in.peek() == '#') {  // comments run to the end of their line
+      std::string comment;
+      std::getline(in, comment);
+      in >> std::ws;
+    }
+    unsigned long long value = 0;
+    if (!(in >> value)) throw InputError(path.string() + ": a PGM header without its numbers");
+    return value;
+  };
+  const unsigned long long width = number(), height = number(), max_value = number();
+  const std::uint64_t size = std::filesystem::file_size(path);
+  const std::uint64_t header = static_cast<std::uint64_t>(in.tellg()) + 1;
+  // A P2 pixel takes at least a digit and a separator; a P5 one 1 byte, or 2 above 255.
+  const std::uint64_t bytes_per_pixel = magic == "P2" ? 2 : max_value > 255 ? 2 : 1;
+  const std::uint64_t pixel_room = size > header ? (size - header) / bytes_per_pixel : 0;
+  if (width == 0 || height == 0 || width > pixel_room || height > pixel_room / width)
+    throw InputError(path.string() + ": its header says " + std::to_string(width) + " x " +
+                     std::to_string(height) + " pixels, more than its " + std::to_string(size) +
+                     " bytes hold");
+}
+
 template <typename T>
 T required(const YAML::Node& root, const std::string& key, const std::filesystem::path& path) {
   const YAML::Node node = root[key];
@@ -57,6 +86,7 @@ OccupancyRaster read_map_server(const std::filesystem::path& yaml_path) {
   const double occupied_thresh = required<double>(root, "occupied_thresh", yaml_path);
   const double free_thresh = required<double>(root, "free_thresh", yaml_path);
 
+  if (std::filesystem::is_regular_file(image_path)) check_pgm_fits(image_path);
   const cv::Mat image = cv::imread(image_path.string(), cv::IMREAD_GRAYSCALE);
   if (image.empty()) throw InputError(image_path.string() + ": cannot read the map image");
   raster.cells = cv::Mat(image.size(), CV_8U);

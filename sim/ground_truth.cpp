@@ -341,6 +341,12 @@ GroundTruthReader::GroundTruthReader(const std::filesystem::path& path)
     check_packet_shape(header_, path);
     packet_bytes_ = packet_record_bytes(header_);
     const auto size = std::filesystem::file_size(path);
+    // The header's count against the file's size first: a corrupt count must not overflow.
+    if (size < sizeof header_ || header_.packet_count > (size - sizeof header_) / packet_bytes_)
+      throw InputError(path.string() + ": " + std::to_string(size) + " bytes, too few for the " +
+                       std::to_string(header_.packet_count) + " packets of " +
+                       std::to_string(packet_bytes_) +
+                       " bytes its header declares (truncated or unfinished)");
     const std::uint64_t expected_size = sizeof header_ + header_.packet_count * packet_bytes_;
     if (size != expected_size)
       throw InputError(path.string() + ": " + std::to_string(size) + " bytes, the header's " +

@@ -54,5 +54,23 @@ TEST(OccupancyRaster, MissingKeyIsNamed) {
   }
 }
 
+// A map image whose header claims far more pixels than its file holds is refused before the
+// image is allocated.
+TEST(OccupancyRaster, ImageHeaderIsCheckedAgainstTheFileSize) {
+  const auto dir = test::scratch_dir();
+  std::ofstream(dir / "map.yaml") << "image: map.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n"
+                                     "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(dir / "map.pgm", std::ios::binary) << "P5\n# comment\n30000 30000\n255\n"
+                                                   << std::string(100, '\xfe');
+  try {
+    read_map_server(dir / "map.yaml");
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("map.pgm: its header says 30000 x 30000 pixels"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace zenea::mapping

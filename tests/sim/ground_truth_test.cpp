@@ -1,8 +1,11 @@
 #include "sim/ground_truth.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <numbers>
@@ -281,6 +284,17 @@ TEST(GroundTruth, ReaderRoundTripCsvAndCorruptFiles) {
     EXPECT_NE(std::string(e.what()).find("bad.bin"), std::string::npos);
   }
   EXPECT_THROW(GroundTruthReader{dir / "missing.bin"}, InputError);
+  // A packet count too large for the file (here so large that count x record size overflows).
+  bytes[0] = 'Z';
+  const std::uint64_t huge = (std::uint64_t{1} << 63) + 3;
+  std::memcpy(bytes.data() + offsetof(GroundTruthFileHeader, packet_count), &huge, sizeof huge);
+  const auto counted = dir / "counted.bin";
+  std::ofstream(counted, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size()));
+  EXPECT_THAT([&] { GroundTruthReader{counted}; },
+              ::testing::ThrowsMessage<InputError>(::testing::HasSubstr(
+                  "counted.bin: " + std::to_string(bytes.size()) + " bytes, too few for the")));
 
   // KITTI poses: one per revolution start (the first firing, then each encoder wrap).
   const std::string kitti = test::read_text(dir / "poses_kitti.txt");
