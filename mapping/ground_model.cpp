@@ -36,25 +36,41 @@ ModelScratch& model_scratch() {
   return scratch;
 }
 
-/// Least-squares plane (centroid and the covariance's smallest eigenvector, upward) of the
-/// points within `band_m` of `plane` and within `radius_m` of the sensor's foot on it, repeated
-/// with the band shrunk to a few times the residual spread. Invalid when too few points remain.
+/// The plane under the vehicle from the returns within `band_m` of the ground surface about
+/// `plane` and within `radius_m` of the sensor's foot on it, repeated with the band shrunk to a
+/// few times the residual spread. The surface is, in the plane's ground frame (x', y', z'),
+/// z' = c + a x' + b y' (+ d x'^2 + e x'y' + f y'^2 with config.curved_vehicle_ground): the car
+/// stands at x' = y' = 0 and its own body hides the ground there, so on a hill's crest or in a
+/// trough the plane it stands on is the surface's tangent at its foot, not the best plane
+/// through the returns around it. Invalid when too few returns remain or they lie on a line.
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
                               const GroundModelConfig& config) {
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
+  int terms = 3;  // the plane first; then, converged, the curved surface in its band
+  Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  // d, e, f in the current plane's frame
   std::size_t last_inliers = 0;
   for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
     const Eigen::Vector3d n = plane.normal_sensor;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    const Eigen::Vector3d x_axis = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
+    const Eigen::Vector3d y_axis = n.cross(x_axis);
+    Eigen::Matrix<double, 6, 6> normal_matrix = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+    Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     std::size_t inliers = 0;
     for (const Eigen::Vector3d& p : points) {
-      const double distance = n.dot(p) + plane.height_m;
-      if (std::abs(distance) > band_m) continue;
-      if (foot_distance2(plane, p, distance) > radius2) continue;
-      sum += p;
-      outer += p * p.transpose();
+      const double x = x_axis.dot(p), y = y_axis.dot(p);
+      if (x * x + y * y > radius2) continue;
+      const double z = n.dot(p) + plane.height_m;
+      const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
+      if (std::abs(z - bend) > band_m) continue;
+      Eigen::Matrix<double, 6, 1> row;
+      row << 1.0, x, y, x * x, x * y, y * y;
+      normal_matrix.topLeftCorner(terms, terms) += row.head(terms) * row.head(terms).transpose();
+      rhs.head(terms) += z * row.head(terms);
+      mean += Eigen::Vector2d(x, y);
+      spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
       ++inliers;
     }
     if (inliers < static_cast<std::size_t>(config.min_inliers)) {
@@ -62,28 +78,51 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
                            std::to_string(band_m) + " m of the plane under the vehicle (need " +
                            std::to_string(config.min_inliers) + ")");
     }
-    const Eigen::Vector3d centroid = sum / static_cast<double>(inliers);
-    const Eigen::Matrix3d covariance =
-        outer / static_cast<double>(inliers) - centroid * centroid.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
-    if (!(std::sqrt(std::max(0.0, eigen.eigenvalues()(1))) >= config.min_extent_m)) {
+    const double count = static_cast<double>(inliers);
+    mean /= count;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> extent(spread / count -
+                                                                mean * mean.transpose());
+    if (!(std::sqrt(std::max(0.0, extent.eigenvalues()(0))) >= config.min_extent_m)) {
       return invalid_plane("ground model: the returns under the vehicle lie on a line");
     }
-    Eigen::Vector3d normal = eigen.eigenvectors().col(0);
-    if (normal.z() < 0.0) normal = -normal;
-    const double height_m = -normal.dot(centroid);
+    const Eigen::VectorXd coefficients =
+        normal_matrix.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
+    // The residual spread about the fitted surface: sum (z - row.c)^2 from the sums above.
+    double sum_z2 = 0.0;
+    for (const Eigen::Vector3d& p : points) {
+      const double x = x_axis.dot(p), y = y_axis.dot(p);
+      if (x * x + y * y > radius2) continue;
+      const double z = n.dot(p) + plane.height_m;
+      const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
+      if (std::abs(z - bend) > band_m) continue;
+      Eigen::Matrix<double, 6, 1> row;
+      row << 1.0, x, y, x * x, x * y, y * y;
+      const double residual = z - row.head(terms).dot(coefficients);
+      sum_z2 += residual * residual;
+    }
+    const double rms_m = std::sqrt(sum_z2 / count);
+    // The tangent at the foot: z' = c + a x' + b y' -> normal n - a X' - b Y', and the sensor,
+    // at z' = h over the foot, (h - c) / |(-a, -b, 1)| above it.
+    const double c = coefficients(0), a = coefficients(1), b = coefficients(2);
+    const double norm = std::sqrt(1.0 + a * a + b * b);
+    const Eigen::Vector3d normal = (n - a * x_axis - b * y_axis) / norm;
+    const double height_m = (plane.height_m - c) / norm;
     if (!(height_m > 0.0) || !normal.allFinite()) {
       return invalid_plane("ground model: the plane under the vehicle is not below the sensor");
     }
-    const double rms_m = std::sqrt(std::max(0.0, eigen.eigenvalues()(0)));
+    if (terms == 6) curvature = coefficients.tail<3>();
     plane = plane_from_normal(normal, height_m);
     plane.residual = rms_m;
     plane.support = static_cast<int>(inliers);
     const double next_band_m =
         std::clamp(config.band_sigmas * rms_m, config.min_band_m, config.prior_band_m);
-    if (inliers == last_inliers && next_band_m == band_m) break;  // converged
+    const bool converged = inliers == last_inliers && next_band_m == band_m;
     last_inliers = inliers;
-    band_m = next_band_m;
+    if (terms == 3) band_m = next_band_m;
+    if (converged || iteration + 2 == config.fit_iterations) {
+      if (terms == 6 || !config.curved_vehicle_ground) break;
+      terms = 6;
+    }
   }
   return plane;
 }

@@ -34,9 +34,10 @@ namespace zenea::mapping {
 
 struct GroundModelConfig {
   // --- The plane under the vehicle ---
-  double vehicle_radius_m = 12.0;  // returns this near the sensor's foot (horizontally) fix it
-  double prior_band_m = 0.10;      // the first band about the prior plane: below a 15 cm kerb
-  double min_band_m = 0.04;        // the last band: max(min_band_m, band_sigmas x RMS residual)
+  double vehicle_radius_m = 12.0;     // returns this near the sensor's foot (horizontally) fix it
+  bool curved_vehicle_ground = true;  // fit a quadratic surface; its tangent at the car's foot
+  double prior_band_m = 0.10;         // the first band about the prior plane: below a 15 cm kerb
+  double min_band_m = 0.04;           // the last band: max(min_band_m, band_sigmas x RMS residual)
   double band_sigmas = 3.0;
   int fit_iterations = 8;             // least-squares refits, each in the band of the last
   int min_inliers = 200;              // fewer: no plane (the bootstrap is tried, then it fails)

@@ -108,22 +108,9 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   }
   result.times.deskew_s = seconds_since(start);
 
-  GroundModel ground;
-  if (config_.plane.method == PlaneMethod::kRegional) {
-    ground = estimate_ground_model(*revolution, config_.plane.regional, config_.plane.limits,
-                                   &ground_prior_);
-    result.plane = ground.under_vehicle;
-    if (ground.valid) ground_prior_ = ground.under_vehicle;
-  } else {
-    result.plane = estimate_ground_plane(*revolution, config_.plane);  // section 1.1
-    result.plane.profile.clear();
-  }
-  result.times.plane_s = seconds_since(start);
-
-  auto labels = ground.valid ? segment_ground(*revolution, ground, config_.segmentation)
-                             : segment_ground(*revolution, result.plane, config_.segmentation);
-  for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
-  result.times.segmentation_s = seconds_since(start);
+  auto labels = ground_and_labels(*revolution, &ground_prior_, result);  // section 1.1
+  if (result.plane.valid) ground_prior_ = result.plane;
+  start = Clock::now();
 
   LocalMaps maps = build_local_maps(*revolution, result.plane, labels, config_.grids);  // 1.2
   result.times.grids_s = seconds_since(start);
@@ -227,13 +214,22 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   if (!result.registered) result.failure = result.odometry.failure;
   result.times.registration_s = seconds_since(start);
 
-  // The plane and the local maps of the deskewed revolution, on the ground under it.
-  result.plane = estimate_ground_plane(deskewed_, config_.plane);
-  result.plane.profile.clear();
-  result.times.plane_s = seconds_since(start);
-  auto labels = segment_ground(deskewed_, result.plane, config_.segmentation);
-  for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
-  result.times.segmentation_s = seconds_since(start);
+  // The plane and the local maps of the deskewed revolution, on the ground under it. The
+  // regional model's prior is the last plane moved by the odometry's motion since (seeded by
+  // the pose), else the last plane as it was in the sensor frame.
+  GroundPlane prior = ground_prior_;
+  if (prior.valid && result.registered && have_prior_pose_) {
+    const Eigen::Isometry3d T_prior_current = T_world_prior_.inverse() * result.T_world_sensor;
+    prior = plane_from_normal(T_prior_current.linear().transpose() * ground_prior_.normal_sensor,
+                              ground_prior_.signed_distance(T_prior_current.translation()));
+  }
+  auto labels = ground_and_labels(deskewed_, &prior, result);
+  if (result.plane.valid) {
+    ground_prior_ = result.plane;
+    T_world_prior_ = result.T_world_sensor;
+    have_prior_pose_ = result.registered;
+  }
+  start = Clock::now();
   LocalMaps maps = build_local_maps(deskewed_, result.plane, labels, config_.grids);
   result.times.grids_s = seconds_since(start);
   if (!maps.valid && result.failure.empty())
@@ -266,6 +262,26 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
   last_maps_ = std::move(maps);
   last_labels_ = std::move(labels);
+}
+
+std::vector<std::uint8_t> Mapper::ground_and_labels(const sensor::Revolution& revolution,
+                                                    const GroundPlane* prior,
+                                                    RevolutionResult& result) const {
+  auto start = Clock::now();
+  GroundModel ground;
+  if (config_.plane.method == PlaneMethod::kRegional) {
+    ground = estimate_ground_model(revolution, config_.plane.regional, config_.plane.limits, prior);
+    result.plane = ground.under_vehicle;
+  } else {
+    result.plane = estimate_ground_plane(revolution, config_.plane);
+    result.plane.profile.clear();
+  }
+  result.times.plane_s = seconds_since(start);
+  auto labels = ground.valid ? segment_ground(revolution, ground, config_.segmentation)
+                             : segment_ground(revolution, result.plane, config_.segmentation);
+  for (const auto label : labels) result.ground_points += label == kGroundLabel ? 1 : 0;
+  result.times.segmentation_s = seconds_since(start);
+  return labels;
 }
 
 Transform2d Mapper::predicted_motion(double dt_s, bool across_gap, double stamp_s) const {

@@ -120,6 +120,15 @@ class Mapper {
   // kRegional: the plane the car stood on in the last revolution that had one, the next one's
   // prior (the head is fixed to the car: in the sensor frame it moves little).
   GroundPlane ground_prior_;
+  // kOdometry: the pose of the revolution ground_prior_ came from, if registered.
+  Eigen::Isometry3d T_world_prior_ = Eigen::Isometry3d::Identity();
+  bool have_prior_pose_ = false;
+
+  /// The revolution's plane (the regional model seeded by `prior`, else the configured plane
+  /// method) into result.plane, and its segmentation labels.
+  std::vector<std::uint8_t> ground_and_labels(const sensor::Revolution& revolution,
+                                              const GroundPlane* prior,
+                                              RevolutionResult& result) const;
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;

@@ -157,9 +157,18 @@ TEST(GroundModel, FollowsAHillRegionByRegion) {
   const PlaneError error = error_against(model.under_vehicle, Eigen::Vector3d::UnitZ(), 1.73);
   std::cout << "hill: normal error " << error.normal_deg << " deg, height error "
             << 1e3 * error.height_m << " mm\n";
-  // The curvature (1/100 m) over the 12 m disc bends the fit: the tangent's height is the mean
-  // of x^2 / 200 over the returns (~25-35 cm); the slope stays unbiased (symmetric fore-aft).
-  EXPECT_LT(error.normal_deg, 0.5);
+  // The curvature (1/100 m) bends a plane fitted on the returns around the car below the car's
+  // foot (by ~5 cm: its band keeps the nearer ones): the curved surface's tangent at the foot
+  // is the plane the car stands on.
+  EXPECT_LT(error.normal_deg, 0.05);
+  EXPECT_LT(std::abs(error.height_m), 0.005);
+  GroundModelConfig flat;
+  flat.curved_vehicle_ground = false;
+  const PlaneError flat_error = error_against(estimate_ground_model(revolution, flat).under_vehicle,
+                                              Eigen::Vector3d::UnitZ(), 1.73);
+  std::cout << "hill, a plane through the near returns: normal error " << flat_error.normal_deg
+            << " deg, height error " << 1e3 * flat_error.height_m << " mm\n";
+  EXPECT_GT(std::abs(flat_error.height_m), 0.02);
 
   SegmentationConfig config;
   const auto regional = segment_ground(revolution, model, config);
