@@ -55,6 +55,28 @@ TEST(EvalCommand, TruthFromAShorterRunDoesNotMatchTheCapture) {
   EXPECT_NE(result.output.find("manifest.json says"), std::string::npos) << result.output;
 }
 
+TEST(EvalCommand, MethodOptionPicksTheMethodsAndNamesAnUnknownOne) {
+  const auto dir = test::scratch_dir();
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml").string();
+  ASSERT_EQ(test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                          "' --revolutions 3")
+                .exit_code,
+            0);
+  const auto unknown = test::run_cli("eval '" + (dir / "run").string() + "' --method magic");
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_NE(unknown.output.find("unknown method 'magic' (known: paper, refined, regional)"),
+            std::string::npos)
+      << unknown.output;
+  const auto regional = test::run_cli("eval '" + (dir / "run").string() + "' -o '" +
+                                      (dir / "out").string() + "' --method regional");
+  ASSERT_EQ(regional.exit_code, 0) << regional.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/map-regional/summary.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/map-paper"));
+  std::ifstream summary(dir / "out/map-regional/summary.json");
+  const auto json = nlohmann::json::parse(summary);
+  EXPECT_EQ(json["revolutions"].at(0)["plane"]["method"], "regional");
+}
+
 /// Every file under `dir` with its size and modification time.
 std::map<std::string, std::pair<std::uintmax_t, std::filesystem::file_time_type>> listing(
     const std::filesystem::path& dir) {

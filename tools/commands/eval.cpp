@@ -1,8 +1,10 @@
 // zenea eval RUN_DIR: map a simulated run with every method and measure it against its truth.
 
+#include <algorithm>
 #include <iostream>
 
 #include "sensor_model/atomic_file.hpp"
+#include "sensor_model/errors.hpp"
 #include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/evaluation/evaluation.hpp"
@@ -14,16 +16,37 @@ namespace {
 
 struct EvalOptions {
   std::string run_dir;
-  std::string out_dir;  // default RUN_DIR
+  std::string out_dir;               // default RUN_DIR
+  std::vector<std::string> methods;  // empty: the default ones
   evaluation::EvaluationConfig config;
 };
+
+std::vector<evaluation::EvaluationMethod> chosen_methods(const std::vector<std::string>& names) {
+  if (names.empty()) return evaluation::default_evaluation_methods();
+  const auto available = evaluation::available_evaluation_methods();
+  std::vector<evaluation::EvaluationMethod> chosen;
+  for (const auto& name : names) {
+    const auto found = std::find_if(available.begin(), available.end(),
+                                    [&](const auto& method) { return method.name == name; });
+    if (found == available.end()) {
+      std::string known;
+      for (const auto& method : available) known += (known.empty() ? "" : ", ") + method.name;
+      throw ConfigError("eval --method: unknown method '" + name + "' (known: " + known + ")");
+    }
+    if (std::none_of(chosen.begin(), chosen.end(),
+                     [&](const auto& method) { return method.name == name; }))
+      chosen.push_back(*found);
+  }
+  return chosen;
+}
 
 void run_eval(const EvalOptions& options) {
   // Held against a simulate replacing the run meanwhile; every file as its manifest lists it
   // (docs/run-directories.md).
   const sensor::DirectoryReadLock lock(options.run_dir);
   sensor::verify_manifest(options.run_dir);
-  const evaluation::EvaluationConfig& config = options.config;
+  evaluation::EvaluationConfig config = options.config;
+  config.methods = chosen_methods(options.methods);
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
   const auto progress = [&](const std::string& name, double fraction) {
@@ -55,6 +78,9 @@ const CommandRegistration eval_registration("eval", [](CLI::App& app) {
   command->add_option("-o,--output", options->out_dir,
                       "Where to write: OUT/map-<method>/ (each method's maps) and OUT/report/ "
                       "(report.md, report.json, the plots); default RUN_DIR");
+  command->add_option("--method", options->methods,
+                      "A method to evaluate (repeat for several): paper, refined, regional "
+                      "(default: paper and refined)");
   command
       ->add_option("--truth-min-returns", options->config.occupancy.min_obstacle_returns,
                    "Obstacle returns a cell needs in one revolution to be occupied in the "

@@ -35,6 +35,18 @@ std::vector<EvaluationMethod> default_evaluation_methods() {
   return {paper, refined};
 }
 
+std::vector<EvaluationMethod> available_evaluation_methods() {
+  auto methods = default_evaluation_methods();
+  EvaluationMethod regional{
+      "regional",
+      "regional ground model (the plane the car stands on), 6-DoF scan-to-map odometry",
+      {}};
+  regional.mapper.plane.method = mapping::PlaneMethod::kRegional;
+  regional.mapper.method = mapping::RegistrationMethod::kOdometry;
+  methods.push_back(regional);
+  return methods;
+}
+
 void EvaluationConfig::validate() const {
   if (methods.empty()) throw ConfigError("evaluation.methods: at least one method is needed");
   for (const auto& method : methods) method.mapper.validate();
