@@ -60,6 +60,7 @@ void BM_GroundPlane(benchmark::State& state) {
 BENCHMARK(BM_GroundPlane)
     ->Arg(int(PlaneMethod::kPaper))
     ->Arg(int(PlaneMethod::kRobust))
+    ->Arg(int(PlaneMethod::kRegional))
     ->Unit(benchmark::kMillisecond);
 
 void BM_SegmentationAndLocalMaps(benchmark::State& state) {
