@@ -1,8 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <csignal>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
@@ -208,5 +214,73 @@ TEST(MapCommand, ACutCaptureIsMappedUpToTheCutAndStrictRefusesIt) {
       << strict.output;
   EXPECT_FALSE(fs::exists(dir / "strict"));
 }
+
+// Adds `delta_us` to the sensor stamp (payload bytes 1200-1203) of every 1206-byte data packet
+// from the middle of `pcap` on, leaving the pcap record times alone: the sensor clock jumps, the
+// recorder's does not.
+void jump_sensor_clock_half_way(const fs::path& pcap, std::int64_t delta_us) {
+  std::string bytes = test::read_text(pcap);
+  constexpr std::size_t kGlobalHeader = 24, kRecordHeader = 16, kFrame = 42 + 1206;
+  std::vector<std::size_t> data_packets;  // offsets of the payloads
+  for (std::size_t at = kGlobalHeader; at + kRecordHeader <= bytes.size();) {
+    std::uint32_t captured = 0;
+    std::memcpy(&captured, bytes.data() + at + 8, 4);
+    if (captured == kFrame) data_packets.push_back(at + kRecordHeader + 42);
+    at += kRecordHeader + captured;
+  }
+  constexpr std::int64_t kHourUs = 3'600'000'000LL;
+  for (std::size_t k = data_packets.size() / 2; k < data_packets.size(); ++k) {
+    std::uint32_t stamp = 0;
+    std::memcpy(&stamp, bytes.data() + data_packets[k] + 1200, 4);
+    stamp = static_cast<std::uint32_t>(((stamp + delta_us) % kHourUs + kHourUs) % kHourUs);
+    std::memcpy(bytes.data() + data_packets[k] + 1200, &stamp, 4);
+  }
+  std::ofstream(pcap, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+/// The x y z of the last pose of a TUM trajectory file.
+Eigen::Vector3d last_position(const fs::path& tum) {
+  std::istringstream lines(test::read_text(tum));
+  std::string line, last;
+  while (std::getline(lines, line))
+    if (!line.empty() && line[0] != '#') last = line;
+  std::istringstream fields(last);
+  double stamp_s = 0;
+  Eigen::Vector3d p;
+  fields >> stamp_s >> p.x() >> p.y() >> p.z();
+  return p;
+}
+
+// Finding 3: the sensor clock jumps 600 s half-way through a simulated drive. The revolution
+// after the jump starts a new segment and is placed by registration, so the trajectory ends
+// where the same capture without the jump ends (before: a pose extrapolated over 600 s at the
+// car's speed, and the rest chained from it).
+TEST(MapCommand, ASensorClockJumpDoesNotThrowTheTrajectoryOff) {
+  const auto dir = test::scratch_dir();
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml").string();
+  ASSERT_EQ(test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                          "' --revolutions 14")
+                .exit_code,
+            0);
+  fs::copy_file(dir / "run/capture.pcap", dir / "jump.pcap");
+  jump_sensor_clock_half_way(dir / "jump.pcap", 600'000'000LL);
+  const std::string calibration = " --calib '" + (dir / "run/calibration.yaml").string() + "'";
+  const auto clean = test::run_cli("map '" + (dir / "run/capture.pcap").string() + "' -o '" +
+                                   (dir / "clean").string() + "'" + calibration);
+  ASSERT_EQ(clean.exit_code, 0) << clean.output;
+  const auto jumped = test::run_cli("map '" + (dir / "jump.pcap").string() + "' -o '" +
+                                    (dir / "jumped").string() + "'" + calibration);
+  ASSERT_EQ(jumped.exit_code, 0) << jumped.output;
+  EXPECT_NE(jumped.output.find("jump.pcap: 1 sensor-clock jumps or resets"), std::string::npos)
+      << jumped.output;
+  const Eigen::Vector3d end_clean = last_position(dir / "clean/trajectory_tum.txt");
+  const Eigen::Vector3d end_jumped = last_position(dir / "jumped/trajectory_tum.txt");
+  // The car pulls away from rest (0.17 m in these 1.25 s, 0.2 m/s at the jump: 120 m
+  // extrapolated over it); the two trajectories end within 2 cm of each other.
+  EXPECT_GT(end_clean.head<2>().norm(), 0.1);
+  EXPECT_LT((end_jumped - end_clean).norm(), 0.05)
+      << "clean ends at " << end_clean.transpose() << ", jumped at " << end_jumped.transpose();
+}
+
 }  // namespace
 }  // namespace zenea
