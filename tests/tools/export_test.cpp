@@ -1,8 +1,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
 #include "sensor_model/point_cloud_io.hpp"
 #include "sensor_model/revolution.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea {
@@ -34,11 +38,10 @@ TEST(ExportCommand, WritesOneFilePerRevolutionInEachFormat) {
     ASSERT_EQ(result.exit_code, 0) << result.output;
     EXPECT_THAT(result.output, HasSubstr("wrote 50 " + format + " files (694358 points)"));
     std::size_t files = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(out)) {
-      (void)entry;
-      ++files;
-    }
+    for (const auto& entry : std::filesystem::directory_iterator(out))
+      files += entry.path().filename() != "manifest.json" ? 1 : 0;
     EXPECT_EQ(files, 50u) << format;
+    sensor::verify_manifest(out);
   }
   const auto ply = sensor::read_ply(dir / "ply/000007.ply");
   ASSERT_EQ(ply.size(), revolutions[7].points.size());
@@ -79,6 +82,33 @@ TEST(ExportCommand, RejectsBadOptions) {
   const auto help = test::run_cli("export --help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_THAT(help.output, HasSubstr("--format"));
+}
+
+// The export folder is one transaction like a run directory: an existing one is refused unless
+// --force replaces it as a whole; a cut capture is exported up to the cut with a warning, and
+// --strict refuses it, writing nothing.
+TEST(ExportCommand, TheFolderIsOneTransactionAndACutCaptureIsSaid) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("pcap_hdl32e_vlp16");
+  const auto dir = test::scratch_dir();
+  const auto out = dir / "kitti";
+  ASSERT_EQ(test::run_cli(export_to(out, "kitti")).exit_code, 0);
+  std::ofstream(out / "999999.bin") << "from an older export";
+  const auto refused = test::run_cli(export_to(out, "kitti"));
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_THAT(refused.output, HasSubstr("pass --force"));
+  ASSERT_EQ(test::run_cli(export_to(out, "kitti") + " --force").exit_code, 0);
+  EXPECT_FALSE(std::filesystem::exists(out / "999999.bin"));
+
+  std::filesystem::copy_file(test::shared_data(kVlp16Capture), dir / "cut.pcap");
+  std::filesystem::resize_file(dir / "cut.pcap",
+                               std::filesystem::file_size(dir / "cut.pcap") - 700);
+  const std::string cut = "export '" + (dir / "cut.pcap").string() + "' --format kitti -o '";
+  const auto salvaged = test::run_cli(cut + (dir / "salvaged").string() + "'");
+  EXPECT_EQ(salvaged.exit_code, 0) << salvaged.output;
+  EXPECT_THAT(salvaged.output, HasSubstr("cut.pcap: cut inside the record at byte offset"));
+  const auto strict = test::run_cli(cut + (dir / "strict").string() + "' --strict");
+  EXPECT_EQ(strict.exit_code, 1) << strict.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "strict"));
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // `zenea export capture.pcap --format ply|pcd|kitti|csv -o DIR`: one point cloud file per
-// revolution (docs/pcap.md, sensor_model/point_cloud_io.hpp).
+// revolution (docs/pcap.md, sensor_model/point_cloud_io.hpp), written as one transaction with
+// its manifest.json (docs/run-directories.md).
 
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include "sensor_model/packet_codec.hpp"
 #include "sensor_model/point_cloud_io.hpp"
 #include "sensor_model/revolution.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/progress.hpp"
 
@@ -24,6 +26,8 @@ struct ExportOptions {
   std::string output_dir;
   std::optional<double> cut_azimuth_deg;
   bool keep_partial = false;
+  bool strict = false;
+  bool force = false;
 };
 
 std::string file_name(std::uint64_t index, sensor::CloudFormat format) {
@@ -37,12 +41,17 @@ void export_capture(const ExportOptions& options) {
   sensor::CaptureConfig config;
   config.revolution.cut_azimuth_deg = options.cut_azimuth_deg;
   config.revolution.keep_partial_revolutions = options.keep_partial;
+  config.pcap.strict = options.strict;
   std::optional<sensor::Calibration> calibration;
   if (!options.calibration.empty()) calibration = sensor::load_calibration(options.calibration);
   sensor::CaptureReader reader(options.capture, calibration, config);
 
+  // One transaction, as simulate's run directory (docs/run-directories.md): staged beside DIR,
+  // manifest last, renamed into place; never holding the capture.
   const std::filesystem::path dir(options.output_dir);
-  std::filesystem::create_directories(dir);
+  sensor::require_outside(dir, options.capture, "the capture");
+  sensor::OutputDirectory out(dir, options.force);
+  for (const auto& notice : out.notices()) std::fprintf(stderr, "zenea: %s\n", notice.c_str());
   ProgressBar progress("export", "revolutions");
   std::uint64_t files = 0, points = 0;
   reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
@@ -50,11 +59,17 @@ void export_capture(const ExportOptions& options) {
   });
   sensor::Revolution revolution;
   while (reader.next(revolution)) {
-    sensor::write_point_cloud(revolution.points, dir / file_name(revolution.index, format), format);
+    sensor::write_point_cloud(revolution.points,
+                              out.staging() / file_name(revolution.index, format), format);
     ++files;
     points += revolution.points.size();
   }
   progress.finish();
+  for (const auto& warning : reader.warnings())
+    std::fprintf(stderr, "zenea: warning: %s\n", warning.c_str());
+  out.commit({{"command", "zenea export"},
+              {"input", std::filesystem::absolute(options.capture).lexically_normal().string()},
+              {"format", options.format}});
   const sensor::CaptureStats s = reader.stats();
   std::printf(
       "wrote %llu %s files (%llu points) to %s; model %s, calibration %s; %llu partial "
@@ -84,11 +99,19 @@ const CommandRegistration export_registration("export", [](CLI::App& app) {
   command->add_option("--format", options->format, "ply, pcd, kitti or csv")
       ->required()
       ->check(CLI::IsMember({"ply", "pcd", "kitti", "csv"}));
-  command->add_option("-o,--output", options->output_dir, "output directory (created)")->required();
+  command
+      ->add_option("-o,--output", options->output_dir,
+                   "output directory (created; an existing one is replaced only with --force)")
+      ->required();
   command->add_option("--cut-azimuth", options->cut_azimuth_deg,
                       "encoder angle [deg] at which revolutions start (default: the wrap)");
   command->add_flag("--keep-partial", options->keep_partial,
                     "also write the first and last (incomplete) revolutions");
+  command->add_flag("--strict", options->strict,
+                    "refuse a capture cut inside its last record (default: read up to the cut "
+                    "and warn)");
+  command->add_flag("--force", options->force,
+                    "replace an existing output directory (one zenea wrote) as a whole");
   command->callback([options] { export_capture(*options); });
 });
 
