@@ -28,11 +28,9 @@ option(ZENEA_UNITY_BUILD "Unity build: each target in ZENEA_UNITY_BATCHES units"
 set(ZENEA_UNITY_BATCHES 2 CACHE STRING "Unity units per target (zenea_target_defaults)")
 set(CMAKE_UNITY_BUILD ${ZENEA_UNITY_BUILD})
 
-# The build machine's whole instruction set (-march=native; AVX-512 on this project's machines:
-# the simulator 6-10 % faster per revolution than the all-portable build, measured before
-# ZENEA_HOT_PATH_ISA below, docs/performance.md). Off by default: the binaries
-# then run on any x86-64, and their outputs are the ones the docs quote. Still deterministic when
-# on, but the wider vectorised code rounds a few results differently: captures, truth and
+# The build machine's whole instruction set (-march=native). Off by default: the binaries then
+# run on any x86-64, and their outputs are the ones the docs quote. Still deterministic when on,
+# but the wider vectorised code rounds a few results differently: captures, truth and
 # trajectories differ from the portable build's in the last bits (~1e-16 relative; FMA
 # contraction, which would change more, stays off).
 option(ZENEA_NATIVE_ARCH "Compile for the build machine's CPU (-march=native)" OFF)
@@ -40,43 +38,26 @@ if(ZENEA_NATIVE_ARCH)
   add_compile_options(-march=native -ffp-contract=off)
 endif()
 
-# The simulator's per-pulse sources (zenea_hot_path_sources) for a wider instruction set: Eigen's
-# lanes eight (AVX-512, x86-64-v4) or four (AVX2) doubles wide instead of two, ~25 % and ~18 %
-# less time per revolution than the portable build (docs/performance.md), with its output bytes:
-# contraction stays off (x86-64-v4 has FMA, which Eigen itself uses only in packet products and
-# transcendental functions: none changes these sources' results, and tools/test.sh compares the
-# bytes of both builds), and EIGEN_MAX_ALIGN_BYTES=16 keeps every Eigen type's layout the other
-# sources' one. "auto" takes the widest set the build machine has. Binaries built so need such a
-# CPU (the simulator checks); "portable" for any x86-64.
-set(ZENEA_HOT_PATH_ISA auto CACHE STRING "The simulator's per-pulse sources: auto, avx512, avx2, portable")
-set_property(CACHE ZENEA_HOT_PATH_ISA PROPERTY STRINGS auto avx512 avx2 portable)
-set(ZENEA_HOT_PATH_SET "")  # the set chosen: avx512, avx2, or "" (portable)
-if(ZENEA_HOT_PATH_ISA STREQUAL "auto")
-  include(CheckCXXSourceRuns)
-  # x86-64-v4's AVX-512 subsets by name: clang 14 does not know "x86-64-v4" here
-  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx512f\") &&
-      __builtin_cpu_supports(\"avx512bw\") && __builtin_cpu_supports(\"avx512cd\") &&
-      __builtin_cpu_supports(\"avx512dq\") && __builtin_cpu_supports(\"avx512vl\") ? 0 : 1; }"
-                        ZENEA_BUILD_MACHINE_HAS_AVX512)
-  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
-                        ZENEA_BUILD_MACHINE_HAS_AVX2)
-  if(ZENEA_BUILD_MACHINE_HAS_AVX512)
-    set(ZENEA_HOT_PATH_SET avx512)
-  elseif(ZENEA_BUILD_MACHINE_HAS_AVX2)
-    set(ZENEA_HOT_PATH_SET avx2)
-  endif()
-elseif(ZENEA_HOT_PATH_ISA STREQUAL "avx512" OR ZENEA_HOT_PATH_ISA STREQUAL "avx2")
-  set(ZENEA_HOT_PATH_SET ${ZENEA_HOT_PATH_ISA})
-elseif(NOT ZENEA_HOT_PATH_ISA STREQUAL "portable")
-  message(FATAL_ERROR "ZENEA_HOT_PATH_ISA is '${ZENEA_HOT_PATH_ISA}': auto, avx512, avx2 or portable")
+# The simulator's per-pulse path (sim/pulse/) in copies for several instruction sets, the widest
+# the CPU runs chosen at run time (sim/pulse_isa.hpp; the environment variable ZENEA_PULSE_ISA
+# forces one): the portable x86-64 copy always, and with ZENEA_PULSE_DISPATCH (the default) AVX2
+# and AVX-512 (x86-64-v4) copies too, faster per revolution with the same output bytes
+# (docs/performance.md, "Simulator"). Everything else is built for any x86-64, so the binaries
+# run on any x86-64 CPU. OFF: the portable copy only (a faster build). Not with ZENEA_NATIVE_ARCH
+# (everything is built for the machine then), ZENEA_SANITIZE (its copies are not partly linked
+# under the sanitizers) nor off x86-64.
+option(ZENEA_PULSE_DISPATCH "The per-pulse path also for AVX2 and AVX-512, chosen at run time" ON)
+if(ZENEA_PULSE_DISPATCH AND (ZENEA_NATIVE_ARCH OR ZENEA_SANITIZE OR
+                             NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64"))
+  set(ZENEA_PULSE_DISPATCH OFF)
 endif()
-if(ZENEA_NATIVE_ARCH)  # everything is built for the machine already, with its own alignment
-  set(ZENEA_HOT_PATH_SET "")
+if(ZENEA_PULSE_DISPATCH AND (NOT CMAKE_LINKER OR NOT CMAKE_OBJCOPY))
+  message(FATAL_ERROR "ZENEA_PULSE_DISPATCH needs a linker (ld) and objcopy: binutils, or -DZENEA_PULSE_DISPATCH=OFF")
 endif()
-if(ZENEA_HOT_PATH_SET)
-  message(STATUS "zenea: the simulator's per-pulse path with ${ZENEA_HOT_PATH_SET} (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+if(ZENEA_PULSE_DISPATCH)
+  message(STATUS "zenea: the simulator's per-pulse path for portable x86-64, AVX2 and AVX-512, chosen at run time")
 else()
-  message(STATUS "zenea: the simulator's per-pulse path portable (ZENEA_HOT_PATH_ISA=${ZENEA_HOT_PATH_ISA})")
+  message(STATUS "zenea: the simulator's per-pulse path portable only (ZENEA_PULSE_DISPATCH OFF)")
 endif()
 
 include(ZeneaWarnings)

@@ -29,27 +29,67 @@ function(zenea_add_library name folder)
   install(FILES ${ARG_HEADERS} DESTINATION ${ZENEA_INSTALL_INCLUDEDIR}/${folder})
 endfunction()
 
-# zenea_hot_path_sources(file ...): sources of the simulator's per-pulse path, built with -O3 in
-# the optimised configurations (GCC vectorises their lane loops and inlines more: -8 % of the
-# simulator's instructions, docs/performance.md), for ZENEA_HOT_PATH_SET's instruction set (see
-# CMakeLists.txt), and outside the unity batches, so that the flags apply to them alone. Neither
-# reorders floating-point arithmetic: the output bytes stay.
+# zenea_hot_path_sources(file ...): sources outside sim/pulse/ that the simulator's per-pulse path
+# calls (their portable copies), built with -O3 in the optimised configurations (GCC vectorises
+# their lane loops and inlines more) and outside the unity batches, so that the flag applies to
+# them alone. It does not reorder floating-point arithmetic: the output bytes stay.
 function(zenea_hot_path_sources)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Release,RelWithDebInfo>:-O3>"
+                              SKIP_UNITY_BUILD_INCLUSION ON)
+endfunction()
+
+# zenea_pulse_path(isa SOURCES ...): one copy of the simulator's per-pulse path in zenea_sim, for
+# the instruction set `isa` (portable, avx2, avx512; ZENEA_PULSE_DISPATCH in CMakeLists.txt),
+# its code in the namespace zenea::sim::<isa> (ZENEA_PULSE_NAMESPACE), with -O3 as
+# zenea_hot_path_sources. The AVX2 and AVX-512 copies are linked into one object each (ld -r)
+# whose symbols are all made local but its entry, zenea_pulse_worker_<isa> (objcopy): the inline
+# functions they instantiate (Eigen's, the standard library's, the project's headers'), compiled
+# for their instruction set, are then theirs alone, so the linker cannot keep such a copy for the
+# rest of the program (which must run on any x86-64) nor for another copy of the path. Their
+# sources list the lane code they call outside sim/pulse/ too, for their own copies of it.
+# Contraction stays off (-ffp-contract=off; x86-64-v4 has FMA, which Eigen uses only in packet
+# products and transcendental functions: none changes these sources' results) and
+# EIGEN_MAX_ALIGN_BYTES=16 keeps every Eigen type's layout the other sources' one: every copy
+# simulates the same bytes (tests/sim/pulse_isa_test.cpp).
+function(zenea_pulse_path isa)
+  cmake_parse_arguments(ARG "" "" "SOURCES" ${ARGN})
+  set(objects zenea_sim_pulse_${isa})
+  add_library(${objects} OBJECT ${ARG_SOURCES})
+  target_link_libraries(${objects} PRIVATE zenea::sensor zenea::scenes Eigen3::Eigen embree)
+  target_compile_definitions(${objects} PRIVATE ZENEA_PULSE_NAMESPACE=${isa})
   set(options "$<$<CONFIG:Release,RelWithDebInfo>:-O3>")
-  if(ZENEA_HOT_PATH_SET STREQUAL "avx512")
+  if(isa STREQUAL "avx512")
     list(APPEND options -march=x86-64-v4 -mprefer-vector-width=512)
     # GCC before 12.3 warns about its own AVX-512 intrinsics' deliberately undefined operands
-    # (gcc.gnu.org/bugzilla/show_bug.cgi?id=105593); the portable builds keep the warning for
-    # these sources.
+    # (gcc.gnu.org/bugzilla/show_bug.cgi?id=105593); the portable copy keeps the warning.
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 12.3)
       list(APPEND options -Wno-uninitialized -Wno-maybe-uninitialized)
     endif()
-  elseif(ZENEA_HOT_PATH_SET STREQUAL "avx2")
+  elseif(isa STREQUAL "avx2")
     list(APPEND options -mavx2)
   endif()
-  if(ZENEA_HOT_PATH_SET)
-    list(APPEND options -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16)
+  if(NOT isa STREQUAL "portable")
+    # GCC gives inline functions' static locals "unique" global symbols, which objcopy cannot
+    # make local: as weak ones they are made local like the rest.
+    list(APPEND options -ffp-contract=off -DEIGEN_MAX_ALIGN_BYTES=16
+                $<$<CXX_COMPILER_ID:GNU>:-fno-gnu-unique>)
   endif()
-  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "${options}"
-                              SKIP_UNITY_BUILD_INCLUSION ON)
+  target_compile_options(${objects} PRIVATE ${options})
+  zenea_target_defaults(${objects})
+  set_target_properties(${objects} PROPERTIES UNITY_BUILD OFF)
+  if(isa STREQUAL "portable")
+    target_sources(zenea_sim PRIVATE $<TARGET_OBJECTS:${objects}>)
+    return()
+  endif()
+  set(partial ${CMAKE_CURRENT_BINARY_DIR}/pulse_${isa}_partial.o)
+  set(object ${CMAKE_CURRENT_BINARY_DIR}/pulse_${isa}.o)
+  add_custom_command(
+    OUTPUT ${object}
+    COMMAND ${CMAKE_LINKER} -r --force-group-allocation -o ${partial} $<TARGET_OBJECTS:${objects}>
+    COMMAND ${CMAKE_OBJCOPY} --keep-global-symbol=zenea_pulse_worker_${isa} ${partial} ${object}
+    DEPENDS ${objects} $<TARGET_OBJECTS:${objects}>
+    COMMAND_EXPAND_LISTS VERBATIM
+    COMMENT "The per-pulse path for ${isa}: one object, every symbol local but its entry")
+  set_source_files_properties(${object} PROPERTIES EXTERNAL_OBJECT TRUE GENERATED TRUE)
+  target_sources(zenea_sim PRIVATE ${object})
 endfunction()

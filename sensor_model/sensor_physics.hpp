@@ -87,6 +87,14 @@ class SensorPhysics {
     return echo;
   }
 
+  /// EchoPhysics::relative_power of echo() from its apparent reflectivity: P ~ rho_app
+  /// exp(-2 alpha r) / r^2 relative to the threshold power.
+  double relative_power(double apparent_reflectivity, double range_m) const {
+    const double r = std::max(range_m, 1.0e-3);
+    return apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) / (r * r) /
+           threshold_power_;
+  }
+
   /// EchoPhysics::apparent_reflectivity of echo() (inline: once per simulated echo).
   double apparent_reflectivity(double reflectivity, bool retroreflective, double incidence_rad,
                                double cos_incidence, int laser) const {
@@ -185,13 +193,6 @@ class SensorPhysics {
   double extinction_per_m_ = 0.0;
   double threshold_power_ = 0.0;  // rho_th * exp(-2 alpha r_th) / r_th^2
   std::vector<double> gain_;
-
-  // Received power relative to the detection threshold: P ~ rho_app exp(-2 alpha r) / r^2.
-  double relative_power(double apparent_reflectivity, double range_m) const {
-    const double r = std::max(range_m, 1.0e-3);
-    return apparent_reflectivity * std::exp(-2.0 * extinction_per_m_ * r) / (r * r) /
-           threshold_power_;
-  }
 };
 
 }  // namespace zenea::sensor

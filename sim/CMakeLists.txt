@@ -5,10 +5,17 @@ zenea_add_library(sim sim SOURCES ${sim_sources} HEADERS ${sim_headers})
 target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen PRIVATE embree TBB::tbb PkgConfig::BULLET PkgConfig::ZSTD nlohmann_json::nlohmann_json yaml-cpp
                       # the top-view PNG (sim/top_view.cpp) only
                       ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
-zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/chunk_simulator.cpp
-                       ${CMAKE_CURRENT_SOURCE_DIR}/counter_rng.cpp)
-# LidarSimulator checks that the CPU runs the per-pulse path's instruction set (CMakeLists.txt).
-if(ZENEA_HOT_PATH_SET)
-  string(TOUPPER "ZENEA_HOT_PATH_${ZENEA_HOT_PATH_SET}" hot_path_definition)
-  target_compile_definitions(zenea_sim PRIVATE ${hot_path_definition})
+zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/counter_rng.cpp)
+
+# The per-pulse path (sim/pulse/), one copy per instruction set (ZENEA_PULSE_DISPATCH,
+# cmake/ZeneaWarnings.cmake); the wider copies with their own copies of the lane code they call
+# in the beam geometry and the random draws.
+file(GLOB pulse_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pulse/*.cpp)
+zenea_pulse_path(portable SOURCES ${pulse_sources})
+if(ZENEA_PULSE_DISPATCH)
+  set(wide_sources ${pulse_sources} ${PROJECT_SOURCE_DIR}/sensor_model/beam_geometry.cpp
+                   ${CMAKE_CURRENT_SOURCE_DIR}/counter_rng.cpp)
+  zenea_pulse_path(avx2 SOURCES ${wide_sources})
+  zenea_pulse_path(avx512 SOURCES ${wide_sources})
+  target_compile_definitions(zenea_sim PRIVATE ZENEA_PULSE_DISPATCH)
 endif()

@@ -15,6 +15,7 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/firing_timing.hpp"
 #include "sensor_model/pcap_io.hpp"
 #include "sim/simulator_internals.hpp"
 
@@ -25,33 +26,18 @@ namespace {
 using detail::kLasers;
 using detail::kMaxSubRays;
 
-// The instruction set the per-pulse sources were built for (ZENEA_HOT_PATH_ISA), and whether this
-// CPU has it (x86-64-v4's AVX-512 subsets by name, as the build's check).
-#if defined(ZENEA_HOT_PATH_AVX512)
-constexpr const char* kHotPathSet = "AVX-512 (x86-64-v4)";
-bool cpu_runs_hot_path() {
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-         __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
-         __builtin_cpu_supports("avx512vl");
-}
-#elif defined(ZENEA_HOT_PATH_AVX2)
-constexpr const char* kHotPathSet = "AVX2";
-bool cpu_runs_hot_path() { return __builtin_cpu_supports("avx2"); }
-#else
-constexpr const char* kHotPathSet = "no extension";
-bool cpu_runs_hot_path() { return true; }
-#endif
-
 void require(bool ok, const std::string& field, const std::string& range) {
   require_config(ok, "simulator." + field, range);
 }
 
-// The status cycle's configuration bytes for `config`.
-sensor::StatusConfig status_config(const SimulatorConfig& config) {
-  sensor::StatusConfig status;
-  status.motor_rpm = static_cast<int>(std::lround(config.rpm));
-  status.return_mode = config.return_mode;
-  return status;
+// The packet framer's part of `config`.
+sensor::PacketFramerConfig framer_config(const SimulatorConfig& config) {
+  sensor::PacketFramerConfig framer;
+  framer.return_mode = config.return_mode;
+  framer.rpm = config.rpm;
+  framer.start_rotation_deg = config.start_rotation_deg;
+  framer.hour_start_unix_s = config.hour_start_unix_s;
+  return framer;
 }
 
 // Sub-ray offsets (radians, in the plane normal to the beam): a Vogel sunflower over the disc
@@ -92,9 +78,9 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
     : world(scene),
       geometry(calibration),
       physics(config.intensity, config.noise, kLasers),
-      status(calibration, status_config(config)),
+      framer(calibration, framer_config(config)),
       materials(scene.materials),
-      mode(config.return_mode) {
+      pulse_isa(chosen_pulse_isa()) {
   for (const auto& object : scene.objects) semantic.push_back(object.semantic);
   if (vehicle_body) {
     vehicle = std::make_unique<EmbreeScene>(vehicle_body->scene);
@@ -105,15 +91,12 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
     vehicle_materials = vehicle_body->scene.materials;
     T_vehicle_sensor = vehicle_body->T_vehicle_sensor;
   }
-  firings = sensor::firings_per_packet(sensor::SensorModel::kHdl64e, mode);
-  returns = mode == sensor::ReturnMode::kDual ? 2 : 1;
-  packet_period_s = sensor::packet_period_s(sensor::SensorModel::kHdl64e, mode);
-  firing_period_s = packet_period_s / static_cast<double>(firings);
-  first_firing_offset_s = sensor::firing_start_offset_s(sensor::SensorModel::kHdl64e, mode, 0);
+  const std::size_t firings = framer.firings_per_packet();
   laser_offset_s.resize(firings * kLasers);
   for (std::size_t f = 0; f < firings; ++f)
     for (int l = 0; l < kLasers; ++l)
-      laser_offset_s[f * kLasers + l] = sensor::hdl64e_laser_time_offset_s(mode, f, l);
+      laser_offset_s[f * kLasers + l] =
+          sensor::hdl64e_laser_time_offset_s(config.return_mode, f, l);
   for (std::size_t i = 0; i < geometry.laser_count(); ++i)
     focal.push_back(sensor::focal_correction(geometry.correction(i)));
   laser_index.assign(kLasers, -1);
@@ -125,11 +108,6 @@ LidarSimulator::Impl::Impl(const scenes::Scene& scene, const sensor::Calibration
 LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibration& calibration,
                                SimulatorConfig config, const VehicleBody* vehicle)
     : config_(std::move(config)), calibration_(calibration) {
-  if (!cpu_runs_hot_path())
-    throw ConfigError("simulator: this build's per-pulse path needs a CPU with " +
-                      std::string(kHotPathSet) +
-                      " (ZENEA_HOT_PATH_ISA), which this one lacks; rebuild with cmake "
-                      "-DZENEA_HOT_PATH_ISA=portable");
   config_.validate();
   if (calibration.lasers.size() != kLasers)
     throw ConfigError("simulator: the calibration '" + calibration.source + "' has " +
@@ -143,9 +121,12 @@ LidarSimulator::LidarSimulator(const scenes::Scene& scene, const sensor::Calibra
 
 LidarSimulator::~LidarSimulator() = default;
 
+PulseIsa LidarSimulator::pulse_isa() const { return impl_->pulse_isa; }
+
 std::uint64_t LidarSimulator::packet_count(double start_s, double end_s) const {
   if (!(end_s > start_s)) return 0;
-  return static_cast<std::uint64_t>(std::floor((end_s - start_s) / impl_->packet_period_s));
+  return static_cast<std::uint64_t>(
+      std::floor((end_s - start_s) / impl_->framer.packet_period_s()));
 }
 
 namespace {
@@ -216,7 +197,9 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
   std::uint64_t next = 0;
   // One simulator per worker thread, reused from chunk to chunk (its buffers stay allocated).
   tbb::enumerable_thread_specific<std::unique_ptr<detail::ChunkWorker>> workers(
-      [&] { return detail::make_chunk_worker(*impl_, config_, trajectory, start_s); });
+      [&, make = detail::chunk_worker_factory(impl_->pulse_isa)] {
+        return make(*impl_, config_, trajectory, start_s);
+      });
   ChunkPool pool;
   tbb::task_arena arena(threads);
   arena.execute([&] {
@@ -260,11 +243,13 @@ SimulationReport LidarSimulator::run(const sensor::Trajectory& trajectory, doubl
               report.rays += chunk->rays;
               if (progress)
                 progress({report.packets, total,
-                          static_cast<double>(report.packets) * impl_->packet_period_s});
+                          static_cast<double>(report.packets) * impl_->framer.packet_period_s()});
             }));
   });
-  report.pulses = report.packets * impl_->firings * kLasers;
-  report.simulated_s = static_cast<double>(report.packets) * impl_->packet_period_s;
+  report.pulse_isa = impl_->pulse_isa;
+  for (const auto& worker : workers) report.lane_path = worker->lane_path();
+  report.pulses = report.packets * impl_->framer.firings_per_packet() * kLasers;
+  report.simulated_s = static_cast<double>(report.packets) * impl_->framer.packet_period_s();
   report.wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return report;
@@ -288,6 +273,8 @@ SimulationReport& SimulationReport::operator+=(const SimulationReport& part) {
     returns_by_reason[i] += part.returns_by_reason[i];
   simulated_s += part.simulated_s;
   wall_s += part.wall_s;
+  pulse_isa = part.pulse_isa;
+  lane_path = part.lane_path;
   return *this;
 }
 

@@ -21,6 +21,7 @@
 #include "sensor_model/sensor_physics.hpp"
 #include "sensor_model/trajectory.hpp"
 #include "sim/ground_truth.hpp"
+#include "sim/pulse_isa.hpp"
 
 namespace zenea::sim {
 
@@ -38,6 +39,10 @@ struct SimulatorConfig {
   int sub_rays = 1;
   double beam_divergence_rad = 2.0e-3;  // full angle (HDL-64E S2 ~2 mrad; see docs)
   double echo_separation_m = 0.5;
+  // With one sub-ray, each laser's pulses over 16 firings are measured at once in vector lanes;
+  // false takes every pulse through the general path (sub-ray echoes merged, returns chosen),
+  // which sub_rays > 1 takes. The same bytes either way (tests compare them), the lanes faster.
+  bool lane_path = true;
   std::uint64_t seed = 1;
   int threads = 0;                              // 0 = all hardware threads
   double start_rotation_deg = 0.0;              // encoder angle of the first firing
@@ -75,6 +80,8 @@ struct SimulationReport {
   std::array<std::uint64_t, 5> returns_by_reason{};  // indexed by ReturnReason
   double simulated_s = 0.0;
   double wall_s = 0.0;
+  PulseIsa pulse_isa = PulseIsa::kPortable;  // the per-pulse path's copy that ran
+  bool lane_path = false;                    // the pulses were measured in lanes
   double real_time_factor() const { return wall_s > 0 ? simulated_s / wall_s : 0.0; }
   double pulses_per_s() const { return wall_s > 0 ? static_cast<double>(pulses) / wall_s : 0.0; }
   double rays_per_s() const { return wall_s > 0 ? static_cast<double>(rays) / wall_s : 0.0; }
@@ -110,6 +117,8 @@ class LidarSimulator {
   std::uint64_t packet_count(double start_s, double end_s) const;
   const SimulatorConfig& config() const { return config_; }
   const sensor::Calibration& calibration() const { return calibration_; }
+  /// The per-pulse path's copy this simulator runs (sim/pulse_isa.hpp).
+  PulseIsa pulse_isa() const;
 
   struct Impl;  // the prepared scene, tables and physics (simulator_internals.hpp)
 

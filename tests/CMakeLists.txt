@@ -42,6 +42,13 @@ endfunction()
 zenea_add_test_suite(sensor_model zenea::sensor)
 zenea_add_test_suite(scenes zenea::scenes)
 zenea_add_test_suite(sim zenea::sim zenea::scenes embree)
+if(ZENEA_PULSE_DISPATCH)
+  add_test(NAME sim.PulseCopiesDefineOnlyTheirEntries
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM}
+                   "-DOBJECTS=${PROJECT_BINARY_DIR}/sim/pulse_avx2.o;${PROJECT_BINARY_DIR}/sim/pulse_avx512.o"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/sim/pulse_copy_symbols.cmake)
+  set_tests_properties(sim.PulseCopiesDefineOnlyTheirEntries PROPERTIES LABELS sim)
+endif()
 zenea_add_test_suite(mapping zenea::mapping ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
 zenea_add_test_suite(tools zenea_tools)
 zenea_add_test_suite(tools/evaluation zenea::evaluation)

@@ -63,34 +63,38 @@ echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (cla
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
 # The Slurm test (label slurm) runs in the normal build only: the sweep code it drives is
 # sanitised here by the tools tests, and its daemons are not ours.
-# Its simulator's per-pulse path is the portable one, so that both instruction sets are tested;
-# clang, so that both compilers are (and it compiles this build a quarter faster than GCC).
+# Its simulator's per-pulse path is the portable copy only; clang, so that both compilers are
+# tested (and it compiles this build a quarter faster than GCC).
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
   -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
-  -DZENEA_HOT_PATH_ISA=portable
+  -DZENEA_PULSE_DISPATCH=OFF
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm'
 
-# The same capture and truth bytes from both builds: the compiler (GCC, clang), the per-pulse
-# path's instruction set (AVX-512 or AVX2 where the machine has it, and portable) and the
+# The same capture and truth bytes (tools/simulation_bytes.sh: every scenario, four sensor
+# variants) from every copy of the per-pulse path this CPU runs (ZENEA_PULSE_ISA: portable, AVX2,
+# AVX-512) and from the sanitizer build: the compiler (GCC, clang), the instruction set and the
 # optimisation level must not change them.
 same_simulation_bytes() {
-  local out
-  out=$(mktemp -d)
-  for build in build build-asan; do
-    "$root/$build/tools/zenea" simulate "$root/scenarios/plaza_loop.yaml" -o "$out/$build" \
-      --duration 1 --threads 2 >/dev/null 2>&1
+  local listing isas=(portable)
+  listing=$(mktemp)
+  grep -qw avx2 /proc/cpuinfo && isas+=(avx2)
+  # x86-64-v4's AVX-512 subsets, as the simulator checks them (sim/pulse_isa.cpp)
+  [ "$(grep -m1 -ow -E 'avx512(f|bw|cd|dq|vl)' /proc/cpuinfo | sort -u | wc -l)" -eq 5 ] &&
+    isas+=(avx512)
+  local bytes=("$root/tools/simulation_bytes.sh" --duration 0.1 --threads 2)
+  "${bytes[@]}" --zenea "$root/build/tools/zenea" >"$listing"
+  for isa in "${isas[@]}"; do
+    ZENEA_PULSE_ISA=$isa "${bytes[@]}" --zenea "$root/build/tools/zenea" --check "$listing" ||
+      { echo "the $isa copy of the per-pulse path simulates different bytes"; exit 1; }
   done
-  for file in capture.pcap ground_truth.bin; do
-    cmp "$out/build/$file" "$out/build-asan/$file" ||
-      { echo "the two builds simulate different $file"; exit 1; }
-  done
-  rm -rf "$out"
-  echo "the two builds' simulations are byte-identical (GCC, $(grep -o 'per-pulse path [^(]*' \
-    "$root/build.configure.log" | head -n 1)and clang, portable)"
+  "${bytes[@]}" --zenea "$root/build-asan/tools/zenea" --check "$listing" ||
+    { echo "the sanitizer build simulates different bytes"; exit 1; }
+  rm -f "$listing"
+  echo "the same bytes from GCC's ${isas[*]} copies and clang's portable sanitizer build"
 }
-timed "same bytes from both builds" same_simulation_bytes
+timed "same bytes from every copy and build" same_simulation_bytes
 
 # Every parser, 60 s (ZENEA_FUZZ_SECONDS), a per-input timeout and a memory limit, so that a hang
 # or a header that makes a reader allocate gigabytes fails like a crash does.

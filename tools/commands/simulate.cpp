@@ -74,9 +74,9 @@ void run(const SimulateOptions& options) {
   if (l.packets > 0)
     std::printf(
         "lidar: %llu packets, %.2f s of sensor time in %.2f s: real-time factor %.3f, "
-        "%.3g rays/s\n",
+        "%.3g rays/s (per-pulse path: %s, %s)\n",
         static_cast<unsigned long long>(l.packets), l.simulated_s, l.wall_s, l.real_time_factor(),
-        l.rays_per_s());
+        l.rays_per_s(), sim::to_string(l.pulse_isa), l.lane_path ? "lanes" : "general");
   if (!result.drive_warning.empty())
     std::fprintf(stderr, "warning: the drive ended early: %s\n", result.drive_warning.c_str());
   std::printf("wrote %zu files to %s in %.1f s\n", result.written.size(), options.out_dir.c_str(),
