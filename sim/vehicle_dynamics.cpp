@@ -194,7 +194,7 @@ double roll_deg_of(const Eigen::Matrix3d& R) {
   return std::asin(std::clamp(R(2, 1), -1.0, 1.0)) * kDegPerRad;
 }
 
-std::string format(const char* pattern, auto... values) {
+std::string printf_string(const char* pattern, auto... values) {
   char buffer[512];
   std::snprintf(buffer, sizeof buffer, pattern, values...);
   return buffer;
@@ -203,7 +203,7 @@ std::string format(const char* pattern, auto... values) {
 /// The message of a stall: where, the grade, and which limit to raise.
 std::string stall_message(const DriveFailure& f, const VehicleConfig& vehicle,
                           const ControllerConfig& controller) {
-  std::string text = format(
+  std::string text = printf_string(
       "the car stalled at (%.1f, %.1f, %.1f) m, %.1f m along the route, %.1f s into the drive "
       "(less than controller.stall_progress_m = %.2f m of progress in controller.stall_time_s = "
       "%.1f s), on a grade of %.1f %% (%.1f deg): ",
@@ -213,12 +213,12 @@ std::string stall_message(const DriveFailure& f, const VehicleConfig& vehicle,
   const double sin_slope = std::sin(std::atan(f.grade));
   const double needed_n = vehicle.mass_kg * (kGravity_mps2 * sin_slope + controller.max_accel_mps2);
   if (f.grade > 0.02 && needed_n > vehicle.max_engine_force_n) {
-    text += format(
+    text += printf_string(
         "climbing it and accelerating at controller.max_accel_mps2 needs about %.0f N: raise "
         "vehicle.max_engine_force_n (now %.0f N)",
         needed_n, vehicle.max_engine_force_n);
   } else if (f.grade > 0.02) {
-    text += format(
+    text += printf_string(
         "the engine's force (vehicle.max_engine_force_n = %.0f N) exceeds what the rear tyres "
         "can transmit: raise vehicle.tyre_friction (now %.2f) or lower the route's grade",
         vehicle.max_engine_force_n, vehicle.tyre_friction);
@@ -229,7 +229,7 @@ std::string stall_message(const DriveFailure& f, const VehicleConfig& vehicle,
 }
 
 std::string left_route_message(const DriveFailure& f, const ControllerConfig& controller) {
-  return format(
+  return printf_string(
       "the car left the route at (%.1f, %.1f, %.1f) m, %.1f m along it, %.1f s into the drive: "
       "its rear axle was %.2f m from the route, more than controller.max_cross_track_m = %.2f m "
       "for longer than controller.max_off_route_s = %.1f s, on a grade of %.1f %%: slow down "
