@@ -13,6 +13,8 @@
 #include "tests/test_support.hpp"
 
 namespace zenea::sim {
+// Named, so the helpers do not meet other tests' in a unity unit.
+namespace pulse_isa_test {
 namespace {
 
 // Sets ZENEA_PULSE_ISA for the scope, unset after it.
@@ -109,4 +111,5 @@ TEST(PulseIsa, ACopyThisBuildOrCpuLacksIsAConfigError) {
 }
 
 }  // namespace
+}  // namespace pulse_isa_test
 }  // namespace zenea::sim

@@ -17,6 +17,8 @@
 #include "tests/sim/analytic_scenes.hpp"
 
 namespace zenea::sim {
+// Named, so the helpers do not meet other tests' in a unity unit.
+namespace pulse_paths_test {
 namespace {
 
 const scenes::Scene& plaza() {
@@ -124,4 +126,5 @@ INSTANTIATE_TEST_SUITE_P(, PulsePaths,
                          case_name);
 
 }  // namespace
+}  // namespace pulse_paths_test
 }  // namespace zenea::sim
