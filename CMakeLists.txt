@@ -44,10 +44,10 @@ endif()
 # and AVX-512 (x86-64-v4) copies too, faster per revolution with the same output bytes
 # (docs/performance.md, "Simulator"). Everything else is built for any x86-64, so the binaries
 # run on any x86-64 CPU. OFF: the portable copy only (a faster build). Not with ZENEA_NATIVE_ARCH
-# (everything is built for the machine then), ZENEA_SANITIZE (its copies are not partly linked
-# under the sanitizers) nor off x86-64.
+# (everything is built for the machine then), ZENEA_SANITIZE and ZENEA_FUZZ (its copies are not
+# partly linked under the sanitizers) nor off x86-64.
 option(ZENEA_PULSE_DISPATCH "The per-pulse path also for AVX2 and AVX-512, chosen at run time" ON)
-if(ZENEA_PULSE_DISPATCH AND (ZENEA_NATIVE_ARCH OR ZENEA_SANITIZE OR
+if(ZENEA_PULSE_DISPATCH AND (ZENEA_NATIVE_ARCH OR ZENEA_SANITIZE OR ZENEA_FUZZ OR
                              NOT CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64"))
   set(ZENEA_PULSE_DISPATCH OFF)
 endif()
