@@ -502,7 +502,8 @@ Scene interchange(const InterchangeConfig& config) {
   SplitMix building_rng(config.seed, kBuildings);
   for (int placed = 0, tries = 0; placed < config.building_count && tries < 1000; ++tries) {
     const P2 c = building_rng.point(-135, 135, -120, 120);
-    const P2 half(building_rng.uniform(5, 10), building_rng.uniform(5, 10));
+    const double half_y = building_rng.uniform(5, 10);  // drawn first, as SplitMix::point says
+    const P2 half(building_rng.uniform(5, 10), half_y);
     const double height = building_rng.uniform(6, 18);
     const Eigen::AlignedBox2d footprint(c - half, c + half);
     bool clear = true;
