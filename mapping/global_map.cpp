@@ -24,6 +24,16 @@ Eigen::Isometry3d world_from_sensor(const Eigen::Isometry3d& T_plane_sensor_firs
   return T_plane_sensor_first.inverse() * T_map_plane.to_isometry3d() * T_plane_sensor;
 }
 
+Eigen::AlignedBox2d roi_bounds_in_map(double half_extent_m, const Eigen::Affine2d& map_from_plane) {
+  const double d = half_extent_m;
+  Eigen::AlignedBox2d bounds;  // empty
+  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(d, d), Eigen::Vector2d(d, -d),
+                                        Eigen::Vector2d(-d, d), Eigen::Vector2d(-d, -d)}) {
+    bounds.extend(map_from_plane * corner);
+  }
+  return bounds;
+}
+
 void GlobalMapConfig::validate() const {
   if (!(voxel_size_m >= 0.0 && voxel_size_m <= 10.0)) {
     throw ConfigError("global_map.voxel_size_m: must be in [0, 10] (0 = keep every point)");
@@ -92,15 +102,8 @@ bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map
   }
   if (cell_size_m_ == 0.0) cell_size_m_ = std::min(local.cell_size_x_m, local.cell_size_y_m);
 
-  // The local ROI's corners in the map frame bound the cells it covers.
-  const double d = local.half_extent_m;
-  Eigen::Vector2d low(1e300, 1e300), high(-1e300, -1e300);
-  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(d, d), Eigen::Vector2d(d, -d),
-                                        Eigen::Vector2d(-d, d), Eigen::Vector2d(-d, -d)}) {
-    const Eigen::Vector2d m = map_from_plane * corner;
-    low = low.cwiseMin(m);
-    high = high.cwiseMax(m);
-  }
+  const Eigen::AlignedBox2d bounds = roi_bounds_in_map(local.half_extent_m, map_from_plane);
+  const Eigen::Vector2d low = bounds.min(), high = bounds.max();
   grow_to(high.x(), low.x(), high.y(), low.y());
   const int row0 = std::max(0, int(std::floor((top_x_m_ - high.x()) / cell_size_m_)));
   const int row1 = std::min(rows(), int(std::ceil((top_x_m_ - low.x()) / cell_size_m_)) + 1);

@@ -32,6 +32,10 @@ Eigen::Isometry3d world_from_sensor(const Eigen::Isometry3d& T_plane_sensor_firs
                                     const Transform2d& T_map_plane,
                                     const Eigen::Isometry3d& T_plane_sensor);
 
+/// The map-frame box bounding a local ROI of half extent `half_extent_m` (its four corners)
+/// placed by `map_from_plane`: the cells of the map one revolution can touch.
+Eigen::AlignedBox2d roi_bounds_in_map(double half_extent_m, const Eigen::Affine2d& map_from_plane);
+
 struct GlobalMapConfig {
   double voxel_size_m = 0.10;    // 3D map: one point (centroid, mean intensity) per voxel; 0 = all
   double max_range_m = 60.0;     // 3D map: returns farther than this are left out (paper's range)

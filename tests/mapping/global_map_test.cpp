@@ -65,6 +65,19 @@ TEST(GlobalMap, ChainingIsTheProductOfEquationFive) {
   }
 }
 
+TEST(GlobalMap, RoiBoundsHoldTheRotatedRoisCorners) {
+  // A 10 m half-extent ROI turned by 45 deg and moved to (3, -2): its corners reach 10 sqrt(2) m
+  // from the centre along both axes.
+  Eigen::Affine2d map_from_plane(Eigen::Rotation2Dd(kPi / 4.0));
+  map_from_plane.pretranslate(Eigen::Vector2d(3.0, -2.0));
+  const Eigen::AlignedBox2d bounds = roi_bounds_in_map(10.0, map_from_plane);
+  const double reach = 10.0 * std::sqrt(2.0);
+  EXPECT_NEAR(bounds.min().x(), 3.0 - reach, 1e-12);
+  EXPECT_NEAR(bounds.max().x(), 3.0 + reach, 1e-12);
+  EXPECT_NEAR(bounds.min().y(), -2.0 - reach, 1e-12);
+  EXPECT_NEAR(bounds.max().y(), -2.0 + reach, 1e-12);
+}
+
 TEST(GlobalMap, WorldPoseComposesThePlaneFrames) {
   // A sensor 1.7 m above flat ground, pitched by 2 degrees: its plane frame rotates the pitch
   // away and puts the origin at the sensor's foot.

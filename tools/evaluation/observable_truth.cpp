@@ -140,15 +140,9 @@ Eigen::Affine2d projected(const Eigen::Isometry3d& T_map_plane) {
 
 void GlobalTruth::add(const cv::Mat& evidence, const mapping::LocalMaps& grid,
                       const Eigen::Affine2d& map_from_plane) {
-  // The lattice cells the local ROI covers (its corners in the map frame bound them).
-  const double d = grid.half_extent_m;
-  Eigen::Vector2d low(1e300, 1e300), high(-1e300, -1e300);
-  for (const Eigen::Vector2d& corner : {Eigen::Vector2d(d, d), Eigen::Vector2d(d, -d),
-                                        Eigen::Vector2d(-d, d), Eigen::Vector2d(-d, -d)}) {
-    const Eigen::Vector2d m = map_from_plane * corner;
-    low = low.cwiseMin(m);
-    high = high.cwiseMax(m);
-  }
+  // The lattice cells the local ROI covers.
+  const Eigen::AlignedBox2d bounds = mapping::roi_bounds_in_map(grid.half_extent_m, map_from_plane);
+  const Eigen::Vector2d low = bounds.min(), high = bounds.max();
   const std::int64_t kx0 = lattice_index(low.x()), kx1 = lattice_index(high.x());
   const std::int64_t ky0 = lattice_index(low.y()), ky1 = lattice_index(high.y());
   // Grow the canvas to hold them, with a margin against frequent regrowth.
