@@ -414,6 +414,14 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   GroundModel model;
   if (prior != nullptr && prior->valid) {
     model.under_vehicle = fit_vehicle_plane(scratch.points, *prior, config);
+    // A level below the prior's (the road, the prior having started on a pavement) replaces it
+    // when it is as flat as the prior's fit (not terrain falling away beside a crest).
+    const GroundPlane lower =
+        fit_vehicle_plane(scratch.points, lowest_level(scratch.points, *prior, config), config);
+    if (lower.valid && model.under_vehicle.valid &&
+        lower.height_m > model.under_vehicle.height_m + config.min_band_m &&
+        lower.residual <= model.under_vehicle.residual)
+      model.under_vehicle = lower;
     model.from_prior = model.under_vehicle.valid &&
                        angle_between(model.under_vehicle.normal_sensor, prior->normal_sensor) <=
                            config.max_prior_change_deg * kRadiansPerDegree;
