@@ -60,8 +60,9 @@ class YamlReader {
   void finish() const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& item : node_) {
-      const auto key = item.first.as<std::string>();
-      if (!consumed_.count(key)) fail(name(key), "unknown field");
+      // A key that is a map or a list (`{a: 1}: 2`) is no field name either.
+      const std::string key = item.first.IsScalar() ? item.first.Scalar() : YAML::Dump(item.first);
+      if (!item.first.IsScalar() || !consumed_.count(key)) fail(name(key), "unknown field");
     }
   }
 
@@ -144,7 +145,8 @@ class YamlReader {
     if (!n.IsMap()) fail(field_name, "expected a map of name patterns to classes");
     v.clear();
     for (const auto& item : n) {
-      const auto pattern = item.first.as<std::string>();
+      if (!item.first.IsScalar()) fail(field_name, "expected name patterns as keys");
+      const std::string pattern = item.first.Scalar();
       std::string name;
       convert(item.second, field_name + "." + pattern, name);
       try {
@@ -160,7 +162,8 @@ class YamlReader {
     if (!n.IsMap()) fail(field_name, "expected a map of name patterns to materials");
     v.clear();
     for (const auto& item : n) {
-      const auto pattern = item.first.as<std::string>();
+      if (!item.first.IsScalar()) fail(field_name, "expected name patterns as keys");
+      const std::string pattern = item.first.Scalar();
       std::string value;
       convert(item.second, field_name + "." + pattern, value);
       v.push_back({pattern, value});
