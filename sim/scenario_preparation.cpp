@@ -8,6 +8,7 @@
 #include "scenes/surface_index.hpp"
 #include "sensor_model/calibration.hpp"
 #include "sensor_model/errors.hpp"
+#include "sim/printf_string.hpp"
 #include "sim/scenario.hpp"
 #include "sim/scenario_internals.hpp"
 #include "sim/top_view.hpp"
@@ -184,12 +185,6 @@ auto with_field(const std::filesystem::path& file, const std::string& field, F&&
   } catch (const InputError& e) {
     throw ConfigError(file.string() + ": " + field + ": " + e.what());
   }
-}
-
-std::string printf_string(const char* pattern, auto... values) {
-  char text[600];
-  std::snprintf(text, sizeof text, pattern, values...);
-  return text;
 }
 
 /// The route's field that holds segment `segment` (from waypoint `segment` to the next).

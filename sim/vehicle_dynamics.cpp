@@ -13,6 +13,7 @@
 #include <string>
 
 #include "sensor_model/errors.hpp"
+#include "sim/printf_string.hpp"
 #include "sim/vehicle_controller.hpp"
 
 namespace zenea::sim {
@@ -192,12 +193,6 @@ double pitch_deg_of(const Eigen::Matrix3d& R) {
 }
 double roll_deg_of(const Eigen::Matrix3d& R) {
   return std::asin(std::clamp(R(2, 1), -1.0, 1.0)) * kDegPerRad;
-}
-
-std::string printf_string(const char* pattern, auto... values) {
-  char buffer[512];
-  std::snprintf(buffer, sizeof buffer, pattern, values...);
-  return buffer;
 }
 
 /// The message of a stall: where, the grade, and which limit to raise.
