@@ -1,13 +1,22 @@
 #!/usr/bin/env bash
 # Simulates every shipped scenario, evaluates each with every method and writes the table of all
 # figures to docs/accuracy.md.
-#   tools/accuracy.sh [--short] [OUTPUT_DIR]     (default run/accuracy)
+#   tools/accuracy.sh [--short] [--keep-runs] [OUTPUT_DIR]     (default run/accuracy)
 # --short runs the CI scenario tests' short versions (tests/scenario/thresholds.hpp) instead of
-# the full scenarios. ZENEA_BIN=path/to/zenea skips the build.
+# the full scenarios. OUTPUT_DIR/NAME/ gets each scenario's maps and report; its simulated run
+# (OUTPUT_DIR/NAME/run/, 1-6 GB for a full scenario, mostly ground truth) is removed once
+# evaluated unless --keep-runs. ZENEA_BIN=path/to/zenea skips the build.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 short=false
-if [ "${1:-}" = "--short" ]; then short=true; shift; fi
+keep_runs=false
+while [ $# -gt 0 ]; do
+  case $1 in
+    --short) short=true; shift ;;
+    --keep-runs) keep_runs=true; shift ;;
+    *) break ;;
+  esac
+done
 out=${1:-$root/run/accuracy}
 zenea=${ZENEA_BIN:-}
 if [ -z "$zenea" ]; then
@@ -25,8 +34,9 @@ for scenario in "$root"/scenarios/*.yaml; do
   options=()
   $short && read -r -a options <<<"${short_run[$name]}"
   rm -rf "${out:?}/$name"
-  "$zenea" simulate "$scenario" -o "$out/$name" "${options[@]}"
-  "$zenea" eval "$out/$name"
+  "$zenea" simulate "$scenario" -o "$out/$name/run" "${options[@]}"
+  "$zenea" eval "$out/$name/run" -o "$out/$name"
+  $keep_runs || rm -rf "${out:?}/$name/run"
   reports+=("$out/$name/report/report.json")
 done
 command="tools/accuracy.sh"
