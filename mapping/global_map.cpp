@@ -103,7 +103,8 @@ bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map
   if (cell_size_m_ == 0.0) cell_size_m_ = std::min(local.cell_size_x_m, local.cell_size_y_m);
 
   const Eigen::AlignedBox2d bounds = roi_bounds_in_map(local.half_extent_m, map_from_plane);
-  const Eigen::Vector2d low = bounds.min(), high = bounds.max();
+  const Eigen::Vector2d& low = bounds.min();
+  const Eigen::Vector2d& high = bounds.max();
   grow_to(high.x(), low.x(), high.y(), low.y());
   const int row0 = std::max(0, int(std::floor((top_x_m_ - high.x()) / cell_size_m_)));
   const int row1 = std::min(rows(), int(std::ceil((top_x_m_ - low.x()) / cell_size_m_)) + 1);

@@ -334,7 +334,7 @@ CaptureReader::CaptureReader(const std::filesystem::path& pcap,
 
 CaptureReader::Arrival CaptureReader::arrival_of(DataPacket packet,
                                                  const CapturedPacket& captured) {
-  return {std::move(packet), static_cast<double>(captured.record_stamp_ns) * 1e-9,
+  return {packet, static_cast<double>(captured.record_stamp_ns) * 1e-9,
           XXH3_64bits(captured.payload.data(), captured.payload.size())};
 }
 
@@ -352,7 +352,7 @@ bool CaptureReader::read_arrival(Arrival& arrival) {
       ++mismatched_;
       continue;
     }
-    arrival = arrival_of(std::move(*decoded), captured);
+    arrival = arrival_of(*decoded, captured);
     return true;
   }
   return false;
@@ -392,12 +392,12 @@ void CaptureReader::receive(Arrival arrival) {
   const auto place = std::upper_bound(window_.begin(), window_.end(), sensor_s,
                                       [](double s, const Waiting& w) { return s < w.sensor_s; });
   if (place != window_.end()) ++reordered_;
-  window_.insert(place, Waiting{sensor_s, std::move(arrival)});
+  window_.insert(place, Waiting{sensor_s, arrival});
   if (window_.size() > config_.reorder_window_packets) release_oldest();
 }
 
 void CaptureReader::release_oldest() {
-  Waiting oldest = std::move(window_.front());
+  Waiting oldest = window_.front();
   window_.pop_front();
   last_released_s_ = oldest.sensor_s;
   released_hashes_.push_back(oldest.arrival.payload_hash);
@@ -412,10 +412,10 @@ bool CaptureReader::next(Revolution& revolution) {
     if (finished_) return false;
     Arrival arrival;
     if (!pending_.empty()) {
-      receive(std::move(pending_.front()));
+      receive(pending_.front());
       pending_.pop_front();
     } else if (read_arrival(arrival)) {
-      receive(std::move(arrival));
+      receive(arrival);
     } else if (!window_.empty()) {
       release_oldest();
     } else {

@@ -66,7 +66,7 @@ bool is_empty_directory(const fs::path& directory) {
 std::optional<nlohmann::json> read_manifest(const fs::path& directory) {
   std::ifstream in(directory / kManifestName, std::ios::binary);
   if (!in) return std::nullopt;
-  const nlohmann::json manifest = nlohmann::json::parse(in, nullptr, false);
+  nlohmann::json manifest = nlohmann::json::parse(in, nullptr, false);
   if (manifest.is_discarded() || !manifest.is_object() || !manifest.contains("files") ||
       !manifest["files"].is_array())
     return std::nullopt;
@@ -180,7 +180,7 @@ DirectoryLock::~DirectoryLock() {
 namespace {
 
 fs::path checked_output_path(const fs::path& directory) {
-  const fs::path path = normalised(directory);
+  fs::path path = normalised(directory);
   if (path == path.root_path()) throw InputError(path.string() + ": cannot write into the root");
   std::error_code error;
   fs::create_directories(path.parent_path(), error);
@@ -283,7 +283,7 @@ nlohmann::json verify_manifest(const fs::path& directory) {
   if (!fs::is_regular_file(path))
     throw InputError(path.string() + ": missing: not a complete zenea run directory");
   std::ifstream in(path, std::ios::binary);
-  const nlohmann::json manifest = nlohmann::json::parse(in, nullptr, false);
+  nlohmann::json manifest = nlohmann::json::parse(in, nullptr, false);
   if (manifest.is_discarded() || !manifest.is_object() || !manifest.contains("files") ||
       !manifest["files"].is_array())
     throw InputError(path.string() + ": not a zenea manifest (JSON with a \"files\" list)");

@@ -142,7 +142,8 @@ void GlobalTruth::add(const cv::Mat& evidence, const mapping::LocalMaps& grid,
                       const Eigen::Affine2d& map_from_plane) {
   // The lattice cells the local ROI covers.
   const Eigen::AlignedBox2d bounds = mapping::roi_bounds_in_map(grid.half_extent_m, map_from_plane);
-  const Eigen::Vector2d low = bounds.min(), high = bounds.max();
+  const Eigen::Vector2d& low = bounds.min();
+  const Eigen::Vector2d& high = bounds.max();
   const std::int64_t kx0 = lattice_index(low.x()), kx1 = lattice_index(high.x());
   const std::int64_t ky0 = lattice_index(low.y()), ky1 = lattice_index(high.y());
   // Grow the canvas to hold them, with a margin against frequent regrowth.
