@@ -155,16 +155,12 @@ class ChunkPool {
   };
   using Lease = std::unique_ptr<Chunk, GiveBack>;
 
-  ChunkPool() = default;
-  ChunkPool(const ChunkPool&) = delete;
-  ChunkPool& operator=(const ChunkPool&) = delete;
-  ~ChunkPool() {
-    for (Chunk* chunk : spare_) delete chunk;
-  }
-  // A spare chunk for arena thread `thread`: its own latest, else the latest given back.
+  // A spare chunk for arena thread `thread`: its own latest, else the latest given back. The pool
+  // owns every chunk, so that those in flight when the pipeline is cancelled (an exception from
+  // the sink or the progress callback, e.g. an interrupted run) are freed too.
   Chunk* take(int thread) {
     const std::lock_guard lock(mutex_);
-    if (spare_.empty()) return new Chunk;
+    if (spare_.empty()) return owned_.emplace_back(std::make_unique<Chunk>()).get();
     auto own = std::find_if(spare_.rbegin(), spare_.rend(),
                             [&](const Chunk* chunk) { return chunk->simulated_by == thread; });
     if (own == spare_.rend()) own = spare_.rbegin();
@@ -175,6 +171,7 @@ class ChunkPool {
 
  private:
   std::mutex mutex_;
+  std::vector<std::unique_ptr<Chunk>> owned_;
   std::vector<Chunk*> spare_;
 };
 
