@@ -58,21 +58,27 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
     Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
     Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    // Visits the returns within the radius and the band: (x', y'), z' and the fit's row.
+    const auto for_each_inlier = [&](const auto& visit) {
+      for (const Eigen::Vector3d& p : points) {
+        const double x = x_axis.dot(p), y = y_axis.dot(p);
+        if (x * x + y * y > radius2) continue;
+        const double z = n.dot(p) + plane.height_m;
+        const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
+        if (std::abs(z - bend) > band_m) continue;
+        Eigen::Matrix<double, 6, 1> row;
+        row << 1.0, x, y, x * x, x * y, y * y;
+        visit(x, y, z, row);
+      }
+    };
     std::size_t inliers = 0;
-    for (const Eigen::Vector3d& p : points) {
-      const double x = x_axis.dot(p), y = y_axis.dot(p);
-      if (x * x + y * y > radius2) continue;
-      const double z = n.dot(p) + plane.height_m;
-      const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
-      if (std::abs(z - bend) > band_m) continue;
-      Eigen::Matrix<double, 6, 1> row;
-      row << 1.0, x, y, x * x, x * y, y * y;
+    for_each_inlier([&](double x, double y, double z, const Eigen::Matrix<double, 6, 1>& row) {
       normal_matrix.topLeftCorner(terms, terms) += row.head(terms) * row.head(terms).transpose();
       rhs.head(terms) += z * row.head(terms);
       mean += Eigen::Vector2d(x, y);
       spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
       ++inliers;
-    }
+    });
     if (inliers < static_cast<std::size_t>(config.min_inliers)) {
       return invalid_plane("ground model: " + std::to_string(inliers) + " returns within " +
                            std::to_string(band_m) + " m of the plane under the vehicle (need " +
@@ -89,17 +95,10 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
         normal_matrix.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
     // The residual spread about the fitted surface: sum (z - row.c)^2 from the sums above.
     double sum_z2 = 0.0;
-    for (const Eigen::Vector3d& p : points) {
-      const double x = x_axis.dot(p), y = y_axis.dot(p);
-      if (x * x + y * y > radius2) continue;
-      const double z = n.dot(p) + plane.height_m;
-      const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
-      if (std::abs(z - bend) > band_m) continue;
-      Eigen::Matrix<double, 6, 1> row;
-      row << 1.0, x, y, x * x, x * y, y * y;
+    for_each_inlier([&](double, double, double z, const Eigen::Matrix<double, 6, 1>& row) {
       const double residual = z - row.head(terms).dot(coefficients);
       sum_z2 += residual * residual;
-    }
+    });
     const double rms_m = std::sqrt(sum_z2 / count);
     // The tangent at the foot: z' = c + a x' + b y' -> normal n - a X' - b Y', and the sensor,
     // at z' = h over the foot, (h - c) / |(-a, -b, 1)| above it.
