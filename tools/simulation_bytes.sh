@@ -11,13 +11,15 @@
 # The variants: as shipped (one sub-ray: the lane path), dual return, last return with 3 sub-rays
 # (the general path), dual return with 4 sub-rays and 1 % dropouts (echoes merged and chosen).
 # Options: --zenea BIN (default build/tools/zenea), --duration S (continuous scenarios, default
-# 0.3 s), --acquisitions N (stop-and-go scenarios, default 2), --threads "1 2", --check FILE.
+# 0.3 s), --acquisitions N (stop-and-go scenarios, default 2), --threads "1 2", --variants "shipped
+# dual ..." (default all four; --check then compares those lines of FILE only), --check FILE.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 zenea=$root/build/tools/zenea
 duration=0.3
 acquisitions=2
 thread_counts="1 2"
+only_variants=""
 check=""
 while [ $# -gt 0 ]; do
   case $1 in
@@ -25,6 +27,7 @@ while [ $# -gt 0 ]; do
     --duration) duration=$2; shift 2 ;;
     --acquisitions) acquisitions=$2; shift 2 ;;
     --threads) thread_counts=$2; shift 2 ;;
+    --variants) only_variants=$2; shift 2 ;;
     --check) check=$2; shift 2 ;;
     *) echo "simulation_bytes.sh: unknown option '$1' (see the comment at its top)" >&2; exit 2 ;;
   esac
@@ -82,6 +85,10 @@ variants=(
   "last-3-sub-rays|sensor.return_mode=last sensor.sub_rays=3"
   "dual-4-sub-rays-dropouts|sensor.return_mode=dual sensor.sub_rays=4 intensity.dropout_probability=0.01"
 )
+for wanted in $only_variants; do
+  printf '%s\n' "${variants[@]}" | grep -q "^$wanted|" ||
+    { echo "simulation_bytes.sh: no variant '$wanted' (${variants[*]%%|*})" >&2; exit 2; }
+done
 
 listing() {
   for scenario in "$root"/scenarios/*.yaml; do
@@ -95,6 +102,7 @@ listing() {
     fi
     for variant in "${variants[@]}"; do
       local label=${variant%%|*} overrides=${variant#*|} file=$scenario
+      [ -z "$only_variants" ] || [[ " $only_variants " == *" $label "* ]] || continue
       if [ -n "$overrides" ]; then
         # Beside the original: relative paths in it resolve against its folder.
         file=$(dirname "$scenario")/.simulation-bytes-$$-$name-$label.yaml
@@ -119,8 +127,10 @@ if [ -z "$check" ]; then
   exit 0
 fi
 listing >"$work/now.txt"
-if diff -u "$check" "$work/now.txt"; then
-  echo "simulation_bytes.sh: the same bytes as $check ($(wc -l <"$check") outputs)"
+# The reference's lines of the variants listed (all of them without --variants).
+awk -v only=" $only_variants " 'only == "  " || index(only, " " $2 " ")' "$check" >"$work/then.txt"
+if diff -u "$work/then.txt" "$work/now.txt"; then
+  echo "simulation_bytes.sh: the same bytes as $check ($(wc -l <"$work/then.txt") outputs)"
 else
   echo "simulation_bytes.sh: the outputs above differ from $check" >&2
   exit 1

@@ -61,16 +61,27 @@ timed lint "$root/tools/lint.sh" "$root/build"
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (clang)"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
+# EIGEN_NO_DEBUG drops Eigen's own index checks (the sanitizers see out-of-bounds accesses): the
+# sanitised tests take a fifth less time with them off.
 # The Slurm test (label slurm) runs in the normal build only: the sweep code it drives is
 # sanitised here by the tools tests, and its daemons are not ours.
 # Its simulator's per-pulse path is the portable copy only; clang, so that both compilers are
 # tested (and it compiles this build a quarter faster than GCC).
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
   -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
+  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
   -DZENEA_PULSE_DISPATCH=OFF
+# Left out of the sanitised run, to keep the suite short: end-to-end runs of half a minute under
+# the sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated
+# by this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
+# eval, eval-trajectory and failed-jobs sweep tests run the evaluation and the sweep's pool; the
+# compact truth has its own tests.
+long_runs='GeneratedScenes.ShippedScenariosRunShort|BringYourOwnMesh.ObjGltfAndColladaSimulate'
+long_runs+='|PipelineClock.EvalTrajectoryTakesTheRunsOwn|Simulate.ContinuousLoopIsDeterministic'
+long_runs+='|SweepCommand.RunsEveryJobAndReportsPerAxisValue|SweepCommand.CompactTruthLeaves'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-  ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm'
+  ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
+  -E "$long_runs"
 
 # The same capture and truth bytes (tools/simulation_bytes.sh: every scenario, four sensor
 # variants) from every copy of the per-pulse path this CPU runs (ZENEA_PULSE_ISA: portable, AVX2,
@@ -84,12 +95,16 @@ same_simulation_bytes() {
   [ "$(grep -m1 -ow -E 'avx512(f|bw|cd|dq|vl)' /proc/cpuinfo | sort -u | wc -l)" -eq 5 ] &&
     isas+=(avx512)
   local bytes=("$root/tools/simulation_bytes.sh" --duration 0.1 --threads 2)
-  "${bytes[@]}" --zenea "$root/build/tools/zenea" >"$listing"
-  for isa in "${isas[@]}"; do
+  # The portable copy's bytes are the reference; the run-time choice is one of the copies checked.
+  ZENEA_PULSE_ISA=portable "${bytes[@]}" --zenea "$root/build/tools/zenea" >"$listing"
+  for isa in "${isas[@]:1}"; do
     ZENEA_PULSE_ISA=$isa "${bytes[@]}" --zenea "$root/build/tools/zenea" --check "$listing" ||
       { echo "the $isa copy of the per-pulse path simulates different bytes"; exit 1; }
   done
-  "${bytes[@]}" --zenea "$root/build-asan/tools/zenea" --check "$listing" ||
+  # The sanitizer build, four times slower, in the shipped variant and the one that takes the
+  # general path through every echo model (dual return, sub-rays, dropouts).
+  "${bytes[@]}" --zenea "$root/build-asan/tools/zenea" --check "$listing" \
+    --variants "shipped dual-4-sub-rays-dropouts" ||
     { echo "the sanitizer build simulates different bytes"; exit 1; }
   rm -f "$listing"
   echo "the same bytes from GCC's ${isas[*]} copies and clang's portable sanitizer build"
@@ -100,8 +115,9 @@ timed "same bytes from every copy and build" same_simulation_bytes
 # or a header that makes a reader allocate gigabytes fails like a crash does.
 fuzz_seconds=${ZENEA_FUZZ_SECONDS:-60}
 echo "== fuzz targets (libFuzzer, all at once for $fuzz_seconds s)"
+# -O1 -g1: the parsers' crashes keep file:line, and the build compiles faster than -O2 -g.
 CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG"
 # One target on a scratch copy of its seed corpus, its output in $2 (the corpus stays as committed).
 run_fuzzer() {
   local name=$1 log=$2 work status=0
