@@ -291,6 +291,32 @@ nlohmann::json verify_manifest(const fs::path& directory) {
   return manifest;
 }
 
+std::vector<std::string> remove_listed_files(
+    const fs::path& directory, const std::function<bool(const std::string&)>& remove) {
+  const fs::path path = normalised(directory);
+  const detail::DirectoryLock lock(path, detail::DirectoryLock::Mode::kExclusive);
+  nlohmann::json manifest = verify_manifest(path);
+  nlohmann::json kept = nlohmann::json::array();
+  auto& removed = manifest["removed"];
+  if (!removed.is_array()) removed = nlohmann::json::array();
+  std::vector<std::string> names;
+  for (const auto& entry : manifest["files"]) {
+    const auto name = entry["name"].get<std::string>();
+    if (!remove(name)) {
+      kept.push_back(entry);
+      continue;
+    }
+    removed.push_back(entry);
+    names.push_back(name);
+  }
+  manifest["files"] = std::move(kept);
+  // The manifest first: a crash in between leaves files it no longer lists, never the reverse.
+  const std::string text = manifest.dump(2) + "\n";
+  write_file_atomically(path / kManifestName, [&](std::ostream& out) { out << text; });
+  for (const auto& name : names) fs::remove(listed_path(path, name));
+  return names;
+}
+
 void verify_listed_file(const fs::path& file) {
   const fs::path directory = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   const auto manifest = read_manifest(directory);

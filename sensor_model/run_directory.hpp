@@ -9,6 +9,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -90,6 +91,15 @@ class DirectoryReadLock {
 /// Checks every file `directory`'s manifest lists (present, its size, its checksum); throws
 /// InputError naming the first that differs or is missing. Returns the manifest.
 nlohmann::json verify_manifest(const std::filesystem::path& directory);
+
+/// Removes the files of a zenea directory that `remove` selects by their manifest name (a
+/// finished sweep job dropping its run's capture and truth) and rewrites the manifest to list
+/// what is left, the removed files under "removed" with the size and checksum they had: the
+/// directory then passes verify_manifest() and says what was taken out. Holds the directory's
+/// lock meanwhile. Throws InputError if it has no manifest or a listed file is not as listed.
+/// Returns the names removed.
+std::vector<std::string> remove_listed_files(const std::filesystem::path& directory,
+                                             const std::function<bool(const std::string&)>& remove);
 
 /// If `file` lies in a directory whose zenea manifest lists it, checks its size and checksum
 /// (InputError naming it when they differ); a file of no zenea directory passes.

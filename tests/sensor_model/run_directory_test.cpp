@@ -164,6 +164,32 @@ TEST(VerifyManifest, NamesTheFileThatDiffers) {
   verify_listed_file(out / "trajectory.txt");  // no manifest: nothing to check against
 }
 
+TEST(RemoveListedFiles, TheManifestListsWhatIsLeftAndNamesWhatWasRemoved) {
+  const auto out = test::scratch_dir() / "run";
+  {
+    OutputDirectory run(out, false);
+    write_run_file(run.staging() / "capture.pcap", "0123456789");
+    write_run_file(run.staging() / "trajectory.txt", "poses");
+    run.commit({{"tool", "test"}});
+  }
+  const auto removed =
+      remove_listed_files(out, [](const std::string& name) { return name == "capture.pcap"; });
+  EXPECT_EQ(removed, std::vector<std::string>{"capture.pcap"});
+  EXPECT_FALSE(fs::exists(out / "capture.pcap"));
+  const auto manifest = verify_manifest(out);
+  EXPECT_EQ(manifest["tool"], "test");
+  ASSERT_EQ(manifest["files"].size(), 1u);
+  EXPECT_EQ(manifest["files"][0]["name"], "trajectory.txt");
+  ASSERT_EQ(manifest["removed"].size(), 1u);
+  EXPECT_EQ(manifest["removed"][0]["name"], "capture.pcap");
+  EXPECT_EQ(manifest["removed"][0]["bytes"], 10u);
+  write_run_file(out / "trajectory.txt", "poseS");  // changed since: refused, nothing removed
+  EXPECT_THAT(
+      message_of([&] { remove_listed_files(out, [](const std::string&) { return true; }); }),
+      HasSubstr("trajectory.txt: checksum"));
+  EXPECT_TRUE(fs::exists(out / "trajectory.txt"));
+}
+
 TEST(VerifyManifest, RefusesPathsOutsideTheDirectory) {
   const auto dir = test::scratch_dir();
   write_run_file(dir / "run" / "manifest.json",

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
 
 namespace zenea {
@@ -74,6 +75,16 @@ TEST(SweepCommand, RunsEveryJobAndReportsPerAxisValue) {
   EXPECT_EQ(std::find(metrics.begin(), metrics.end(), "mapping_s"), metrics.end());
   EXPECT_TRUE(fs::exists(dir / "out/report/plots/trajectory.ate_first_pose_m.rmse_vs_seed.png"));
   EXPECT_TRUE(fs::exists(dir / "out/report/sweep_report.md"));
+  // Each job dropped its run's capture and truth: the run's manifest lists what is left (every
+  // file there, as listed) and names what was removed.
+  for (const auto& record : job_records(dir / "out")) {
+    const auto run = record.parent_path() / "run";
+    EXPECT_FALSE(fs::exists(run / "capture.pcap"));
+    const auto manifest = sensor::verify_manifest(run);
+    std::vector<std::string> removed;
+    for (const auto& file : manifest.at("removed")) removed.push_back(file.at("name"));
+    EXPECT_EQ(removed, (std::vector<std::string>{"capture.pcap", "ground_truth.bin"})) << run;
+  }
 
   // Run again: every job is finished, nothing is redone, the report is the same bytes.
   const auto before = test::read_text(dir / "out/report/sweep_report.md");

@@ -12,6 +12,7 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "sim/scenario.hpp"
 #include "tools/evaluation/evaluation.hpp"
 #include "tools/evaluation/report.hpp"
@@ -57,10 +58,12 @@ std::vector<std::filesystem::path> job_files(const std::filesystem::path& dir) {
 
 /// The bulk of a run, gone once it is evaluated unless the sweep keeps run files: the capture,
 /// the per-return truth, each method's 3D map and per-revolution maps (the report keeps the
-/// figures, the map folders their trajectories, 2D maps and summaries).
+/// figures, the map folders their trajectories, 2D maps and summaries). The run's manifest then
+/// lists what is left and names what was removed.
 void delete_run_bulk(const std::filesystem::path& run_dir) {
-  for (const auto& name : {"capture.pcap", "ground_truth.bin", "ground_truth.csv"})
-    std::filesystem::remove(run_dir / name);
+  sensor::remove_listed_files(run_dir, [](const std::string& name) {
+    return name == "capture.pcap" || name == "ground_truth.bin" || name == "ground_truth.csv";
+  });
   for (const auto& entry : std::filesystem::directory_iterator(run_dir))
     if (entry.is_directory() && entry.path().filename().string().rfind("map-", 0) == 0) {
       std::filesystem::remove_all(entry.path() / "local");
