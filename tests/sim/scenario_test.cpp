@@ -23,7 +23,7 @@ std::string config_error_of(const std::filesystem::path& path) {
   return "(no error)";
 }
 
-TEST(Scenario, EmptyFileGivesTheComponentDefaults) {
+TEST(Scenario, AnEmptyMappingGivesTheComponentDefaults) {
   const auto s = parse_scenario("{}", "/tmp/empty.yaml");
   EXPECT_EQ(s.scene.generator, "plaza");
   EXPECT_EQ(s.route.source, "default");
