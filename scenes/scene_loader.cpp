@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "scenes/materials.hpp"
+#include "scenes/ply_limits.hpp"
 #include "scenes/texture_reflectivity.hpp"
 #include "sensor_model/errors.hpp"
 
@@ -111,6 +112,8 @@ class Loader {
     if (ext.empty() || !importer.IsExtensionSupported(ext)) {
       fail("unsupported format '" + ext + "' (assimp reads e.g. .gltf .glb .obj .ply .stl .dae)");
     }
+    // Assimp trusts a PLY header's counts (it loops and allocates by them): checked first.
+    if (ext == ".ply") check_ply_limits(path_);
   }
 
   void check_finite(const aiScene& ai) const {

@@ -136,11 +136,8 @@ fuzz_start=$SECONDS
 fuzz_logs=$(mktemp -d)
 fuzz_targets=()
 pids=()
-# scene_fuzz stays out: Debian's libassimp 5.2 hangs inside Importer::ReadFile on some malformed
-# PLY files (a 200-byte one found by this target runs > 50 s), which would fail every run.
 for corpus in "$root"/tests/fuzz/corpus/*/; do
   name=$(basename "$corpus")
-  [ "$name" = scene_fuzz ] && continue
   fuzz_targets+=("$name")
   run_fuzzer "$name" "$fuzz_logs/$name.log" &
   pids+=($!)

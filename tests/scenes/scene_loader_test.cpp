@@ -213,6 +213,63 @@ TEST(SceneLoader, BadFilesNameTheFileAndTheProblem) {
               HasSubstr("'asphalt@1.5': the suffix after '@' must be a reflectivity in [0, 1]"));
 }
 
+TEST(SceneLoader, PlyHeadersAndCountsTheFileCannotHoldAreRefusedBeforeAssimpTrustsThem) {
+  // Assimp 5.2 loops over every instance a PLY header announces, past the end of the file, and
+  // sizes a list by its count before reading it: each of these would keep it busy for minutes
+  // or ask for gigabytes.
+  const auto dir = test::scratch_dir();
+  // Found by scene_fuzz (its seed corpus keeps it, after the byte that picks the extension): a
+  // header whose end_header is misspelt kept assimp re-reading the end of the file for ever.
+  const std::string found = test::read_text(
+      test::source_dir("tests/fuzz/corpus/scene_fuzz/header_without_end_header.ply"));
+  EXPECT_THAT(load_error(write(dir / "fuzz.ply", found.substr(1))),
+              HasSubstr("fuzz.ply: PLY header has no end_header line"));
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\n";
+  EXPECT_THAT(load_error(write(dir / "count.ply",
+                               "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty "
+                               "float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n")),
+              HasSubstr("count.ply: PLY element 'vertex': the header announces 4000000000 "
+                        "instances, the file ends after 1"));
+  EXPECT_THAT(load_error(write(dir / "list.ply",
+                               header + "element face 1\nproperty list uint int vertex_indices\n"
+                                        "end_header\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n")),
+              HasSubstr("list.ply: PLY element 'face' 0: a list of 4000000000 items"));
+  EXPECT_THAT(load_error(write(dir / "negative.ply",
+                               header + "element face 1\nproperty list int int vertex_indices\n"
+                                        "end_header\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n")),
+              HasSubstr("negative.ply: PLY element 'face' 0: a list of 4294967293 items"));
+  EXPECT_THAT(load_error(write(dir / "empty_element.ply",
+                               "ply\nformat binary_little_endian 1.0\nelement nothing "
+                               "4000000000\nend_header\n")),
+              HasSubstr("element 'nothing' has 4000000000 instances but no properties"));
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty "
+      "float y\nproperty float z\nelement face 1\nproperty list uint int vertex_indices\n"
+      "end_header\n";
+  binary.append(12, '\0');
+  binary.append("\xf0\xff\xff\xff", 4);  // 4294967280 indices
+  EXPECT_THAT(load_error(write(dir / "binary_list.ply", binary)),
+              HasSubstr("binary_list.ply: PLY element 'face' 0: a list of 4294967280 items"));
+  binary.resize(binary.size() - 8);  // cut inside the vertex
+  EXPECT_THAT(load_error(write(dir / "binary_cut.ply", binary)),
+              HasSubstr("binary_cut.ply: PLY element 'vertex': the header announces 1 "
+                        "instances of 12 bytes, 8 bytes follow"));
+  // A good binary mesh passes the check and loads.
+  std::string good =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty "
+      "float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "end_header\n";
+  const float corners[9] = {0, 0, 2, 1, 0, 2, 0, 1, 2};
+  good.append(reinterpret_cast<const char*>(corners), sizeof(corners));
+  const std::int32_t indices[3] = {0, 1, 2};
+  good.push_back('\3');
+  good.append(reinterpret_cast<const char*>(indices), sizeof(indices));
+  const Scene scene = load_scene(write(dir / "good.ply", good));
+  EXPECT_EQ(triangle_count(scene), 1u);
+}
+
 TEST(SceneLoader, ConfigIsValidated) {
   SceneLoadConfig config;
   config.scale_to_m = 0;
