@@ -22,11 +22,11 @@ std::filesystem::path shared_data(const std::string& relative) {
 }
 
 std::string missing_shared_data(const std::string& relative) {
-  // The outermost missing folder: a bare checkout lacks ../shared itself.
+  // The folder the test needs, and the outermost one missing: a bare checkout lacks ../shared.
   std::filesystem::path path(ZENEA_SHARED_DATA_DIR);
   if (!std::filesystem::exists(path))
-    return "no test data folder " + path.lexically_normal().string() +
-           " (README, \"Data and licences\")";
+    return "no " + (path / relative).lexically_normal().string() + ": the test data folder " +
+           path.lexically_normal().string() + " is absent (docs/test-data.md)";
   for (const auto& part : std::filesystem::path(relative)) {
     path /= part;
     if (!std::filesystem::exists(path))

@@ -215,6 +215,7 @@ TEST(GroundModel, UnderAndOnABridgeDeckTheGroundIsTheLevelTheCarIsOn) {
 }
 
 TEST(GroundModel, KittiScansStandAtTheSensorHeight) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   for (const sensor::Revolution& scan : test::kitti_scans()) {
     const GroundModel model = estimate_ground_model(scan, {});
     ASSERT_TRUE(model.valid) << model.failure;

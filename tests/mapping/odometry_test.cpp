@@ -9,7 +9,6 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
-#include <filesystem>
 
 #include "sensor_model/errors.hpp"
 #include "tests/mapping/mapping_test_support.hpp"
@@ -235,8 +234,7 @@ TEST(Odometry, TooFewCorrespondencesFailWithTheReasonAndThePredictedPose) {
 // truth exists for them): the chained motion over the five steps against an independent
 // point-to-plane ICP written in the test (tests/mapping/reference_icp.hpp).
 TEST(OdometryKitti, ChainedMotionAgreesWithAnIndependentPointToPlaneIcp) {
-  const auto folder = test::shared_data("kitti_hdl64e_scans");
-  if (!std::filesystem::is_directory(folder)) GTEST_SKIP() << folder << " is absent";
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   const auto scans = test::kitti_scans();
   LidarOdometry odometry{OdometryConfig{}};
   Eigen::Isometry3d T_odometry = Eigen::Isometry3d::Identity();

@@ -175,6 +175,10 @@ TEST(PcapReader, ACutFileIsReadUpToItsLastCompleteRecord) {
   PcapReader cut_in_header(bad("truncated_record_header.pcap"));
   EXPECT_EQ(read_all(cut_in_header).size(), 1u);
   EXPECT_EQ(cut_in_header.stats().cut_at_offset, std::optional<std::uint64_t>(1288));
+}
+
+TEST(PcapReader, AWholeCaptureReportsNoCut) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA(kVlp16Capture);
   PcapReader whole(test::shared_data(kVlp16Capture));
   read_all(whole);
   EXPECT_FALSE(whole.stats().cut_at_offset.has_value());
