@@ -101,6 +101,12 @@ if(ZENEA_FUZZ)  # the parsers live in these three libraries (and mapping/kitti_s
 endif()
 
 find_package(CLI11 REQUIRED)
+# Debian's interpreter: the pytest suites use its numpy, pytest and rosbag modules (a pyenv or
+# virtualenv python3 first on PATH has none).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter)
 
 add_subdirectory(mapping)
 add_subdirectory(tools)
@@ -117,5 +123,5 @@ configure_package_config_file(cmake/zeneaConfig.cmake.in ${PROJECT_BINARY_DIR}/z
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/zeneaConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/zeneaConfig.cmake ${PROJECT_BINARY_DIR}/zeneaConfigVersion.cmake
-              cmake/FindZeneaOpenCV.cmake
+              cmake/FindZeneaOpenCV.cmake cmake/FindZeneaRosbag.cmake
         DESTINATION ${ZENEA_INSTALL_CMAKEDIR})

@@ -351,6 +351,24 @@ std::string scenario_text_with_absolute_paths(const std::string& yaml_text,
   return std::string(out.c_str()) + "\n";
 }
 
+void ScenarioOverrides::apply(Scenario& scenario) const {
+  if (duration_s) {
+    scenario.run.duration_s = *duration_s;
+    scenario.run.revolutions = 0;
+  }
+  if (revolutions) {
+    scenario.run.revolutions = *revolutions;
+    scenario.run.duration_s = 0;
+  }
+  if (acquisitions) scenario.run.acquisitions = *acquisitions;
+  if (laps) scenario.run.laps = *laps;
+  if (seed) {
+    scenario.seed = *seed;
+    scenario.sensor.seed = *seed;
+  }
+  if (threads) scenario.sensor.threads = *threads;
+}
+
 Scenario load_scenario(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open the scenario file");

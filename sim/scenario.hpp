@@ -103,6 +103,17 @@ struct Scenario {
   void validate() const;  // the component validate()s, plus the cross-field rules
 };
 
+/// What `zenea simulate`'s options (and the Python package's simulate()) change in a loaded
+/// scenario: a duration or a revolution count replaces the other as the end of the run; a seed is
+/// the scenario's and its sensor's.
+struct ScenarioOverrides {
+  std::optional<double> duration_s;
+  std::optional<std::size_t> revolutions, acquisitions, laps;
+  std::optional<std::uint64_t> seed;
+  std::optional<int> threads;
+  void apply(Scenario& scenario) const;  // then scenario.validate() again
+};
+
 /// Reads and validates a scenario; throws ConfigError "<file>: <field>: <problem>" or InputError
 /// for unreadable files.
 Scenario load_scenario(const std::filesystem::path& path);
@@ -163,6 +174,16 @@ struct ScenarioResult {
   double wall_s = 0.0;
 };
 
+/// A file a caller adds to the run directory before its manifest (`zenea simulate --bag`): the
+/// stage `name` runs `write` on the staging directory, where the run's other files are complete,
+/// and `write` reports how far it is, as ScenarioProgress counts (the fraction done; done of
+/// total in `unit`, total 0 = not counted).
+struct ExtraOutput {
+  using Progress = std::function<void(double fraction, double done, double total)>;
+  std::string name, unit;
+  std::function<void(const std::filesystem::path& dir, const Progress& progress)> write;
+};
+
 /// prepare_scenario() (nothing is written before it passes), then drives the car, runs the ray
 /// caster and writes the run directory `out_dir` as one transaction
 /// (sensor_model/run_directory.hpp): every stage writes into a staging directory, and
@@ -171,9 +192,10 @@ struct ScenarioResult {
 /// `out_dir`. An existing non-empty `out_dir` is refused unless `replace_existing`. The stages,
 /// each reported to `progress` as it starts (a callback that throws stops the run and leaves
 /// `out_dir` as it was): "scene", "drive", "acquisitions", "lidar", "occupancy", "top view",
-/// "manifest".
+/// each of `extra_outputs`, "manifest".
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
                             const std::function<void(const ScenarioProgress&)>& progress = {},
-                            bool replace_existing = false);
+                            bool replace_existing = false,
+                            const std::vector<ExtraOutput>& extra_outputs = {});
 
 }  // namespace zenea::sim

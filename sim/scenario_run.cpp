@@ -294,7 +294,7 @@ void top_view_stage(const Scenario& scenario, const PreparedScenario& prepared,
 
 ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::path& out_dir,
                             const std::function<void(const ScenarioProgress&)>& progress,
-                            bool replace_existing) {
+                            bool replace_existing, const std::vector<ExtraOutput>& extra_outputs) {
   const auto wall_start = std::chrono::steady_clock::now();
   const Report report = [&](const char* stage, double done, double total, const char* unit) {
     if (progress)
@@ -339,6 +339,13 @@ ScenarioResult run_scenario(const Scenario& scenario, const std::filesystem::pat
     stage("occupancy", [&] { occupancy_stage(scenario, prepared, dir); });
   if (scenario.outputs.top_view)
     stage("top view", [&] { top_view_stage(scenario, prepared, driven, dir); });
+  for (const ExtraOutput& extra : extra_outputs) {
+    stage(extra.name.c_str(), [&] {
+      extra.write(dir, [&](double fraction, double done, double total) {
+        if (progress) progress({extra.name, fraction, done, total, extra.unit});
+      });
+    });
+  }
 
   report("manifest", 0.0, 0.0, "");  // the last point at which the run can stop without a trace
   result.drive = driven.result.statistics;

@@ -13,12 +13,15 @@ target_link_libraries(zenea_evaluation PUBLIC zenea::sensor zenea::scenes zenea:
 # itself (tools/command.hpp), so adding a command touches no other file. zenea_tools holds what
 # the commands share and what the tool tests call directly. sweep/ holds the sweeps (the manifest,
 # the job runner, the local pool, the Slurm job-array writer and the sweep report) beside the
-# commands that drive them (docs/sweeps.md).
+# commands that drive them (docs/sweeps.md). rosbag/ is zenea::rosbag, the one library that sees
+# ROS (docs/rosbag.md).
+add_subdirectory(rosbag)
 file(GLOB zenea_sweep_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
 find_package(Boost REQUIRED)  # headers only: Boost.Math's Student t quantiles
-add_library(zenea_tools STATIC progress.cpp interruption.cpp ${zenea_sweep_sources})
+add_library(zenea_tools STATIC progress.cpp interruption.cpp revolution_source.cpp map_job.cpp
+                               ${zenea_sweep_sources})
 target_include_directories(zenea_tools PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(zenea_tools PUBLIC zenea::evaluation
+target_link_libraries(zenea_tools PUBLIC zenea::evaluation zenea::rosbag
                                   PRIVATE ZeneaOpenCV::imgproc TBB::tbb yaml-cpp Boost::headers)
 zenea_target_defaults(zenea_tools)
 

@@ -11,6 +11,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libclang-rt-14-dev
   tshark
   libboost-dev libzstd-dev slurm-wlm munge
+  librosbag-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev
+  python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
+  python3-numpy python3-pytest
 )
 
 missing=()

@@ -5,7 +5,6 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
-#include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/evaluation/evaluation.hpp"
 #include "tools/evaluation/report.hpp"
@@ -41,10 +40,6 @@ std::vector<evaluation::EvaluationMethod> chosen_methods(const std::vector<std::
 }
 
 void run_eval(const EvalOptions& options) {
-  // Held against a simulate replacing the run meanwhile; every file as its manifest lists it
-  // (docs/run-directories.md).
-  const sensor::DirectoryReadLock lock(options.run_dir);
-  sensor::verify_manifest(options.run_dir);
   evaluation::EvaluationConfig config = options.config;
   config.methods = chosen_methods(options.methods);
   std::unique_ptr<ProgressBar> bar;
@@ -58,9 +53,8 @@ void run_eval(const EvalOptions& options) {
     bar->update_fraction(fraction);
   };
   const std::filesystem::path out = options.out_dir.empty() ? options.run_dir : options.out_dir;
-  const auto result = evaluation::evaluate_run(options.run_dir, out, config, progress);
+  const auto result = evaluation::evaluate_and_report(options.run_dir, out, config, progress);
   if (bar) bar->finish();
-  evaluation::write_report(result, out / "report");
   std::cout << evaluation::headline_table(result)
             << "report: " << (out / "report" / "report.md").string() << "\n";
 }

@@ -1,6 +1,6 @@
 // `zenea export capture.pcap --format ply|pcd|kitti|csv -o DIR`: one point cloud file per
-// revolution (docs/pcap.md, sensor_model/point_cloud_io.hpp), written as one transaction with
-// its manifest.json (docs/run-directories.md).
+// revolution (docs/pcap.md, sensor_model/point_cloud_io.hpp), or `--format bag`: one ROS bag
+// (docs/rosbag.md); written as one transaction with its manifest.json (docs/run-directories.md).
 
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +15,7 @@
 #include "sensor_model/run_directory.hpp"
 #include "tools/command.hpp"
 #include "tools/progress.hpp"
+#include "tools/rosbag/run_bag.hpp"
 
 namespace zenea::cli {
 namespace {
@@ -37,7 +38,9 @@ std::string file_name(std::uint64_t index, sensor::CloudFormat format) {
 }
 
 void export_capture(const ExportOptions& options) {
-  const sensor::CloudFormat format = sensor::parse_cloud_format(options.format);
+  const bool to_bag = options.format == "bag";
+  const sensor::CloudFormat format =
+      to_bag ? sensor::CloudFormat{} : sensor::parse_cloud_format(options.format);
   sensor::CaptureConfig config;
   config.revolution.cut_azimuth_deg = options.cut_azimuth_deg;
   config.revolution.keep_partial_revolutions = options.keep_partial;
@@ -52,6 +55,13 @@ void export_capture(const ExportOptions& options) {
   sensor::require_outside(dir, options.capture, "the capture");
   sensor::OutputDirectory out(dir, options.force);
   for (const auto& notice : out.notices()) std::fprintf(stderr, "zenea: %s\n", notice.c_str());
+  // --format bag: DIR/<capture name>.bag, the revolutions and, from a simulated run's folder,
+  // its ground truth.
+  const std::filesystem::path capture(options.capture);
+  const std::filesystem::path capture_dir = std::filesystem::absolute(capture).parent_path();
+  std::optional<rosbag::BagWriter> bag;
+  if (to_bag) bag.emplace(out.staging() / capture.filename().replace_extension(".bag"));
+  const rosbag::BagNames names;
   ProgressBar progress("export", "revolutions");
   std::uint64_t files = 0, points = 0;
   reader.set_progress_callback([&](std::uint64_t done, std::uint64_t total) {
@@ -59,12 +69,19 @@ void export_capture(const ExportOptions& options) {
   });
   sensor::Revolution revolution;
   while (reader.next(revolution)) {
-    sensor::write_point_cloud(revolution.points,
-                              out.staging() / file_name(revolution.index, format), format);
+    if (bag) {
+      bag->write_cloud(names.cloud_topic, names.sensor_frame, revolution);
+    } else {
+      sensor::write_point_cloud(revolution.points,
+                                out.staging() / file_name(revolution.index, format), format);
+    }
     ++files;
     points += revolution.points.size();
   }
   progress.finish();
+  const bool with_truth = bag && rosbag::has_ground_truth(capture_dir);
+  if (with_truth) rosbag::write_ground_truth(capture_dir, *bag, names);
+  if (bag) bag->close();
   for (const auto& warning : reader.warnings())
     std::fprintf(stderr, "zenea: warning: %s\n", warning.c_str());
   out.commit({{"command", "zenea export"},
@@ -72,11 +89,13 @@ void export_capture(const ExportOptions& options) {
               {"format", options.format}});
   const sensor::CaptureStats s = reader.stats();
   std::printf(
-      "wrote %llu %s files (%llu points) to %s; model %s, calibration %s; %llu partial "
+      "wrote %llu %s (%llu points)%s to %s; model %s, calibration %s; %llu partial "
       "revolutions %s, %llu dropped packets\n",
-      static_cast<unsigned long long>(files), options.format.c_str(),
-      static_cast<unsigned long long>(points), dir.string().c_str(),
-      std::string(sensor::to_string(reader.model())).c_str(), reader.calibration().source.c_str(),
+      static_cast<unsigned long long>(files),
+      (to_bag ? "revolutions as PointCloud2" : options.format + " files").c_str(),
+      static_cast<unsigned long long>(points), with_truth ? " and the run's ground truth" : "",
+      dir.string().c_str(), std::string(sensor::to_string(reader.model())).c_str(),
+      reader.calibration().source.c_str(),
       static_cast<unsigned long long>(s.assembly.partial_revolutions),
       options.keep_partial ? "included" : "skipped",
       static_cast<unsigned long long>(s.assembly.dropped_packets));
@@ -87,7 +106,8 @@ const CommandRegistration export_registration("export", [](CLI::App& app) {
   CLI::App* command = app.add_subcommand(
       "export",
       "Write one point cloud file per revolution of a Velodyne capture (ROS sensor "
-      "frame, metres): ply, pcd, kitti (.bin float32 x y z intensity/255) or csv");
+      "frame, metres): ply, pcd, kitti (.bin float32 x y z intensity/255) or csv; or one ROS bag "
+      "of sensor_msgs/PointCloud2 (bag, docs/rosbag.md)");
   command->add_option("capture", options->capture, "pcap or pcapng file")
       ->required()
       ->check(CLI::ExistingFile);
@@ -96,9 +116,9 @@ const CommandRegistration export_registration("export", [](CLI::App& app) {
                    "calibration (.yaml/.yml/.xml); needed for an HDL-64E whose status bytes "
                    "hold none; HDL-32E/VLP-16 default to the built-in tables")
       ->check(CLI::ExistingFile);
-  command->add_option("--format", options->format, "ply, pcd, kitti or csv")
+  command->add_option("--format", options->format, "ply, pcd, kitti, csv or bag")
       ->required()
-      ->check(CLI::IsMember({"ply", "pcd", "kitti", "csv"}));
+      ->check(CLI::IsMember({"ply", "pcd", "kitti", "csv", "bag"}));
   command
       ->add_option("-o,--output", options->output_dir,
                    "output directory (created; an existing one is replaced only with --force)")

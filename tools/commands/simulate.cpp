@@ -1,14 +1,19 @@
 // zenea simulate scenario.yaml -o DIR: drives the car through the scene, ray-casts the HDL-64E
-// and writes the capture, the ground truth, the occupancy raster, the top view and a manifest.
+// and writes the capture, the ground truth, the occupancy raster, the top view and a manifest;
+// with --bag also capture.bag (docs/rosbag.md).
 
 #include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
 
+#include "sensor_model/calibration.hpp"
+#include "sensor_model/errors.hpp"
+#include "sensor_model/revolution.hpp"
 #include "sim/scenario.hpp"
 #include "tools/command.hpp"
 #include "tools/progress.hpp"
+#include "tools/rosbag/run_bag.hpp"
 
 namespace zenea::cli {
 namespace {
@@ -16,31 +21,33 @@ namespace {
 struct SimulateOptions {
   std::string scenario;
   std::string out_dir;
-  std::optional<double> duration_s;
-  std::optional<std::size_t> revolutions, acquisitions, laps;
-  std::optional<std::uint64_t> seed;
-  std::optional<int> threads;
+  sim::ScenarioOverrides overrides;
   bool force = false;
+  bool bag = false;
 };
+
+/// capture.bag beside the run's other files, before its manifest: the capture read back as
+/// `zenea map` reads it (with the calibration it was simulated with), and the ground truth.
+sim::ExtraOutput capture_bag_output() {
+  return {"bag", "revolutions",
+          [](const std::filesystem::path& dir, const sim::ExtraOutput::Progress& progress) {
+            sensor::CaptureReader reader(dir / "capture.pcap",
+                                         sensor::load_calibration(dir / "calibration.yaml"));
+            rosbag::write_capture_bag(reader, dir, dir / "capture.bag",
+                                      [&](double fraction, std::uint64_t revolutions) {
+                                        progress(fraction, double(revolutions), 0.0);
+                                      });
+          }};
+}
 
 void run(const SimulateOptions& options) {
   sim::Scenario scenario = sim::load_scenario(options.scenario);
-  if (options.duration_s) {
-    scenario.run.duration_s = *options.duration_s;
-    scenario.run.revolutions = 0;
-  }
-  if (options.revolutions) {
-    scenario.run.revolutions = *options.revolutions;
-    scenario.run.duration_s = 0;
-  }
-  if (options.acquisitions) scenario.run.acquisitions = *options.acquisitions;
-  if (options.laps) scenario.run.laps = *options.laps;
-  if (options.seed) {
-    scenario.seed = *options.seed;
-    scenario.sensor.seed = *options.seed;
-  }
-  if (options.threads) scenario.sensor.threads = *options.threads;
+  options.overrides.apply(scenario);
   scenario.validate();
+  if (options.bag && !scenario.outputs.pcap)
+    throw ConfigError(options.scenario + ": --bag needs the capture (outputs.pcap is false)");
+  std::vector<sim::ExtraOutput> extra_outputs;
+  if (options.bag) extra_outputs.push_back(capture_bag_output());
 
   std::unique_ptr<ProgressBar> bar;
   std::string stage;
@@ -58,7 +65,7 @@ void run(const SimulateOptions& options) {
           bar->update_fraction(p.fraction, p.done);
         }
       },
-      options.force);
+      options.force, extra_outputs);
   if (bar) bar->finish();
   for (const auto& notice : result.notices) std::fprintf(stderr, "zenea: %s\n", notice.c_str());
 
@@ -95,12 +102,15 @@ const CommandRegistration simulate_registration("simulate", [](CLI::App& app) {
       ->required();
   cmd->add_flag("--force", options->force,
                 "Replace an existing run directory as a whole (refused otherwise)");
-  cmd->add_option("--duration", options->duration_s, "Override run.duration_s (seconds)");
-  cmd->add_option("--revolutions", options->revolutions, "Override run.revolutions");
-  cmd->add_option("--acquisitions", options->acquisitions, "Override run.acquisitions");
-  cmd->add_option("--laps", options->laps, "Override run.laps");
-  cmd->add_option("--seed", options->seed, "Override the scenario's seed");
-  cmd->add_option("--threads", options->threads, "Ray-casting threads (0 = all)");
+  cmd->add_option("--duration", options->overrides.duration_s, "Override run.duration_s (seconds)");
+  cmd->add_option("--revolutions", options->overrides.revolutions, "Override run.revolutions");
+  cmd->add_option("--acquisitions", options->overrides.acquisitions, "Override run.acquisitions");
+  cmd->add_option("--laps", options->overrides.laps, "Override run.laps");
+  cmd->add_option("--seed", options->overrides.seed, "Override the scenario's seed");
+  cmd->add_option("--threads", options->overrides.threads, "Ray-casting threads (0 = all)");
+  cmd->add_flag("--bag", options->bag,
+                "Also write capture.bag: a sensor_msgs/PointCloud2 per revolution, the ground "
+                "truth as nav_msgs/Odometry and /tf (docs/rosbag.md)");
   cmd->callback([options] { run(*options); });
 });
 

@@ -13,6 +13,7 @@
 #include "mapping/plot.hpp"
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/run_directory.hpp"
 #include "tools/evaluation/report_format.hpp"
 
 namespace zenea::evaluation {
@@ -430,6 +431,17 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
   md << "\nflags P / R: precision and recall of the per-revolution health flags against the "
         "steps the truth finds wrong (\"-\": none flagged, or none wrong).\n";
   return md.str();
+}
+
+RunEvaluation evaluate_and_report(const std::filesystem::path& run_dir,
+                                  const std::filesystem::path& out_dir,
+                                  const EvaluationConfig& config,
+                                  const EvaluationProgress& progress) {
+  const sensor::DirectoryReadLock lock(run_dir);
+  sensor::verify_manifest(run_dir);
+  RunEvaluation evaluation = evaluate_run(run_dir, out_dir, config, progress);
+  write_report(evaluation, out_dir / "report");
+  return evaluation;
 }
 
 }  // namespace zenea::evaluation

@@ -14,6 +14,15 @@ namespace zenea::evaluation {
 /// report.md, report.json and the PNG plots into `out_dir` (atomically, file by file).
 void write_report(const RunEvaluation& evaluation, const std::filesystem::path& out_dir);
 
+/// `zenea eval RUN_DIR -o OUT` as one call, for the command line and the Python package: RUN_DIR
+/// held against a simulate replacing it meanwhile and checked against its manifest
+/// (docs/run-directories.md), evaluated into OUT (evaluate_run), its report written to
+/// OUT/report/ (write_report).
+RunEvaluation evaluate_and_report(const std::filesystem::path& run_dir,
+                                  const std::filesystem::path& out_dir,
+                                  const EvaluationConfig& config,
+                                  const EvaluationProgress& progress = {});
+
 /// The short table of headline figures printed at the end of `zenea eval`.
 std::string headline_table(const RunEvaluation& evaluation);
 
