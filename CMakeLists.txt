@@ -19,7 +19,14 @@ option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
 option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ZENEA_BUILD_TESTS "Build the test suite" ON)
 option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(ZENEA_FUZZ "Build only the parsing libraries and the libFuzzer targets (needs clang)" OFF)
+# ZENEA_FUZZ: a sanitizer build (it implies ZENEA_SANITIZE) that also builds the libFuzzer targets
+# of tests/fuzz, with the parsers they drive instrumented for libFuzzer's coverage
+# (zenea_parser_sources) and the rest as in any sanitizer build, so that one build runs both the
+# sanitised tests and the fuzz targets (needs clang).
+option(ZENEA_FUZZ "Also build the libFuzzer targets (a sanitizer build; needs clang)" OFF)
+if(ZENEA_FUZZ)
+  set(ZENEA_SANITIZE ON)
+endif()
 # A unity build compiles each target's sources a few at a time in one unit, parsing the shared
 # headers (Eigen, OpenCV, gtest, CLI11) once per unit instead of once per file: a full build
 # takes far less CPU, a rebuild after editing one file recompiles its whole unit. tools/test.sh
@@ -68,10 +75,6 @@ if(ZENEA_SANITIZE)
   add_link_options(-fsanitize=address,undefined,float-cast-overflow)
 endif()
 
-if(ZENEA_FUZZ)  # instrument the library too, so that libFuzzer gets coverage from the parsers
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined)
-endif()
-
 include(GNUInstallDirs)
 set(ZENEA_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/zenea)
 set(ZENEA_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/zenea)
@@ -95,11 +98,6 @@ add_subdirectory(sensor_model)
 add_subdirectory(scenes)
 add_subdirectory(sim)
 
-if(ZENEA_FUZZ)  # the parsers live in these three libraries (and mapping/kitti_scan.cpp)
-  add_subdirectory(tests/fuzz)
-  return()
-endif()
-
 find_package(CLI11 REQUIRED)
 # Debian's interpreter: the pytest suites use its numpy, pytest and rosbag modules (a pyenv or
 # virtualenv python3 first on PATH has none).
@@ -114,6 +112,9 @@ add_subdirectory(tools)
 if(ZENEA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(ZENEA_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 include(CMakePackageConfigHelpers)

@@ -38,6 +38,17 @@ function(zenea_hot_path_sources)
                               SKIP_UNITY_BUILD_INCLUSION ON)
 endfunction()
 
+# zenea_parser_sources(file ...): the sources that tests/fuzz's targets drive (readers of files and
+# packets). In a ZENEA_FUZZ build they alone are instrumented for libFuzzer's coverage, outside the
+# unity batches so that the flag applies to them only: the sanitised tests elsewhere run at the
+# sanitizer build's speed.
+function(zenea_parser_sources)
+  if(ZENEA_FUZZ)
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link
+                                SKIP_UNITY_BUILD_INCLUSION ON)
+  endif()
+endfunction()
+
 # zenea_pulse_path(isa SOURCES ...): one copy of the simulator's per-pulse path in zenea_sim, for
 # the instruction set `isa` (portable, avx2, avx512; ZENEA_PULSE_DISPATCH in CMakeLists.txt),
 # its code in the namespace zenea::sim::<isa> (ZENEA_PULSE_NAMESPACE), with -O3 as

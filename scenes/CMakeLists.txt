@@ -5,3 +5,5 @@ zenea_add_library(scenes scenes SOURCES ${scenes_sources} HEADERS ${scenes_heade
 target_link_libraries(zenea_scenes PUBLIC zenea::sensor Eigen3::Eigen PRIVATE assimp::assimp yaml-cpp
                       # texture images (scenes/texture_reflectivity.cpp) only
                       ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
+zenea_parser_sources(${CMAKE_CURRENT_SOURCE_DIR}/route.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scene_loader.cpp
+                     ${CMAKE_CURRENT_SOURCE_DIR}/materials.cpp)

@@ -1,6 +1,8 @@
 # zenea::sensor: see ../shared/design/architecture.md (the dependency wall) for what it may use.
 file(GLOB sensor_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 file(GLOB sensor_headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.hpp)
+set(sensor_parsers calibration.cpp calibration_xml.cpp calibration_yaml.cpp yaml_document.cpp
+                   packet_codec.cpp point_conversion.cpp status_cycle.cpp pcap_io.cpp point_cloud_io.cpp)
 
 # The shipped default calibration (data/README.md), embedded so that no file is needed at run time.
 set(default_calibration ${CMAKE_CURRENT_SOURCE_DIR}/data/hdl64e_s2.1-sztaki.xml)
@@ -21,3 +23,5 @@ zenea_add_library(sensor sensor_model HEADERS ${sensor_headers}
 target_link_libraries(zenea_sensor PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp pugixml::pugixml PkgConfig::PCAP PkgConfig::XXHASH)
 zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/beam_geometry.cpp)
+list(TRANSFORM sensor_parsers PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+zenea_parser_sources(${sensor_parsers})

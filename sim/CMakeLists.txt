@@ -6,6 +6,7 @@ target_link_libraries(zenea_sim PUBLIC zenea::sensor zenea::scenes Eigen3::Eigen
                       # the top-view PNG (sim/top_view.cpp) only
                       ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
 zenea_hot_path_sources(${CMAKE_CURRENT_SOURCE_DIR}/counter_rng.cpp)
+zenea_parser_sources(${CMAKE_CURRENT_SOURCE_DIR}/scenario.cpp ${CMAKE_CURRENT_SOURCE_DIR}/ground_truth.cpp)
 
 # The per-pulse path (sim/pulse/), one copy per instruction set (ZENEA_PULSE_DISPATCH,
 # cmake/ZeneaWarnings.cmake); the wider copies with their own copies of the lane code they call

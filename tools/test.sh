@@ -66,11 +66,12 @@ echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (cla
 # The Slurm test (label slurm) runs in the normal build only: the sweep code it drives is
 # sanitised here by the tools tests, and its daemons are not ours.
 # Its simulator's per-pulse path is the portable copy only; clang, so that both compilers are
-# tested (and it compiles this build a quarter faster than GCC).
+# tested (and it compiles this build a quarter faster than GCC). ZENEA_FUZZ: the same build holds
+# the fuzz targets of the last step, only the parsers instrumented for their coverage.
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
   -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_BUILD_BENCHMARKS=OFF \
-  -DZENEA_PULSE_DISPATCH=OFF
+  -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_FUZZ=ON \
+  -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF
 # Left out of the sanitised run, to keep the suite short: end-to-end runs of half a minute under
 # the sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated
 # by this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
@@ -114,10 +115,7 @@ timed "same bytes from every copy and build" same_simulation_bytes
 # Every parser, 60 s (ZENEA_FUZZ_SECONDS), a per-input timeout and a memory limit, so that a hang
 # or a header that makes a reader allocate gigabytes fails like a crash does.
 fuzz_seconds=${ZENEA_FUZZ_SECONDS:-60}
-echo "== fuzz targets (libFuzzer, all at once for $fuzz_seconds s)"
-# -O1 -g1: the parsers' crashes keep file:line, and the build compiles faster than -O2 -g.
-CXX=clang++ CC=clang timed "fuzz build" configure_and_build "$root/build-fuzz" -DZENEA_FUZZ=ON \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG"
+echo "== fuzz targets (libFuzzer, all at once for $fuzz_seconds s; built by the sanitizer build)"
 # One target on a scratch copy of its seed corpus, its output in $2 (the corpus stays as committed).
 run_fuzzer() {
   local name=$1 log=$2 work status=0
@@ -125,7 +123,7 @@ run_fuzzer() {
   mkdir "$work/corpus"
   cp "$root/tests/fuzz/corpus/$name"/* "$work/corpus"/
   TMPDIR="$work" LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan_suppressions.txt" \
-    "$root/build-fuzz/tests/fuzz/$name" -max_total_time="$fuzz_seconds" \
+    "$root/build-asan/tests/fuzz/$name" -max_total_time="$fuzz_seconds" \
       -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 "$work/corpus" >"$log" 2>&1 || status=$?
   rm -rf "$work"
   return $status

@@ -1,5 +1,6 @@
-# libFuzzer targets (configure with CXX=clang++ -DZENEA_FUZZ=ON): tests/fuzz/<name>_fuzz.cpp,
-# seed corpus in tests/fuzz/corpus/<name>/. tools/test.sh runs each one for a minute.
+# libFuzzer targets of a sanitizer build (configure with CXX=clang++ -DZENEA_FUZZ=ON):
+# tests/fuzz/<name>_fuzz.cpp, seed corpus in tests/fuzz/corpus/<name>/. tools/test.sh runs them all
+# at once for a minute.
 file(GLOB fuzz_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp)
 foreach(source ${fuzz_sources})
   get_filename_component(name ${source} NAME_WE)
