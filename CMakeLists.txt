@@ -19,6 +19,7 @@ option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
 option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ZENEA_BUILD_TESTS "Build the test suite" ON)
 option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(ZENEA_PYTHON "Build the Python package (tools/python/, pybind11)" ON)
 # ZENEA_FUZZ: a sanitizer build (it implies ZENEA_SANITIZE) that also builds the libFuzzer targets
 # of tests/fuzz, with the parsers they drive instrumented for libFuzzer's coverage
 # (zenea_parser_sources) and the rest as in any sanitizer build, so that one build runs both the
@@ -99,12 +100,16 @@ add_subdirectory(scenes)
 add_subdirectory(sim)
 
 find_package(CLI11 REQUIRED)
-# Debian's interpreter: the pytest suites use its numpy, pytest and rosbag modules (a pyenv or
-# virtualenv python3 first on PATH has none).
+# Debian's interpreter: the Python package (tools/python/) is built for it, and the pytest suites
+# use its numpy, pytest and rosbag modules (a pyenv or virtualenv python3 first on PATH has none).
 if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python3_EXECUTABLE /usr/bin/python3)
 endif()
-find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter)
+set(zenea_python_components Interpreter)
+if(ZENEA_PYTHON)
+  list(APPEND zenea_python_components Development.Module)
+endif()
+find_package(Python3 3.9 REQUIRED COMPONENTS ${zenea_python_components})
 
 add_subdirectory(mapping)
 add_subdirectory(tools)

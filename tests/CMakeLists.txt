@@ -66,15 +66,19 @@ set_tests_properties(SlurmSweep.ArrayReportEqualsTheLocalPools PROPERTIES
                      LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 1200 COST 100)
 
 # The pytest suites, run by Debian's interpreter (CMakeLists.txt): ROS bags read back with ROS's
-# own python3-rosbag and `rosbag info` (docs/rosbag.md).
+# own python3-rosbag and `rosbag info` (docs/rosbag.md), and the Python package (docs/python.md)
+# from the build's tools/python/.
 function(zenea_add_pytest name label file)
   add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                                 --basetemp=${PROJECT_BINARY_DIR}/test_scratch/${name} ${file})
   set_tests_properties(${name} PROPERTIES
-    ENVIRONMENT "ZENEA_CLI=$<TARGET_FILE:zenea>;ZENEA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    ENVIRONMENT "ZENEA_CLI=$<TARGET_FILE:zenea>;ZENEA_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONPATH=${PROJECT_BINARY_DIR}/tools/python"
     LABELS ${label} TIMEOUT 900 COST 100)
 endfunction()
 zenea_add_pytest(pytest.rosbag tools ${CMAKE_CURRENT_SOURCE_DIR}/tools/rosbag_test.py)
+if(ZENEA_PYTHON)  # label python: the module is loaded into the interpreter, so not sanitised
+  zenea_add_pytest(pytest.python python ${CMAKE_CURRENT_SOURCE_DIR}/python/zenea_test.py)
+endif()
 
 add_subdirectory(consumer)
 if(ZENEA_BUILD_BENCHMARKS)

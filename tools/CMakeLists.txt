@@ -56,3 +56,8 @@ foreach(scenario plaza_loop street_canyon hills tunnel open_field interchange)
   list(APPEND zenea_scene_pictures ${picture})
 endforeach()
 add_custom_target(zenea_scene_pictures DEPENDS ${zenea_scene_pictures})
+
+# The Python package `zenea` over the same calls (docs/python.md).
+if(ZENEA_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -13,7 +13,7 @@ packages=(
   libboost-dev libzstd-dev slurm-wlm munge
   librosbag-dev libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev
   python3-rosbag python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
-  python3-numpy python3-pytest
+  python3-dev pybind11-dev python3-numpy python3-pytest
 )
 
 missing=()

@@ -9,3 +9,8 @@ run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${SCRATCH}/prefix)
 run(${CMAKE_COMMAND} -S ${CONSUMER_SOURCE} -B ${SCRATCH}/build -DCMAKE_PREFIX_PATH=${SCRATCH}/prefix)
 run(${CMAKE_COMMAND} --build ${SCRATCH}/build)
 run(${SCRATCH}/build/consumer)
+# The Python package from the prefix alone (not the build's tools/python/).
+if(WITH_PYTHON)
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${SCRATCH}/prefix/${PYTHON_DIR} ${PYTHON} -c
+    "import zenea; assert zenea.__file__.startswith('${SCRATCH}/prefix'), zenea.__file__; print(zenea.__version__)")
+endif()
