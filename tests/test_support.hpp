@@ -19,7 +19,7 @@ inline constexpr const char* kVlp16Capture =
     "pcap_hdl32e_vlp16/veloview_vlp-16-test-90deg-1-50-frames_VLP-16.pcap";
 
 /// ../shared/data beside the checkout: real calibrations, captures and scans that are not ours,
-/// so not in the repository (README, "Data and licences"). A bare checkout has none.
+/// so not in the repository (docs/test-data.md). A bare checkout has none.
 std::filesystem::path shared_data(const std::string& relative = "");
 /// Empty when shared_data(relative) exists; else says which folder (or file) is missing.
 std::string missing_shared_data(const std::string& relative);
