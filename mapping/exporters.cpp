@@ -158,22 +158,24 @@ OccupancyRaster to_occupancy_raster(const GlobalMap& map, double occupied_thresh
 }
 
 void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path) {
-  std::vector<sensor::Point> points;
-  for (const auto& p : map.points()) {
-    sensor::Point point;
-    point.x_m = p.p_world.x();
-    point.y_m = p.p_world.y();
-    point.z_m = p.p_world.z();
-    point.intensity = p.intensity;
-    points.push_back(point);
-  }
+  // Point by point from the map (whose tiles may be spilled), never a copy of it.
+  const sensor::PointSource source = [&](const std::function<void(const sensor::Point&)>& emit) {
+    map.for_each_point([&](const MapPoint& p) {
+      sensor::Point point;
+      point.x_m = p.p_world.x();
+      point.y_m = p.p_world.y();
+      point.z_m = p.p_world.z();
+      point.intensity = p.intensity;
+      emit(point);
+    });
+  };
   // Voxel centroids: no one return's ring or stamp.
   const sensor::CloudContent content{.frame = "world frame (the first revolution's sensor frame)",
                                      .ring_and_stamp = false};
   auto ply = path;
   auto pcd = path;
-  sensor::write_ply(points, ply.replace_extension(".ply"), content);
-  sensor::write_pcd(points, pcd.replace_extension(".pcd"), 0.0, content);
+  sensor::write_ply(map.point_count(), source, ply.replace_extension(".ply"), content);
+  sensor::write_pcd(map.point_count(), source, pcd.replace_extension(".pcd"), 0.0, content);
 }
 
 std::vector<std::pair<std::string, double>> stage_totals(
@@ -195,10 +197,71 @@ std::vector<std::pair<std::string, double>> stage_totals(
           {"global map", sum.global_map_s},      {"total", sum.total_s}};
 }
 
+namespace {
+
+nlohmann::json revolution_json(const RevolutionResult& r, const MapperConfig& config) {
+  const Eigen::Vector3d t = r.T_world_sensor.translation();
+  return {
+      {"index", r.index},
+      {"stamp_s", r.stamp_s},
+      {"points", r.points},
+      {"plane",
+       {{"valid", r.plane.valid},
+        {"method", plane_method_name(config.plane.method)},
+        {"theta_deg", degrees(r.plane.theta_rad)},
+        {"phi_deg", degrees(r.plane.phi_rad)},
+        {"h_m", r.plane.height_m},
+        {"residual", r.plane.residual},
+        {"support", r.plane.support},
+        {"normal_sensor",
+         {r.plane.normal_sensor.x(), r.plane.normal_sensor.y(), r.plane.normal_sensor.z()}},
+        {"failure", r.plane.failure}}},
+      {"ground_points", r.ground_points},
+      {"registration",
+       {{"ok", r.registration.ok},
+        {"corners_previous", r.registration.corners_previous},
+        {"corners_current", r.registration.corners_current},
+        {"matches", r.registration.matches},
+        {"inliers", r.registration.inliers},
+        {"rms_m", r.registration.rms_m},
+        {"failure", r.registration.failure},
+        {"T_previous_current", to_json(r.registration.T_previous_current)}}},
+      {"icp",
+       {{"ok", r.icp.ok},
+        {"iterations", r.icp.iterations},
+        {"correspondences", r.icp.correspondences},
+        {"rms_m", r.icp.rms_m},
+        {"failure", r.icp.failure}}},
+      {"odometry", to_json(r.odometry)},
+      {"first", r.first},
+      {"registered", r.registered},
+      {"in_global_map", r.in_global_map},
+      {"failure", r.failure},
+      {"health", health(r)},
+      {"degenerate_directions", degenerate_directions(r.odometry)},
+      {"T_reference_current", to_json(r.T_reference_current)},
+      {"T_reference_predicted", to_json(r.T_reference_predicted)},
+      {"T_map_plane", to_json(r.T_map_plane)},
+      {"position_world_m", {t.x(), t.y(), t.z()}},
+      {"times", to_json(r.times)},
+  };
+}
+
+// `value` as nlohmann's dump(2) writes it `depth` levels down: every line after the first
+// indented by two spaces more per level (JSON strings hold no raw newline).
+std::string nested_dump(const nlohmann::json& value, int depth) {
+  std::string text = value.dump(2);
+  const std::string indent(std::size_t(2 * depth), ' ');
+  for (std::size_t at = text.find('\n'); at != std::string::npos; at = text.find('\n', at + 1))
+    text.insert(at + 1, indent);
+  return text;
+}
+
+}  // namespace
+
 void write_summary_json(const Mapper& mapper, const std::filesystem::path& path) {
   const auto& config = mapper.config();
-  nlohmann::json summary;
-  summary["config"] = {
+  const nlohmann::json config_json = {
       {"plane_method", plane_method_name(config.plane.method)},
       {"registration", method_name(config.method)},
       {"refine", config.refine == RefineMethod::kIcp ? "icp" : "none"},
@@ -209,79 +272,45 @@ void write_summary_json(const Mapper& mapper, const std::filesystem::path& path)
   };
   int registered = 0;
   int flagged = 0;
-  nlohmann::json revolutions = nlohmann::json::array();
   for (const auto& r : mapper.results()) {
     registered += r.registered && !r.first ? 1 : 0;
     flagged += r.failure.empty() ? 0 : 1;
-    const Eigen::Vector3d t = r.T_world_sensor.translation();
-    revolutions.push_back({
-        {"index", r.index},
-        {"stamp_s", r.stamp_s},
-        {"points", r.points},
-        {"plane",
-         {{"valid", r.plane.valid},
-          {"method", plane_method_name(config.plane.method)},
-          {"theta_deg", degrees(r.plane.theta_rad)},
-          {"phi_deg", degrees(r.plane.phi_rad)},
-          {"h_m", r.plane.height_m},
-          {"residual", r.plane.residual},
-          {"support", r.plane.support},
-          {"normal_sensor",
-           {r.plane.normal_sensor.x(), r.plane.normal_sensor.y(), r.plane.normal_sensor.z()}},
-          {"failure", r.plane.failure}}},
-        {"ground_points", r.ground_points},
-        {"registration",
-         {{"ok", r.registration.ok},
-          {"corners_previous", r.registration.corners_previous},
-          {"corners_current", r.registration.corners_current},
-          {"matches", r.registration.matches},
-          {"inliers", r.registration.inliers},
-          {"rms_m", r.registration.rms_m},
-          {"failure", r.registration.failure},
-          {"T_previous_current", to_json(r.registration.T_previous_current)}}},
-        {"icp",
-         {{"ok", r.icp.ok},
-          {"iterations", r.icp.iterations},
-          {"correspondences", r.icp.correspondences},
-          {"rms_m", r.icp.rms_m},
-          {"failure", r.icp.failure}}},
-        {"odometry", to_json(r.odometry)},
-        {"first", r.first},
-        {"registered", r.registered},
-        {"in_global_map", r.in_global_map},
-        {"failure", r.failure},
-        {"health", health(r)},
-        {"degenerate_directions", degenerate_directions(r.odometry)},
-        {"T_reference_current", to_json(r.T_reference_current)},
-        {"T_reference_predicted", to_json(r.T_reference_predicted)},
-        {"T_map_plane", to_json(r.T_map_plane)},
-        {"position_world_m", {t.x(), t.y(), t.z()}},
-        {"times", to_json(r.times)},
-    });
   }
-  summary["revolutions"] = std::move(revolutions);
-  summary["totals"] = {{"revolutions", mapper.results().size()},
-                       {"registered_steps", registered},
-                       {"flagged", flagged},
-                       {"global_map_revolutions", mapper.global_map().revolutions()},
-                       {"global_cloud_points", mapper.global_map().points().size()}};
+  const nlohmann::json totals = {{"revolutions", mapper.results().size()},
+                                 {"registered_steps", registered},
+                                 {"flagged", flagged},
+                                 {"global_map_revolutions", mapper.global_map().revolutions()},
+                                 {"global_cloud_points", mapper.global_map().point_count()}};
   nlohmann::json stages;
   for (const auto& [name, seconds] : stage_totals(mapper.results())) stages[name] = seconds;
-  summary["stage_totals_s"] = std::move(stages);
-  const std::string text = summary.dump(2) + "\n";
-  sensor::write_file_atomically(path, [&](std::ostream& out) { out << text; });
+  // The object's keys in nlohmann's (sorted) order, one revolution's JSON at a time: the same
+  // bytes as dump(2) of the whole, without holding the whole drive's tree.
+  sensor::write_file_atomically(path, [&](std::ostream& out) {
+    out << "{\n  \"config\": " << nested_dump(config_json, 1) << ",\n  \"revolutions\": ";
+    const auto& results = mapper.results();
+    if (results.empty()) out << "[]";
+    for (std::size_t k = 0; k < results.size(); ++k)
+      out << (k == 0 ? "[\n    " : ",\n    ") << nested_dump(revolution_json(results[k], config), 2)
+          << (k + 1 == results.size() ? "\n  ]" : "");
+    out << ",\n  \"stage_totals_s\": " << nested_dump(stages, 1)
+        << ",\n  \"totals\": " << nested_dump(totals, 1) << "\n}\n";
+  });
+}
+
+void write_local_maps(const LocalMaps& maps, std::uint64_t index,
+                      const std::filesystem::path& folder) {
+  std::filesystem::create_directories(folder / "local");
+  std::ostringstream stem;
+  stem << std::setw(6) << std::setfill('0') << index;
+  write_png(binary_map_image(maps), folder / "local" / (stem.str() + "_bi.png"));
+  write_png(maps.intensity, folder / "local" / (stem.str() + "_int.png"));
 }
 
 void export_all(const Mapper& mapper, const std::filesystem::path& folder) {
   std::filesystem::create_directories(folder);
   const auto& local = mapper.local_maps();
-  if (!local.empty()) std::filesystem::create_directories(folder / "local");
-  for (std::size_t k = 0; k < local.size(); ++k) {
-    std::ostringstream stem;
-    stem << std::setw(6) << std::setfill('0') << mapper.results()[k].index;
-    write_png(binary_map_image(local[k]), folder / "local" / (stem.str() + "_bi.png"));
-    write_png(local[k].intensity, folder / "local" / (stem.str() + "_int.png"));
-  }
+  for (std::size_t k = 0; k < local.size(); ++k)
+    write_local_maps(local[k], mapper.results()[k].index, folder);
   const GlobalMap& map = mapper.global_map();
   if (!map.empty()) {
     write_png(occupancy_image(map), folder / "global_occupancy.png");

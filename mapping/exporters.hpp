@@ -2,6 +2,7 @@
 // The mapper's outputs in formats the ecosystem reads. Every file is written atomically
 // (sensor_model/atomic_file.hpp). Formats are described in docs/mapping.md.
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -36,6 +37,10 @@ void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path)
 /// method), corners, matches, inliers, steps and poses, failure flags and stage timings, and
 /// per-stage totals.
 void write_summary_json(const Mapper& mapper, const std::filesystem::path& path);
+
+/// One revolution's M_BI and M_INT as local/<index>_bi.png and _int.png in `folder`.
+void write_local_maps(const LocalMaps& maps, std::uint64_t index,
+                      const std::filesystem::path& folder);
 
 /// Writes everything into `folder` (created if missing): local/<index>_bi.png and _int.png for
 /// the kept local maps, global_occupancy.png, global_intensity.png, trajectory.png,

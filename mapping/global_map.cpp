@@ -40,9 +40,15 @@ void GlobalMapConfig::validate() const {
   }
   if (!(max_range_m > 0.0)) throw ConfigError("global_map.max_range_m: must be > 0");
   if (canvas_margin_cells < 1) throw ConfigError("global_map.canvas_margin_cells: must be >= 1");
+  if (resident_revolutions < 1) throw ConfigError("global_map.resident_revolutions: must be >= 1");
 }
 
-GlobalMap::GlobalMap(const GlobalMapConfig& config) : config_(config) { config_.validate(); }
+GlobalMap::GlobalMap(const GlobalMapConfig& config) : config_(config) {
+  config_.validate();
+  if (config_.voxel_size_m > 0.0)
+    voxels_ = std::make_unique<VoxelStore>(VoxelStoreConfig{
+        config_.voxel_size_m, config_.spill_directory, config_.resident_revolutions});
+}
 
 Eigen::Affine2d GlobalMap::metres_from_cell() const {
   // x' = top - (row + 0.5) c, y' = left - (col + 0.5) c (the local maps' top view).
@@ -167,62 +173,15 @@ bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map
     const double wx = R(0, 0) * x + R(0, 1) * y + R(0, 2) * z + t.x();
     const double wy = R(1, 0) * x + R(1, 1) * y + R(1, 2) * z + t.y();
     const double wz = R(2, 0) * x + R(2, 1) * y + R(2, 2) * z + t.z();
-    if (config_.voxel_size_m == 0.0) {
+    if (!voxels_) {
       all_points_.push_back({Eigen::Vector3f(float(wx), float(wy), float(wz)), point.intensity});
       continue;
     }
-    const auto index = [&](double v) {
-      return std::uint64_t(std::int64_t(std::floor(v / config_.voxel_size_m)) + (1 << 20)) &
-             0x1FFFFF;
-    };
-    Voxel& voxel = voxel_at((index(wx) << 42) | (index(wy) << 21) | index(wz));
-    voxel.sum_x += wx;
-    voxel.sum_y += wy;
-    voxel.sum_z += wz;
-    voxel.intensity_sum += point.intensity;
-    ++voxel.count;
+    voxels_->add(wx, wy, wz, point.intensity);
   }
+  if (voxels_) voxels_->end_revolution();
   ++revolutions_;
   return true;
-}
-
-void GlobalMap::reserve_voxels(std::size_t voxels) {
-  if (voxels * 2 <= slots_.size()) return;  // load factor <= 1/2: short probe sequences
-  std::size_t capacity = 1024;
-  while (capacity < voxels * 2) capacity *= 2;
-  slots_.assign(capacity, Slot{});
-  for (std::uint32_t v = 0; v < voxel_keys_.size(); ++v) place(voxel_keys_[v], v);
-}
-
-std::size_t GlobalMap::slot_of(std::uint64_t key) const {
-  // Open addressing with linear probing; the key's bits mixed (splitmix64 finaliser).
-  std::uint64_t h = key;
-  h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
-  h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
-  h ^= h >> 31;
-  const std::size_t mask = slots_.size() - 1;
-  std::size_t slot = std::size_t(h) & mask;
-  while (slots_[slot].key != key && slots_[slot].key != kEmptySlot) slot = (slot + 1) & mask;
-  return slot;
-}
-
-void GlobalMap::place(std::uint64_t key, std::uint32_t voxel) {
-  slots_[slot_of(key)] = {key, voxel};
-}
-
-GlobalMap::Voxel& GlobalMap::voxel_at(std::uint64_t key) {
-  if (slots_.empty()) reserve_voxels(1);
-  std::size_t slot = slot_of(key);
-  if (slots_[slot].key == kEmptySlot) {
-    if ((voxels_.size() + 1) * 2 > slots_.size()) {
-      reserve_voxels(voxels_.size() + 1);
-      slot = slot_of(key);
-    }
-    slots_[slot] = {key, std::uint32_t(voxels_.size())};
-    voxels_.emplace_back();
-    voxel_keys_.push_back(key);
-  }
-  return voxels_[slots_[slot].voxel];
 }
 
 cv::Mat GlobalMap::occupancy() const {
@@ -250,17 +209,40 @@ cv::Mat GlobalMap::intensity() const {
   return mean;
 }
 
+void GlobalMap::spill_into(const std::filesystem::path& directory) {
+  if (voxels_) voxels_->spill_into(directory);
+}
+
 std::vector<MapPoint> GlobalMap::points() const {
-  if (config_.voxel_size_m == 0.0) return all_points_;
+  if (!voxels_) return all_points_;
   std::vector<MapPoint> points;
-  points.reserve(voxels_.size());
-  for (const auto& voxel : voxels_) {
-    const double n = double(voxel.count);
-    points.push_back(
-        {Eigen::Vector3f(float(voxel.sum_x / n), float(voxel.sum_y / n), float(voxel.sum_z / n)),
-         float(voxel.intensity_sum / double(voxel.count))});
-  }
+  points.reserve(point_count());
+  for_each_point([&](const MapPoint& point) { points.push_back(point); });
   return points;
+}
+
+void GlobalMap::for_each_point(const std::function<void(const MapPoint&)>& visit) const {
+  if (!voxels_) {
+    for (const auto& point : all_points_) visit(point);
+    return;
+  }
+  voxels_->for_each([&](const VoxelStore::Voxel& voxel) {
+    const double n = double(voxel.count);
+    visit({Eigen::Vector3f(float(voxel.sum_x / n), float(voxel.sum_y / n), float(voxel.sum_z / n)),
+           float(voxel.intensity_sum / n)});
+  });
+}
+
+std::size_t GlobalMap::point_count() const {
+  return voxels_ ? voxels_->voxels() : all_points_.size();
+}
+
+std::size_t GlobalMap::resident_bytes() const {
+  return voxels_ ? voxels_->resident_bytes() : all_points_.capacity() * sizeof(MapPoint);
+}
+
+std::size_t GlobalMap::peak_resident_bytes() const {
+  return voxels_ ? voxels_->peak_resident_bytes() : all_points_.capacity() * sizeof(MapPoint);
 }
 
 }  // namespace zenea::mapping

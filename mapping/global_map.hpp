@@ -13,12 +13,16 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "mapping/local_maps.hpp"
 #include "mapping/segmentation.hpp"
 #include "mapping/transform2d.hpp"
+#include "mapping/voxel_store.hpp"
 #include "sensor_model/point.hpp"
 
 namespace zenea::mapping {
@@ -40,7 +44,11 @@ struct GlobalMapConfig {
   double voxel_size_m = 0.10;    // 3D map: one point (centroid, mean intensity) per voxel; 0 = all
   double max_range_m = 60.0;     // 3D map: returns farther than this are left out (paper's range)
   int canvas_margin_cells = 64;  // the 2D canvas grows in steps of at least this many cells
-  void validate() const;         // throws ConfigError naming the field and the allowed range
+  // 3D map: where its tiles away from the vehicle are spilled (mapping/voxel_store.hpp), so
+  // that memory does not grow with the drive; empty keeps them all in memory.
+  std::filesystem::path spill_directory;
+  int resident_revolutions = 10;  // a tile untouched for this many mapped revolutions is spilled
+  void validate() const;          // throws ConfigError naming the field and the allowed range
 };
 
 struct MapPoint {
@@ -67,6 +75,10 @@ class GlobalMap {
                      const Eigen::Isometry3d& T_world_sensor, const sensor::Revolution& revolution,
                      const std::vector<std::uint8_t>& labels);
 
+  /// Spills the 3D map's tiles away from the vehicle into `directory` from now on (as
+  /// GlobalMapConfig::spill_directory does from the start).
+  void spill_into(const std::filesystem::path& directory);
+
   int revolutions() const { return revolutions_; }
   bool empty() const { return revolutions_ == 0; }
   double cell_size_m() const { return cell_size_m_; }
@@ -86,8 +98,15 @@ class GlobalMap {
   const cv::Mat& obstacle_hits() const { return hits_; }  // CV_32S
   const cv::Mat& seen() const { return seen_; }           // CV_32S
 
-  /// The 3D map in the world frame (voxel centroids, or every point if voxel_size_m = 0).
+  /// The 3D map in the world frame (voxel centroids in the order of their creation, or every
+  /// point if voxel_size_m = 0).
   std::vector<MapPoint> points() const;
+  /// The same, one point at a time (a spilled map is read back in blocks, never held whole).
+  void for_each_point(const std::function<void(const MapPoint&)>& visit) const;
+  std::size_t point_count() const;
+  /// Bytes the 3D map holds in memory now, and the most it held (the spilled tiles not counted).
+  std::size_t resident_bytes() const;
+  std::size_t peak_resident_bytes() const;
 
  private:
   void grow_to(double top_x_m, double bottom_x_m, double left_y_m, double right_y_m);
@@ -100,26 +119,8 @@ class GlobalMap {
   cv::Mat intensity_sum_;                 // CV_32F
   cv::Mat layers_, warped_;               // scratch of add(), kept: CV_8UC4
 
-  struct Voxel {
-    double sum_x = 0.0, sum_y = 0.0, sum_z = 0.0;
-    double intensity_sum = 0.0;
-    std::uint32_t count = 0;
-  };
-  std::vector<Voxel> voxels_;              // in order of creation: deterministic output
-  std::vector<std::uint64_t> voxel_keys_;  // of voxels_[i]
-  // Voxel key -> index into voxels_: an open-addressing hash table (a node-based
-  // std::unordered_map cost an allocation and a cache miss or two per point).
-  static constexpr std::uint64_t kEmptySlot = ~std::uint64_t(0);  // keys use 63 bits
-  struct Slot {
-    std::uint64_t key = kEmptySlot;
-    std::uint32_t voxel = 0;  // index into voxels_
-  };
-  std::vector<Slot> slots_;  // key and index side by side: one cache miss per lookup
-  void reserve_voxels(std::size_t voxels);
-  std::size_t slot_of(std::uint64_t key) const;  // the key's slot, or the empty one to fill
-  void place(std::uint64_t key, std::uint32_t voxel);
-  Voxel& voxel_at(std::uint64_t key);  // created (zero) on first use
-  std::vector<MapPoint> all_points_;   // voxel_size_m = 0
+  std::unique_ptr<VoxelStore> voxels_;  // voxel_size_m > 0
+  std::vector<MapPoint> all_points_;    // voxel_size_m = 0
 };
 
 }  // namespace zenea::mapping

@@ -100,6 +100,11 @@ class Mapper {
   const MapperConfig& config() const { return config_; }
   const std::vector<RevolutionResult>& results() const { return results_; }
   const GlobalMap& global_map() const { return global_; }
+  /// The global 3D map's tiles away from the vehicle spill into `directory` from now on
+  /// (GlobalMap::spill_into): memory that does not grow with the drive.
+  void spill_global_map_into(const std::filesystem::path& directory) {
+    global_.spill_into(directory);
+  }
   /// T_world_sensor per revolution (world = first revolution's sensor frame).
   sensor::Trajectory trajectory() const;
   /// Every revolution's local maps when config.keep_local_maps, else empty.

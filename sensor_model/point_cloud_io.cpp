@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "sensor_model/atomic_file.hpp"
@@ -208,28 +209,60 @@ std::string_view file_extension(CloudFormat format) {
   return "";
 }
 
+namespace {
+
+PointSource source_of(const std::vector<Point>& points) {
+  return [&points](const std::function<void(const Point&)>& emit) {
+    for (const Point& p : points) emit(p);
+  };
+}
+
+// Every point the source gives, counted against the header's count.
+void emit_checked(std::size_t count, const PointSource& source, const std::filesystem::path& path,
+                  const std::function<void(const Point&)>& put_point) {
+  std::size_t emitted = 0;
+  source([&](const Point& p) {
+    ++emitted;
+    put_point(p);
+  });
+  if (emitted != count)
+    throw std::logic_error(path.string() + ": " + std::to_string(emitted) +
+                           " points written, the header says " + std::to_string(count));
+}
+
+}  // namespace
+
 void write_ply(const std::vector<Point>& points, const std::filesystem::path& path,
+               const CloudContent& content) {
+  write_ply(points.size(), source_of(points), path, content);
+}
+
+void write_ply(std::size_t count, const PointSource& source, const std::filesystem::path& path,
                const CloudContent& content) {
   write_file_atomically(path, [&](std::ostream& out) {
     out << "ply\nformat binary_little_endian 1.0\ncomment zenea: " << content.frame << ", metres"
-        << (content.ring_and_stamp ? ", stamp in seconds" : "") << "\nelement vertex "
-        << points.size()
+        << (content.ring_and_stamp ? ", stamp in seconds" : "") << "\nelement vertex " << count
         << "\nproperty float x\nproperty float y\nproperty float z\nproperty float intensity\n";
     if (content.ring_and_stamp) out << "property uint16 ring\nproperty double stamp\n";
     out << "end_header\n";
-    for (const Point& p : points) {
+    emit_checked(count, source, path, [&](const Point& p) {
       put(out, p.x_m);
       put(out, p.y_m);
       put(out, p.z_m);
       put(out, p.intensity);
-      if (!content.ring_and_stamp) continue;
+      if (!content.ring_and_stamp) return;
       put(out, p.ring);
       put(out, p.stamp_s);
-    }
+    });
   });
 }
 
 void write_pcd(const std::vector<Point>& points, const std::filesystem::path& path,
+               double time_origin_s, const CloudContent& content) {
+  write_pcd(points.size(), source_of(points), path, time_origin_s, content);
+}
+
+void write_pcd(std::size_t count, const PointSource& source, const std::filesystem::path& path,
                double time_origin_s, const CloudContent& content) {
   write_file_atomically(path, [&](std::ostream& out) {
     out << "# .PCD v0.7 - Point Cloud Data file format\n# zenea: " << content.frame << ", metres\n";
@@ -242,17 +275,17 @@ void write_pcd(const std::vector<Point>& points, const std::filesystem::path& pa
     } else {
       out << "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n";
     }
-    out << "WIDTH " << points.size() << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
-        << points.size() << "\nDATA binary\n";
-    for (const Point& p : points) {
+    out << "WIDTH " << count << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << count
+        << "\nDATA binary\n";
+    emit_checked(count, source, path, [&](const Point& p) {
       put(out, p.x_m);
       put(out, p.y_m);
       put(out, p.z_m);
       put(out, p.intensity);
-      if (!content.ring_and_stamp) continue;
+      if (!content.ring_and_stamp) return;
       put(out, p.ring);
       put(out, static_cast<float>(p.stamp_s - time_origin_s));
-    }
+    });
   });
 }
 

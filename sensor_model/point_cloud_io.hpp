@@ -12,7 +12,9 @@
 //  - KITTI .bin: float32 x, y, z, intensity / 255 (0..1) per point, nothing else.
 //  - CSV: header line, then one point per line.
 
+#include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,6 +40,13 @@ void write_ply(const std::vector<Point>& points, const std::filesystem::path& pa
 /// `time_origin_s` is subtracted from each stamp (recorded in a "# time_origin_s" comment line,
 /// which read_pcd restores).
 void write_pcd(const std::vector<Point>& points, const std::filesystem::path& path,
+               double time_origin_s, const CloudContent& content = {});
+/// A cloud too large to hold twice (a map), written as it is produced: `source(emit)` calls
+/// emit once per point, `count` times, the same points in the same order on every call.
+using PointSource = std::function<void(const std::function<void(const Point&)>& emit)>;
+void write_ply(std::size_t count, const PointSource& source, const std::filesystem::path& path,
+               const CloudContent& content = {});
+void write_pcd(std::size_t count, const PointSource& source, const std::filesystem::path& path,
                double time_origin_s, const CloudContent& content = {});
 void write_kitti_bin(const std::vector<Point>& points, const std::filesystem::path& path);
 void write_csv(const std::vector<Point>& points, const std::filesystem::path& path);

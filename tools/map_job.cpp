@@ -78,6 +78,9 @@ void run_map_job(const MapJob& job, mapping::Mapper& mapper, const MapJobCallbac
   sensor::OutputDirectory output(job.output, job.force);
   if (callbacks.notice)
     for (const auto& notice : output.notices()) callbacks.notice(notice);
+  // Memory that does not grow with the drive (docs/performance.md): the 3D map's tiles away
+  // from the vehicle spill into the staging directory (an unnamed file, never in the manifest).
+  mapper.spill_global_map_into(output.staging());
 
   map_revolutions(source, mapper, job.max_revolutions, callbacks.progress);
   if (callbacks.notice)

@@ -131,6 +131,9 @@ TEST(Exporters, JsonSummaryHasThePerRevolutionRecord) {
   EXPECT_EQ(second["health"], "ok");
   EXPECT_EQ(summary["totals"]["revolutions"], 3);
   EXPECT_TRUE(summary["stage_totals_s"].contains("ground plane"));
+  // Written one revolution at a time, it is the bytes nlohmann's dump(2) of the whole gives.
+  const std::string text = test::read_text(exported() / "summary.json");
+  EXPECT_EQ(text, summary.dump(2) + "\n");
 }
 
 TEST(Exporters, RevolutionsNotPlacedByRegistrationAreMarkedFailed) {

@@ -1,0 +1,73 @@
+#include "mapping/voxel_store.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+
+#include "tests/test_support.hpp"
+
+namespace zenea::mapping {
+namespace {
+
+// One revolution's worth of points: 5,000 returns within 30 m of a vehicle at (x_m, y_m),
+// on the ground and on walls up to 4 m, from a fixed seed.
+void add_revolution(VoxelStore& store, double x_m, double y_m, unsigned seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 5000; ++k) {
+    const double range = 30.0 * std::sqrt(unit(random)), azimuth = 6.283185307 * unit(random);
+    const double z = k % 3 == 0 ? 4.0 * unit(random) : 0.01 * unit(random);
+    store.add(x_m + range * std::cos(azimuth), y_m + range * std::sin(azimuth), z, float(k % 256));
+  }
+  store.end_revolution();
+}
+
+// A drive along x at 2 m per revolution.
+std::size_t peak_bytes_of_drive(int revolutions, const std::filesystem::path& spill) {
+  VoxelStore store({.voxel_size_m = 0.1, .spill_directory = spill, .resident_revolutions = 10});
+  for (int r = 0; r < revolutions; ++r) add_revolution(store, 2.0 * r, 0.0, unsigned(r));
+  return store.peak_resident_bytes();
+}
+
+TEST(VoxelStore, MemoryDoesNotGrowWithTheDrive) {
+  const auto spill = test::scratch_dir();
+  const std::size_t short_drive = peak_bytes_of_drive(40, spill);
+  const std::size_t long_drive = peak_bytes_of_drive(120, spill);
+  EXPECT_LE(double(long_drive), 1.1 * double(short_drive))
+      << "peak " << short_drive << " bytes over 40 revolutions, " << long_drive << " over 120";
+  // Held in memory, the map grows with the drive: the test tells the two apart.
+  EXPECT_GT(double(peak_bytes_of_drive(120, {})), 2.0 * double(peak_bytes_of_drive(40, {})));
+  EXPECT_TRUE(std::filesystem::is_empty(spill));  // the spill file has no name
+}
+
+std::vector<VoxelStore::Voxel> voxels_of(const VoxelStore& store) {
+  std::vector<VoxelStore::Voxel> voxels;
+  store.for_each([&](const VoxelStore::Voxel& voxel) { voxels.push_back(voxel); });
+  return voxels;
+}
+
+TEST(VoxelStore, SpilledTilesComeBackAsTheyWereInTheOrderOfCreation) {
+  // Out 100 m and back: the tiles left behind are spilled, then read back and added to again.
+  VoxelStore spilling(
+      {.voxel_size_m = 0.1, .spill_directory = test::scratch_dir(), .resident_revolutions = 3});
+  VoxelStore in_memory({.voxel_size_m = 0.1, .spill_directory = {}});
+  for (int r = 0; r < 100; ++r) {
+    const double x_m = r < 50 ? 2.0 * r : 2.0 * (100 - r);
+    add_revolution(spilling, x_m, 0.5 * r, unsigned(r));
+    add_revolution(in_memory, x_m, 0.5 * r, unsigned(r));
+  }
+  EXPECT_LT(spilling.resident_bytes(), in_memory.resident_bytes() / 2);
+  const auto expected = voxels_of(in_memory);
+  const auto voxels = voxels_of(spilling);
+  ASSERT_EQ(voxels.size(), expected.size());
+  ASSERT_EQ(voxels.size(), in_memory.voxels());
+  for (std::size_t k = 0; k < voxels.size(); ++k) {
+    ASSERT_EQ(voxels[k].order, k);
+    ASSERT_EQ(std::memcmp(&voxels[k], &expected[k], sizeof(VoxelStore::Voxel)), 0) << k;
+  }
+}
+
+}  // namespace
+}  // namespace zenea::mapping
