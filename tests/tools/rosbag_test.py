@@ -177,35 +177,58 @@ def test_mapping_the_bag_gives_the_captures_trajectory_and_writes_its_own(run, e
     assert "trajectory.bag" in manifest_files(tmp_path / "bag")
 
 
-def test_a_kitti_style_bag_written_without_zenea_maps_as_its_scans(run, tmp_path):
-    """x y z intensity (0..1) float32 only, as kitti2bag writes KITTI's velodyne scans."""
-    exported = tmp_path / "exported"
-    zenea("export", run / "capture.pcap", "--calib", run / "calibration.yaml", "--format", "kitti",
-          "-o", exported)
-    scans = tmp_path / "scans"  # the last six, while the car drives
-    scans.mkdir()
-    for scan in sorted(exported.glob("*.bin"))[-6:]:
-        (scans / scan.name).write_bytes(scan.read_bytes())
+def write_kitti_style_bag(path, scans, stamps_s):
+    """x y z intensity (0..1) float32 only, as kitti2bag writes KITTI's velodyne scans; recorded
+    0.1 s apart, whatever the header stamps."""
     fields = [PointField(name, 4 * k, PointField.FLOAT32, 1)
               for k, name in enumerate(["x", "y", "z", "intensity"])]
-    with rosbag.Bag(str(tmp_path / "kitti.bag"), "w") as bag:
-        for k, scan in enumerate(sorted(scans.glob("*.bin"))):
+    with rosbag.Bag(str(path), "w") as bag:
+        for k, (scan, stamp_s) in enumerate(zip(scans, stamps_s)):
             points = np.fromfile(scan, dtype="<f4").reshape(-1, 4)
             cloud = PointCloud2(height=1, width=len(points), fields=fields, is_bigendian=False,
                                 point_step=16, row_step=16 * len(points), data=points.tobytes(),
                                 is_dense=True)
-            cloud.header.stamp = rospy.Time.from_sec(100.0 + 0.1 * k)
+            cloud.header.stamp = rospy.Time.from_sec(stamp_s)
             cloud.header.frame_id = "velo_link"
-            bag.write("/kitti/velo/pointcloud", cloud, cloud.header.stamp)
-    zenea("map", scans, "-o", tmp_path / "from_scans")
+            bag.write("/kitti/velo/pointcloud", cloud, rospy.Time.from_sec(100.0 + 0.1 * k))
+
+
+@pytest.fixture(scope="module")
+def kitti_scans(run, tmp_path_factory):
+    """The capture's last six revolutions (the car drives) as KITTI .bin scans in one folder."""
+    exported = tmp_path_factory.mktemp("kitti") / "exported"
+    zenea("export", run / "capture.pcap", "--calib", run / "calibration.yaml", "--format", "kitti",
+          "-o", exported)
+    scans = exported.parent / "scans"
+    scans.mkdir()
+    for scan in sorted(exported.glob("*.bin"))[-6:]:
+        (scans / scan.name).write_bytes(scan.read_bytes())
+    return scans
+
+
+def test_a_kitti_style_bag_written_without_zenea_maps_as_its_scans(kitti_scans, tmp_path):
+    stamps_s = 100.0 + 0.1 * np.arange(6)
+    write_kitti_style_bag(tmp_path / "kitti.bag", sorted(kitti_scans.glob("*.bin")), stamps_s)
+    zenea("map", kitti_scans, "-o", tmp_path / "from_scans")
     zenea("map", tmp_path / "kitti.bag", "--topic", "/kitti/velo/pointcloud", "-o",
           tmp_path / "from_bag")
     from_scans = tum_poses(tmp_path / "from_scans/trajectory_tum.txt")
     from_bag = tum_poses(tmp_path / "from_bag/trajectory_tum.txt")
     assert len(from_bag) == 6
-    np.testing.assert_allclose(from_bag[:, 0], 100.0 + 0.1 * np.arange(6), atol=1e-6)
+    np.testing.assert_allclose(from_bag[:, 0], stamps_s, atol=1e-6)
     np.testing.assert_allclose(from_bag[:, 1:], from_scans[:, 1:], atol=1e-4)
     assert np.linalg.norm(from_bag[-1, 1:3]) > 0.2  # it moved, and both saw it move
+
+
+def test_a_gap_or_a_step_back_between_clouds_starts_a_new_segment(kitti_scans, tmp_path):
+    # The header stamps (the sensor's clock): a 2.8 s gap, then 1.1 s back, as after a reset.
+    stamps_s = [100.0, 100.1, 100.2, 103.0, 103.1, 102.0]
+    write_kitti_style_bag(tmp_path / "gaps.bag", sorted(kitti_scans.glob("*.bin")), stamps_s)
+    zenea("map", tmp_path / "gaps.bag", "--topic", "/kitti/velo/pointcloud", "--registration",
+          "odometry", "-o", tmp_path / "map")
+    summary = json.load(open(tmp_path / "map/summary.json"))
+    assert [r["odometry"]["new_segment"] for r in summary["revolutions"]] == [
+        False, False, False, True, False, True]
 
 
 def test_bad_bags_get_clear_errors(run, tmp_path):
