@@ -19,7 +19,6 @@ option(ZENEA_WERROR "Treat warnings as errors (CI)" OFF)
 option(ZENEA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ZENEA_BUILD_TESTS "Build the test suite" ON)
 option(ZENEA_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
-option(ZENEA_PYTHON "Build the Python package (tools/python/, pybind11)" ON)
 # ZENEA_FUZZ: a sanitizer build (it implies ZENEA_SANITIZE) that also builds the libFuzzer targets
 # of tests/fuzz, with the parsers they drive instrumented for libFuzzer's coverage
 # (zenea_parser_sources) and the rest as in any sanitizer build, so that one build runs both the
@@ -28,6 +27,11 @@ option(ZENEA_FUZZ "Also build the libFuzzer targets (a sanitizer build; needs cl
 if(ZENEA_FUZZ)
   set(ZENEA_SANITIZE ON)
 endif()
+# The Python package (tools/python/, pybind11); never in a sanitizer build: an interpreter that
+# is not sanitised cannot load a sanitised module.
+include(CMakeDependentOption)
+cmake_dependent_option(ZENEA_PYTHON "Build the Python package (tools/python/, pybind11)" ON
+                       "NOT ZENEA_SANITIZE" OFF)
 # A unity build compiles each target's sources a few at a time in one unit, parsing the shared
 # headers (Eigen, OpenCV, gtest, CLI11) once per unit instead of once per file: a full build
 # takes far less CPU, a rebuild after editing one file recompiles its whole unit. tools/test.sh

@@ -64,15 +64,15 @@ echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (cla
 # EIGEN_NO_DEBUG drops Eigen's own index checks (the sanitizers see out-of-bounds accesses): the
 # sanitised tests take a fifth less time with them off.
 # The Slurm test (label slurm) runs in the normal build only: the sweep code it drives is
-# sanitised here by the tools tests, and its daemons are not ours. No Python package: an
-# interpreter that is not sanitised cannot load a sanitised module.
+# sanitised here by the tools tests, and its daemons are not ours. No Python package (a sanitizer
+# build has none: an interpreter that is not sanitised cannot load a sanitised module).
 # Its simulator's per-pulse path is the portable copy only; clang, so that both compilers are
 # tested (and it compiles this build a quarter faster than GCC). ZENEA_FUZZ: the same build holds
 # the fuzz targets of the last step, only the parsers instrumented for their coverage.
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
   -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_FUZZ=ON \
-  -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF -DZENEA_PYTHON=OFF
+  -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF
 # Left out of the sanitised run, to keep the suite short: end-to-end runs of half a minute under
 # the sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated
 # by this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the

@@ -159,13 +159,14 @@ def test_export_writes_the_same_bag_as_simulate(run, tmp_path):
     assert "capture.bag" in manifest_files(run) and manifest_files(tmp_path) == {"capture.bag"}
 
 
-def test_mapping_the_bag_gives_the_captures_trajectory_and_writes_its_own(run, exported_revolutions,
-                                                                         tmp_path):
-    zenea("map", run / "capture.pcap", "--calib", run / "calibration.yaml", "-o", tmp_path / "pcap")
-    zenea("map", run / "capture.bag", "-o", tmp_path / "bag")
+def test_mapping_the_bag_gives_the_captures_trajectory_and_writes_its_own(run, tmp_path):
+    first = ["--max-revolutions", "8"]  # enough to compare, and short in the sanitizer build
+    zenea("map", run / "capture.pcap", "--calib", run / "calibration.yaml", *first, "-o",
+          tmp_path / "pcap")
+    zenea("map", run / "capture.bag", *first, "-o", tmp_path / "bag")
     from_pcap = tum_poses(tmp_path / "pcap/trajectory_tum.txt")
     from_bag = tum_poses(tmp_path / "bag/trajectory_tum.txt")
-    assert len(from_bag) == len(exported_revolutions)
+    assert len(from_bag) == 8
     np.testing.assert_allclose(from_bag, from_pcap, atol=1e-5)
     # The mapped trajectory as nav_msgs/Odometry per revolution and one nav_msgs/Path.
     odometry = messages(tmp_path / "bag/trajectory.bag", "/zenea/odometry")
