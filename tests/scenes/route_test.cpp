@@ -89,6 +89,11 @@ TEST(Route, BadFilesNameTheFileAndTheField) {
   EXPECT_THAT(config_error("closed: true\nclosed: false\n"),
               HasSubstr("r.yaml: line 2: key 'closed' given twice (first on line 1)"));
   EXPECT_THAT(config_error(""), HasSubstr("r.yaml: empty file"));
+  // Found by route_fuzz: a complex key escaped as yaml-cpp's bad conversion.
+  EXPECT_THAT(config_error("closed: true\n? [1, 2]\n: 3\n"),
+              HasSubstr("r.yaml: line 2: a field named by a list or a map ('?' key), not a word"));
+  EXPECT_THAT(config_error("waypoints:\n  - {x_m: 0, y_m: 0, speed_mps: 1, ? {a: 1}: 2}\n"),
+              HasSubstr("r.yaml: line 2: a field named by a list or a map"));
   EXPECT_THROW(parse_route("waypoints: [", "r.yaml"), InputError);
   EXPECT_THAT([] { load_route("/nonexistent/route.yaml"); },
               ::testing::ThrowsMessage<InputError>(HasSubstr("/nonexistent/route.yaml")));
