@@ -117,6 +117,11 @@ TEST(Sweep, UnknownPathsAndBadValuesAreErrorsNamingTheAxis) {
   EXPECT_NE(load_error("resources:\n  cpus: 0\n").find("resources.cpus"), std::string::npos);
   EXPECT_NE(load_error("slurm:\n  sbatch_options: [qos=short]\n").find("slurm.sbatch_options"),
             std::string::npos);
+  // Fields named by a list or a map ('?' complex keys) at every level.
+  for (const char* body : {"? [1]\n: 2\n", "axes:\n  ? [seed]\n  : [1]\n",
+                           "set:\n  ? {a: 1}\n  : 3\n", "resources:\n  ? [cpus]\n  : 1\n"}) {
+    EXPECT_NE(load_error(body).find("a field named by a list or a map"), std::string::npos) << body;
+  }
 }
 
 TEST(Sweep, RulesBetweenFieldsAreCheckedForEveryJob) {

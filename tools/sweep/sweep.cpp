@@ -54,8 +54,17 @@ class SweepReader {
     static const std::set<std::string> kKnown = {"name",    "scenario",  "set",   "axes",
                                                  "methods", "resources", "slurm", "keep_run_files"};
     for (const auto& item : root)
-      if (!kKnown.count(item.first.as<std::string>()))
-        fail(item.first.as<std::string>(), "unknown field");
+      if (const auto key = key_of(item.first, "(top level)"); !kKnown.count(key))
+        fail(key, "unknown field");
+  }
+
+  /// A map's key as the field name it must be: a word, not a list or a map ('?' complex key).
+  std::string key_of(const YAML::Node& key, const std::string& where) const {
+    if (!key.IsScalar()) {
+      fail(where, "line " + std::to_string(key.Mark().line + 1) +
+                      ": a field named by a list or a map, not a word");
+    }
+    return key.Scalar();
   }
 
   [[noreturn]] void fail(const std::string& field, const std::string& what) const {
@@ -80,7 +89,7 @@ class SweepReader {
     if (!node) return;
     if (!node.IsMap()) fail(name, "expected a map of fields");
     for (const auto& item : node) {
-      const auto key = item.first.as<std::string>();
+      const auto key = key_of(item.first, name);
       if (!keys.count(key)) fail(name + "." + key, "unknown field");
       read_field(key, item.second);
     }
@@ -92,7 +101,7 @@ class SweepReader {
     if (!node) return values;
     if (!node.IsMap()) fail(name, "expected a map of scenario fields to values");
     for (const auto& item : node)
-      values.push_back({item.first.as<std::string>(), yaml_text(item.second)});
+      values.push_back({key_of(item.first, name), yaml_text(item.second)});
     return values;
   }
 
@@ -258,7 +267,7 @@ Sweep load_sweep(const std::filesystem::path& sweep_file) {
   if (const auto axes = root["axes"]) {
     if (!axes.IsMap()) reader.fail("axes", "expected a map of scenario fields to lists of values");
     for (const auto& item : axes)
-      sweep.axes.push_back(reader.axis(item.first.as<std::string>(), item.second));
+      sweep.axes.push_back(reader.axis(reader.key_of(item.first, "axes"), item.second));
   }
 
   const auto available = evaluation::default_evaluation_methods();
