@@ -91,7 +91,9 @@ struct Field {
   std::size_t offset = 0;  // bytes into a binary record
 };
 
-void assign(Point& p, Role role, double v) {
+/// Stores `v` in the point's field; false for a ring or laser number no uint16 holds.
+bool assign(Point& p, Role role, double v) {
+  const bool id_in_range = v >= 0.0 && v <= 65535.0;  // false for NaN too
   switch (role) {
     case Role::kX:
       p.x_m = static_cast<float>(v);
@@ -106,9 +108,11 @@ void assign(Point& p, Role role, double v) {
       p.intensity = static_cast<float>(v);
       break;
     case Role::kRing:
+      if (!id_in_range) return false;
       p.ring = static_cast<std::uint16_t>(v);
       break;
     case Role::kLaser:
+      if (!id_in_range) return false;
       p.laser = static_cast<std::uint16_t>(v);
       break;
     case Role::kStamp:
@@ -117,6 +121,12 @@ void assign(Point& p, Role role, double v) {
     case Role::kNone:
       break;
   }
+  return true;
+}
+
+[[noreturn]] void throw_bad_id(const std::string& name, std::size_t i, double v) {
+  throw InputError(name + ": point " + std::to_string(i) + ": ring or laser " + std::to_string(v) +
+                   " is not a number from 0 to 65535");
 }
 
 void require_xyz(const std::vector<Field>& fields, const std::string& where) {
@@ -156,7 +166,7 @@ std::vector<Point> read_records(const std::string& data, std::size_t start, std:
           if (!(in >> v))
             throw InputError(name + ": point " + std::to_string(i) + " of " + std::to_string(n) +
                              ": missing or non-numeric value");
-          if (c == 0) assign(points[i], f.role, v);
+          if (c == 0 && !assign(points[i], f.role, v)) throw_bad_id(name, i, v);
         }
       }
       points[i].stamp_s += time_offset_s;
@@ -166,9 +176,11 @@ std::vector<Point> read_records(const std::string& data, std::size_t start, std:
   const char* base = data.data() + start;
   for (std::size_t i = 0; i < n; ++i) {
     const char* rec = base + i * record;
-    for (const Field& f : fields)
-      if (f.role != Role::kNone)
-        assign(points[i], f.role, load_scalar(rec + f.offset, f.scalar, swap));
+    for (const Field& f : fields) {
+      if (f.role == Role::kNone) continue;
+      const double v = load_scalar(rec + f.offset, f.scalar, swap);
+      if (!assign(points[i], f.role, v)) throw_bad_id(name, i, v);
+    }
     points[i].stamp_s += time_offset_s;
   }
   return points;

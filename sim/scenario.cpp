@@ -320,7 +320,7 @@ Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::pat
   for (auto& speed : s.route.speeds_mps)
     if (speed < 0) speed = s.route.speed_mps;
   s.sensor.seed = s.seed;
-  if (s.route.source == "file" && std::filesystem::is_regular_file(s.route.file)) {
+  if (s.route.source == "file" && scenario_internals::is_file(s.route.file)) {
     const scenes::Route route = scenes::load_route(s.route.file);  // errors name that file
     s.route.waypoints_m.clear();
     s.route.speeds_mps.clear();

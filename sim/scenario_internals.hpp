@@ -10,6 +10,13 @@
 
 namespace zenea::sim::scenario_internals {
 
+/// A regular file at `path`; false where the system cannot tell either (a name too long, ...), so
+/// that such a name reads as "no such file" instead of escaping as a filesystem_error.
+inline bool is_file(const std::filesystem::path& path) {
+  std::error_code unreadable;
+  return std::filesystem::is_regular_file(path, unreadable);
+}
+
 /// Runs `check`, its ConfigError prefixed with the scenario file's name.
 template <typename F>
 void with_file(const std::filesystem::path& file, F&& check) {

@@ -16,6 +16,7 @@
 
 namespace zenea::sim {
 
+using scenario_internals::is_file;
 using scenario_internals::with_file;
 
 namespace {
@@ -37,7 +38,7 @@ void Scenario::validate() const {
           "scene.generator: expected plaza, street_canyon, hills, tunnel, "
           "open_field or interchange (or give scene.file), got '" +
           scene.generator + "'");
-    if (!scene.file.empty() && !std::filesystem::is_regular_file(scene.file))
+    if (!scene.file.empty() && !is_file(scene.file))
       throw ConfigError("scene.file: no such file: " + scene.file.string());
     scene.load.validate();
     scene.plaza.validate();
@@ -52,7 +53,7 @@ void Scenario::validate() const {
     if (route.source == "inline" && route.waypoints_m.size() < 2)
       throw ConfigError("route.waypoints: a route needs at least 2 points, got " +
                         std::to_string(route.waypoints_m.size()));
-    if (route.source == "file" && !std::filesystem::is_regular_file(route.file))
+    if (route.source == "file" && !is_file(route.file))
       throw ConfigError("route.file: no such file: " + route.file.string());
     if (route.source == "default" && !scene.file.empty())
       throw ConfigError(
@@ -89,7 +90,7 @@ void Scenario::validate() const {
     outputs.occupancy_config.validate();
     if (!(outputs.top_view_resolution_m >= 0.02 && outputs.top_view_resolution_m <= 5))
       throw ConfigError("outputs.top_view_resolution_m: must be in [0.02, 5] m");
-    if (!calibration.empty() && !std::filesystem::is_regular_file(calibration))
+    if (!calibration.empty() && !is_file(calibration))
       throw ConfigError("sensor.calibration: no such file: " + calibration.string());
   });
 }

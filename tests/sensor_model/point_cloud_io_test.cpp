@@ -176,6 +176,14 @@ TEST(PointCloudIo, BadFilesNameTheProblem) {
   write_text(dir / "c.pcd",
              "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 1\nDATA binary_compressed\n");
   EXPECT_THAT(error_of(read_pcd, dir / "c.pcd"), HasSubstr("binary_compressed is not supported"));
+  // Found by pcd_fuzz: a ring number no uint16 holds was converted anyway (undefined).
+  write_text(dir / "ring.pcd",
+             "FIELDS x y z ring\nSIZE 4 4 4 4\nTYPE F F F F\nPOINTS 2\nDATA ascii\n"
+             "1 2 3 4\n1 2 3 925353000\n");
+  EXPECT_THAT(
+      error_of(read_pcd, dir / "ring.pcd"),
+      HasSubstr(
+          "ring.pcd: point 1: ring or laser 925353000.000000 is not a number from 0 to 65535"));
   write_text(dir / "s.pcd", "FIELDS x y z\nSIZE 4 four 4\nTYPE F F F\nPOINTS 1\nDATA ascii\n");
   EXPECT_THAT(error_of(read_pcd, dir / "s.pcd"),
               HasSubstr("s.pcd: header line 2: 'four' is not a count"));

@@ -172,6 +172,21 @@ TEST(Scenario, OutOfRangeValuesNameTheField) {
   EXPECT_THROW(parse_scenario("run: {capture: acquisitions}", "x.yaml"), ConfigError);
 }
 
+TEST(Scenario, FileNamesTheSystemRefusesAreNoSuchFile) {
+  // Found by scenario_yaml_fuzz: a name longer than NAME_MAX escaped as a filesystem_error.
+  const std::string name(300, 'a');
+  for (const std::string& yaml :
+       {"scene: {file: " + name + "}", "route: {source: file, file: " + name + "}",
+        "sensor: {calibration: " + name + "}"}) {
+    try {
+      parse_scenario(yaml, "x.yaml");
+      ADD_FAILURE() << yaml;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Scenario, PaperRouteSpreads133StopsOverOneLap) {
   const auto s = load_scenario(test::source_dir("scenarios/paper_zenea.yaml"));
   const DrivePath path = build_drive_path(s);
