@@ -26,11 +26,7 @@ std::string number(double value) {
 void check_keys(const YAML::Node& node, const std::set<std::string>& allowed,
                 const std::string& where, const std::string& source) {
   for (const auto& entry : node) {
-    if (!entry.first.IsScalar()) {  // a complex key ("? [..]"): no field is named like that
-      throw ConfigError(source + ": line " + std::to_string(entry.first.Mark().line + 1) +
-                        ": a field named by a list or a map ('?' key), not a word");
-    }
-    const auto key = entry.first.Scalar();
+    const auto key = entry.first.Scalar();  // a word: yaml_document_problem refused other keys
     if (!allowed.count(key)) {
       std::string list;
       for (const auto& name : allowed) list += (list.empty() ? "" : ", ") + name;

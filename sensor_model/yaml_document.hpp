@@ -13,7 +13,8 @@ class Node;
 namespace zenea::sensor {
 
 /// "" if `root` is a non-empty document without duplicate keys; else what is wrong, with the
-/// line: "empty file (no YAML document)", "line 7: key 'run' given twice (first on line 2)".
+/// line: "empty file (no YAML document)", "line 7: key 'run' given twice (first on line 2)",
+/// "line 3: a field named by a list or a map ('?' key), not a word".
 std::string yaml_document_problem(const YAML::Node& root);
 
 }  // namespace zenea::sensor
