@@ -100,28 +100,34 @@ cv::Mat binary_map_image(const LocalMaps& maps) {
   return image;
 }
 
+// Images of the whole canvas are made from its cells tile by tile, one byte (or three) a cell:
+// never a layer of 32-bit counts or probabilities of the whole drive's extent.
 cv::Mat occupancy_image(const GlobalMap& map) {
-  const cv::Mat p = map.occupancy();
-  cv::Mat image(p.size(), CV_8U, cv::Scalar(205));
-  for (int r = 0; r < p.rows; ++r) {
-    for (int c = 0; c < p.cols; ++c) {
-      const float v = p.at<float>(r, c);
-      if (v >= 0.0f)
-        image.at<std::uint8_t>(r, c) = cv::saturate_cast<std::uint8_t>(254.0 * (1.0 - v));
-    }
-  }
+  cv::Mat image(map.rows(), map.cols(), CV_8U, cv::Scalar(205));
+  map.for_each_cell([&](int row, int col, const CanvasCell& cell) {
+    if (cell.seen <= 0) return;
+    const float v = float(cell.hits) / float(cell.seen);
+    image.at<std::uint8_t>(row, col) = cv::saturate_cast<std::uint8_t>(254.0 * (1.0 - v));
+  });
   return image;
 }
 
-cv::Mat trajectory_image(const GlobalMap& map, const std::vector<RevolutionResult>& results) {
-  cv::Mat image;
-  cv::cvtColor(map.intensity(), image, cv::COLOR_GRAY2BGR);
-  image.setTo(cv::Scalar(255, 128, 0), map.occupancy() > 0.65f);  // obstacles in blue
+cv::Mat trajectory_image(const GlobalMap& map, const std::vector<Transform2d>& T_map_plane) {
+  cv::Mat image = cv::Mat::zeros(map.rows(), map.cols(), CV_8UC3);
+  map.for_each_cell([&](int row, int col, const CanvasCell& cell) {
+    auto& pixel = image.at<cv::Vec3b>(row, col);
+    if (cell.seen > 0 && float(cell.hits) / float(cell.seen) > 0.65f) {
+      pixel = {255, 128, 0};  // obstacles in blue
+    } else if (cell.intensity_seen > 0) {
+      const auto mean =
+          cv::saturate_cast<std::uint8_t>(cell.intensity_sum / float(cell.intensity_seen));
+      pixel = {mean, mean, mean};
+    }
+  });
   const Eigen::Affine2d cell_from_metres = map.metres_from_cell().inverse();
   std::vector<cv::Point> positions;
-  for (const auto& result : results) {
-    const Eigen::Vector2d cell =
-        cell_from_metres * Eigen::Vector2d(result.T_map_plane.x_m, result.T_map_plane.y_m);
+  for (const auto& T : T_map_plane) {
+    const Eigen::Vector2d cell = cell_from_metres * Eigen::Vector2d(T.x_m, T.y_m);
     positions.emplace_back(int(std::lround(cell.x())), int(std::lround(cell.y())));
   }
   if (positions.size() >= 2) {
@@ -137,20 +143,18 @@ OccupancyRaster to_occupancy_raster(const GlobalMap& map, double occupied_thresh
                                     double free_thresh) {
   // The canvas is a top view with X' up and Y' left; map_server's image has x to the right
   // and y up (row 0 = largest y), so the canvas turns 90 degrees clockwise:
-  // raster(r, c) = canvas(rows - 1 - c, r).
-  const cv::Mat p = map.occupancy();
-  cv::Mat cells(p.size(), CV_8U, cv::Scalar(kUnknown));
-  for (int r = 0; r < p.rows; ++r) {
-    for (int c = 0; c < p.cols; ++c) {
-      const float v = p.at<float>(r, c);
-      if (v < 0.0f) continue;
-      cells.at<std::uint8_t>(r, c) = v > occupied_thresh ? kOccupied
-                                     : v < free_thresh   ? kFree
-                                                         : kUnknown;
-    }
-  }
+  // raster(r, c) = canvas(rows - 1 - c, r), i.e. canvas (row, col) -> raster (col, rows - 1 - row).
   OccupancyRaster raster;
-  if (!cells.empty()) cv::rotate(cells, raster.cells, cv::ROTATE_90_CLOCKWISE);
+  if (map.rows() > 0 && map.cols() > 0) {
+    raster.cells = cv::Mat(map.cols(), map.rows(), CV_8U, cv::Scalar(kUnknown));
+    map.for_each_cell([&](int row, int col, const CanvasCell& cell) {
+      if (cell.seen <= 0) return;
+      const float v = float(cell.hits) / float(cell.seen);
+      raster.cells.at<std::uint8_t>(col, map.rows() - 1 - row) = v > occupied_thresh ? kOccupied
+                                                                 : v < free_thresh   ? kFree
+                                                                                     : kUnknown;
+    });
+  }
   raster.resolution_m = map.cell_size_m();
   raster.origin_m = {map.top_x_m() - map.rows() * map.cell_size_m(),
                      map.left_y_m() - map.cols() * map.cell_size_m()};
@@ -178,23 +182,33 @@ void write_global_cloud(const GlobalMap& map, const std::filesystem::path& path)
   sensor::write_pcd(map.point_count(), source, pcd.replace_extension(".pcd"), 0.0, content);
 }
 
-std::vector<std::pair<std::string, double>> stage_totals(
-    const std::vector<RevolutionResult>& results) {
-  StageTimes sum;
-  for (const auto& r : results) {
-    sum.deskew_s += r.times.deskew_s;
-    sum.plane_s += r.times.plane_s;
-    sum.segmentation_s += r.times.segmentation_s;
-    sum.grids_s += r.times.grids_s;
-    sum.registration_s += r.times.registration_s;
-    sum.refinement_s += r.times.refinement_s;
-    sum.global_map_s += r.times.global_map_s;
-    sum.total_s += r.times.total_s;
-  }
+std::vector<std::pair<std::string, double>> stage_totals(const StageTimes& sum) {
   return {{"motion compensation", sum.deskew_s}, {"ground plane", sum.plane_s},
           {"segmentation", sum.segmentation_s},  {"local maps", sum.grids_s},
           {"registration", sum.registration_s},  {"refinement", sum.refinement_s},
           {"global map", sum.global_map_s},      {"total", sum.total_s}};
+}
+
+namespace {
+
+void add_times(StageTimes& sum, const StageTimes& t) {
+  sum.deskew_s += t.deskew_s;
+  sum.plane_s += t.plane_s;
+  sum.segmentation_s += t.segmentation_s;
+  sum.grids_s += t.grids_s;
+  sum.registration_s += t.registration_s;
+  sum.refinement_s += t.refinement_s;
+  sum.global_map_s += t.global_map_s;
+  sum.total_s += t.total_s;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> stage_totals(
+    const std::vector<RevolutionResult>& results) {
+  StageTimes sum;
+  for (const auto& r : results) add_times(sum, r.times);
+  return stage_totals(sum);
 }
 
 namespace {
@@ -260,41 +274,10 @@ std::string nested_dump(const nlohmann::json& value, int depth) {
 }  // namespace
 
 void write_summary_json(const Mapper& mapper, const std::filesystem::path& path) {
-  const auto& config = mapper.config();
-  const nlohmann::json config_json = {
-      {"plane_method", plane_method_name(config.plane.method)},
-      {"registration", method_name(config.method)},
-      {"refine", config.refine == RefineMethod::kIcp ? "icp" : "none"},
-      {"motion_compensation", config.motion_compensation},
-      {"cell_size_m", config.grids.half_extent_m * 2.0 / config.grids.cells_x},
-      {"half_extent_m", config.grids.half_extent_m},
-      {"tau", config.grids.tau},
-  };
-  int registered = 0;
-  int flagged = 0;
-  for (const auto& r : mapper.results()) {
-    registered += r.registered && !r.first ? 1 : 0;
-    flagged += r.failure.empty() ? 0 : 1;
-  }
-  const nlohmann::json totals = {{"revolutions", mapper.results().size()},
-                                 {"registered_steps", registered},
-                                 {"flagged", flagged},
-                                 {"global_map_revolutions", mapper.global_map().revolutions()},
-                                 {"global_cloud_points", mapper.global_map().point_count()}};
-  nlohmann::json stages;
-  for (const auto& [name, seconds] : stage_totals(mapper.results())) stages[name] = seconds;
-  // The object's keys in nlohmann's (sorted) order, one revolution's JSON at a time: the same
-  // bytes as dump(2) of the whole, without holding the whole drive's tree.
-  sensor::write_file_atomically(path, [&](std::ostream& out) {
-    out << "{\n  \"config\": " << nested_dump(config_json, 1) << ",\n  \"revolutions\": ";
-    const auto& results = mapper.results();
-    if (results.empty()) out << "[]";
-    for (std::size_t k = 0; k < results.size(); ++k)
-      out << (k == 0 ? "[\n    " : ",\n    ") << nested_dump(revolution_json(results[k], config), 2)
-          << (k + 1 == results.size() ? "\n  ]" : "");
-    out << ",\n  \"stage_totals_s\": " << nested_dump(stages, 1)
-        << ",\n  \"totals\": " << nested_dump(totals, 1) << "\n}\n";
-  });
+  const auto folder = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  MapExport summary(folder, mapper.config(), false);
+  for (const auto& result : mapper.results()) summary.add(result, {});
+  summary.write_summary(mapper.global_map(), path);
 }
 
 void write_local_maps(const LocalMaps& maps, std::uint64_t index,
@@ -309,20 +292,82 @@ void write_local_maps(const LocalMaps& maps, std::uint64_t index,
 void export_all(const Mapper& mapper, const std::filesystem::path& folder) {
   std::filesystem::create_directories(folder);
   const auto& local = mapper.local_maps();
-  for (std::size_t k = 0; k < local.size(); ++k)
-    write_local_maps(local[k], mapper.results()[k].index, folder);
-  const GlobalMap& map = mapper.global_map();
+  MapExport out(folder, mapper.config(), !local.empty());
+  const auto& results = mapper.results();
+  for (std::size_t k = 0; k < results.size(); ++k)
+    out.add(results[k], k < local.size() ? local[k] : LocalMaps{});
+  out.finish(mapper.global_map());
+}
+
+MapExport::MapExport(const std::filesystem::path& folder, const MapperConfig& config,
+                     bool local_maps)
+    : folder_(folder),
+      config_(config),
+      local_maps_(local_maps),
+      revolutions_json_(folder, "summary.json's revolutions as they are mapped") {}
+
+void MapExport::add(const RevolutionResult& result, const LocalMaps& local) {
+  if (local_maps_) write_local_maps(local, result.index, folder_);
+  // The "revolutions" array of dump(2), one revolution's JSON at a time: the same bytes as
+  // dump(2) of the whole, without holding the whole drive's tree.
+  const std::string entry = (revolutions_ == 0 ? "[\n    " : ",\n    ") +
+                            nested_dump(revolution_json(result, config_), 2);
+  revolutions_json_.append(entry.data(), entry.size());
+  if (revolutions_ == 0) first_failure_ = result.failure;
+  ++revolutions_;
+  registered_steps_ += result.registered && !result.first ? 1 : 0;
+  flagged_ += result.failure.empty() ? 0 : 1;
+  add_times(stage_sums_, result.times);
+  trajectory_.append({result.stamp_s, result.T_world_sensor});
+  T_map_plane_.push_back(result.T_map_plane);
+}
+
+void MapExport::finish(const GlobalMap& map) const {
   if (!map.empty()) {
-    write_png(occupancy_image(map), folder / "global_occupancy.png");
-    write_png(map.intensity(), folder / "global_intensity.png");
-    write_png(trajectory_image(map, mapper.results()), folder / "trajectory.png");
-    write_map_server(to_occupancy_raster(map), folder / "map.yaml");
-    write_global_cloud(map, folder / "map.ply");
+    write_png(occupancy_image(map), folder_ / "global_occupancy.png");
+    write_png(map.intensity(), folder_ / "global_intensity.png");
+    write_png(trajectory_image(map, T_map_plane_), folder_ / "trajectory.png");
+    write_map_server(to_occupancy_raster(map), folder_ / "map.yaml");
+    write_global_cloud(map, folder_ / "map.ply");
   }
-  const auto trajectory = mapper.trajectory();
-  sensor::write_kitti_poses(trajectory, folder / "trajectory_kitti.txt");
-  sensor::write_tum_poses(trajectory, folder / "trajectory_tum.txt");
-  write_summary_json(mapper, folder / "summary.json");
+  sensor::write_kitti_poses(trajectory_, folder_ / "trajectory_kitti.txt");
+  sensor::write_tum_poses(trajectory_, folder_ / "trajectory_tum.txt");
+  write_summary(map, folder_ / "summary.json");
+}
+
+void MapExport::write_summary(const GlobalMap& map, const std::filesystem::path& path) const {
+  const nlohmann::json config_json = {
+      {"plane_method", plane_method_name(config_.plane.method)},
+      {"registration", method_name(config_.method)},
+      {"refine", config_.refine == RefineMethod::kIcp ? "icp" : "none"},
+      {"motion_compensation", config_.motion_compensation},
+      {"cell_size_m", config_.grids.half_extent_m * 2.0 / config_.grids.cells_x},
+      {"half_extent_m", config_.grids.half_extent_m},
+      {"tau", config_.grids.tau},
+  };
+  const nlohmann::json totals = {{"revolutions", revolutions_},
+                                 {"registered_steps", registered_steps_},
+                                 {"flagged", int(flagged_)},
+                                 {"global_map_revolutions", map.revolutions()},
+                                 {"global_cloud_points", map.point_count()}};
+  nlohmann::json stages;
+  for (const auto& [name, seconds] : stage_totals(stage_sums_)) stages[name] = seconds;
+  // The object's keys in nlohmann's (sorted) order: the same bytes as dump(2) of the whole.
+  sensor::write_file_atomically(path, [&](std::ostream& out) {
+    out << "{\n  \"config\": " << nested_dump(config_json, 1) << ",\n  \"revolutions\": ";
+    if (revolutions_ == 0) out << "[]";
+    std::vector<char> block(1 << 16);
+    for (std::uint64_t done = 0; done < revolutions_json_.size();) {
+      const std::size_t n =
+          std::size_t(std::min<std::uint64_t>(block.size(), revolutions_json_.size() - done));
+      revolutions_json_.read_at(done, block.data(), n);
+      out.write(block.data(), std::streamsize(n));
+      done += n;
+    }
+    if (revolutions_ > 0) out << "\n  ]";
+    out << ",\n  \"stage_totals_s\": " << nested_dump(stages, 1)
+        << ",\n  \"totals\": " << nested_dump(totals, 1) << "\n}\n";
+  });
 }
 
 }  // namespace zenea::mapping

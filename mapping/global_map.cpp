@@ -46,8 +46,13 @@ void GlobalMapConfig::validate() const {
 GlobalMap::GlobalMap(const GlobalMapConfig& config) : config_(config) {
   config_.validate();
   if (config_.voxel_size_m > 0.0)
-    voxels_ = std::make_unique<VoxelStore>(VoxelStoreConfig{
-        config_.voxel_size_m, config_.spill_directory, config_.resident_revolutions});
+    voxels_ = std::make_unique<VoxelStore>(
+        VoxelStoreConfig{.voxel_size_m = config_.voxel_size_m,
+                         .spill_directory = config_.spill_directory,
+                         .resident_revolutions = config_.resident_revolutions,
+                         .max_resident_revolutions = VoxelStoreConfig{}.max_resident_revolutions});
+  if (!config_.spill_directory.empty())
+    canvas_spill_ = SpillFile(config_.spill_directory, "the 2D map's spill file");
 }
 
 Eigen::Affine2d GlobalMap::metres_from_cell() const {
@@ -59,17 +64,14 @@ Eigen::Affine2d GlobalMap::metres_from_cell() const {
 }
 
 void GlobalMap::grow_to(double top_x_m, double bottom_x_m, double left_y_m, double right_y_m) {
+  // Only the canvas's extent: its cells are made tile by tile as revolutions touch them.
   const double c = cell_size_m_;
   const int margin = config_.canvas_margin_cells;
-  if (hits_.empty()) {
+  if (rows_ == 0) {
     top_x_m_ = top_x_m + margin * c;
     left_y_m_ = left_y_m + margin * c;
-    const int rows = int(std::ceil((top_x_m_ - bottom_x_m) / c)) + margin;
-    const int cols = int(std::ceil((left_y_m_ - right_y_m) / c)) + margin;
-    hits_ = cv::Mat::zeros(rows, cols, CV_32S);
-    seen_ = cv::Mat::zeros(rows, cols, CV_32S);
-    intensity_seen_ = cv::Mat::zeros(rows, cols, CV_32S);
-    intensity_sum_ = cv::Mat::zeros(rows, cols, CV_32F);
+    rows_ = int(std::ceil((top_x_m_ - bottom_x_m) / c)) + margin;
+    cols_ = int(std::ceil((left_y_m_ - right_y_m) / c)) + margin;
     return;
   }
   const auto cells_beyond = [&](double distance_m) {
@@ -79,13 +81,82 @@ void GlobalMap::grow_to(double top_x_m, double bottom_x_m, double left_y_m, doub
   const int add_left = cells_beyond(left_y_m - left_y_m_);
   const int add_bottom = cells_beyond((top_x_m_ - rows() * c) - bottom_x_m);
   const int add_right = cells_beyond((left_y_m_ - cols() * c) - right_y_m);
-  if (add_top + add_left + add_bottom + add_right == 0) return;
-  for (cv::Mat* layer : {&hits_, &seen_, &intensity_seen_, &intensity_sum_}) {
-    cv::copyMakeBorder(*layer, *layer, add_top, add_bottom, add_left, add_right,
-                       cv::BORDER_CONSTANT, cv::Scalar(0));
-  }
+  rows_ += add_top + add_bottom;
+  cols_ += add_left + add_right;
+  first_row_ += add_top;
+  first_col_ += add_left;
   top_x_m_ += add_top * c;
   left_y_m_ += add_left * c;
+}
+
+CanvasCell* GlobalMap::cells_from(int row, int col, int& cells_left) {
+  constexpr int n = kCanvasTileCells;
+  const int fixed_row = row - first_row_, fixed_col = col - first_col_;
+  const int tile_row = fixed_row >= 0 ? fixed_row / n : -((-fixed_row + n - 1) / n);
+  const int tile_col = fixed_col >= 0 ? fixed_col / n : -((-fixed_col + n - 1) / n);
+  const std::uint64_t key =
+      (std::uint64_t(std::uint32_t(tile_row)) << 32) | std::uint32_t(tile_col);
+  const auto [it, inserted] = canvas_index_.try_emplace(key, std::uint32_t(canvas_tiles_.size()));
+  if (inserted) {
+    CanvasTile& made = canvas_tiles_.emplace_back();
+    made.row = tile_row * n;
+    made.col = tile_col * n;
+  }
+  CanvasTile& tile = canvas_tiles_[it->second];
+  if (tile.cells.empty()) {
+    tile.cells.resize(std::size_t(n) * n);
+    if (tile.spilled_once)
+      canvas_spill_.read_at(tile.spill_offset, tile.cells.data(),
+                            tile.cells.size() * sizeof(CanvasCell));
+    canvas_bytes_ += tile.cells.size() * sizeof(CanvasCell);
+    peak_canvas_bytes_ = std::max(peak_canvas_bytes_, canvas_bytes_);
+  }
+  tile.last_revolution = revolutions_;
+  const int in_row = fixed_row - tile.row, in_col = fixed_col - tile.col;
+  cells_left = n - in_col;
+  return tile.cells.data() + std::size_t(in_row) * n + in_col;
+}
+
+void GlobalMap::spill_idle_canvas_tiles() {
+  if (!canvas_spill_.is_open()) return;
+  for (CanvasTile& tile : canvas_tiles_) {
+    if (tile.cells.empty() || revolutions_ - tile.last_revolution < config_.resident_revolutions)
+      continue;
+    const std::size_t bytes = tile.cells.size() * sizeof(CanvasCell);
+    if (tile.spilled_once) {
+      canvas_spill_.write_at(tile.spill_offset, tile.cells.data(), bytes);
+    } else {
+      tile.spill_offset = canvas_spill_.append(tile.cells.data(), bytes);
+      tile.spilled_once = true;
+    }
+    std::vector<CanvasCell>().swap(tile.cells);
+    canvas_bytes_ -= bytes;
+  }
+}
+
+void GlobalMap::for_each_canvas_tile(
+    const std::function<void(const CanvasTile&, const CanvasCell*)>& visit) const {
+  std::vector<CanvasCell> scratch;
+  for (const CanvasTile& tile : canvas_tiles_) {
+    if (!tile.cells.empty()) {
+      visit(tile, tile.cells.data());
+      continue;
+    }
+    scratch.resize(std::size_t(kCanvasTileCells) * kCanvasTileCells);
+    canvas_spill_.read_at(tile.spill_offset, scratch.data(), scratch.size() * sizeof(CanvasCell));
+    visit(tile, scratch.data());
+  }
+}
+
+void GlobalMap::for_each_cell(
+    const std::function<void(int row, int col, const CanvasCell&)>& visit) const {
+  constexpr int n = kCanvasTileCells;
+  for_each_canvas_tile([&](const CanvasTile& tile, const CanvasCell* cells) {
+    const int row0 = tile.row + first_row_, col0 = tile.col + first_col_;
+    for (int r = std::max(0, -row0); r < n && row0 + r < rows_; ++r)
+      for (int c = std::max(0, -col0); c < n && col0 + c < cols_; ++c)
+        visit(row0 + r, col0 + c, cells[std::size_t(r) * n + c]);
+  });
 }
 
 bool GlobalMap::add(const LocalMaps& local, const Transform2d& T_map_plane,
@@ -148,17 +219,18 @@ bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map
                  cv::BORDER_CONSTANT, cv::Scalar::all(0));
   for (int r = 0; r < roi.height; ++r) {
     const auto* cell = warped.ptr<cv::Vec4b>(r);
-    int* hits = hits_.ptr<int>(roi.y + r) + roi.x;
-    int* seen = seen_.ptr<int>(roi.y + r) + roi.x;
-    int* intensity_seen = intensity_seen_.ptr<int>(roi.y + r) + roi.x;
-    float* intensity_sum = intensity_sum_.ptr<float>(roi.y + r) + roi.x;
-    for (int c = 0; c < roi.width; ++c) {
-      hits[c] += cell[c][0];
-      seen[c] += cell[c][1];
-      intensity_seen[c] += cell[c][2];
-      intensity_sum[c] += float(cell[c][3]);  // M_INT is 0 where it saw nothing
+    for (int c = 0; c < roi.width;) {
+      int cells_left = 0;
+      CanvasCell* out = cells_from(roi.y + r, roi.x + c, cells_left);
+      for (const int end = std::min(roi.width, c + cells_left); c < end; ++c, ++out) {
+        out->hits += cell[c][0];
+        out->seen += cell[c][1];
+        out->intensity_seen += cell[c][2];
+        out->intensity_sum += float(cell[c][3]);  // M_INT is 0 where it saw nothing
+      }
     }
   }
+  spill_idle_canvas_tiles();
 
   // The 3D map: the cloud at its pose (section 2: the same planar motion).
   const double max_range2 = config_.max_range_m * config_.max_range_m;
@@ -185,32 +257,41 @@ bool GlobalMap::add_projected(const LocalMaps& local, const Eigen::Affine2d& map
 }
 
 cv::Mat GlobalMap::occupancy() const {
-  cv::Mat probability(hits_.size(), CV_32F, cv::Scalar(-1.0f));
-  for (int r = 0; r < rows(); ++r) {
-    for (int c = 0; c < cols(); ++c) {
-      const int seen = seen_.at<int>(r, c);
-      if (seen > 0) probability.at<float>(r, c) = float(hits_.at<int>(r, c)) / float(seen);
-    }
-  }
+  cv::Mat probability(rows_, cols_, CV_32F, cv::Scalar(-1.0f));
+  for_each_cell([&](int row, int col, const CanvasCell& cell) {
+    if (cell.seen > 0) probability.at<float>(row, col) = float(cell.hits) / float(cell.seen);
+  });
   return probability;
 }
 
 cv::Mat GlobalMap::intensity() const {
-  cv::Mat mean = cv::Mat::zeros(hits_.size(), CV_8U);
-  for (int r = 0; r < rows(); ++r) {
-    for (int c = 0; c < cols(); ++c) {
-      const int n = intensity_seen_.at<int>(r, c);
-      if (n > 0) {
-        mean.at<std::uint8_t>(r, c) =
-            cv::saturate_cast<std::uint8_t>(intensity_sum_.at<float>(r, c) / float(n));
-      }
-    }
-  }
+  cv::Mat mean = cv::Mat::zeros(rows_, cols_, CV_8U);
+  for_each_cell([&](int row, int col, const CanvasCell& cell) {
+    if (cell.intensity_seen > 0)
+      mean.at<std::uint8_t>(row, col) =
+          cv::saturate_cast<std::uint8_t>(cell.intensity_sum / float(cell.intensity_seen));
+  });
   return mean;
 }
 
+cv::Mat GlobalMap::obstacle_hits() const {
+  cv::Mat hits = cv::Mat::zeros(rows_, cols_, CV_32S);
+  for_each_cell(
+      [&](int row, int col, const CanvasCell& cell) { hits.at<int>(row, col) = cell.hits; });
+  return hits;
+}
+
+cv::Mat GlobalMap::seen() const {
+  cv::Mat seen = cv::Mat::zeros(rows_, cols_, CV_32S);
+  for_each_cell(
+      [&](int row, int col, const CanvasCell& cell) { seen.at<int>(row, col) = cell.seen; });
+  return seen;
+}
+
 void GlobalMap::spill_into(const std::filesystem::path& directory) {
+  if (canvas_spill_.is_open()) throw std::logic_error("GlobalMap::spill_into: spills already");
   if (voxels_) voxels_->spill_into(directory);
+  canvas_spill_ = SpillFile(directory, "the 2D map's spill file");
 }
 
 std::vector<MapPoint> GlobalMap::points() const {
@@ -226,6 +307,7 @@ void GlobalMap::for_each_point(const std::function<void(const MapPoint&)>& visit
     for (const auto& point : all_points_) visit(point);
     return;
   }
+  // The store merges its tiles' spilled parts before it reads them: the map's content stays.
   voxels_->for_each([&](const VoxelStore::Voxel& voxel) {
     const double n = double(voxel.count);
     visit({Eigen::Vector3f(float(voxel.sum_x / n), float(voxel.sum_y / n), float(voxel.sum_z / n)),
@@ -238,11 +320,13 @@ std::size_t GlobalMap::point_count() const {
 }
 
 std::size_t GlobalMap::resident_bytes() const {
-  return voxels_ ? voxels_->resident_bytes() : all_points_.capacity() * sizeof(MapPoint);
+  return canvas_bytes_ +
+         (voxels_ ? voxels_->resident_bytes() : all_points_.capacity() * sizeof(MapPoint));
 }
 
 std::size_t GlobalMap::peak_resident_bytes() const {
-  return voxels_ ? voxels_->peak_resident_bytes() : all_points_.capacity() * sizeof(MapPoint);
+  return peak_canvas_bytes_ +
+         (voxels_ ? voxels_->peak_resident_bytes() : all_points_.capacity() * sizeof(MapPoint));
 }
 
 }  // namespace zenea::mapping

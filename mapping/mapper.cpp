@@ -81,6 +81,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   if (odometry_) {
     add_by_odometry(input, result);
     result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
+    if (!config_.keep_results) results_.clear();
     results_.push_back(std::move(result));
     return results_.back();
   }
@@ -198,6 +199,7 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
   last_maps_ = std::move(maps);
   last_labels_ = std::move(labels);
   result.times.total_s = std::chrono::duration<double>(Clock::now() - begin).count();
+  if (!config_.keep_results) results_.clear();
   results_.push_back(std::move(result));
   return results_.back();
 }

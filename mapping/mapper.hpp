@@ -54,7 +54,10 @@ struct MapperConfig {
   // Stamp of a revolution whose stamps do not increase (KITTI .bin files carry none).
   double nominal_period_s = 0.1;
   bool keep_local_maps = false;  // keep every revolution's LocalMaps (for exporting them)
-  void validate() const;         // validates every part; throws ConfigError naming the field
+  // Keep every revolution's RevolutionResult in results(); false: only the last one, for a
+  // caller that streams them (zenea map: MapExport), so that memory does not grow with them.
+  bool keep_results = true;
+  void validate() const;  // validates every part; throws ConfigError naming the field
 };
 
 /// Wall time of each stage for one revolution (steady_clock), seconds.
@@ -98,6 +101,7 @@ class Mapper {
   const RevolutionResult& add(const sensor::Revolution& revolution);
 
   const MapperConfig& config() const { return config_; }
+  /// Every revolution's result (only the last one with config.keep_results = false).
   const std::vector<RevolutionResult>& results() const { return results_; }
   const GlobalMap& global_map() const { return global_; }
   /// The global 3D map's tiles away from the vehicle spill into `directory` from now on
@@ -105,7 +109,7 @@ class Mapper {
   void spill_global_map_into(const std::filesystem::path& directory) {
     global_.spill_into(directory);
   }
-  /// T_world_sensor per revolution (world = first revolution's sensor frame).
+  /// T_world_sensor per revolution of results() (world = first revolution's sensor frame).
   sensor::Trajectory trajectory() const;
   /// Every revolution's local maps when config.keep_local_maps, else empty.
   const std::vector<LocalMaps>& local_maps() const { return kept_local_maps_; }

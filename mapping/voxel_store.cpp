@@ -1,20 +1,14 @@
 #include "mapping/voxel_store.hpp"
 
-#include <fcntl.h>
 #include <malloc.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
+#include <limits>
 #include <queue>
 #include <stdexcept>
-#include <string>
 #include <type_traits>
 #include <utility>
-
-#include "sensor_model/errors.hpp"
 
 namespace zenea::mapping {
 namespace {
@@ -34,38 +28,17 @@ std::size_t mixed(std::uint64_t key) {
   return std::size_t(h ^ (h >> 31));
 }
 
-std::string spill_name(const std::filesystem::path& directory) {
-  return (directory / "(the 3D map's spill file)").string();
-}
-
-// An unnamed file in `directory` (O_TMPFILE), else a named one removed at once: either way
-// nothing is left behind, whatever ends the process.
-int open_spill_file(const std::filesystem::path& directory) {
-  int fd = ::open(directory.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
-  if (fd >= 0) return fd;
-  const auto path = directory / (".voxels-spill-" + std::to_string(::getpid()));
-  fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
-  if (fd < 0)
-    throw InputError(spill_name(directory) + ": cannot create (" + std::strerror(errno) + ")");
-  ::unlink(path.c_str());
-  return fd;
-}
-
 }  // namespace
 
 VoxelStore::VoxelStore(const VoxelStoreConfig& config) : config_(config) {
   tile_cache_.fill({~std::uint32_t(0), 0});
-  if (!config_.spill_directory.empty()) spill_fd_ = open_spill_file(config_.spill_directory);
+  if (!config_.spill_directory.empty()) spill_into(config_.spill_directory);
 }
 
 void VoxelStore::spill_into(const std::filesystem::path& directory) {
-  if (spill_fd_ >= 0) throw std::logic_error("VoxelStore::spill_into: spills already");
-  spill_fd_ = open_spill_file(directory);
+  if (spill_.is_open()) throw std::logic_error("VoxelStore::spill_into: spills already");
+  spill_ = SpillFile(directory, "the 3D map's spill file");
   config_.spill_directory = directory;
-}
-
-VoxelStore::~VoxelStore() {
-  if (spill_fd_ >= 0) ::close(spill_fd_);
 }
 
 void VoxelStore::add(double x_m, double y_m, double z_m, float intensity) {
@@ -92,57 +65,66 @@ VoxelStore::Tile& VoxelStore::tile_of(std::uint32_t tile_key) {
     cached = {tile_key, it->second};
   }
   Tile& tile = tiles_[cached.second];
-  if (!tile.resident) load(tile);
   tile.last_revolution = revolution_;
   return tile;
+}
+
+std::size_t VoxelStore::find_slot(const std::vector<Slot>& slots, std::uint64_t key) {
+  const std::size_t mask = slots.size() - 1;
+  std::size_t slot = mixed(key) & mask;
+  while (slots[slot].key != key && slots[slot].key != kEmptySlot) slot = (slot + 1) & mask;
+  return slot;
 }
 
 VoxelStore::Voxel& VoxelStore::voxel_at(Tile& tile, std::uint64_t key) {
   if (tile.slots.empty()) {
     tile.slots.assign(64, Slot{kEmptySlot, 0});
-    resident_bytes_ += tile.slots.capacity() * sizeof(Slot);
+    tile.first_revolution = revolution_;
+    count_resident(0, tile.slots.capacity() * sizeof(Slot));
   }
-  std::size_t mask = tile.slots.size() - 1;
-  std::size_t slot = mixed(key) & mask;
-  while (tile.slots[slot].key != key && tile.slots[slot].key != kEmptySlot)
-    slot = (slot + 1) & mask;
+  const std::size_t slot = find_slot(tile.slots, key);
   if (tile.slots[slot].key == key) return tile.voxels[tile.slots[slot].voxel];
 
-  const std::size_t before = bytes_of(tile);
+  if (created_ == std::numeric_limits<std::uint32_t>::max())
+    throw std::length_error("the 3D map: more than 4.29e9 voxels made (use a larger --voxel)");
+  const std::size_t before = bytes_of(tile.voxels, tile.slots);
   tile.voxels.push_back({.key = key, .order = created_++});
   if (tile.voxels.size() * 2 > tile.slots.size()) {  // load factor <= 1/2: short probes
-    rebuild_slots(tile);
+    rebuild_slots(tile.voxels, tile.slots);
   } else {
     tile.slots[slot] = {key, std::uint32_t(tile.voxels.size() - 1)};
   }
-  resident_bytes_ += bytes_of(tile) - before;
-  peak_resident_bytes_ = std::max(peak_resident_bytes_, resident_bytes_);
+  count_resident(before, bytes_of(tile.voxels, tile.slots));
   return tile.voxels.back();
 }
 
-void VoxelStore::rebuild_slots(Tile& tile) const {
+void VoxelStore::rebuild_slots(const std::vector<Voxel>& voxels, std::vector<Slot>& slots) {
   std::size_t capacity = 64;
-  while (capacity < tile.voxels.size() * 2) capacity *= 2;
-  tile.slots.assign(capacity, Slot{kEmptySlot, 0});
-  const std::size_t mask = capacity - 1;
-  for (std::uint32_t v = 0; v < tile.voxels.size(); ++v) {
-    std::size_t slot = mixed(tile.voxels[v].key) & mask;
-    while (tile.slots[slot].key != kEmptySlot) slot = (slot + 1) & mask;
-    tile.slots[slot] = {tile.voxels[v].key, v};
-  }
+  while (capacity < voxels.size() * 2) capacity *= 2;
+  slots.assign(capacity, Slot{kEmptySlot, 0});
+  for (std::uint32_t v = 0; v < voxels.size(); ++v)
+    slots[find_slot(slots, voxels[v].key)] = {voxels[v].key, v};
 }
 
-std::size_t VoxelStore::bytes_of(const Tile& tile) const {
-  return tile.voxels.capacity() * sizeof(Voxel) + tile.slots.capacity() * sizeof(Slot);
+std::size_t VoxelStore::bytes_of(const std::vector<Voxel>& voxels, const std::vector<Slot>& slots) {
+  return voxels.capacity() * sizeof(Voxel) + slots.capacity() * sizeof(Slot);
+}
+
+void VoxelStore::count_resident(std::size_t bytes_before, std::size_t bytes_after) {
+  resident_bytes_ = resident_bytes_ - bytes_before + bytes_after;
+  peak_resident_bytes_ = std::max(peak_resident_bytes_, resident_bytes_);
 }
 
 void VoxelStore::end_revolution() {
   bool spilled = false;
-  if (spill_fd_ >= 0) {
+  if (spill_.is_open()) {
     for (Tile& tile : tiles_) {
-      if (!tile.resident ||
-          revolution_ - tile.last_revolution < std::uint64_t(config_.resident_revolutions))
-        continue;
+      if (tile.slots.empty()) continue;
+      const bool idle =
+          revolution_ - tile.last_revolution >= std::uint64_t(config_.resident_revolutions);
+      const bool old = revolution_ + 1 - tile.first_revolution >=
+                       std::uint64_t(config_.max_resident_revolutions);
+      if (!idle && !old) continue;
       spill(tile);
       spilled = true;
     }
@@ -153,64 +135,108 @@ void VoxelStore::end_revolution() {
 }
 
 void VoxelStore::spill(Tile& tile) {
-  const std::size_t bytes = tile.voxels.size() * sizeof(Voxel);
-  const auto* data = reinterpret_cast<const char*>(tile.voxels.data());
-  for (std::size_t done = 0; done < bytes;) {
-    const ssize_t n = ::pwrite(spill_fd_, data + done, bytes - done, off_t(spill_end_ + done));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0)
-      throw InputError(spill_name(config_.spill_directory) + ": write failed (disk full?)");
-    done += std::size_t(n);
+  if (tile.runs.size() + 1 >= kMergeRuns) {
+    merge(tile);
+    return;
   }
-  resident_bytes_ -= bytes_of(tile);
-  tile.spill_offset = spill_end_;
-  tile.spilled_voxels = std::uint32_t(tile.voxels.size());
-  spill_end_ += bytes;
+  tile.runs.push_back(append_run(tile.voxels));
+  count_resident(bytes_of(tile.voxels, tile.slots), 0);
   std::vector<Voxel>().swap(tile.voxels);
   std::vector<Slot>().swap(tile.slots);
-  tile.resident = false;
 }
 
-void VoxelStore::load(Tile& tile) {
-  tile.voxels.resize(tile.spilled_voxels);
-  read_spilled(tile.spill_offset, tile.voxels.data(), tile.spilled_voxels);
-  rebuild_slots(tile);
-  tile.resident = true;
-  resident_bytes_ += bytes_of(tile);
-  peak_resident_bytes_ = std::max(peak_resident_bytes_, resident_bytes_);
+VoxelStore::Run VoxelStore::append_run(const std::vector<Voxel>& voxels) {
+  return {spill_.append(voxels.data(), voxels.size() * sizeof(Voxel)),
+          std::uint32_t(voxels.size())};
+}
+
+void VoxelStore::merge(Tile& tile) {
+  // The runs, oldest first, then the voxels in memory: a voxel's parts summed in the order they
+  // were made, the first part's order kept. Each part list is in the order of creation and
+  // every part of a later list was made after those of an earlier one, so the merged voxels
+  // are in the order of creation too.
+  std::vector<Voxel> merged;
+  std::vector<Slot> slots;
+  rebuild_slots(merged, slots);
+  std::size_t counted = 0;  // the merge's bytes, resident while it runs
+  const auto recount = [&] {
+    const std::size_t now = bytes_of(merged, slots);
+    count_resident(counted, now);
+    counted = now;
+  };
+  recount();
+  const auto add_part = [&](const Voxel& part) {
+    const std::size_t slot = find_slot(slots, part.key);
+    if (slots[slot].key == part.key) {
+      Voxel& voxel = merged[slots[slot].voxel];
+      voxel.sum_x += part.sum_x;
+      voxel.sum_y += part.sum_y;
+      voxel.sum_z += part.sum_z;
+      voxel.intensity_sum += part.intensity_sum;
+      voxel.count += part.count;
+      return;
+    }
+    merged.push_back(part);
+    if (merged.size() * 2 > slots.size()) {
+      rebuild_slots(merged, slots);
+    } else {
+      slots[slot] = {part.key, std::uint32_t(merged.size() - 1)};
+    }
+    recount();
+  };
+  std::vector<Voxel> block(kMergeBlockVoxels);
+  for (const Run& run : tile.runs) {
+    for (std::size_t done = 0; done < run.voxels;) {
+      const std::size_t n = std::min(kMergeBlockVoxels, std::size_t(run.voxels) - done);
+      read_spilled(run.offset + done * sizeof(Voxel), block.data(), n);
+      for (std::size_t k = 0; k < n; ++k) add_part(block[k]);
+      done += n;
+    }
+  }
+  for (const Voxel& part : tile.voxels) add_part(part);
+  // Runs exist only with a spill file: the merged voxels go there as the tile's one run.
+  tile.runs = {append_run(merged)};
+  count_resident(counted + bytes_of(tile.voxels, tile.slots), 0);
+  std::vector<Voxel>().swap(tile.voxels);
+  std::vector<Slot>().swap(tile.slots);
+}
+
+void VoxelStore::merge_all() {
+  for (Tile& tile : tiles_)
+    if (tile.runs.size() > 1 || (!tile.runs.empty() && !tile.voxels.empty())) merge(tile);
+}
+
+std::size_t VoxelStore::voxels() {
+  merge_all();
+  std::size_t count = 0;
+  for (const Tile& tile : tiles_)
+    count += tile.runs.empty() ? tile.voxels.size() : tile.runs[0].voxels;
+  return count;
 }
 
 void VoxelStore::read_spilled(std::uint64_t offset, Voxel* out, std::size_t count) const {
-  const std::size_t bytes = count * sizeof(Voxel);
-  auto* data = reinterpret_cast<char*>(out);
-  for (std::size_t done = 0; done < bytes;) {
-    const ssize_t n = ::pread(spill_fd_, data + done, bytes - done, off_t(offset + done));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0)
-      throw InputError(spill_name(config_.spill_directory) + ": read failed (" +
-                       (n < 0 ? std::strerror(errno) : "cut short") + ")");
-    done += std::size_t(n);
-  }
+  spill_.read_at(offset, out, count * sizeof(Voxel));
 }
 
-void VoxelStore::for_each(const std::function<void(const Voxel&)>& visit) const {
+void VoxelStore::for_each(const std::function<void(const Voxel&)>& visit) {
+  merge_all();  // every tile now in memory or in one run
   // A k-way merge of the tiles by order of creation: each tile holds its voxels in that order.
   struct Cursor {
     const Tile* tile;
     std::vector<Voxel> block;  // spilled tiles: the next voxels read from the file
     std::size_t next = 0, read = 0;
-    const Voxel* data() const { return tile->resident ? tile->voxels.data() : block.data(); }
-    std::size_t size() const { return tile->resident ? tile->voxels.size() : block.size(); }
+    bool spilled() const { return !tile->runs.empty(); }
+    const Voxel* data() const { return spilled() ? block.data() : tile->voxels.data(); }
+    std::size_t size() const { return spilled() ? block.size() : tile->voxels.size(); }
   };
   std::vector<Cursor> cursors;
   cursors.reserve(tiles_.size());
   const auto refill = [&](Cursor& cursor) {
-    if (cursor.tile->resident || cursor.next < cursor.block.size()) return;
-    const std::size_t count =
-        std::min(kMergeBlockVoxels, std::size_t(cursor.tile->spilled_voxels) - cursor.read);
+    if (!cursor.spilled() || cursor.next < cursor.block.size()) return;
+    const Run& run = cursor.tile->runs.front();
+    const std::size_t count = std::min(kMergeBlockVoxels, std::size_t(run.voxels) - cursor.read);
     cursor.block.resize(count);
-    read_spilled(cursor.tile->spill_offset + cursor.read * sizeof(Voxel), cursor.block.data(),
-                 count);
+    read_spilled(run.offset + cursor.read * sizeof(Voxel), cursor.block.data(), count);
     cursor.read += count;
     cursor.next = 0;
   };
@@ -222,10 +248,13 @@ void VoxelStore::for_each(const std::function<void(const Voxel&)>& visit) const 
     refill(cursor);
     if (cursor.size() > 0) heap.emplace(cursor.data()[0].order, std::uint32_t(cursors.size() - 1));
   }
+  std::uint32_t order = 0;  // the parts' numbers have gaps where a voxel was split
   while (!heap.empty()) {
     Cursor& cursor = cursors[heap.top().second];
     heap.pop();
-    visit(cursor.data()[cursor.next++]);
+    Voxel voxel = cursor.data()[cursor.next++];
+    voxel.order = order++;
+    visit(voxel);
     refill(cursor);
     if (cursor.next < cursor.size())
       heap.emplace(cursor.data()[cursor.next].order, std::uint32_t(&cursor - cursors.data()));

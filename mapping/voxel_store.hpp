@@ -1,11 +1,16 @@
 #pragma once
 // The global 3D map's voxels (count, sums of position and intensity per voxel), held in tiles of
 // kTileVoxels x kTileVoxels voxel columns so that memory stays bounded however long the drive:
-// a tile that none of the last `resident_revolutions` revolutions touched is written to a spill
-// file (unnamed, in the output's staging directory: it vanishes with the process) and read back
-// when a point falls in it again. A voxel's sums are carried on exactly as they were, and every
-// voxel keeps its number in the order of creation, so the map (for_each) is the same bytes
-// whether or not, and however often, its tiles were spilled.
+// a tile's voxels that no revolution touched for `resident_revolutions` revolutions, or that
+// are `max_resident_revolutions` old, are appended to a spill file (unnamed, in the output's
+// staging directory: it vanishes with the process) as one more run of that tile, and memory
+// starts afresh for it. A tile the vehicle comes back to is never read back while mapping: its
+// new points go into new voxels in memory, so memory holds what the last revolutions touched,
+// not what the tiles they touched hold. A voxel may so be split over a tile's runs; its parts
+// are summed when the tile is merged (after kMergeRuns runs, and before the map is read), and
+// it keeps the number of its first part in the order of creation, so the map (for_each) has the
+// same voxels in the same order whether or not, and however often, its tiles were spilled. Only
+// the sums' rounding can differ (a sum of partial sums), in the last bits of a double.
 
 #include <array>
 #include <cstddef>
@@ -16,14 +21,18 @@
 #include <utility>
 #include <vector>
 
+#include "mapping/spill_file.hpp"
+
 namespace zenea::mapping {
 
 struct VoxelStoreConfig {
   double voxel_size_m = 0.10;
   // Where tiles away from the vehicle go; empty: every tile stays in memory.
   std::filesystem::path spill_directory;
-  // A tile no revolution touched for this many revolutions is spilled (1 s at 10 Hz).
+  // A tile's voxels no revolution touched for this many revolutions are spilled (1 s at 10 Hz),
   int resident_revolutions = 10;
+  // and so are those this many revolutions old however often touched (a vehicle at rest).
+  int max_resident_revolutions = 50;
 };
 
 class VoxelStore {
@@ -36,10 +45,10 @@ class VoxelStore {
     std::uint32_t count = 0;
     std::uint32_t order = 0;  // number in the order of creation over the whole map
   };
-  static constexpr int kTileVoxels = 64;  // a tile's edge in voxels (6.4 m at 0.1 m)
+  static constexpr int kTileVoxels = 64;        // a tile's edge in voxels (6.4 m at 0.1 m)
+  static constexpr std::size_t kMergeRuns = 8;  // a tile's runs are merged into one beyond this
 
   explicit VoxelStore(const VoxelStoreConfig& config);
-  ~VoxelStore();
   VoxelStore(const VoxelStore&) = delete;
   VoxelStore& operator=(const VoxelStore&) = delete;
 
@@ -48,38 +57,47 @@ class VoxelStore {
   void spill_into(const std::filesystem::path& directory);
   /// Adds a point (world frame, metres) to its voxel, created on first use.
   void add(double x_m, double y_m, double z_m, float intensity);
-  /// Ends a revolution: spills the tiles that it and the resident_revolutions - 1 before it did
-  /// not touch (nothing without a spill directory).
+  /// Ends a revolution: spills the tiles' voxels that it and the resident_revolutions - 1
+  /// before it did not touch, or that are max_resident_revolutions old (nothing without a
+  /// spill directory).
   void end_revolution();
 
-  std::size_t voxels() const { return created_; }
-  /// Bytes the store holds in memory now, and the most it held.
+  /// The number of voxels (merges the tiles' runs first).
+  std::size_t voxels();
+  /// Bytes the store holds in memory now, and the most it held (merges included).
   std::size_t resident_bytes() const { return resident_bytes_; }
   std::size_t peak_resident_bytes() const { return peak_resident_bytes_; }
-  /// Every voxel once, in the order of creation (spilled tiles are read back a block at a
-  /// time, not loaded whole).
-  void for_each(const std::function<void(const Voxel&)>& visit) const;
+  /// Every voxel once, in the order of creation, `order` numbered 0, 1, 2, ... (merges the
+  /// tiles' runs first; spilled tiles are read back a block at a time, not loaded whole).
+  void for_each(const std::function<void(const Voxel&)>& visit);
 
  private:
   struct Slot {
     std::uint64_t key;
-    std::uint32_t voxel;  // index into Tile::voxels
+    std::uint32_t voxel;  // index into the voxels it indexes
+  };
+  struct Run {
+    std::uint64_t offset;  // where in the spill file
+    std::uint32_t voxels;
   };
   struct Tile {
-    std::vector<Voxel> voxels;  // in memory: in the order of creation
+    std::vector<Voxel> voxels;  // in memory, since it was last spilled: in the order of creation
     std::vector<Slot> slots;    // open addressing: key -> index into voxels
-    bool resident = true;
-    std::uint64_t spill_offset = 0;  // spilled: where its voxels are in the file, how many
-    std::uint32_t spilled_voxels = 0;
-    std::uint64_t last_revolution = 0;  // the last revolution that touched it
+    std::vector<Run> runs;      // spilled, oldest first (a voxel may have a part in several)
+    std::uint64_t first_revolution = 0;  // the revolution that made its first voxel in memory
+    std::uint64_t last_revolution = 0;   // the last revolution that touched it
   };
 
-  Voxel& voxel_at(Tile& tile, std::uint64_t key);
-  void rebuild_slots(Tile& tile) const;
   Tile& tile_of(std::uint32_t tile_key);
+  Voxel& voxel_at(Tile& tile, std::uint64_t key);
+  static std::size_t find_slot(const std::vector<Slot>& slots, std::uint64_t key);
+  static void rebuild_slots(const std::vector<Voxel>& voxels, std::vector<Slot>& slots);
+  static std::size_t bytes_of(const std::vector<Voxel>& voxels, const std::vector<Slot>& slots);
   void spill(Tile& tile);
-  void load(Tile& tile);
-  std::size_t bytes_of(const Tile& tile) const;
+  void merge(Tile& tile);
+  void merge_all();
+  Run append_run(const std::vector<Voxel>& voxels);
+  void count_resident(std::size_t bytes_before, std::size_t bytes_after);
   void read_spilled(std::uint64_t offset, Voxel* out, std::size_t count) const;
 
   VoxelStoreConfig config_;
@@ -87,11 +105,10 @@ class VoxelStore {
   std::unordered_map<std::uint32_t, std::uint32_t> tile_index_;  // tile key -> index in tiles_
   static constexpr int kTileCacheBits = 8;
   std::array<std::pair<std::uint32_t, std::uint32_t>, 1 << kTileCacheBits> tile_cache_;  // ditto
-  std::uint32_t created_ = 0;
+  std::uint32_t created_ = 0;  // voxel parts made so far (the next one's order)
   std::uint64_t revolution_ = 0;
   std::size_t resident_bytes_ = 0, peak_resident_bytes_ = 0;
-  int spill_fd_ = -1;
-  std::uint64_t spill_end_ = 0;
+  SpillFile spill_;
 };
 
 }  // namespace zenea::mapping

@@ -50,16 +50,20 @@ mapping::MapperConfig named_mapper_config(const std::string& plane, const std::s
 }
 
 void map_revolutions(RevolutionSource& source, mapping::Mapper& mapper, std::size_t max_revolutions,
-                     const MapProgress& progress) {
+                     const MapProgress& progress,
+                     const std::function<void(const mapping::RevolutionResult&)>& mapped) {
   sensor::Revolution revolution;
-  while ((max_revolutions == 0 || mapper.results().size() < max_revolutions) &&
-         source.next(revolution)) {
-    mapper.add(revolution);
-    if (progress) progress(source.fraction(), mapper.results().size(), source.unit());
+  std::size_t count = 0;
+  while ((max_revolutions == 0 || count < max_revolutions) && source.next(revolution)) {
+    const auto& result = mapper.add(revolution);
+    ++count;
+    if (mapped) mapped(result);
+    if (progress) progress(source.fraction(), count, source.unit());
   }
 }
 
-void run_map_job(const MapJob& job, mapping::Mapper& mapper, const MapJobCallbacks& callbacks) {
+MapJobReport run_map_job(const MapJob& job, mapping::Mapper& mapper,
+                         const MapJobCallbacks& callbacks) {
   const fs::path& input = job.input;
   const bool folder = fs::is_directory(input);
   if (!folder && !fs::is_regular_file(input))
@@ -78,28 +82,42 @@ void run_map_job(const MapJob& job, mapping::Mapper& mapper, const MapJobCallbac
   sensor::OutputDirectory output(job.output, job.force);
   if (callbacks.notice)
     for (const auto& notice : output.notices()) callbacks.notice(notice);
-  // Memory that does not grow with the drive (docs/performance.md): the 3D map's tiles away
-  // from the vehicle spill into the staging directory (an unnamed file, never in the manifest).
+  // Memory that does not grow with the drive (docs/performance.md): the 2D and 3D maps' tiles
+  // away from the vehicle spill into the staging directory (unnamed files, never in the
+  // manifest), and each revolution's outputs are written as it is mapped.
   mapper.spill_global_map_into(output.staging());
-
-  map_revolutions(source, mapper, job.max_revolutions, callbacks.progress);
+  mapping::MapExport exports(output.staging(), mapper.config(), job.local_maps);
+  MapJobReport report;
+  map_revolutions(source, mapper, job.max_revolutions, callbacks.progress,
+                  [&](const mapping::RevolutionResult& result) {
+                    exports.add(result, mapper.last_local_maps());
+                    if (result.failure.empty()) return;
+                    if (report.flagged_lines.size() < MapJobReport::kReportedFlagged)
+                      report.flagged_lines.push_back("revolution " + std::to_string(result.index) +
+                                                     ": " + result.failure);
+                  });
   if (callbacks.notice)
     for (const auto& warning : source.warnings()) callbacks.notice("warning: " + warning);
-  const auto& results = mapper.results();
-  if (results.empty())
+  if (exports.revolutions() == 0)
     throw InputError(input.string() + ": no complete revolution to map (empty capture?)");
   if (mapper.global_map().revolutions() == 0) {
-    const std::string first_failure = results.front().failure;
+    const std::string& first_failure = exports.first_failure();
     throw InputError(input.string() + ": nothing mapped: none of its " +
-                     std::to_string(results.size()) + " revolutions could be placed in the map" +
+                     std::to_string(exports.revolutions()) +
+                     " revolutions could be placed in the map" +
                      (first_failure.empty() ? "" : " (the first: " + first_failure + ")"));
   }
 
-  mapping::export_all(mapper, output.staging());
+  exports.finish(mapper.global_map());
   rosbag::BagWriter bag(output.staging() / "trajectory.bag");
-  rosbag::write_mapped_trajectory(mapper.trajectory(), bag);
+  rosbag::write_mapped_trajectory(exports.trajectory(), bag);
   bag.close();
   output.commit({{"command", "zenea map"}, {"input", fs::absolute(input).string()}});
+  report.revolutions = exports.revolutions();
+  report.flagged = exports.flagged();
+  report.last_T_map_plane = exports.last_T_map_plane();
+  report.stage_totals = mapping::stage_totals(exports.stage_sums());
+  return report;
 }
 
 }  // namespace zenea::cli

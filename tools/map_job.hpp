@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "mapping/mapper.hpp"
 #include "tools/revolution_source.hpp"
@@ -18,6 +20,18 @@ struct MapJob {
   RevolutionSourceConfig source;
   std::size_t max_revolutions = 0;  // 0 = all
   bool force = false;               // replace an existing map folder (one zenea wrote)
+  bool local_maps = false;          // write every revolution's local/<index>_bi.png, _int.png
+};
+
+/// What a map job did, for the command line (the rest is in the folder's summary.json).
+struct MapJobReport {
+  std::size_t revolutions = 0;
+  std::size_t flagged = 0;
+  /// "revolution N: reason" of the first kReportedFlagged flagged revolutions.
+  std::vector<std::string> flagged_lines;
+  static constexpr std::size_t kReportedFlagged = 100;
+  mapping::Transform2d last_T_map_plane;
+  std::vector<std::pair<std::string, double>> stage_totals;
 };
 
 /// After each revolution: the fraction of the input read, the revolutions mapped, and what one
@@ -42,11 +56,15 @@ mapping::MapperConfig named_mapper_config(const std::string& plane, const std::s
 /// anything fails: throws InputError naming the input when it holds no revolution or none could
 /// be placed (the first one's reason), when the output lies inside the input folder (its map.ply
 /// would be read back as a scan) or holds the input, or when the input's run directory does not
-/// match its manifest.
-void run_map_job(const MapJob& job, mapping::Mapper& mapper, const MapJobCallbacks& callbacks = {});
+/// match its manifest. Each revolution's outputs are written as it is mapped
+/// (mapping::MapExport): with config.keep_results = false the memory does not grow with them.
+MapJobReport run_map_job(const MapJob& job, mapping::Mapper& mapper,
+                         const MapJobCallbacks& callbacks = {});
 
-/// Every revolution of `source` (up to `max_revolutions`, 0 = all) added to `mapper`.
+/// Every revolution of `source` (up to `max_revolutions`, 0 = all) added to `mapper`, each
+/// result then given to `mapped`.
 void map_revolutions(RevolutionSource& source, mapping::Mapper& mapper,
-                     std::size_t max_revolutions = 0, const MapProgress& progress = {});
+                     std::size_t max_revolutions = 0, const MapProgress& progress = {},
+                     const std::function<void(const mapping::RevolutionResult&)>& mapped = {});
 
 }  // namespace zenea::cli

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
+#include <random>
 
 #include "sensor_model/errors.hpp"
+#include "tests/test_support.hpp"
 
 namespace zenea::mapping {
 namespace {
@@ -194,6 +197,67 @@ TEST(GlobalMap, TheOwnVehicleStaysOutOfThe3dMap) {
   EXPECT_NEAR(points[0].p_world.x(), 8.0f, 1e-5);
   EXPECT_THROW(map.add(maps, {}, Eigen::Isometry3d::Identity(), revolution, {kOtherLabel}),
                std::invalid_argument);
+}
+
+struct Drive {
+  std::size_t peak_bytes = 0;
+  cv::Mat occupancy, intensity;
+  std::vector<MapPoint> points;
+};
+
+// `laps` laps of a circle of 30 m radius, 40 revolutions a lap, whose centre moves 50 m along x
+// each lap: each lap comes back to much of what the last one saw (a little off, as a drifting
+// pose's second lap does) and sees new ground too. Local maps of 80 m (400 x 400 cells), 3,000
+// returns within 40 m a revolution, from a fixed seed.
+Drive drive(int laps, const std::filesystem::path& spill) {
+  GlobalMapConfig config;
+  config.spill_directory = spill;
+  GlobalMap map(config);
+  LocalMaps maps = square_maps(40.0, 400);
+  maps.count.setTo(1);
+  maps.intensity_count.setTo(1);
+  maps.intensity.setTo(50);
+  maps.binary(cv::Rect(150, 180, 40, 8)).setTo(1);
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int r = 0; r < 40 * laps; ++r) {
+    const double angle = 2.0 * kPi * r / 40.0;
+    const Transform2d T_map_plane{50.0 * r / 40.0 + 30.0 * std::cos(angle), 30.0 * std::sin(angle),
+                                  angle};
+    sensor::Revolution revolution;
+    for (int k = 0; k < 3000; ++k) {
+      const double range = 40.0 * std::sqrt(unit(random)), azimuth = 2.0 * kPi * unit(random);
+      revolution.points.push_back({float(range * std::cos(azimuth)),
+                                   float(range * std::sin(azimuth)), float(3.0 * unit(random)),
+                                   float(k % 200)});
+    }
+    EXPECT_TRUE(map.add(maps, T_map_plane, T_map_plane.to_isometry3d(), revolution, {}));
+  }
+  Drive result{0, map.occupancy(), map.intensity(), map.points()};
+  result.peak_bytes = map.peak_resident_bytes();
+  return result;
+}
+
+TEST(GlobalMap, MemoryDoesNotGrowWithTheDrive) {
+  const auto spill = test::scratch_dir();
+  const Drive one_lap = drive(1, spill);
+  const Drive three_laps = drive(3, spill);
+  EXPECT_LE(double(three_laps.peak_bytes), 1.1 * double(one_lap.peak_bytes))
+      << "peak " << one_lap.peak_bytes << " bytes over one lap, " << three_laps.peak_bytes
+      << " over three";
+  EXPECT_TRUE(std::filesystem::is_empty(spill));  // the spill files have no name
+
+  // The same maps as those held in memory all along, which grow with the drive.
+  const Drive kept = drive(3, {});
+  EXPECT_GT(double(kept.peak_bytes), 2.0 * double(three_laps.peak_bytes));
+  ASSERT_EQ(three_laps.occupancy.size(), kept.occupancy.size());
+  EXPECT_EQ(cv::norm(three_laps.occupancy, kept.occupancy, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(three_laps.intensity, kept.intensity, cv::NORM_INF), 0.0);
+  ASSERT_EQ(three_laps.points.size(), kept.points.size());
+  for (std::size_t k = 0; k < kept.points.size(); ++k) {
+    ASSERT_LT((three_laps.points[k].p_world - kept.points[k].p_world).norm(), 1e-5f) << k;
+    ASSERT_NEAR(three_laps.points[k].intensity, kept.points[k].intensity, 1e-3f) << k;
+  }
 }
 
 TEST(GlobalMap, InvalidMapsAreIgnoredAndConfigIsValidated) {

@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <random>
 
 #include "tests/test_support.hpp"
@@ -42,10 +41,48 @@ TEST(VoxelStore, MemoryDoesNotGrowWithTheDrive) {
   EXPECT_TRUE(std::filesystem::is_empty(spill));  // the spill file has no name
 }
 
-std::vector<VoxelStore::Voxel> voxels_of(const VoxelStore& store) {
+// Three laps of a circle of 40 m radius, 60 revolutions a lap: the tiles of every lap are
+// come back to, each time with new voxels (the points fall elsewhere), as a drifting pose
+// smears a second lap.
+std::size_t peak_bytes_of_laps(int laps, const std::filesystem::path& spill) {
+  VoxelStore store({.voxel_size_m = 0.1, .spill_directory = spill, .resident_revolutions = 10});
+  for (int r = 0; r < 60 * laps; ++r) {
+    const double angle = 6.283185307 * r / 60.0;
+    add_revolution(store, 40.0 * std::cos(angle), 40.0 * std::sin(angle), unsigned(r));
+  }
+  return store.peak_resident_bytes();
+}
+
+TEST(VoxelStore, MemoryDoesNotGrowWhenTheDriveComesBackToItsTiles) {
+  const auto spill = test::scratch_dir();
+  const std::size_t one_lap = peak_bytes_of_laps(1, spill);
+  const std::size_t three_laps = peak_bytes_of_laps(3, spill);
+  EXPECT_LE(double(three_laps), 1.1 * double(one_lap))
+      << "peak " << one_lap << " bytes over one lap, " << three_laps << " over three";
+}
+
+std::vector<VoxelStore::Voxel> voxels_of(VoxelStore& store) {
   std::vector<VoxelStore::Voxel> voxels;
   store.for_each([&](const VoxelStore::Voxel& voxel) { voxels.push_back(voxel); });
   return voxels;
+}
+
+// The same voxels in the same order as the store that kept everything in memory; a voxel split
+// over spilled runs is a sum of partial sums, which may round differently in the last bits.
+void expect_same_voxels(VoxelStore& spilling, VoxelStore& in_memory) {
+  const auto expected = voxels_of(in_memory);
+  const auto voxels = voxels_of(spilling);
+  ASSERT_EQ(voxels.size(), expected.size());
+  ASSERT_EQ(voxels.size(), in_memory.voxels());
+  ASSERT_EQ(voxels.size(), spilling.voxels());
+  for (std::size_t k = 0; k < voxels.size(); ++k) {
+    ASSERT_EQ(voxels[k].order, k);
+    ASSERT_EQ(voxels[k].key, expected[k].key) << k;
+    ASSERT_EQ(voxels[k].count, expected[k].count) << k;
+    for (const auto sum : {&VoxelStore::Voxel::sum_x, &VoxelStore::Voxel::sum_y,
+                           &VoxelStore::Voxel::sum_z, &VoxelStore::Voxel::intensity_sum})
+      ASSERT_NEAR(voxels[k].*sum, expected[k].*sum, 1e-9 * (1.0 + std::abs(expected[k].*sum))) << k;
+  }
 }
 
 TEST(VoxelStore, SpilledTilesComeBackAsTheyWereInTheOrderOfCreation) {
@@ -59,14 +96,22 @@ TEST(VoxelStore, SpilledTilesComeBackAsTheyWereInTheOrderOfCreation) {
     add_revolution(in_memory, x_m, 0.5 * r, unsigned(r));
   }
   EXPECT_LT(spilling.resident_bytes(), in_memory.resident_bytes() / 2);
-  const auto expected = voxels_of(in_memory);
-  const auto voxels = voxels_of(spilling);
-  ASSERT_EQ(voxels.size(), expected.size());
-  ASSERT_EQ(voxels.size(), in_memory.voxels());
-  for (std::size_t k = 0; k < voxels.size(); ++k) {
-    ASSERT_EQ(voxels[k].order, k);
-    ASSERT_EQ(std::memcmp(&voxels[k], &expected[k], sizeof(VoxelStore::Voxel)), 0) << k;
+  expect_same_voxels(spilling, in_memory);
+}
+
+TEST(VoxelStore, AVehicleAtRestIsSpilledByAgeAndItsRunsMerged) {
+  VoxelStore spilling({.voxel_size_m = 0.1,
+                       .spill_directory = test::scratch_dir(),
+                       .resident_revolutions = 10,
+                       .max_resident_revolutions = 3});
+  VoxelStore in_memory({.voxel_size_m = 0.1, .spill_directory = {}});
+  // 40 revolutions at rest: a run every 3, merged at the 8th, then more runs on the merged one.
+  for (int r = 0; r < 40; ++r) {
+    add_revolution(spilling, 0.0, 0.0, unsigned(r));
+    add_revolution(in_memory, 0.0, 0.0, unsigned(r));
   }
+  EXPECT_LT(spilling.peak_resident_bytes(), in_memory.resident_bytes() / 3);
+  expect_same_voxels(spilling, in_memory);
 }
 
 }  // namespace

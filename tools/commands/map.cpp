@@ -8,7 +8,6 @@
 #include <numbers>
 #include <string>
 
-#include "mapping/exporters.hpp"
 #include "mapping/mapper.hpp"
 #include "tools/command.hpp"
 #include "tools/map_job.hpp"
@@ -27,10 +26,10 @@ struct MapOptions {
   mapping::MapperConfig config;
 };
 
-void print_timing_table(const std::vector<mapping::RevolutionResult>& results) {
-  const double n = double(results.size());
+void print_timing_table(const MapJobReport& report) {
+  const double n = double(report.revolutions);
   std::printf("\n%-22s %12s %14s\n", "stage", "total [s]", "mean [ms/rev]");
-  for (const auto& [name, seconds] : mapping::stage_totals(results)) {
+  for (const auto& [name, seconds] : report.stage_totals) {
     std::printf("%-22s %12.3f %14.2f\n", name.c_str(), seconds, 1e3 * seconds / n);
   }
 }
@@ -39,7 +38,10 @@ void map(MapOptions options) {
   options.config =
       named_mapper_config(options.plane, options.registration, options.refine, options.config);
   options.config.motion_compensation = options.motion_compensation;
-  options.config.keep_local_maps = options.local_maps;
+  // Each revolution's outputs are written as it is mapped (memory that does not grow with the
+  // drive): the mapper keeps neither the results nor the local maps.
+  options.config.keep_results = false;
+  options.job.local_maps = options.local_maps;
   mapping::Mapper mapper(options.config);
 
   std::unique_ptr<ProgressBar> progress;
@@ -51,23 +53,19 @@ void map(MapOptions options) {
   callbacks.notice = [&](const std::string& line) {
     std::fprintf(stderr, "zenea: %s\n", line.c_str());
   };
-  run_map_job(options.job, mapper, callbacks);
+  const MapJobReport report = run_map_job(options.job, mapper, callbacks);
   if (progress) progress->finish();
 
-  int flagged = 0;
-  for (const auto& result : mapper.results()) {
-    if (result.failure.empty()) continue;
-    ++flagged;
-    std::fprintf(stderr, "revolution %llu: %s\n", static_cast<unsigned long long>(result.index),
-                 result.failure.c_str());
-  }
-  const auto& last = mapper.results().back();
-  std::printf("revolutions: %zu (%d flagged), in the global map: %d\n", mapper.results().size(),
-              flagged, mapper.global_map().revolutions());
+  for (const auto& line : report.flagged_lines) std::fprintf(stderr, "%s\n", line.c_str());
+  if (report.flagged > report.flagged_lines.size())
+    std::fprintf(stderr, "... and %zu more flagged revolutions (summary.json)\n",
+                 report.flagged - report.flagged_lines.size());
+  std::printf("revolutions: %zu (%zu flagged), in the global map: %d\n", report.revolutions,
+              report.flagged, mapper.global_map().revolutions());
   std::printf("chained motion to the first revolution: x %.3f m, y %.3f m, yaw %.3f deg\n",
-              last.T_map_plane.x_m, last.T_map_plane.y_m,
-              last.T_map_plane.yaw_rad * 180.0 / std::numbers::pi);
-  print_timing_table(mapper.results());
+              report.last_T_map_plane.x_m, report.last_T_map_plane.y_m,
+              report.last_T_map_plane.yaw_rad * 180.0 / std::numbers::pi);
+  print_timing_table(report);
   std::printf("outputs: %s\n", options.job.output.string().c_str());
   std::fflush(stdout);
 }

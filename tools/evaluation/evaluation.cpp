@@ -167,9 +167,10 @@ void step_oracle(OracleRun& o, const RevolutionTruth& truth,
 /// revolutions put M_BI = 1, free where revolutions saw the cell otherwise, unknown unseen.
 cv::Mat global_occupancy(const mapping::GlobalMap& map, int min_revolutions) {
   cv::Mat cells(map.rows(), map.cols(), CV_8U);
+  const cv::Mat obstacle_hits = map.obstacle_hits(), seen_cells = map.seen();
   for (int r = 0; r < map.rows(); ++r) {
-    const int* hits = map.obstacle_hits().ptr<int>(r);
-    const int* seen = map.seen().ptr<int>(r);
+    const int* hits = obstacle_hits.ptr<int>(r);
+    const int* seen = seen_cells.ptr<int>(r);
     auto* out = cells.ptr<std::uint8_t>(r);
     for (int c = 0; c < map.cols(); ++c) {
       out[c] = hits[c] >= min_revolutions ? mapping::kOccupied
@@ -310,9 +311,10 @@ void finish_method(MethodRun& run, const RunInputs& inputs, const EvaluationConf
         evaluate_global(global, *run.global_truth, inputs.footprint, *run.T_world_map,
                         config.global_min_obstacle_revolutions, &result.global_overlay);
     const Eigen::Affine2d metres = global.metres_from_cell();
+    const cv::Mat obstacle_hits = global.obstacle_hits();
     for (int r = 0; r < global.rows(); ++r) {
       for (int c = 0; c < global.cols(); ++c) {
-        if (global.obstacle_hits().at<int>(r, c) < config.global_min_obstacle_revolutions) continue;
+        if (obstacle_hits.at<int>(r, c) < config.global_min_obstacle_revolutions) continue;
         const Eigen::Vector2d p = metres * Eigen::Vector2d(c, r);
         result.occupied_world_xy.push_back(
             (*run.T_world_map * Eigen::Vector3d(p.x(), p.y(), 0.0)).head<2>());
