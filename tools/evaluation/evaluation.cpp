@@ -235,11 +235,14 @@ void evaluate_cloud(const mapping::GlobalMap& map, const Eigen::Isometry3d& T_wo
                     const RunInputs& inputs, const EvaluationConfig& config, Summary& distances_m,
                     std::size_t& measured, std::size_t& beyond_cap) {
   if (!inputs.surface) return;
-  const auto points = map.points();
-  const std::size_t stride = std::max<std::size_t>(1, points.size() / config.max_surface_points);
+  // Every stride-th point, read from the map point by point (never a copy of the whole cloud).
+  const std::size_t stride =
+      std::max<std::size_t>(1, map.point_count() / config.max_surface_points);
   std::vector<Eigen::Vector3d> world;
-  for (std::size_t i = 0; i < points.size(); i += stride)
-    world.push_back(T_world_cloud * points[i].p_world.cast<double>());
+  std::size_t index = 0;
+  map.for_each_point([&](const mapping::MapPoint& point) {
+    if (index++ % stride == 0) world.push_back(T_world_cloud * point.p_world.cast<double>());
+  });
   const auto distances = inputs.surface->distances_m(world, config.surface_max_distance_m);
   measured = distances.size();
   beyond_cap =
