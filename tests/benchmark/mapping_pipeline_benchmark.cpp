@@ -63,6 +63,23 @@ BENCHMARK(BM_GroundPlane)
     ->Arg(int(PlaneMethod::kRegional))
     ->Unit(benchmark::kMillisecond);
 
+/// The regional ground model as the mapper runs it, seeded by the previous revolution's plane
+/// (scan k by scan k - 1's, scan 0 by its own), with its segmentation.
+void BM_GroundModelSeeded(benchmark::State& state) {
+  const GroundModelConfig config;
+  std::vector<GroundPlane> priors;
+  for (std::size_t k = 0; k < scans().size(); ++k)
+    priors.push_back(estimate_ground_model(scans()[k == 0 ? 0 : k - 1], config).under_vehicle);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ % scans().size();
+    const GroundModel model = estimate_ground_model(scans()[i], config, {}, &priors[i]);
+    benchmark::DoNotOptimize(segment_ground(scans()[i], model, SegmentationConfig{}));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_GroundModelSeeded)->Unit(benchmark::kMillisecond);
+
 void BM_SegmentationAndLocalMaps(benchmark::State& state) {
   const auto& scan = scans()[0];
   const GroundPlane plane = estimate_ground_plane(scan, plane_config(PlaneMethod::kRobust));
@@ -172,12 +189,13 @@ void BM_Odometry(benchmark::State& state) {
 }
 BENCHMARK(BM_Odometry)->Unit(benchmark::kMillisecond);
 
-/// The whole refined method as `zenea map --plane robust --registration odometry` runs it per
+/// The whole refined method as `zenea map --plane regional --registration odometry` runs it per
 /// revolution (Mapper::add: odometry, plane, segmentation, local maps, the global 2D and 3D
-/// maps), same scans as BM_Odometry. items_per_second = revolutions per second.
+/// maps), same scans as BM_Odometry; the argument is the plane method (robust, regional).
+/// items_per_second = revolutions per second.
 void BM_RefinedMapper(benchmark::State& state) {
   MapperConfig config;
-  config.plane.method = PlaneMethod::kRobust;
+  config.plane.method = PlaneMethod(state.range(0));
   config.method = RegistrationMethod::kOdometry;
   scans();
   for (auto _ : state) {
@@ -191,7 +209,10 @@ void BM_RefinedMapper(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * std::int64_t(scans().size() - 1));
 }
-BENCHMARK(BM_RefinedMapper)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefinedMapper)
+    ->Arg(int(PlaneMethod::kRobust))
+    ->Arg(int(PlaneMethod::kRegional))
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace zenea::mapping
