@@ -63,6 +63,15 @@ BENCHMARK(BM_GroundPlane)
     ->Arg(int(PlaneMethod::kRegional))
     ->Unit(benchmark::kMillisecond);
 
+/// One revolution's seeded ground model and its segmentation (a function of its own, so that
+/// callgrind can count it: --toggle-collect='*seeded_ground_model*').
+[[gnu::noinline]] std::vector<std::uint8_t> seeded_ground_model(const sensor::Revolution& scan,
+                                                                const GroundModelConfig& config,
+                                                                const GroundPlane& prior) {
+  const GroundModel model = estimate_ground_model(scan, config, {}, &prior);
+  return segment_ground(scan, model, SegmentationConfig{});
+}
+
 /// The regional ground model as the mapper runs it, seeded by the previous revolution's plane
 /// (scan k by scan k - 1's, scan 0 by its own), with its segmentation.
 void BM_GroundModelSeeded(benchmark::State& state) {
@@ -73,8 +82,7 @@ void BM_GroundModelSeeded(benchmark::State& state) {
   std::size_t k = 0;
   for (auto _ : state) {
     const std::size_t i = k++ % scans().size();
-    const GroundModel model = estimate_ground_model(scans()[i], config, {}, &priors[i]);
-    benchmark::DoNotOptimize(segment_ground(scans()[i], model, SegmentationConfig{}));
+    benchmark::DoNotOptimize(seeded_ground_model(scans()[i], config, priors[i]));
   }
   state.SetItemsProcessed(state.iterations());
 }
