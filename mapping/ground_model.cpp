@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 #include "sensor_model/errors.hpp"
 
@@ -23,10 +24,11 @@ double foot_distance2(const GroundPlane& plane, const Eigen::Vector3d& p, double
 /// The model's point buffers, kept per thread between calls (an HDL-64E revolution is ~3 MB of
 /// points: freeing them every call let glibc trim its heap and the next call fault them back).
 struct ModelScratch {
-  std::vector<Eigen::Vector3d> points;  // in range, sensor frame
-  std::vector<sensor::Point> near;      // the bootstrap's input
-  std::vector<Eigen::Vector3d> ground;  // ground frame, grouped by region
-  std::vector<int> region_start;        // region r holds ground[region_start[r], [r + 1])
+  std::vector<Eigen::Vector3d> points;   // in range, sensor frame
+  std::vector<sensor::Point> near;       // the bootstrap's input
+  std::vector<Eigen::Vector3d> vehicle;  // what a fit seeded by a prior can take (sensor frame)
+  std::vector<Eigen::Vector3d> ground;   // ground frame, grouped by region
+  std::vector<int> region_start;         // region r holds ground[region_start[r], [r + 1])
   std::vector<int> region_of_point;
   std::vector<double> residuals;
 };
@@ -36,81 +38,151 @@ ModelScratch& model_scratch() {
   return scratch;
 }
 
+/// A surface z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 in a plane's ground frame.
+using Surface = Eigen::Matrix<double, 6, 1>;
+
+/// The least-squares sums of the returns on a surface: its normal equations (the first Terms
+/// rows and columns filled), sum z'^2, and the inliers' mean and scatter on the plane.
+struct SurfaceSums {
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Surface rhs = Surface::Zero();
+  double sum_z2 = 0.0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();  // sums, not yet divided
+  Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+  std::size_t inliers = 0;
+};
+
+/// The sums over the returns within `radius2` of the sensor's foot on `plane` (in its ground
+/// frame X', Y') and within `band_m` of the surface bent by `curvature` (d, e, f) about it; one
+/// pass, the fit's first Terms terms (3: the plane, 6: the curved surface).
+template <int Terms>
+SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& x_axis,
+                        const Eigen::Vector3d& y_axis, const GroundPlane& plane,
+                        const Eigen::Vector3d& curvature, double radius2, double band_m) {
+  Eigen::Matrix<double, Terms, Terms> normal = Eigen::Matrix<double, Terms, Terms>::Zero();
+  Eigen::Matrix<double, Terms, 1> rhs = Eigen::Matrix<double, Terms, 1>::Zero();
+  SurfaceSums sums;
+  const Eigen::Vector3d& n = plane.normal_sensor;
+  for (const Eigen::Vector3d& p : points) {
+    const double x = x_axis.dot(p), y = y_axis.dot(p);
+    if (x * x + y * y > radius2) continue;
+    const double z = n.dot(p) + plane.height_m;
+    const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
+    if (std::abs(z - bend) > band_m) continue;
+    Eigen::Matrix<double, Terms, 1> row;
+    if constexpr (Terms == 3) {
+      row << 1.0, x, y;
+    } else {
+      row << 1.0, x, y, x * x, x * y, y * y;
+    }
+    normal.noalias() += row * row.transpose();
+    rhs += z * row;
+    sums.sum_z2 += z * z;
+    sums.mean += Eigen::Vector2d(x, y);
+    sums.spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
+    ++sums.inliers;
+  }
+  sums.normal.topLeftCorner<Terms, Terms>() = normal;
+  sums.rhs.head<Terms>() = rhs;
+  return sums;
+}
+
+/// The surface a fit ended on: z' = d x'^2 + e x'y' + f y'^2 in the ground frame of its tangent
+/// plane at the sensor's foot, and the band its returns lie in.
+struct VehicleSurface {
+  GroundPlane tangent;
+  Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  // d, e, f
+  double band_m = 0.0;
+};
+
+/// The plane z' = c + a x' + b y' in the ground frame of `plane` (axes x_axis, y_axis), in the
+/// sensor frame: normal n - a X' - b Y', the sensor (at z' = h over the foot) (h - c) / |(-a, -b,
+/// 1)| above it. Invalid when not below the sensor.
+GroundPlane plane_in_ground_frame(const GroundPlane& plane, const Eigen::Vector3d& x_axis,
+                                  const Eigen::Vector3d& y_axis, double c, double a, double b) {
+  const double norm = std::sqrt(1.0 + a * a + b * b);
+  const Eigen::Vector3d normal = (plane.normal_sensor - a * x_axis - b * y_axis) / norm;
+  const double height_m = (plane.height_m - c) / norm;
+  if (!(height_m > 0.0) || !normal.allFinite())
+    return invalid_plane("ground model: the plane under the vehicle is not below the sensor");
+  return plane_from_normal(normal, height_m);
+}
+
+/// The ground frame's X' (the sensor's x axis on the plane) and Y'.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> ground_axes(const Eigen::Vector3d& n) {
+  const Eigen::Vector3d x_axis = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
+  return {x_axis, n.cross(x_axis)};
+}
+
+/// The plane of the four wheels' contact points on the surface z' = q(x', y') = d x'^2 +
+/// e x'y' + f y'^2 about `tangent`: the mean of q at the wheels (q at their centre c plus
+/// d l^2 + f w^2, l and w half the wheelbase and the track) with q's gradient at c (the mean
+/// of its normals at the wheels, q being quadratic), as the simulator defines the ground under
+/// the vehicle.
+GroundPlane wheel_plane(const GroundPlane& tangent, const Eigen::Vector3d& curvature,
+                        const WheelFootprint& wheels) {
+  const double d = curvature(0), e = curvature(1), f = curvature(2);
+  const double cx = wheels.center_x_m, cy = wheels.center_y_m;
+  const double l = 0.5 * wheels.wheelbase_m, w = 0.5 * wheels.track_m;
+  const double a = 2.0 * d * cx + e * cy, b = e * cx + 2.0 * f * cy;
+  const double at_wheels = d * cx * cx + e * cx * cy + f * cy * cy + d * l * l + f * w * w;
+  const auto [x_axis, y_axis] = ground_axes(tangent.normal_sensor);
+  GroundPlane plane =
+      plane_in_ground_frame(tangent, x_axis, y_axis, at_wheels - a * cx - b * cy, a, b);
+  plane.residual = tangent.residual;
+  plane.support = tangent.support;
+  return plane;
+}
+
 /// The plane under the vehicle from the returns within `band_m` of the ground surface about
 /// `plane` and within `radius_m` of the sensor's foot on it, repeated with the band shrunk to a
 /// few times the residual spread. The surface is, in the plane's ground frame (x', y', z'),
 /// z' = c + a x' + b y' (+ d x'^2 + e x'y' + f y'^2 with config.curved_vehicle_ground): the car
-/// stands at x' = y' = 0 and its own body hides the ground there, so on a hill's crest or in a
-/// trough the plane it stands on is the surface's tangent at its foot, not the best plane
-/// through the returns around it. Invalid when too few returns remain or they lie on a line.
+/// stands about x' = y' = 0 and its own body hides the ground there, so on a hill's crest or in
+/// a trough the plane it stands on is the plane of its wheels on the surface (wheel_plane), not
+/// the best plane through the returns around it. `surface` gets the surface the fit ended on.
+/// Invalid when too few returns remain or they lie on a line.
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
-                              const GroundModelConfig& config) {
+                              const GroundModelConfig& config, VehicleSurface* surface = nullptr) {
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
   int terms = 3;  // the plane first; then, converged, the curved surface in its band
   Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  // d, e, f in the current plane's frame
   std::size_t last_inliers = 0;
   for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
-    const Eigen::Vector3d n = plane.normal_sensor;
-    const Eigen::Vector3d x_axis = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
-    const Eigen::Vector3d y_axis = n.cross(x_axis);
-    Eigen::Matrix<double, 6, 6> normal_matrix = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
-    Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    // Visits the returns within the radius and the band: (x', y'), z' and the fit's row.
-    const auto for_each_inlier = [&](const auto& visit) {
-      for (const Eigen::Vector3d& p : points) {
-        const double x = x_axis.dot(p), y = y_axis.dot(p);
-        if (x * x + y * y > radius2) continue;
-        const double z = n.dot(p) + plane.height_m;
-        const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
-        if (std::abs(z - bend) > band_m) continue;
-        Eigen::Matrix<double, 6, 1> row;
-        row << 1.0, x, y, x * x, x * y, y * y;
-        visit(x, y, z, row);
-      }
-    };
-    std::size_t inliers = 0;
-    for_each_inlier([&](double x, double y, double z, const Eigen::Matrix<double, 6, 1>& row) {
-      normal_matrix.topLeftCorner(terms, terms) += row.head(terms) * row.head(terms).transpose();
-      rhs.head(terms) += z * row.head(terms);
-      mean += Eigen::Vector2d(x, y);
-      spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
-      ++inliers;
-    });
+    const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
+    const SurfaceSums sums =
+        terms == 3 ? sum_surface<3>(points, x_axis, y_axis, plane, curvature, radius2, band_m)
+                   : sum_surface<6>(points, x_axis, y_axis, plane, curvature, radius2, band_m);
+    const std::size_t inliers = sums.inliers;
     if (inliers < static_cast<std::size_t>(config.min_inliers)) {
       return invalid_plane("ground model: " + std::to_string(inliers) + " returns within " +
                            std::to_string(band_m) + " m of the plane under the vehicle (need " +
                            std::to_string(config.min_inliers) + ")");
     }
     const double count = static_cast<double>(inliers);
-    mean /= count;
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> extent(spread / count -
+    const Eigen::Vector2d mean = sums.mean / count;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> extent(sums.spread / count -
                                                                 mean * mean.transpose());
     if (!(std::sqrt(std::max(0.0, extent.eigenvalues()(0))) >= config.min_extent_m)) {
       return invalid_plane("ground model: the returns under the vehicle lie on a line");
     }
-    const Eigen::VectorXd coefficients =
-        normal_matrix.topLeftCorner(terms, terms).ldlt().solve(rhs.head(terms));
-    // The residual spread about the fitted surface: sum (z - row.c)^2 from the sums above.
-    double sum_z2 = 0.0;
-    for_each_inlier([&](double, double, double z, const Eigen::Matrix<double, 6, 1>& row) {
-      const double residual = z - row.head(terms).dot(coefficients);
-      sum_z2 += residual * residual;
-    });
-    const double rms_m = std::sqrt(sum_z2 / count);
-    // The tangent at the foot: z' = c + a x' + b y' -> normal n - a X' - b Y', and the sensor,
-    // at z' = h over the foot, (h - c) / |(-a, -b, 1)| above it.
-    const double c = coefficients(0), a = coefficients(1), b = coefficients(2);
-    const double norm = std::sqrt(1.0 + a * a + b * b);
-    const Eigen::Vector3d normal = (n - a * x_axis - b * y_axis) / norm;
-    const double height_m = (plane.height_m - c) / norm;
-    if (!(height_m > 0.0) || !normal.allFinite()) {
-      return invalid_plane("ground model: the plane under the vehicle is not below the sensor");
+    Surface coefficients = Surface::Zero();
+    if (terms == 3) {
+      coefficients.head<3>() =
+          sums.normal.topLeftCorner<3, 3>().ldlt().solve(Eigen::Vector3d(sums.rhs.head<3>()));
+    } else {
+      coefficients = sums.normal.ldlt().solve(sums.rhs);
     }
+    // The residual spread about the fitted surface from the same sums: at the least-squares
+    // solution sum (z - row.c)^2 = sum z^2 - c.rhs.
+    const double rms_m = std::sqrt(std::max(0.0, sums.sum_z2 - coefficients.dot(sums.rhs)) / count);
+    // The tangent at the foot, z' = c + a x' + b y'.
+    const GroundPlane tangent = plane_in_ground_frame(plane, x_axis, y_axis, coefficients(0),
+                                                      coefficients(1), coefficients(2));
+    if (!tangent.valid) return tangent;
     if (terms == 6) curvature = coefficients.tail<3>();
-    plane = plane_from_normal(normal, height_m);
+    plane = tangent;
     plane.residual = rms_m;
     plane.support = static_cast<int>(inliers);
     const double next_band_m =
@@ -123,7 +195,28 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
       terms = 6;
     }
   }
-  return plane;
+  if (surface != nullptr) *surface = {plane, curvature, band_m};
+  return terms == 6 ? wheel_plane(plane, curvature, config.wheels) : plane;
+}
+
+/// The returns within the band of the surface and the vehicle's radius of the foot: the ground
+/// the surface under the vehicle was fitted on.
+void collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
+                             const VehicleSurface& surface, const GroundModelConfig& config,
+                             std::vector<Eigen::Vector3f>& out) {
+  const GroundPlane& plane = surface.tangent;
+  const Eigen::Vector3d& n = plane.normal_sensor;
+  const auto [x_axis, y_axis] = ground_axes(n);
+  const Eigen::Vector3d& d = surface.curvature;
+  const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
+  out.clear();
+  for (const Eigen::Vector3d& p : points) {
+    const double x = x_axis.dot(p), y = y_axis.dot(p);
+    if (x * x + y * y > radius2) continue;
+    const double bend = d(0) * x * x + d(1) * x * y + d(2) * y * y;
+    if (std::abs(n.dot(p) + plane.height_m - bend) <= surface.band_m)
+      out.push_back(p.cast<float>());
+  }
 }
 
 /// The lowest level near the car: from `plane` (a rough ground plane), the returns within
@@ -192,6 +285,38 @@ GroundPlane lowest_level(const std::vector<Eigen::Vector3d>& points, GroundPlane
     }
   }
   return plane;
+}
+
+// The margin of the returns a seeded fit visits: the foot's shift and the curved surface's bend.
+constexpr double kVehicleReturnsMarginM = 1.0;
+
+/// The returns a fit seeded by `prior` can take for the ground under the vehicle or its lowest
+/// level: within the vehicle's radius of the sensor's foot and level_search_m of the prior's
+/// plane, each widened by the margin and for a plane turned by max_prior_change_deg (a fit
+/// turned farther is refused), at most max_vehicle_returns of them. The seeded fits visit these
+/// instead of every return.
+void gather_vehicle_returns(const std::vector<Eigen::Vector3d>& points, const GroundPlane& prior,
+                            const GroundModelConfig& config, std::vector<Eigen::Vector3d>& out) {
+  const double radius_m = config.vehicle_radius_m + kVehicleReturnsMarginM;
+  const double radius2 = radius_m * radius_m;
+  const double reach_m = std::max(config.level_search_m, config.prior_band_m) +
+                         kVehicleReturnsMarginM +
+                         radius_m * std::sin(config.max_prior_change_deg * kRadiansPerDegree);
+  out.clear();
+  for (const Eigen::Vector3d& p : points) {
+    const double up = prior.normal_sensor.dot(p);
+    if (std::abs(up + prior.height_m) > reach_m) continue;
+    if (p.squaredNorm() - up * up > radius2) continue;  // horizontal distance from the foot
+    out.push_back(p);
+  }
+  // At most max_vehicle_returns of them, evenly strided (in firing order: spread over the area).
+  const std::size_t limit = static_cast<std::size_t>(config.max_vehicle_returns);
+  if (out.size() > limit) {
+    const std::size_t stride = (out.size() + limit - 1) / limit;
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < out.size(); k += stride) out[kept++] = out[k];
+    out.resize(kept);
+  }
 }
 
 /// The near returns' robust plane, then their lowest level: the seed without a prior.
@@ -371,20 +496,52 @@ void GroundModelConfig::validate() const {
   require_field("GroundModelConfig", max_step_m > 0.0, "max_step_m", max_step_m, "> 0");
   require_field("GroundModelConfig", max_slope_change_deg > 0.0 && max_slope_change_deg < 90.0,
                 "max_slope_change_deg", max_slope_change_deg, "in (0, 90)");
+  require_field("GroundModelConfig", max_vehicle_returns >= min_inliers, "max_vehicle_returns",
+                max_vehicle_returns, ">= min_inliers");
+  require_field("GroundModelConfig", max_remembered_step_m > 0.0, "max_remembered_step_m",
+                max_remembered_step_m, "> 0");
+  wheels.validate();
+  memory.validate();
+}
+
+void WheelFootprint::validate() const {
+  require_field("WheelFootprint", std::abs(center_x_m) <= 10.0, "center_x_m", center_x_m,
+                "in [-10, 10]");
+  require_field("WheelFootprint", std::abs(center_y_m) <= 10.0, "center_y_m", center_y_m,
+                "in [-10, 10]");
+  require_field("WheelFootprint", wheelbase_m >= 0.0 && wheelbase_m <= 20.0, "wheelbase_m",
+                wheelbase_m, "in [0, 20]");
+  require_field("WheelFootprint", track_m >= 0.0 && track_m <= 10.0, "track_m", track_m,
+                "in [0, 10]");
+}
+
+void GroundMemoryConfig::validate() const {
+  require_field("GroundMemoryConfig", cell_m > 0.0 && cell_m <= 10.0, "cell_m", cell_m,
+                "in (0, 10]");
+  require_field("GroundMemoryConfig", footprint_radius_m >= cell_m, "footprint_radius_m",
+                footprint_radius_m, ">= cell_m");
+  require_field("GroundMemoryConfig", min_cells >= 3, "min_cells", min_cells, ">= 3");
+  require_field("GroundMemoryConfig", min_extent_m >= 0.0, "min_extent_m", min_extent_m, ">= 0");
+  require_field("GroundMemoryConfig", forget_radius_m >= footprint_radius_m, "forget_radius_m",
+                forget_radius_m, ">= footprint_radius_m");
+  require_field("GroundMemoryConfig", max_age_s > 0.0, "max_age_s", max_age_s, "> 0");
 }
 
 int GroundModel::region_of(double x_m, double y_m) const {
+  // Called for every return twice a revolution (the regions, the segmentation): squared radii
+  // and the polynomial atan2 (libm's atan2 and hypot were most of the model's time).
   if (ring_edges_m.size() < 2) return -1;
-  const double radius = std::hypot(x_m, y_m);
-  if (radius < ring_edges_m.front() || !(radius < ring_edges_m.back())) return -1;
-  const auto ring =
-      static_cast<std::size_t>(std::upper_bound(ring_edges_m.begin(), ring_edges_m.end(), radius) -
-                               ring_edges_m.begin() - 1);
-  double angle = std::atan2(y_m, x_m);
+  const double radius2 = x_m * x_m + y_m * y_m;
+  const auto squared = [](double edge_m) { return edge_m * edge_m; };
+  if (radius2 < squared(ring_edges_m.front()) || !(radius2 < squared(ring_edges_m.back())))
+    return -1;
+  std::size_t ring = 0;
+  while (radius2 >= squared(ring_edges_m[ring + 1])) ++ring;
+  double angle = fast_atan2(y_m, x_m);
   if (angle < 0.0) angle += 2.0 * std::numbers::pi;
   const int sectors = ring_sectors[ring];
   const int sector =
-      std::min(sectors - 1, static_cast<int>(angle / (2.0 * std::numbers::pi / sectors)));
+      std::min(sectors - 1, static_cast<int>(angle * (sectors / (2.0 * std::numbers::pi))));
   return ring_first_region[ring] + sector;
 }
 
@@ -397,7 +554,7 @@ double GroundModel::height_above_ground(const Eigen::Vector3d& p_ground) const {
 
 GroundModel estimate_ground_model(const sensor::Revolution& revolution,
                                   const GroundModelConfig& config, const PlaneLimits& limits,
-                                  const GroundPlane* prior) {
+                                  const GroundPlane* prior, const GroundPlane* remembered) {
   config.validate();
   limits.validate();
   ModelScratch& scratch = model_scratch();
@@ -411,16 +568,23 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   }
 
   GroundModel model;
+  VehicleSurface surface;
+  const std::vector<Eigen::Vector3d>* fitted_on = &scratch.points;
   if (prior != nullptr && prior->valid) {
-    model.under_vehicle = fit_vehicle_plane(scratch.points, *prior, config);
+    gather_vehicle_returns(scratch.points, *prior, config, scratch.vehicle);
+    fitted_on = &scratch.vehicle;
+    model.under_vehicle = fit_vehicle_plane(scratch.vehicle, *prior, config, &surface);
     // A level below the prior's (the road, the prior having started on a pavement) replaces it
     // when it is as flat as the prior's fit (not terrain falling away beside a crest).
-    const GroundPlane lower =
-        fit_vehicle_plane(scratch.points, lowest_level(scratch.points, *prior, config), config);
+    VehicleSurface lower_surface;
+    const GroundPlane lower = fit_vehicle_plane(
+        scratch.vehicle, lowest_level(scratch.vehicle, *prior, config), config, &lower_surface);
     if (lower.valid && model.under_vehicle.valid &&
         lower.height_m > model.under_vehicle.height_m + config.min_band_m &&
-        lower.residual <= model.under_vehicle.residual)
+        lower.residual <= model.under_vehicle.residual) {
       model.under_vehicle = lower;
+      surface = lower_surface;
+    }
     model.from_prior = model.under_vehicle.valid &&
                        angle_between(model.under_vehicle.normal_sensor, prior->normal_sensor) <=
                            config.max_prior_change_deg * kRadiansPerDegree;
@@ -431,7 +595,8 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
       model.failure = "ground model: no plane under the vehicle (" + seed.failure + ")";
       return model;
     }
-    model.under_vehicle = fit_vehicle_plane(scratch.points, seed, config);
+    fitted_on = &scratch.points;
+    model.under_vehicle = fit_vehicle_plane(scratch.points, seed, config, &surface);
   }
   if (!model.under_vehicle.valid) {
     model.failure = model.under_vehicle.failure;
@@ -443,6 +608,18 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     model.under_vehicle.valid = false;
     model.under_vehicle.failure = model.failure;
     return model;
+  }
+  collect_vehicle_returns(*fitted_on, surface, config, model.vehicle_returns);
+  if (remembered != nullptr && remembered->valid &&
+      angle_between(remembered->normal_sensor, model.under_vehicle.normal_sensor) <=
+          config.max_prior_change_deg * kRadiansPerDegree &&
+      std::abs(remembered->height_m - model.under_vehicle.height_m) <=
+          config.max_remembered_step_m) {
+    GroundPlane plane = *remembered;
+    plane.residual = model.under_vehicle.residual;
+    plane.support = model.under_vehicle.support;
+    model.under_vehicle = plane;
+    model.remembered = true;
   }
   model.valid = true;
   model.T_ground_sensor = plane_from_sensor(model.under_vehicle);
@@ -467,6 +644,110 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   }
   fit_regions(config, limits, scratch, model);
   return model;
+}
+
+GroundMemory::GroundMemory(const GroundModelConfig& config)
+    : config_(config.memory), wheels_(config.wheels) {
+  config.validate();
+}
+
+std::int64_t GroundMemory::key_of(std::int64_t ix, std::int64_t iy) {
+  return (ix << 32) ^ (iy & 0xffffffff);
+}
+
+std::int64_t GroundMemory::key(const Eigen::Vector3d& p_frame) const {
+  return key_of(static_cast<std::int64_t>(std::floor(p_frame.x() / config_.cell_m)),
+                static_cast<std::int64_t>(std::floor(p_frame.y() / config_.cell_m)));
+}
+
+GroundPlane GroundMemory::plane_under(const Eigen::Isometry3d& T_frame_sensor,
+                                      const GroundPlane& estimate, double stamp_s) const {
+  // The wheels' centre and the car's heading (X') and left (Y') in the frame, horizontal.
+  const auto [x_sensor, y_sensor] = ground_axes(estimate.normal_sensor);
+  const Eigen::Vector3d foot_sensor = -estimate.height_m * estimate.normal_sensor;
+  const Eigen::Vector3d center = T_frame_sensor * (foot_sensor + wheels_.center_x_m * x_sensor +
+                                                   wheels_.center_y_m * y_sensor);
+  const Eigen::Vector2d heading = (T_frame_sensor.linear() * x_sensor).head<2>().normalized();
+  const Eigen::Vector2d left(-heading.y(), heading.x());
+  const double radius_m = config_.footprint_radius_m;
+  const auto first = [&](double v) {
+    return static_cast<std::int64_t>(std::floor((v - radius_m) / config_.cell_m));
+  };
+  const auto last = [&](double v) {
+    return static_cast<std::int64_t>(std::floor((v + radius_m) / config_.cell_m));
+  };
+  // z = c + a x + b y + d x^2 + e x y + f y^2 about the centre, by least squares on the cells'
+  // mean points, in the grid's order (the same sums at every run).
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  Surface rhs = Surface::Zero();
+  Eigen::Vector2d mean_xy = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
+  int cells = 0;
+  for (std::int64_t ix = first(center.x()); ix <= last(center.x()); ++ix) {
+    for (std::int64_t iy = first(center.y()); iy <= last(center.y()); ++iy) {
+      const auto found = cells_.find(key_of(ix, iy));
+      if (found == cells_.end() || stamp_s - found->second.stamp_s > config_.max_age_s) continue;
+      const Eigen::Vector3d mean = found->second.sum / found->second.count;
+      const double x = mean.x() - center.x(), y = mean.y() - center.y();
+      if (x * x + y * y > radius_m * radius_m) continue;
+      Surface row;
+      row << 1.0, x, y, x * x, x * y, y * y;
+      normal.noalias() += row * row.transpose();
+      rhs += (mean.z() - center.z()) * row;
+      mean_xy += Eigen::Vector2d(x, y);
+      spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
+      ++cells;
+    }
+  }
+  if (cells < config_.min_cells) {
+    return invalid_plane("ground memory: " + std::to_string(cells) +
+                         " cells remembered under the car (need " +
+                         std::to_string(config_.min_cells) + ")");
+  }
+  const double count = static_cast<double>(cells);
+  mean_xy /= count;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> extent(spread / count -
+                                                              mean_xy * mean_xy.transpose());
+  if (!(std::sqrt(std::max(0.0, extent.eigenvalues()(0))) >= config_.min_extent_m))
+    return invalid_plane("ground memory: the cells under the car lie on a line");
+  const Surface q = normal.ldlt().solve(rhs);
+  if (!q.allFinite()) return invalid_plane("ground memory: no surface through the cells");
+  // The plane of the wheels' contact points: the surface's mean at the four wheels (its value
+  // at the centre plus l^2 q(heading) + w^2 q(left)) with its gradient at the centre.
+  const auto quadratic = [&](const Eigen::Vector2d& u) {
+    return q(3) * u.x() * u.x() + q(4) * u.x() * u.y() + q(5) * u.y() * u.y();
+  };
+  const double l = 0.5 * wheels_.wheelbase_m, w = 0.5 * wheels_.track_m;
+  const double at_wheels = q(0) + l * l * quadratic(heading) + w * w * quadratic(left);
+  const Eigen::Vector3d normal_frame = Eigen::Vector3d(-q(1), -q(2), 1.0).normalized();
+  const Eigen::Vector3d normal_sensor = T_frame_sensor.linear().transpose() * normal_frame;
+  const Eigen::Vector3d on_plane_sensor =
+      T_frame_sensor.inverse() * Eigen::Vector3d(center.x(), center.y(), center.z() + at_wheels);
+  const double height_m = -normal_sensor.dot(on_plane_sensor);
+  if (!(height_m > 0.0) || !normal_sensor.allFinite())
+    return invalid_plane("ground memory: the remembered plane is not below the sensor");
+  GroundPlane plane = plane_from_normal(normal_sensor, height_m);
+  plane.support = cells;
+  return plane;
+}
+
+void GroundMemory::add(const std::vector<Eigen::Vector3f>& ground_sensor,
+                       const Eigen::Isometry3d& T_frame_sensor, double stamp_s) {
+  for (const Eigen::Vector3f& p : ground_sensor) {
+    const Eigen::Vector3d q = T_frame_sensor * p.cast<double>();
+    Cell& cell = cells_[key(q)];
+    if (stamp_s - cell.stamp_s > config_.max_age_s) cell = Cell{};  // new, or seen long ago
+    cell.sum += q;
+    ++cell.count;
+    cell.stamp_s = stamp_s;
+  }
+  const Eigen::Vector2d sensor_xy = T_frame_sensor.translation().head<2>();
+  const double forget2 = config_.forget_radius_m * config_.forget_radius_m;
+  std::erase_if(cells_, [&](const auto& entry) {
+    const Cell& cell = entry.second;
+    return stamp_s - cell.stamp_s > config_.max_age_s ||
+           ((cell.sum.head<2>() / cell.count) - sensor_xy).squaredNorm() > forget2;
+  });
 }
 
 }  // namespace zenea::mapping

@@ -23,7 +23,9 @@
 //   under an overpass the road below stays the ground.
 
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "mapping/plane.hpp"
@@ -32,8 +34,42 @@
 
 namespace zenea::mapping {
 
+// Beyond the paper: the ground under the car as it was seen before the car got there. Its own
+// body hides the ground within ~9 m ahead and behind it (the simulated car on the hills), so on
+// a crest or in a trough the returns around the car are not the surface it stands on (on the
+// hills' crosswise crests mostly terrain falling away beside the road); a moment earlier that
+// ground lay ahead, in view. The memory keeps recent revolutions' returns of the ground under
+// the vehicle (GroundModel::vehicle_returns), placed by their poses in a frame whose z is up
+// (the mapper's map frame), as the mean point of each cell of a horizontal grid; the plane the
+// car stands on is the least-squares plane through the cells about its foot, the patch its
+// wheels touch.
+struct GroundMemoryConfig {
+  bool enabled = true;
+  double cell_m = 0.5;
+  double footprint_radius_m = 2.0;  // the cells about the wheels' centre a surface is fitted on
+  int min_cells = 12;               // fewer remembered there (at rest, at the start): none
+  double min_extent_m = 0.3;        // the cells' RMS spread on both axes, at least
+  double forget_radius_m = 20.0;    // cells farther from the car are forgotten ...
+  double max_age_s = 5.0;           // ... and cells not seen again for this long
+  void validate() const;            // throws ConfigError naming the field and the allowed range
+};
+
+/// Where the car's wheels are, in the ground frame of the sensor (X' the sensor's x axis on the
+/// ground, Y' to its left, origin the sensor's foot): the plane the car stands on is the plane
+/// of their four contact points (docs/vehicle.md), which on a crest or a ramp's bend is not the
+/// tangent under the sensor (0.35 m off on a 40 m crest: 0.5 deg). Defaults: the simulated car
+/// (the head 1.0 m ahead of the rear axle, wheelbase 2.7 m, track 1.55 m).
+struct WheelFootprint {
+  double center_x_m = 0.35;  // the wheels' centre from the sensor's foot
+  double center_y_m = 0.0;
+  double wheelbase_m = 2.7;
+  double track_m = 1.55;
+  void validate() const;  // throws ConfigError naming the field and the allowed range
+};
+
 struct GroundModelConfig {
   // --- The plane under the vehicle ---
+  WheelFootprint wheels;
   double vehicle_radius_m = 12.0;     // returns this near the sensor's foot (horizontally) fix it
   bool curved_vehicle_ground = true;  // fit a quadratic surface; its tangent at the car's foot
   double prior_band_m = 0.10;         // the first band about the prior plane: below a 15 cm kerb
@@ -43,6 +79,13 @@ struct GroundModelConfig {
   int min_inliers = 200;              // fewer: no plane (the bootstrap is tried, then it fails)
   double min_extent_m = 1.0;          // inliers must spread this far (RMS) on both plane axes
   double max_prior_change_deg = 5.0;  // a fit turned farther from its prior is refused
+  // Seeded, the fits take at most this many returns near the car, evenly strided (an HDL-64E
+  // sees ~60,000 there; the plane of 20,000 is within 0.2 mm of theirs at 2 cm noise).
+  int max_vehicle_returns = 20000;
+  // A remembered plane (GroundMemory) replaces the fit when it is within max_prior_change_deg
+  // of it and its height within this.
+  double max_remembered_step_m = 0.5;
+  GroundMemoryConfig memory;  // the mapper's, with the 6-DoF odometry
   // Without a prior: the robust plane of the near returns, then their lowest level (the road
   // beside raised pavements): the lowest height about it whose +-level_half_width_m window holds
   // at least level_min_fraction of the fullest window's returns, within level_search_m.
@@ -83,6 +126,10 @@ struct GroundModel {
   std::string failure;        // why not valid
   GroundPlane under_vehicle;  // the plane the car stands on, sensor frame
   bool from_prior = false;    // seeded by the prior (false: by the bootstrap)
+  bool remembered = false;    // under_vehicle is the remembered plane (GroundMemory)
+  // The returns the surface under the vehicle was fitted on (within its last band), sensor
+  // frame: what GroundMemory remembers.
+  std::vector<Eigen::Vector3f> vehicle_returns;
   Eigen::Isometry3d T_ground_sensor = Eigen::Isometry3d::Identity();  // p_ground = T p_sensor
   // Regions ring by ring from the car out, each ring's sectors counter-clockwise from +X'.
   std::vector<RegionPlane> regions;
@@ -98,10 +145,43 @@ struct GroundModel {
 };
 
 /// The ground model of one revolution. `prior` (may be null or invalid): the plane the car stood
-/// on in the previous revolution, in this revolution's sensor frame. Invalid with a failure
+/// on in the previous revolution, in this revolution's sensor frame. `remembered` (may be null
+/// or invalid): the plane under the car as GroundMemory remembers it, in the same frame; it
+/// replaces the fit of the plane under the vehicle when it is near it. Invalid with a failure
 /// message when no plane under the vehicle is found; never NaN.
 GroundModel estimate_ground_model(const sensor::Revolution& revolution,
                                   const GroundModelConfig& config, const PlaneLimits& limits = {},
-                                  const GroundPlane* prior = nullptr);
+                                  const GroundPlane* prior = nullptr,
+                                  const GroundPlane* remembered = nullptr);
+
+class GroundMemory {
+ public:
+  /// config.memory and config.wheels.
+  explicit GroundMemory(const GroundModelConfig& config = {});
+
+  /// The remembered plane under the wheels of a sensor at `T_frame_sensor` at `stamp_s` (a
+  /// quadratic surface through the cells about the wheels' centre, and the plane through its
+  /// points under the four wheels), placed by `estimate` (a plane near it, sensor frame), in
+  /// the sensor frame; invalid (with the reason) when too few cells are remembered there.
+  GroundPlane plane_under(const Eigen::Isometry3d& T_frame_sensor, const GroundPlane& estimate,
+                          double stamp_s) const;
+  /// Remembers ground returns (sensor frame) seen at `T_frame_sensor` at `stamp_s`; forgets the
+  /// cells far from it or not seen for max_age_s.
+  void add(const std::vector<Eigen::Vector3f>& ground_sensor,
+           const Eigen::Isometry3d& T_frame_sensor, double stamp_s);
+  std::size_t cells() const { return cells_.size(); }
+
+ private:
+  struct Cell {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // of the points in it, frame coordinates
+    int count = 0;
+    double stamp_s = 0.0;  // last seen
+  };
+  GroundMemoryConfig config_;
+  WheelFootprint wheels_;
+  std::unordered_map<std::int64_t, Cell> cells_;
+  std::int64_t key(const Eigen::Vector3d& p_frame) const;
+  static std::int64_t key_of(std::int64_t ix, std::int64_t iy);
+};
 
 }  // namespace zenea::mapping

@@ -61,8 +61,11 @@ void MapperConfig::validate() const {
 
 Mapper::Mapper(const MapperConfig& config) : config_(config), global_(config.global) {
   config_.validate();
-  if (config_.method == RegistrationMethod::kOdometry)
+  if (config_.method == RegistrationMethod::kOdometry) {
     odometry_ = std::make_unique<LidarOdometry>(config_.odometry);
+    if (config_.plane.method == PlaneMethod::kRegional && config_.plane.regional.memory.enabled)
+      ground_memory_.emplace(config_.plane.regional);
+  }
 }
 
 const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
@@ -225,7 +228,10 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
     prior = plane_from_normal(T_prior_current.linear().transpose() * ground_prior_.normal_sensor,
                               ground_prior_.signed_distance(T_prior_current.translation()));
   }
-  auto labels = ground_and_labels(deskewed_, &prior, result);
+  std::optional<Eigen::Isometry3d> T_map_registered;  // the ground memory's pose
+  if (result.registered && T_map_world_) T_map_registered = *T_map_world_ * result.T_world_sensor;
+  auto labels =
+      ground_and_labels(deskewed_, &prior, result, T_map_registered ? &*T_map_registered : nullptr);
   if (result.plane.valid) {
     ground_prior_ = result.plane;
     T_world_prior_ = result.T_world_sensor;
@@ -268,11 +274,19 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
 
 std::vector<std::uint8_t> Mapper::ground_and_labels(const sensor::Revolution& revolution,
                                                     const GroundPlane* prior,
-                                                    RevolutionResult& result) const {
+                                                    RevolutionResult& result,
+                                                    const Eigen::Isometry3d* T_map_sensor) {
   auto start = Clock::now();
   GroundModel ground;
   if (config_.plane.method == PlaneMethod::kRegional) {
-    ground = estimate_ground_model(revolution, config_.plane.regional, config_.plane.limits, prior);
+    const bool remember = ground_memory_ && T_map_sensor != nullptr;
+    GroundPlane remembered;
+    if (remember && prior != nullptr && prior->valid)
+      remembered = ground_memory_->plane_under(*T_map_sensor, *prior, result.stamp_s);
+    ground = estimate_ground_model(revolution, config_.plane.regional, config_.plane.limits, prior,
+                                   &remembered);
+    if (remember && ground.valid)
+      ground_memory_->add(ground.vehicle_returns, *T_map_sensor, result.stamp_s);
     result.plane = ground.under_vehicle;
   } else {
     result.plane = estimate_ground_plane(revolution, config_.plane);

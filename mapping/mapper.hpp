@@ -133,11 +133,16 @@ class Mapper {
   Eigen::Isometry3d T_world_prior_ = Eigen::Isometry3d::Identity();
   bool have_prior_pose_ = false;
 
+  // kRegional with kOdometry: the ground under the car as seen before it got there.
+  std::optional<GroundMemory> ground_memory_;
+
   /// The revolution's plane (the regional model seeded by `prior`, else the configured plane
-  /// method) into result.plane, and its segmentation labels.
+  /// method) into result.plane, and its segmentation labels. With `T_map_sensor` (the
+  /// odometry's registered pose) the ground memory gives the plane under the car where it
+  /// remembers it, and remembers this revolution's ground.
   std::vector<std::uint8_t> ground_and_labels(const sensor::Revolution& revolution,
-                                              const GroundPlane* prior,
-                                              RevolutionResult& result) const;
+                                              const GroundPlane* prior, RevolutionResult& result,
+                                              const Eigen::Isometry3d* T_map_sensor = nullptr);
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;

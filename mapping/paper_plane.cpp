@@ -18,22 +18,6 @@ double wrap_two_pi(double angle_rad) {
   return angle_rad < 0.0 ? angle_rad + kTwoPi : angle_rad;
 }
 
-/// atan2 to |error| <= 1e-5 rad (Abramowitz & Stegun 4.4.49 on [0, 1], then the octants):
-/// the bins (0.5 deg) and the same-laser merge (0.15 deg) need far less, and libm's atan2 was
-/// a third of the paper method's time.
-inline double fast_atan2(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double largest = std::max(ax, ay);
-  if (!(largest > 0.0)) return 0.0;
-  const double t = std::min(ax, ay) / largest;
-  const double t2 = t * t;
-  double a =
-      t * (0.9998660 + t2 * (-0.3302995 + t2 * (0.1801410 + t2 * (-0.0851330 + t2 * 0.0208351))));
-  if (ay > ax) a = std::numbers::pi / 2.0 - a;
-  if (x < 0.0) a = std::numbers::pi - a;
-  return y < 0.0 ? -a : a;
-}
-
 /// One candidate row of eq. (1): a return in the vertical plane of its azimuth bin.
 struct Row {
   float rho_m;         // horizontal distance: r sin phi_i

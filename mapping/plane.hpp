@@ -19,6 +19,8 @@
 //   normal_sensor . p + height_m is positive above the ground (on the sensor's side).
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -26,6 +28,22 @@
 namespace zenea::mapping {
 
 inline constexpr double kRadiansPerDegree = std::numbers::pi / 180.0;
+
+/// atan2 to |error| <= 1e-5 rad (Abramowitz & Stegun 4.4.49 on [0, 1], then the octants), in
+/// [-pi, pi]: the paper plane's bins (0.5 deg) and the ground model's sectors need far less, and
+/// libm's atan2 was a third of the paper method's time.
+inline double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double largest = std::max(ax, ay);
+  if (!(largest > 0.0)) return 0.0;
+  const double t = std::min(ax, ay) / largest;
+  const double t2 = t * t;
+  double a =
+      t * (0.9998660 + t2 * (-0.3302995 + t2 * (0.1801410 + t2 * (-0.0851330 + t2 * 0.0208351))));
+  if (ay > ax) a = std::numbers::pi / 2.0 - a;
+  if (x < 0.0) a = std::numbers::pi - a;
+  return y < 0.0 ? -a : a;
+}
 
 /// Config validation: throws ConfigError "<config>.<field> = <value>: must be <range>" unless ok.
 void require_field(const char* config, bool ok, const char* field, double value, const char* range);

@@ -152,7 +152,10 @@ TEST(GroundModel, FollowsAHillRegionByRegion) {
   T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n_world).matrix();
   T.translation() = 1.73 * n_world;
   const sensor::Revolution revolution = revolution_over(scene, T);
-  const GroundModel model = estimate_ground_model(revolution, {});
+  // The wheels at the sensor's foot: the plane the car stands on is the surface's tangent there.
+  GroundModelConfig at_the_foot;
+  at_the_foot.wheels = {0.0, 0.0, 0.0, 0.0};
+  const GroundModel model = estimate_ground_model(revolution, at_the_foot);
   ASSERT_TRUE(model.valid) << model.failure;
   const PlaneError error = error_against(model.under_vehicle, Eigen::Vector3d::UnitZ(), 1.73);
   std::cout << "hill: normal error " << error.normal_deg << " deg, height error "
@@ -162,7 +165,7 @@ TEST(GroundModel, FollowsAHillRegionByRegion) {
   // is the plane the car stands on.
   EXPECT_LT(error.normal_deg, 0.05);
   EXPECT_LT(std::abs(error.height_m), 0.005);
-  GroundModelConfig flat;
+  GroundModelConfig flat = at_the_foot;
   flat.curved_vehicle_ground = false;
   const PlaneError flat_error = error_against(estimate_ground_model(revolution, flat).under_vehicle,
                                               Eigen::Vector3d::UnitZ(), 1.73);
@@ -212,6 +215,79 @@ TEST(GroundModel, UnderAndOnABridgeDeckTheGroundIsTheLevelTheCarIsOn) {
   // No region beyond the deck's edge drops to the road below.
   for (const RegionPlane& region : top.regions)
     EXPECT_GT(region.offset_m, -1.0) << "a region on the road below the deck";
+}
+
+// A crest across the road (radius 60 m, the hills' sharpest 64 m) with the terrain beside the
+// road falling away (a 3 deg bank beyond 3.5 m), and the car's own body hiding the road within 9 m
+// ahead and behind it, as on the simulated hills: the returns around the car are the banks and the
+// road beyond 9 m. The ground memory remembers the road the car drove towards and gives the plane
+// under its wheels.
+TEST(GroundMemory, GivesThePlaneUnderTheWheelsOnACrest) {
+  constexpr double kCrestRadiusM = 60.0;
+  const auto road = [](double x) { return -x * x / (2.0 * kCrestRadiusM); };
+  test::SyntheticScene scene;
+  scene.terrain = [&](double x, double y) {
+    return road(x) - std::tan(3.0 * kDeg) * std::max(0.0, std::abs(y) - 3.5);
+  };
+  // The sensor 1.73 m above the road along its normal at x; the truth is the simulator's
+  // (docs/vehicle.md): the plane through the four wheels' contact points (WheelFootprint's
+  // defaults: centred 0.35 m ahead of the sensor, 2.7 m by 1.55 m) with their mean normal.
+  const auto pose_at_x = [&](double x) {
+    const Eigen::Vector3d n = Eigen::Vector3d(x / kCrestRadiusM, 0.0, 1.0).normalized();
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).matrix();
+    T.translation() = Eigen::Vector3d(x, 0.0, road(x)) + 1.73 * n;
+    return T;
+  };
+  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
+    std::erase_if(revolution.points, [](const sensor::Point& p) {
+      return std::abs(p.x_m) < 9.0 && std::abs(p.y_m) < 3.5;
+    });
+    return revolution;
+  };
+  GroundMemory memory;
+  // The car comes from where it knew its plane (the first revolution's prior is the truth).
+  const Eigen::Isometry3d T_start = pose_at_x(-12.0);
+  GroundPlane prior = plane_from_normal(
+      T_start.linear().transpose() * Eigen::Vector3d(-12.0 / kCrestRadiusM, 0.0, 1.0).normalized(),
+      1.73);
+  GroundModel remembered, fitted;
+  for (int step = 0; step <= 8; ++step) {
+    const double x = -12.0 + 1.5 * step;
+    test::SyntheticSensor sensor;
+    sensor.T_world_sensor = pose_at_x(x);
+    sensor.noise_m = 0.03;
+    sensor.azimuth_step_deg = 0.35;
+    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const double stamp_s = 0.1 * step;
+    const GroundPlane from_memory = memory.plane_under(sensor.T_world_sensor, prior, stamp_s);
+    remembered = estimate_ground_model(revolution, {}, {}, &prior, &from_memory);
+    fitted = estimate_ground_model(revolution, {}, {}, &prior);
+    ASSERT_TRUE(remembered.valid) << remembered.failure;
+    memory.add(remembered.vehicle_returns, sensor.T_world_sensor, stamp_s);
+    prior = remembered.under_vehicle;
+  }
+  EXPECT_TRUE(remembered.remembered);
+  const Eigen::Isometry3d T = pose_at_x(0.0);
+  const WheelFootprint wheels;
+  Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero(), mean_contact = Eigen::Vector3d::Zero();
+  for (const double along : {-0.5 * wheels.wheelbase_m, 0.5 * wheels.wheelbase_m}) {
+    const double x = wheels.center_x_m + along;  // both wheels of an axle: the road is level across
+    mean_normal += Eigen::Vector3d(x / kCrestRadiusM, 0.0, 1.0).normalized();
+    mean_contact += Eigen::Vector3d(x, 0.0, road(x));
+  }
+  mean_normal.normalize();
+  mean_contact /= 2.0;
+  const Eigen::Vector3d n_true = T.linear().transpose() * mean_normal;
+  const double h_true = mean_normal.dot(T.translation() - mean_contact);
+  const PlaneError with_memory = error_against(remembered.under_vehicle, n_true, h_true);
+  const PlaneError without = error_against(fitted.under_vehicle, n_true, h_true);
+  std::cout << "crest: with the ground memory " << with_memory.normal_deg << " deg, "
+            << 1e3 * with_memory.height_m << " mm; the fit alone " << without.normal_deg << " deg, "
+            << 1e3 * without.height_m << " mm\n";
+  EXPECT_LT(with_memory.normal_deg, 0.05);
+  EXPECT_LT(std::abs(with_memory.height_m), 0.005);
+  EXPECT_GT(std::abs(without.height_m), 0.02);  // the surface through the banks sits 5 cm off
 }
 
 TEST(GroundModel, KittiScansStandAtTheSensorHeight) {

@@ -41,23 +41,24 @@ inline void PrintTo(const ScenarioThresholds& thresholds, std::ostream* out) {
 inline const std::vector<ScenarioThresholds> kScenarioThresholds = {
     // 4 s: 1.2 s at rest, then accelerating to 3.7 m/s (6 m driven).
     // measured: paper 0 / 0.581 deg / 2.5 cm / F1 0.783 / 0.432 / 0.240 / 0.659 m / 0.056 m
-    //           refined 0 / 0.531 deg / 5.3 cm / F1 0.968 / 0.862 / 0.548 / 0.006 m / 0.005 m
+    //           refined 0 / 0.053 deg / 0.33 cm / F1 0.956 / 0.918 / 0.938 / 0.006 m / 0.005 m
     {"plaza_loop", "--duration 4",
      {{"paper", 0, 0.75, 0.03, 0.70, 0.40, 0.22, 0.85, 0.07},
-      {"refined", 0, 0.70, 0.08, 0.95, 0.82, 0.52, 0.15, 0.04}}},
+      {"refined", 0, 0.10, 0.01, 0.95, 0.88, 0.90, 0.15, 0.04}}},
     // The paper's tilted stop-and-go, 4 acquisitions 2.7 m apart (6 whole revolutions).
     // measured: paper 0 / 0.479 deg / 2.8 cm / F1 0.805 / 0.723 / 0.584 / 0.174 m / 0.020 m
-    //           refined 0 / 0.547 deg / 5.3 cm / F1 0.985 / 0.925 / 0.933 / 0.003 m / 0.003 m
+    //           refined 0 / 0.036 deg / 0.28 cm / F1 0.976 / 0.924 / 0.944 / 0.003 m / 0.003 m
     {"paper_zenea", "--acquisitions 4",
      {{"paper", 0, 1.0, 0.05, 0.75, 0.68, 0.55, 0.45, 0.04},
-      {"refined", 0, 1.0, 0.10, 0.95, 0.88, 0.90, 0.08, 0.03}}},
+      {"refined", 0, 0.10, 0.01, 0.95, 0.90, 0.92, 0.08, 0.03}}},
     // 4 s as plaza_loop; at rest ICP creeps ~2 cm per revolution along the street (its walls
-    // constrain only across it), most of the refined ATE.
+    // constrain only across it), most of the refined ATE. In these 4 s the regional model stays
+    // on the 15 cm pavement it started on (it comes down to the road later in the drive).
     // measured: paper 0 / 1.129 deg / 6.5 cm / F1 0.844 / 0.782 / 0.504 / 0.721 m / 0.051 m
-    //           refined 0 / 0.146 deg / 15.4 cm / F1 0.895 / 0.915 / 0.958 / 0.010 m / 0.005 m
+    //           refined 0 / 0.039 deg / 14.0 cm / F1 0.865 / 0.905 / 0.957 / 0.010 m / 0.005 m
     {"street_canyon", "--duration 4",
      {{"paper", 0, 1.5, 0.08, 0.78, 0.74, 0.47, 0.95, 0.07},
-      {"refined", 0, 0.30, 0.20, 0.85, 0.87, 0.92, 0.30, 0.03}}},
+      {"refined", 0, 0.10, 0.20, 0.85, 0.87, 0.92, 0.30, 0.03}}},
 };
 // clang-format on
 

@@ -64,17 +64,17 @@ TEST(EvalCommand, MethodOptionPicksTheMethodsAndNamesAnUnknownOne) {
             0);
   const auto unknown = test::run_cli("eval '" + (dir / "run").string() + "' --method magic");
   EXPECT_NE(unknown.exit_code, 0);
-  EXPECT_NE(unknown.output.find("unknown method 'magic' (known: paper, refined, regional)"),
+  EXPECT_NE(unknown.output.find("unknown method 'magic' (known: paper, refined, robust)"),
             std::string::npos)
       << unknown.output;
-  const auto regional = test::run_cli("eval '" + (dir / "run").string() + "' -o '" +
-                                      (dir / "out").string() + "' --method regional");
-  ASSERT_EQ(regional.exit_code, 0) << regional.output;
-  EXPECT_TRUE(std::filesystem::exists(dir / "out/map-regional/summary.json"));
+  const auto robust = test::run_cli("eval '" + (dir / "run").string() + "' -o '" +
+                                    (dir / "out").string() + "' --method robust");
+  ASSERT_EQ(robust.exit_code, 0) << robust.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/map-robust/summary.json"));
   EXPECT_FALSE(std::filesystem::exists(dir / "out/map-paper"));
-  std::ifstream summary(dir / "out/map-regional/summary.json");
+  std::ifstream summary(dir / "out/map-robust/summary.json");
   const auto json = nlohmann::json::parse(summary);
-  EXPECT_EQ(json["revolutions"].at(0)["plane"]["method"], "regional");
+  EXPECT_EQ(json["revolutions"].at(0)["plane"]["method"], "robust");
 }
 
 /// Every file under `dir` with its size and modification time.

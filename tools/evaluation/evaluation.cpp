@@ -28,22 +28,22 @@ std::vector<EvaluationMethod> default_evaluation_methods() {
   paper.mapper.plane.method = mapping::PlaneMethod::kPaper;
   paper.mapper.refine = mapping::RefineMethod::kNone;
 
-  EvaluationMethod refined{
-      "refined", "robust plane, 6-DoF scan-to-map odometry (deskewed, degeneracy flagged)", {}};
-  refined.mapper.plane.method = mapping::PlaneMethod::kRobust;
+  EvaluationMethod refined{"refined",
+                           "regional ground model (the plane the car stands on), 6-DoF "
+                           "scan-to-map odometry (deskewed, degeneracy flagged)",
+                           {}};
+  refined.mapper.plane.method = mapping::PlaneMethod::kRegional;
   refined.mapper.method = mapping::RegistrationMethod::kOdometry;
   return {paper, refined};
 }
 
 std::vector<EvaluationMethod> available_evaluation_methods() {
   auto methods = default_evaluation_methods();
-  EvaluationMethod regional{
-      "regional",
-      "regional ground model (the plane the car stands on), 6-DoF scan-to-map odometry",
-      {}};
-  regional.mapper.plane.method = mapping::PlaneMethod::kRegional;
-  regional.mapper.method = mapping::RegistrationMethod::kOdometry;
-  methods.push_back(regional);
+  EvaluationMethod robust{
+      "robust", "robust plane (one plane per revolution), 6-DoF scan-to-map odometry", {}};
+  robust.mapper.plane.method = mapping::PlaneMethod::kRobust;
+  robust.mapper.method = mapping::RegistrationMethod::kOdometry;
+  methods.push_back(robust);
   return methods;
 }
 

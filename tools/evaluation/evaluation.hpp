@@ -25,12 +25,13 @@ struct EvaluationMethod {
   mapping::MapperConfig mapper;
 };
 
-/// `paper`: the paper's pipeline as written; `refined`: the robust plane and the 6-DoF
-/// scan-to-map odometry.
+/// `paper`: the paper's pipeline as written; `refined`: the regional ground model (the plane
+/// the car stands on, mapping/ground_model.hpp) and the 6-DoF scan-to-map odometry.
 std::vector<EvaluationMethod> default_evaluation_methods();
 
-/// The default methods, then `regional`: the regional ground model (the plane the car stands
-/// on, mapping/ground_model.hpp) and the 6-DoF odometry. `zenea eval --method NAME` picks.
+/// The default methods, then `robust`: the robust plane (one plane per revolution,
+/// mapping/robust_plane.hpp) and the 6-DoF odometry, for comparison. `zenea eval --method NAME`
+/// picks.
 std::vector<EvaluationMethod> available_evaluation_methods();
 
 struct EvaluationConfig {
