@@ -178,11 +178,11 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
     // solution sum (z - row.c)^2 = sum z^2 - c.rhs.
     const double rms_m = std::sqrt(std::max(0.0, sums.sum_z2 - coefficients.dot(sums.rhs)) / count);
     // The tangent at the foot, z' = c + a x' + b y'.
-    const GroundPlane tangent = plane_in_ground_frame(plane, x_axis, y_axis, coefficients(0),
-                                                      coefficients(1), coefficients(2));
+    GroundPlane tangent = plane_in_ground_frame(plane, x_axis, y_axis, coefficients(0),
+                                                coefficients(1), coefficients(2));
     if (!tangent.valid) return tangent;
     if (terms == 6) curvature = coefficients.tail<3>();
-    plane = tangent;
+    plane = std::move(tangent);
     plane.residual = rms_m;
     plane.support = static_cast<int>(inliers);
     const double next_band_m =
