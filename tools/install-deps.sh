@@ -3,7 +3,7 @@
 set -euo pipefail
 
 packages=(
-  cmake g++ make pkg-config clang clang-format clang-tidy
+  cmake g++ make ninja-build pkg-config clang clang-format clang-tidy
   libeigen3-dev libpcap-dev libxxhash-dev libyaml-cpp-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
   libembree-dev libtbb-dev libbullet-dev libassimp-dev
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev

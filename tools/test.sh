@@ -23,10 +23,14 @@ timed() {
   echo "-- $label: $((SECONDS - start)) s"
 }
 
+# Ninja for a new build tree: it compiles a target's units while the targets it links are still
+# being built, so both cores stay busy (the unity build 264 s against Make's 278 s). A tree
+# configured before keeps its generator.
 configure_and_build() {
-  local dir=$1
+  local dir=$1 generator=()
   shift
-  cmake -S "$root" -B "$dir" -DZENEA_WERROR=$werror -DZENEA_UNITY_BUILD=$unity "$@" \
+  [ -f "$dir/CMakeCache.txt" ] || generator=(-G Ninja)
+  cmake "${generator[@]}" -S "$root" -B "$dir" -DZENEA_WERROR=$werror -DZENEA_UNITY_BUILD=$unity "$@" \
     >"$dir.configure.log" 2>&1 ||
     { cat "$dir.configure.log"; exit 1; }
   cmake --build "$dir" -j "$jobs"
@@ -35,9 +39,9 @@ configure_and_build() {
 # Every C++ source as .clang-format says: a diff to apply is printed for each file that is not.
 check_formatting() {
   local unformatted=()
-  while IFS= read -r file; do
-    clang-format --dry-run -Werror "$root/$file" >/dev/null 2>&1 || unformatted+=("$file")
-  done < <(git -C "$root" ls-files '*.cpp' '*.hpp')
+  # Both cores: each file's name is printed when clang-format would change it.
+  mapfile -t unformatted < <(git -C "$root" ls-files '*.cpp' '*.hpp' | xargs -P "$jobs" -I{} \
+    sh -c 'clang-format --dry-run -Werror "$1/$2" >/dev/null 2>&1 || echo "$2"' _ "$root" {})
   [ ${#unformatted[@]} -eq 0 ] && return 0
   for file in "${unformatted[@]}"; do
     diff -u "$root/$file" <(clang-format "$root/$file") | head -n 20
@@ -73,14 +77,20 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
   -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_FUZZ=ON \
   -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF
-# Left out of the sanitised run, to keep the suite short: end-to-end runs of half a minute under
-# the sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated
-# by this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
-# eval, eval-trajectory and failed-jobs sweep tests run the evaluation and the sweep's pool; the
-# compact truth has its own tests.
+# Left out of the sanitised run, to keep the suite short: end-to-end runs of 6-35 s under the
+# sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated by
+# this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
+# evaluation library's tests and EvalCommand.TruthFromAShorterRunDoesNotMatchTheCapture run the
+# evaluation and `zenea eval`; the sweep's dry run its jobs; MapperClockJump and Odometry's clock
+# jump tests the clock jump; the compact truth has its own tests. What these runs add (the
+# process-level behaviour: killed pools, locks, output folders) the normal build tests.
 long_runs='GeneratedScenes.ShippedScenariosRunShort|BringYourOwnMesh.ObjGltfAndColladaSimulate'
 long_runs+='|PipelineClock.EvalTrajectoryTakesTheRunsOwn|Simulate.ContinuousLoopIsDeterministic'
 long_runs+='|SweepCommand.RunsEveryJobAndReportsPerAxisValue|SweepCommand.CompactTruthLeaves'
+long_runs+='|SweepCommand.ResumesAfterSigkill|SweepCommand.FailedJobsAreListed'
+long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOutputFolder'
+long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
+long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
   -E "$long_runs"
