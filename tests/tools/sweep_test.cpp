@@ -97,6 +97,18 @@ TEST(Sweep, ShippedSweepLoads) {
   EXPECT_EQ(sweep.jobs.back().label(), "noise.sigma_m=0.03 seed=25");
 }
 
+TEST(Sweep, AnEmptyFileIsAnErrorNamingIt) {
+  const auto path = test::scratch_dir() / "empty.yaml";
+  std::ofstream(path) << "# no fields\n";
+  try {
+    load_sweep(path);
+    FAIL() << "an empty sweep file was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": empty file"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Sweep, UnknownPathsAndBadValuesAreErrorsNamingTheAxis) {
   EXPECT_NE(load_error("axes:\n  noise.sigmaa_m: [0.01]\n").find("axes.noise.sigmaa_m"),
             std::string::npos);
@@ -116,6 +128,12 @@ TEST(Sweep, UnknownPathsAndBadValuesAreErrorsNamingTheAxis) {
   EXPECT_NE(load_error("axis:\n  seed: [1]\n").find("axis: unknown field"), std::string::npos);
   EXPECT_NE(load_error("resources:\n  cpus: 0\n").find("resources.cpus"), std::string::npos);
   EXPECT_NE(load_error("slurm:\n  sbatch_options: [qos=short]\n").find("slurm.sbatch_options"),
+            std::string::npos);
+  // A field given twice, at the top or inside a section; the sweep's scenario line is first.
+  EXPECT_NE(load_error("axes:\n  seed: [1]\naxes:\n  seed: [2]\n").find("key 'axes' given twice"),
+            std::string::npos);
+  EXPECT_NE(load_error("axes:\n  seed: [1]\n  seed: [2]\n")
+                .find("line 4: key 'seed' given twice (first on line 3)"),
             std::string::npos);
   // Fields named by a list or a map ('?' complex keys) at every level.
   for (const char* body : {"? [1]\n: 2\n", "axes:\n  ? [seed]\n  : [1]\n",

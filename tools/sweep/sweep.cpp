@@ -11,6 +11,7 @@
 
 #include "sensor_model/atomic_file.hpp"
 #include "sensor_model/errors.hpp"
+#include "sensor_model/yaml_document.hpp"
 #include "sim/scenario.hpp"
 #include "tools/evaluation/evaluation.hpp"
 
@@ -54,17 +55,7 @@ class SweepReader {
     static const std::set<std::string> kKnown = {"name",    "scenario",  "set",   "axes",
                                                  "methods", "resources", "slurm", "keep_run_files"};
     for (const auto& item : root)
-      if (const auto key = key_of(item.first, "(top level)"); !kKnown.count(key))
-        fail(key, "unknown field");
-  }
-
-  /// A map's key as the field name it must be: a word, not a list or a map ('?' complex key).
-  std::string key_of(const YAML::Node& key, const std::string& where) const {
-    if (!key.IsScalar()) {
-      fail(where, "line " + std::to_string(key.Mark().line + 1) +
-                      ": a field named by a list or a map, not a word");
-    }
-    return key.Scalar();
+      if (const auto key = item.first.Scalar(); !kKnown.count(key)) fail(key, "unknown field");
   }
 
   [[noreturn]] void fail(const std::string& field, const std::string& what) const {
@@ -89,7 +80,7 @@ class SweepReader {
     if (!node) return;
     if (!node.IsMap()) fail(name, "expected a map of fields");
     for (const auto& item : node) {
-      const auto key = key_of(item.first, name);
+      const auto key = item.first.Scalar();  // a word: yaml_document_problem refused other keys
       if (!keys.count(key)) fail(name + "." + key, "unknown field");
       read_field(key, item.second);
     }
@@ -100,8 +91,7 @@ class SweepReader {
     std::vector<FieldValue> values;
     if (!node) return values;
     if (!node.IsMap()) fail(name, "expected a map of scenario fields to values");
-    for (const auto& item : node)
-      values.push_back({key_of(item.first, name), yaml_text(item.second)});
+    for (const auto& item : node) values.push_back({item.first.Scalar(), yaml_text(item.second)});
     return values;
   }
 
@@ -251,6 +241,8 @@ Sweep load_sweep(const std::filesystem::path& sweep_file) {
       throw ConfigError(file.string() + ": not valid YAML: " + e.what());
     }
   }();
+  if (const auto problem = sensor::yaml_document_problem(root); !problem.empty())
+    throw ConfigError(file.string() + ": " + problem);
   const SweepReader reader(file, root);
   Sweep sweep;
   sweep.name = file.stem().string();
@@ -267,7 +259,7 @@ Sweep load_sweep(const std::filesystem::path& sweep_file) {
   if (const auto axes = root["axes"]) {
     if (!axes.IsMap()) reader.fail("axes", "expected a map of scenario fields to lists of values");
     for (const auto& item : axes)
-      sweep.axes.push_back(reader.axis(reader.key_of(item.first, "axes"), item.second));
+      sweep.axes.push_back(reader.axis(item.first.Scalar(), item.second));
   }
 
   const auto available = evaluation::default_evaluation_methods();
