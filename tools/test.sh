@@ -57,11 +57,24 @@ timed formatting check_formatting
 echo "== build and test (RelWithDebInfo)"
 timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+# clang-tidy needs only the build's compile database, so it runs beside the tests: they leave part
+# of the two cores idle (child processes waited for, files polled), and it fills that time. Its
+# own session, so that a failed test step stops it whole.
+if ! $quick; then
+  lint_log=$(mktemp)
+  setsid "$root/tools/lint.sh" "$root/build" >"$lint_log" 2>&1 &
+  lint_pid=$!
+  trap 'kill -- -"$lint_pid" 2>/dev/null || true; rm -f "$lint_log"' EXIT
+fi
 timed tests ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 $quick && exit 0
 
-echo "== lint (clang-tidy on the libraries, .clang-tidy)"
-timed lint "$root/tools/lint.sh" "$root/build"
+echo "== lint (clang-tidy on the libraries, .clang-tidy; started beside the tests)"
+lint_status=0 lint_wait_start=$SECONDS
+wait "$lint_pid" || lint_status=$?
+echo "-- lint, waited for after the tests: $((SECONDS - lint_wait_start)) s"
+cat "$lint_log"
+[ $lint_status -eq 0 ] || exit 1
 
 echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (clang)"
 # Debug keeps the asserts; -O1 makes the sanitised end-to-end runs several times faster than -O0.
