@@ -199,7 +199,7 @@ TEST(GlobalMap, TheOwnVehicleStaysOutOfThe3dMap) {
                std::invalid_argument);
 }
 
-struct Drive {
+struct MappedDrive {
   std::size_t peak_bytes = 0;
   cv::Mat occupancy, intensity;
   std::vector<MapPoint> points;
@@ -209,7 +209,7 @@ struct Drive {
 // each lap: each lap comes back to much of what the last one saw (a little off, as a drifting
 // pose's second lap does) and sees new ground too. Local maps of 80 m (400 x 400 cells), 3,000
 // returns within 40 m a revolution, from a fixed seed.
-Drive drive(int laps, const std::filesystem::path& spill) {
+MappedDrive drive_laps(int laps, const std::filesystem::path& spill) {
   GlobalMapConfig config;
   config.spill_directory = spill;
   GlobalMap map(config);
@@ -233,22 +233,22 @@ Drive drive(int laps, const std::filesystem::path& spill) {
     }
     EXPECT_TRUE(map.add(maps, T_map_plane, T_map_plane.to_isometry3d(), revolution, {}));
   }
-  Drive result{0, map.occupancy(), map.intensity(), map.points()};
+  MappedDrive result{0, map.occupancy(), map.intensity(), map.points()};
   result.peak_bytes = map.peak_resident_bytes();
   return result;
 }
 
 TEST(GlobalMap, MemoryDoesNotGrowWithTheDrive) {
   const auto spill = test::scratch_dir();
-  const Drive one_lap = drive(1, spill);
-  const Drive three_laps = drive(3, spill);
+  const MappedDrive one_lap = drive_laps(1, spill);
+  const MappedDrive three_laps = drive_laps(3, spill);
   EXPECT_LE(double(three_laps.peak_bytes), 1.1 * double(one_lap.peak_bytes))
       << "peak " << one_lap.peak_bytes << " bytes over one lap, " << three_laps.peak_bytes
       << " over three";
   EXPECT_TRUE(std::filesystem::is_empty(spill));  // the spill files have no name
 
   // The same maps as those held in memory all along, which grow with the drive.
-  const Drive kept = drive(3, {});
+  const MappedDrive kept = drive_laps(3, {});
   EXPECT_GT(double(kept.peak_bytes), 2.0 * double(three_laps.peak_bytes));
   ASSERT_EQ(three_laps.occupancy.size(), kept.occupancy.size());
   EXPECT_EQ(cv::norm(three_laps.occupancy, kept.occupancy, cv::NORM_INF), 0.0);
