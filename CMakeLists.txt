@@ -37,7 +37,7 @@ cmake_dependent_option(ZENEA_PYTHON "Build the Python package (tools/python/, py
 # takes far less CPU, a rebuild after editing one file recompiles its whole unit. tools/test.sh
 # turns it on.
 option(ZENEA_UNITY_BUILD "Unity build: each target in ZENEA_UNITY_BATCHES units" OFF)
-set(ZENEA_UNITY_BATCHES 2 CACHE STRING "Unity units per target (zenea_target_defaults)")
+set(ZENEA_UNITY_BATCHES 1 CACHE STRING "Unity units per target (zenea_target_defaults)")
 set(CMAKE_UNITY_BUILD ${ZENEA_UNITY_BUILD})
 
 # The build machine's whole instruction set (-march=native). Off by default: the binaries then

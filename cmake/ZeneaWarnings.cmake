@@ -1,6 +1,8 @@
 # zenea_target_defaults(target): warnings for every project target, -Werror when ZENEA_WERROR;
 # in a unity build (ZENEA_UNITY_BUILD), the target's sources in ZENEA_UNITY_BATCHES units of
-# equal size, so that `make -j2` keeps both cores busy even when one target builds alone.
+# equal size. One (the default): headers are parsed and templates instantiated once per target
+# (the mapping library compiles in a fifth less CPU than as 2 units), and Ninja keeps both cores
+# busy with other targets' units.
 function(zenea_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                            -Wno-sign-conversion -Wnon-virtual-dtor)

@@ -8,12 +8,11 @@
 #include <numeric>
 
 #include "scenes/scene_rules.hpp"
+#include "scenes/surface_index.hpp"
 #include "sensor_model/errors.hpp"
 
 namespace zenea::scenes {
 namespace {
-
-constexpr double kMaxCells = 4.0e6;
 
 struct Candidate {
   WorldTriangle t;
@@ -99,8 +98,7 @@ void join_touching(const std::vector<Candidate>& c, const DrivableGroundConfig& 
   lo.array() -= config.gap_m;
   hi.array() += config.gap_m;
   const Eigen::Vector2d size = (hi - lo).cwiseMax(1e-3);
-  const double cell = std::max(
-      {std::sqrt(area / static_cast<double>(c.size())), std::sqrt(size.prod() / kMaxCells), 1e-3});
+  const double cell = uniform_grid_cell_m(area, static_cast<double>(c.size()), size);
   const int nx = std::max(1, static_cast<int>(std::ceil(size.x() / cell)));
   const int ny = std::max(1, static_cast<int>(std::ceil(size.y() / cell)));
   const auto ix = [&](double x) {

@@ -6,7 +6,6 @@
 namespace zenea::scenes {
 namespace {
 
-constexpr double kMaxCells = 4.0e6;
 constexpr double kEdgeTolerance = 1e-9;  // barycentric slack: a point on a shared edge is in both
 
 /// Twice the signed xy area of the triangle.
@@ -16,6 +15,11 @@ double xy_area2(const WorldTriangle& t) {
 }
 
 }  // namespace
+
+double uniform_grid_cell_m(double area_m2, double count, const Eigen::Vector2d& extent_m) {
+  constexpr double kMaxCells = 4.0e6;
+  return std::max({std::sqrt(area_m2 / count), std::sqrt(extent_m.prod() / kMaxCells), 1e-3});
+}
 
 SurfaceIndex::SurfaceIndex(const std::vector<WorldTriangle>& triangles) {
   for (const auto& t : triangles)
@@ -30,10 +34,8 @@ SurfaceIndex::SurfaceIndex(const std::vector<WorldTriangle>& triangles) {
     }
     area += std::abs(xy_area2(t)) / 2;
   }
-  // About one triangle per cell on average, at most kMaxCells cells.
   const Eigen::Vector2d size = (hi - lo).cwiseMax(1e-3);
-  const double count = static_cast<double>(triangles_.size());
-  cell_m_ = std::max({std::sqrt(area / count), std::sqrt(size.x() * size.y() / kMaxCells), 1e-3});
+  cell_m_ = uniform_grid_cell_m(area, static_cast<double>(triangles_.size()), size);
   origin_m_ = lo;
   nx_ = std::max(1, static_cast<int>(std::ceil(size.x() / cell_m_)));
   ny_ = std::max(1, static_cast<int>(std::ceil(size.y() / cell_m_)));

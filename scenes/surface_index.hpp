@@ -12,6 +12,10 @@
 
 namespace zenea::scenes {
 
+/// The side of the square cells of a uniform xy grid over `extent_m` holding `count` items of
+/// total xy area `area_m2`: about one item per cell, at most 4 million cells, at least 1 mm.
+double uniform_grid_cell_m(double area_m2, double count, const Eigen::Vector2d& extent_m);
+
 class SurfaceIndex {
  public:
   /// Indexes `triangles` (world frame); those without an xy footprint (vertical walls) never
