@@ -30,45 +30,6 @@ std::string read_all(const std::filesystem::path& path) {
   return text.str();
 }
 
-// A scalar property/field: type letter (i signed, u unsigned, f float), size in bytes.
-struct Scalar {
-  char kind = 'f';
-  std::size_t size = 4;
-};
-
-double load_scalar(const char* p, Scalar s, bool swap) {
-  char b[8];
-  std::memcpy(b, p, s.size);
-  if (swap) std::reverse(b, b + s.size);
-  auto as = [&](auto v) {
-    std::memcpy(&v, b, sizeof(v));
-    return static_cast<double>(v);
-  };
-  if (s.kind == 'f') return s.size == 4 ? as(float{}) : as(double{});
-  if (s.kind == 'i') {
-    switch (s.size) {
-      case 1:
-        return as(std::int8_t{});
-      case 2:
-        return as(std::int16_t{});
-      case 4:
-        return as(std::int32_t{});
-      default:
-        return as(std::int64_t{});
-    }
-  }
-  switch (s.size) {
-    case 1:
-      return as(std::uint8_t{});
-    case 2:
-      return as(std::uint16_t{});
-    case 4:
-      return as(std::uint32_t{});
-    default:
-      return as(std::uint64_t{});
-  }
-}
-
 enum class Role { kNone, kX, kY, kZ, kIntensity, kRing, kLaser, kStamp };
 
 Role role_of(const std::string& name) {
@@ -86,7 +47,7 @@ Role role_of(const std::string& name) {
 
 struct Field {
   Role role = Role::kNone;
-  Scalar scalar;
+  RecordScalar scalar;
   std::size_t count = 1;
   std::size_t offset = 0;  // bytes into a binary record
 };
@@ -178,7 +139,7 @@ std::vector<Point> read_records(const std::string& data, std::size_t start, std:
     const char* rec = base + i * record;
     for (const Field& f : fields) {
       if (f.role == Role::kNone) continue;
-      const double v = load_scalar(rec + f.offset, f.scalar, swap);
+      const double v = load_record_scalar(rec + f.offset, f.scalar, swap);
       if (!assign(points[i], f.role, v)) throw_bad_id(name, i, v);
     }
     points[i].stamp_s += time_offset_s;
@@ -186,8 +147,8 @@ std::vector<Point> read_records(const std::string& data, std::size_t start, std:
   return points;
 }
 
-Scalar ply_scalar(const std::string& type, const std::string& where) {
-  static const std::pair<const char*, Scalar> kTypes[] = {
+RecordScalar ply_scalar(const std::string& type, const std::string& where) {
+  static const std::pair<const char*, RecordScalar> kTypes[] = {
       {"char", {'i', 1}},  {"int8", {'i', 1}},    {"uchar", {'u', 1}},  {"uint8", {'u', 1}},
       {"short", {'i', 2}}, {"int16", {'i', 2}},   {"ushort", {'u', 2}}, {"uint16", {'u', 2}},
       {"int", {'i', 4}},   {"int32", {'i', 4}},   {"uint", {'u', 4}},   {"uint32", {'u', 4}},
@@ -440,7 +401,7 @@ std::vector<Point> read_pcd(const std::filesystem::path& path) {
   const std::string name = path.string();
   const std::string data = read_all(path);
   std::vector<std::string> names;
-  std::vector<Scalar> scalars;
+  std::vector<RecordScalar> scalars;
   std::vector<std::size_t> counts;
   std::size_t points = 0, pos = 0, line_no = 0;
   std::string encoding;
@@ -486,7 +447,7 @@ std::vector<Point> read_pcd(const std::filesystem::path& path) {
   std::vector<Field> fields;
   std::size_t offset = 0;
   for (std::size_t i = 0; i < names.size(); ++i) {
-    const Scalar s = scalars[i];
+    const RecordScalar s = scalars[i];
     const bool valid = (s.kind == 'f' && (s.size == 4 || s.size == 8)) ||
                        ((s.kind == 'i' || s.kind == 'u') &&
                         (s.size == 1 || s.size == 2 || s.size == 4 || s.size == 8));
@@ -530,6 +491,39 @@ std::vector<Point> read_point_cloud(const std::filesystem::path& path) {
   if (ext == ".pcd") return read_pcd(path);
   if (ext == ".bin") return read_kitti_bin(path);
   throw InputError(path.string() + ": unknown point cloud extension (expected .ply, .pcd, .bin)");
+}
+
+double load_record_scalar(const char* p, RecordScalar s, bool swap) {
+  char b[8];
+  std::memcpy(b, p, s.size);
+  if (swap) std::reverse(b, b + s.size);
+  auto as = [&](auto v) {
+    std::memcpy(&v, b, sizeof(v));
+    return static_cast<double>(v);
+  };
+  if (s.kind == 'f') return s.size == 4 ? as(float{}) : as(double{});
+  if (s.kind == 'i') {
+    switch (s.size) {
+      case 1:
+        return as(std::int8_t{});
+      case 2:
+        return as(std::int16_t{});
+      case 4:
+        return as(std::int32_t{});
+      default:
+        return as(std::int64_t{});
+    }
+  }
+  switch (s.size) {
+    case 1:
+      return as(std::uint8_t{});
+    case 2:
+      return as(std::uint16_t{});
+    case 4:
+      return as(std::uint32_t{});
+    default:
+      return as(std::uint64_t{});
+  }
 }
 
 }  // namespace zenea::sensor

@@ -29,6 +29,16 @@ enum class CloudFormat { kPly, kPcd, kKitti, kCsv };
 CloudFormat parse_cloud_format(std::string_view name);
 std::string_view file_extension(CloudFormat format);  // ".ply", ".pcd", ".bin", ".csv"
 
+/// One numeric field of a binary point record (PCD, PLY, sensor_msgs/PointCloud2): `kind` 'i'
+/// signed integer, 'u' unsigned or 'f' floating point, of `size` bytes (1, 2, 4 or 8).
+struct RecordScalar {
+  char kind = 'f';
+  std::size_t size = 4;
+};
+
+/// The field's value at `p` as a double; `swap` reverses its bytes (data in the other byte order).
+double load_record_scalar(const char* p, RecordScalar s, bool swap);
+
 /// What a cloud file says about its points besides x y z intensity.
 struct CloudContent {
   std::string frame = "ROS sensor frame";  // named in the file's header comment

@@ -16,6 +16,7 @@
 #include <limits>
 
 #include "sensor_model/errors.hpp"
+#include "sensor_model/point_cloud_io.hpp"
 
 namespace zenea::rosbag {
 namespace {
@@ -65,23 +66,27 @@ geometry_msgs::TransformStamped transform_message(const StampedTransform& t) {
   return message;
 }
 
-/// The bytes of one value of a PointField datatype (sensor_msgs/PointField.msg), 0 if unknown.
-std::size_t datatype_size(std::uint8_t type) {
+/// A PointField datatype (sensor_msgs/PointField.msg) as a record field; size 0 if unknown.
+sensor::RecordScalar record_scalar(std::uint8_t type) {
   switch (type) {
     case sensor_msgs::PointField::INT8:
+      return {'i', 1};
     case sensor_msgs::PointField::UINT8:
-      return 1;
+      return {'u', 1};
     case sensor_msgs::PointField::INT16:
+      return {'i', 2};
     case sensor_msgs::PointField::UINT16:
-      return 2;
+      return {'u', 2};
     case sensor_msgs::PointField::INT32:
+      return {'i', 4};
     case sensor_msgs::PointField::UINT32:
+      return {'u', 4};
     case sensor_msgs::PointField::FLOAT32:
-      return 4;
+      return {'f', 4};
     case sensor_msgs::PointField::FLOAT64:
-      return 8;
+      return {'f', 8};
     default:
-      return 0;
+      return {'f', 0};
   }
 }
 
@@ -90,44 +95,19 @@ class FieldReader {
  public:
   FieldReader() = default;
   FieldReader(const sensor_msgs::PointField& field, bool big_endian)
-      : offset_(field.offset), type_(field.datatype), swap_(big_endian) {}
-  explicit operator bool() const { return type_ != 0; }
-  std::size_t size() const { return datatype_size(type_); }
+      : offset_(field.offset), scalar_(record_scalar(field.datatype)), swap_(big_endian) {}
+  explicit operator bool() const { return scalar_.size != 0; }
+  std::size_t size() const { return scalar_.size; }
   std::size_t end() const { return offset_ + size(); }
 
   double read(const std::uint8_t* point) const {
-    std::uint8_t bytes[8];
-    std::memcpy(bytes, point + offset_, size());
-    if (swap_) std::reverse(bytes, bytes + size());
-    switch (type_) {
-      case sensor_msgs::PointField::INT8:
-        return as<std::int8_t>(bytes);
-      case sensor_msgs::PointField::UINT8:
-        return as<std::uint8_t>(bytes);
-      case sensor_msgs::PointField::INT16:
-        return as<std::int16_t>(bytes);
-      case sensor_msgs::PointField::UINT16:
-        return as<std::uint16_t>(bytes);
-      case sensor_msgs::PointField::INT32:
-        return as<std::int32_t>(bytes);
-      case sensor_msgs::PointField::UINT32:
-        return as<std::uint32_t>(bytes);
-      case sensor_msgs::PointField::FLOAT32:
-        return as<float>(bytes);
-      default:
-        return as<double>(bytes);
-    }
+    return sensor::load_record_scalar(reinterpret_cast<const char*>(point) + offset_, scalar_,
+                                      swap_);
   }
 
  private:
-  template <typename T>
-  static double as(const std::uint8_t* bytes) {
-    T value;
-    std::memcpy(&value, bytes, sizeof value);
-    return static_cast<double>(value);
-  }
   std::size_t offset_ = 0;
-  std::uint8_t type_ = 0;
+  sensor::RecordScalar scalar_{'f', 0};
   bool swap_ = false;
 };
 
@@ -329,7 +309,7 @@ sensor::Revolution BagCloudReader::View::convert(const sensor_msgs::PointCloud2&
   FieldReader x, y, z, intensity, ring, time;
   for (const auto& field : cloud.fields) {
     if (field.count != 1) continue;  // arrays are nothing zenea reads
-    if (datatype_size(field.datatype) == 0)
+    if (record_scalar(field.datatype).size == 0)
       fail("field " + field.name + " has the unknown datatype " + std::to_string(field.datatype));
     const std::string& name = field.name;
     const bool intensity_name = name == "intensity" || name == "i" || name == "reflectance";
