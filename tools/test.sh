@@ -9,7 +9,7 @@ quick=false
 [ "${1:-}" = "--quick" ] && quick=true
 werror=OFF
 [ "${CI:-}" = "true" ] && werror=ON
-# Unity build (each target in 2 units: far less compile CPU, docs/performance.md "The test
+# Unity build (each target in one unit: far less compile CPU, docs/performance.md "The test
 # suite"); ZENEA_UNITY=OFF builds file by file, as a developer's incremental build does.
 unity=${ZENEA_UNITY:-ON}
 
