@@ -64,8 +64,10 @@ std::string join_ids(const std::vector<int>& ids) {
   for (std::size_t i = 0; i < ids.size();) {
     std::size_t end = i;
     while (end + 1 < ids.size() && ids[end + 1] == ids[end] + 1) ++end;
-    text += (text.empty() ? "" : ",") + std::to_string(ids[i]);
-    if (end > i) text += ".." + std::to_string(ids[end]);
+    // Appended piece by piece: GCC 12 warns on `"literal" + std::string` (its bug 105329).
+    if (!text.empty()) text += ',';
+    text += std::to_string(ids[i]);
+    if (end > i) text.append("..").append(std::to_string(ids[end]));
     i = end + 1;
   }
   return text;

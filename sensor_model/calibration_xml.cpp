@@ -254,7 +254,8 @@ void write_db_xml(const Calibration& calibration, const std::filesystem::path& p
     } else {
       px.append_attribute("class_id_reference") = "9";
     }
-    px.append_attribute("object_id") = ("_" + std::to_string(i + 1)).c_str();
+    const std::string object_id = std::string("_").append(std::to_string(i + 1));  // GCC bug 105329
+    px.append_attribute("object_id") = object_id.c_str();
     add_text(px, "id_", std::to_string(l.laser_id));
     add_text(px, "rotCorrection_", exact(l.rot_correction_rad / kDegToRad));
     add_text(px, "vertCorrection_", exact(l.vert_correction_rad / kDegToRad));

@@ -31,11 +31,13 @@ fs::path normalised(const fs::path& directory) {
 
 // Beside the directory, so that it outlives the directory's replacement: .NAME.lock.
 fs::path lock_path_of(const fs::path& directory) {
-  return directory.parent_path() / ("." + directory.filename().string() + ".lock");
+  return directory.parent_path() /
+         std::string(".").append(directory.filename().string()).append(".lock");
 }
 
+// Appended piece by piece: GCC 12 warns on `"literal" + std::string` (its bug 105329).
 std::string staging_prefix(const fs::path& directory) {
-  return "." + directory.filename().string() + ".staging-";
+  return std::string(".").append(directory.filename().string()).append(".staging-");
 }
 
 std::string errno_message(const std::string& what) {
