@@ -122,8 +122,8 @@ class GlobalMap {
   /// The same, one point at a time (a spilled map is read back in blocks, never held whole).
   void for_each_point(const std::function<void(const MapPoint&)>& visit) const;
   std::size_t point_count() const;
-  /// Bytes the 2D and 3D maps hold in memory now, and at most the most they held (the peaks of
-  /// each summed; the spilled tiles not counted).
+  /// Bytes the 2D and 3D maps hold in memory now, and a bound on the most they held (the sum of
+  /// each one's peak); the spilled tiles not counted.
   std::size_t resident_bytes() const;
   std::size_t peak_resident_bytes() const;
 

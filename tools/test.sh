@@ -58,8 +58,8 @@ echo "== build and test (RelWithDebInfo)"
 timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
   -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
 # clang-tidy needs only the build's compile database, so it runs beside the tests: they leave part
-# of the two cores idle (child processes waited for, files polled), and it fills that time. Its
-# own session, so that a failed test step stops it whole.
+# of the two cores idle (child processes waited for, files polled), and it fills that time. In a
+# process group of its own (setsid), so that a failed test step stops it whole.
 if ! $quick; then
   lint_log=$(mktemp)
   setsid "$root/tools/lint.sh" "$root/build" >"$lint_log" 2>&1 &
