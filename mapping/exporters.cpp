@@ -336,7 +336,7 @@ void MapExport::finish(const GlobalMap& map) const {
 }
 
 void MapExport::write_summary(const GlobalMap& map, const std::filesystem::path& path) const {
-  const nlohmann::json config_json = {
+  nlohmann::json config_json = {
       {"plane_method", plane_method_name(config_.plane.method)},
       {"registration", method_name(config_.method)},
       {"refine", config_.refine == RefineMethod::kIcp ? "icp" : "none"},
@@ -345,6 +345,14 @@ void MapExport::write_summary(const GlobalMap& map, const std::filesystem::path&
       {"half_extent_m", config_.grids.half_extent_m},
       {"tau", config_.grids.tau},
   };
+  // The changes of a named variant of the paper's registration, only where one is made (the
+  // paper's own summary stays as it was).
+  const auto& registration = config_.registration;
+  if (config_.method == RegistrationMethod::kHarris && registration.rotation_search_deg > 0.0) {
+    config_json["registration_variant"] = {
+        {"rotation_search_deg", registration.rotation_search_deg},
+        {"rotation_step_deg", registration.rotation_step_deg}};
+  }
   const nlohmann::json totals = {{"revolutions", revolutions_},
                                  {"registered_steps", registered_steps_},
                                  {"flagged", int(flagged_)},

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -207,6 +208,60 @@ double correlation(const float* a, const float* b, int n) {
   return total;
 }
 
+/// Zero mean and unit norm, for the correlation; false for a flat neighbourhood (it correlates
+/// with nothing).
+bool normalise(std::vector<float>& patch) {
+  const int n = int(patch.size());
+  double sum = 0.0;
+  for (const float v : patch) sum += v;
+  const float mean = float(sum / n);
+  double sum2 = 0.0;
+  for (float& v : patch) {
+    v -= mean;
+    sum2 += double(v) * v;
+  }
+  const double norm = std::sqrt(sum2);
+  if (!(norm > 1e-6)) return false;
+  const float scale = float(1.0 / norm);
+  for (float& v : patch) v *= scale;
+  return true;
+}
+
+/// The current corners' neighbourhoods turned as a current map turned by yaw_rad would show
+/// them in the previous map's grid: sample (2w+1)^2 cells at centre + M u, M = A^-1 R(-yaw) A
+/// with A the cell -> metres map's linear part (a reflection: the turn in cells is mirrored),
+/// bilinear, borders replicated. A flat neighbourhood is all zeros (it matches nothing).
+std::vector<float> turned_patches(const IntensityCorners& current, double yaw_rad) {
+  const int side = current.patch_side;
+  const int w = side / 2;
+  const int n = side * side;
+  const Eigen::Matrix2d A = current.metres_from_cell.linear();
+  const Eigen::Matrix2d M = A.inverse() * Eigen::Rotation2Dd(-yaw_rad).toRotationMatrix() * A;
+  const cv::Mat& image = current.image;
+  const auto at = [&](int row, int col) {
+    return image.at<float>(std::clamp(row, 0, image.rows - 1), std::clamp(col, 0, image.cols - 1));
+  };
+  std::vector<float> patches(std::size_t(current.size()) * n, 0.0f);
+  std::vector<float> patch(n);
+  for (int k = 0; k < current.size(); ++k) {
+    const Eigen::Vector2d& centre = current.cells[k];
+    int index = 0;
+    for (int r = -w; r <= w; ++r) {
+      for (int c = -w; c <= w; ++c) {
+        const Eigen::Vector2d p = centre + M * Eigen::Vector2d(c, r);  // (column, row)
+        const int col = int(std::floor(p.x()));
+        const int row = int(std::floor(p.y()));
+        const auto a = float(p.x() - col);
+        const auto b = float(p.y() - row);
+        patch[index++] = (at(row, col) * (1.f - a) + at(row, col + 1) * a) * (1.f - b) +
+                         (at(row + 1, col) * (1.f - a) + at(row + 1, col + 1) * a) * b;
+      }
+    }
+    if (normalise(patch)) std::copy(patch.begin(), patch.end(), &patches[std::size_t(k) * n]);
+  }
+  return patches;
+}
+
 struct Match {
   Eigen::Vector2d previous_m;
   Eigen::Vector2d current_m;
@@ -214,8 +269,11 @@ struct Match {
 
 /// Mutual best NCC matches: each current corner is compared with the previous corners within
 /// the search radius of where the guess predicts it.
+/// `current_patches`: the current corners' neighbourhoods as correlated (current.patches, or
+/// those turned by a rotation search).
 std::vector<Match> match_corners(const IntensityCorners& previous, const IntensityCorners& current,
-                                 const Transform2d& guess, const RegistrationConfig& config) {
+                                 const float* current_patches, const Transform2d& guess,
+                                 const RegistrationConfig& config) {
   const double radius2 = config.search_radius_m * config.search_radius_m;
   const int n = current.patch_side * current.patch_side;
   std::vector<int> best_for_current(current.size(), -1);
@@ -224,7 +282,7 @@ std::vector<Match> match_corners(const IntensityCorners& previous, const Intensi
   std::vector<double> score_for_previous(previous.size(), config.min_correlation);
   for (int j = 0; j < current.size(); ++j) {
     const Eigen::Vector2d predicted = guess.apply(current.metres[j]);
-    const float* patch_j = &current.patches[std::size_t(j) * n];
+    const float* patch_j = current_patches + std::size_t(j) * n;
     for (int i = 0; i < previous.size(); ++i) {
       if ((previous.metres[i] - predicted).squaredNorm() > radius2) continue;
       const double score = correlation(&previous.patches[std::size_t(i) * n], patch_j, n);
@@ -325,6 +383,9 @@ void RegistrationConfig::validate() const {
           "in [1, 32]");
   require(min_correlation >= -1.0 && min_correlation < 1.0, "min_correlation", "in [-1, 1)");
   require(search_radius_m > 0.0, "search_radius_m", "> 0");
+  require(rotation_search_deg >= 0.0 && rotation_search_deg <= 90.0, "rotation_search_deg",
+          "in [0, 90]");
+  require(rotation_step_deg > 0.0 && rotation_step_deg <= 45.0, "rotation_step_deg", "in (0, 45]");
   require(ransac_iterations >= 1, "ransac_iterations", ">= 1");
   require(inlier_tolerance_m > 0.0, "inlier_tolerance_m", "> 0");
   require(min_inliers >= 2, "min_inliers", ">= 2");
@@ -387,20 +448,14 @@ IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
   for (const auto& point : points) {
     if (!std::isfinite(point.x) || !std::isfinite(point.y)) continue;
     neighbourhood(image, point, side, patch.data());
-    double sum = 0.0;
-    for (const float v : patch) sum += v;
-    const float mean = float(sum / n);
-    double sum2 = 0.0;
-    for (float& v : patch) {
-      v -= mean;
-      sum2 += double(v) * v;
-    }
-    const double norm = std::sqrt(sum2);
-    if (!(norm > 1e-6)) continue;  // a flat neighbourhood correlates with nothing
-    const float scale = float(1.0 / norm);
-    for (const float v : patch) corners.patches.push_back(v * scale);
+    if (!normalise(patch)) continue;
+    corners.patches.insert(corners.patches.end(), patch.begin(), patch.end());
     corners.cells.emplace_back(point.x, point.y);
     corners.metres.push_back(metres_from_cell * corners.cells.back());
+  }
+  if (config.rotation_search_deg > 0.0) {
+    corners.image = image.clone();  // the scratch image is overwritten by the next detection
+    corners.metres_from_cell = metres_from_cell;
   }
   return corners;
 }
@@ -437,7 +492,28 @@ RegistrationResult register_corners(const IntensityCorners& previous,
                       std::to_string(config.min_inliers) + ")");
   }
 
-  const auto matches = match_corners(previous, current, guess, config);
+  std::vector<Match> matches;
+  std::vector<int> inliers;
+  if (config.rotation_search_deg > 0.0 && !current.image.empty()) {
+    // Each turn of the guess with the neighbourhoods turned as much; the most inliers win
+    // (the smaller turn on a tie: the turns are tried from the guess outwards).
+    const double step = config.rotation_step_deg * std::numbers::pi / 180.0;
+    const int turns = int(std::floor(config.rotation_search_deg / config.rotation_step_deg + 1e-9));
+    for (int k = 0; k <= 2 * turns; ++k) {
+      Transform2d turned = guess;
+      turned.yaw_rad += (k % 2 == 1 ? -1.0 : 1.0) * double((k + 1) / 2) * step;
+      const auto patches = turned_patches(current, turned.yaw_rad);
+      auto candidate = match_corners(previous, current, patches.data(), turned, config);
+      if (int(candidate.size()) < config.min_inliers) continue;
+      auto consensus = ransac(candidate, config);
+      if (consensus.size() > inliers.size() || matches.empty()) {
+        matches = std::move(candidate);
+        inliers = std::move(consensus);
+      }
+    }
+  } else {
+    matches = match_corners(previous, current, current.patches.data(), guess, config);
+  }
   result.matches = int(matches.size());
   if (result.matches < config.min_inliers) {
     return failed(result, guess,
@@ -445,7 +521,7 @@ RegistrationResult register_corners(const IntensityCorners& previous,
                       std::to_string(config.min_inliers) + ")");
   }
 
-  auto inliers = ransac(matches, config);
+  if (config.rotation_search_deg <= 0.0 || current.image.empty()) inliers = ransac(matches, config);
   Transform2d T = guess;
   // Least squares on the consensus set, then once more on the inliers of the refined transform.
   for (int round = 0; round < 2 && int(inliers.size()) >= config.min_inliers; ++round) {

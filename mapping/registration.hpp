@@ -28,6 +28,14 @@ struct RegistrationConfig {
   int correlation_half_window = 6;  // w, cells
   double min_correlation = 0.5;     // NCC in [-1, 1]
   double search_radius_m = 3.0;     // around the predicted position of a corner
+  // Beyond the paper (the `paper-rotation` variant): the paper correlates unrotated
+  // neighbourhoods, so corners turned more than a few degrees between two maps do not match
+  // (stop-and-go acquisitions turn 15-26 deg in a corner). > 0: the current map's
+  // neighbourhoods are resampled turned by the guess's yaw + 0, +-1, +-2 ... rotation steps up
+  // to this many degrees, each turn matched and its consensus found with the guess turned as
+  // much; the turn with the most inliers is kept. 0 = the paper's unrotated correlation.
+  double rotation_search_deg = 0.0;
+  double rotation_step_deg = 5.0;  // of the search; NCC of 13 x 13 cells holds over ~+-3 deg
   // Geometric consensus.
   int ransac_iterations = 400;
   double inlier_tolerance_m = 0.4;  // residual |p_prev - T p_cur| to count as inlier
@@ -56,6 +64,10 @@ struct IntensityCorners {
   std::vector<Eigen::Vector2d> metres;  // plane frame
   std::vector<float> patches;           // (2w+1)^2 values per corner, row-major, concatenated
   int patch_side = 0;                   // 2w+1
+  // With a rotation search only: the map as correlated (blurred, CV_32F), to resample the
+  // neighbourhoods turned, and its cell -> metres map.
+  cv::Mat image;
+  Eigen::Affine2d metres_from_cell = Eigen::Affine2d::Identity();
   int size() const { return int(cells.size()); }
 };
 

@@ -154,6 +154,41 @@ TEST(Registration, AnInitialGuessExtendsTheSearchBeyondItsRadius) {
   }
 }
 
+TEST(Registration, ARotationSearchMatchesCornersTurnedBeyondThePapersUnrotatedCorrelation) {
+  // A corner between two stop-and-go acquisitions: the car turned 22 deg and drove on.
+  const World world(7);
+  const Transform2d T_previous_current{2.4, -0.6, -22.0 * std::numbers::pi / 180.0};
+  const cv::Mat previous = world.render({});
+  const cv::Mat current = world.render(T_previous_current);
+  const Transform2d guess{2.6, 0.0, 0.0};  // the last step's motion: straight on
+  const auto paper = register_intensity_images(previous, current, metres_from_cell(),
+                                               RegistrationConfig{}, &guess);
+  if (paper.ok) {
+    EXPECT_GT(std::abs(degrees(
+                  wrap_angle_rad(paper.T_previous_current.yaw_rad - T_previous_current.yaw_rad))),
+              5.0);
+  }
+  RegistrationConfig searching;
+  searching.rotation_search_deg = 30.0;
+  const auto turned =
+      register_intensity_images(previous, current, metres_from_cell(), searching, &guess);
+  ASSERT_TRUE(turned.ok) << turned.failure;
+  expect_near(turned.T_previous_current, T_previous_current);
+  EXPECT_GE(turned.inliers, 20);
+  EXPECT_GT(turned.inliers, 3 * paper.inliers);
+}
+
+TEST(Registration, ARotationSearchKeepsAnUnturnedStep) {
+  const World world(11);
+  const Transform2d T_previous_current{1.3, -0.45, 2.0 * std::numbers::pi / 180.0};
+  RegistrationConfig searching;
+  searching.rotation_search_deg = 30.0;
+  const auto result = register_intensity_images(world.render({}), world.render(T_previous_current),
+                                                metres_from_cell(), searching);
+  ASSERT_TRUE(result.ok) << result.failure;
+  expect_near(result.T_previous_current, T_previous_current);
+}
+
 TEST(Registration, AnEmptyMapIsFlaggedWithAFinitePose) {
   const World world(5);
   const cv::Mat previous = world.render({});
@@ -214,6 +249,12 @@ TEST(Registration, ConfigValidationNamesTheField) {
   }
   config = {};
   config.inlier_tolerance_m = 0.0;
+  EXPECT_THROW(config.validate(), ConfigError);
+  config = {};
+  config.rotation_search_deg = -5.0;
+  EXPECT_THROW(config.validate(), ConfigError);
+  config = {};
+  config.rotation_step_deg = 0.0;
   EXPECT_THROW(config.validate(), ConfigError);
 }
 

@@ -2,6 +2,7 @@
 // with a calibration or its status bytes', HDL-32E, VLP-16), a ROS bag's PointCloud2 topic or a
 // folder of scans (KITTI .bin, PLY or PCD files, in name order); tools/map_job.hpp.
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -23,6 +24,8 @@ struct MapOptions {
   std::string registration = "harris";
   bool motion_compensation = false;
   bool local_maps = false;
+  std::string intensity_points = "all";
+  double cell_size_m = 0.0;  // 0: the local maps' default grid
   mapping::MapperConfig config;
 };
 
@@ -38,6 +41,12 @@ void map(MapOptions options) {
   options.config =
       named_mapper_config(options.plane, options.registration, options.refine, options.config);
   options.config.motion_compensation = options.motion_compensation;
+  options.config.grids.intensity_uses_ground_points = options.intensity_points == "all";
+  if (options.cell_size_m > 0.0) {
+    const int cells =
+        int(std::lround(2.0 * options.config.grids.half_extent_m / options.cell_size_m));
+    options.config.grids.cells_x = options.config.grids.cells_y = cells;
+  }
   // Each revolution's outputs are written as it is mapped (memory that does not grow with the
   // drive): the mapper keeps neither the results nor the local maps.
   options.config.keep_results = false;
@@ -132,6 +141,36 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
       ->add_option("--min-inliers", options->config.registration.min_inliers,
                    "registration needs this many consistent matches")
       ->capture_default_str();
+  command
+      ->add_option("--rotation-search", options->config.registration.rotation_search_deg,
+                   "beyond the paper: correlate the corners' neighbourhoods turned by up to this "
+                   "many degrees (steps of 5) and keep the turn with the most consistent "
+                   "matches (0 = the paper's unrotated correlation; the paper-rotation variant "
+                   "is 30)")
+      ->check(CLI::Range(0.0, 90.0))
+      ->capture_default_str();
+  command
+      ->add_option("--inlier-tolerance", options->config.registration.inlier_tolerance_m,
+                   "registration: a match is consistent within this many metres of the "
+                   "consensus transform")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--rotation-step", options->config.registration.rotation_step_deg,
+                   "with --rotation-search: degrees between the turns tried")
+      ->check(CLI::Range(0.1, 45.0))
+      ->capture_default_str();
+  command
+      ->add_option("--intensity-points", options->intensity_points,
+                   "the points M_INT averages: all (ground included: the road's texture) or "
+                   "obstacles (eqs. 3-4 read literally: M_IN's points)")
+      ->check(CLI::IsMember({"all", "obstacles"}))
+      ->capture_default_str();
+  command
+      ->add_option("--cell-size", options->cell_size_m,
+                   "local and global 2D map cell [m] (the ROI keeps its half extent; default "
+                   "0.2)")
+      ->check(CLI::Range(0.02, 2.0));
   command
       ->add_option("--voxel", options->config.global.voxel_size_m,
                    "3D map voxel size [m] (0 = every point)")

@@ -44,6 +44,14 @@ std::vector<EvaluationMethod> available_evaluation_methods() {
   robust.mapper.plane.method = mapping::PlaneMethod::kRobust;
   robust.mapper.method = mapping::RegistrationMethod::kOdometry;
   methods.push_back(robust);
+  // The paper's method with the one change that lets it register the corners of a
+  // stop-and-go drive (docs/mapping.md, "Named variants of the paper's method").
+  EvaluationMethod rotation{
+      "paper-rotation",
+      "paper, its correlation searching the rotation (+-30 deg in steps of 5; beyond the paper)",
+      methods.front().mapper};
+  rotation.mapper.registration.rotation_search_deg = 30.0;
+  methods.push_back(rotation);
   return methods;
 }
 

@@ -161,6 +161,15 @@ void write_plots(const RunEvaluation& run, const std::filesystem::path& out) {
           run.acquisition_spacing_m, 30,
           plot_config("Distance between consecutive revolutions (truth)", "distance [m]", "pairs")),
       out / "acquisition_spacing.png");
+  // Figure 11b, each method's positions over its global map (its map folder's trajectory.png),
+  // beside the report so that the report's folder holds every picture it shows.
+  for (const auto& m : run.methods) {
+    const auto picture = m.map_dir / "trajectory.png";
+    std::ifstream in(picture, std::ios::binary);
+    if (!in) continue;  // no global map (no revolution was mapped)
+    sensor::write_file_atomically(out / ("figure11_" + m.name + ".png"),
+                                  [&](std::ostream& copy) { copy << in.rdbuf(); });
+  }
 }
 
 double median_of(std::vector<double> values) { return summarize(std::move(values)).median; }
@@ -303,7 +312,12 @@ std::string markdown(const RunEvaluation& run) {
         "report's folder: figure 8's local M_INT is `local/<index>_int.png` (with `zenea map "
         "--local-maps`), figure 10's global map `global_occupancy.png` and "
         "`global_intensity.png`, figure 11's positions over the map `trajectory.png`; figure 6's "
-        "segmented plane is the ground segmentation scored above.\n";
+        "segmented plane is the ground segmentation scored above.\n\n"
+        "Figure 11: the spacing of the acquisitions is the histogram above; the positions "
+        "(white circles, joined in red) over each method's global intensity map, obstacles "
+        "blue (`map-<method>/trajectory.png`, copied here):\n\n";
+  for (const auto& m : run.methods)
+    md << "![figure 11, " << m.name << "](figure11_" << m.name << ".png)\n";
   return md.str();
 }
 
@@ -334,14 +348,14 @@ void write_report(const RunEvaluation& run, const std::filesystem::path& out_dir
 
 std::string headline_table(const RunEvaluation& run) {
   std::ostringstream table;
-  table << "method    plane angle err  height err  ground F1  global M_BI IoU  ATE RMSE  drift   "
-           "3D map p95\n"
-        << "          median [deg]     median [cm]  (ceiling)  (ceiling)        [m]       [%]     "
-           "[m] (true poses)\n";
+  table << "method         plane angle err  height err  ground F1  global M_BI IoU  ATE RMSE  "
+           "drift   3D map p95\n"
+        << "               median [deg]     median [cm]  (ceiling)  (ceiling)        [m]       "
+           "[%]     [m] (true poses)\n";
   for (const auto& m : run.methods) {
     char line[320];
     std::snprintf(
-        line, sizeof line, "%-9s %-16s %-12s %-10s %-16s %-9s %-7s %s\n", m.name.c_str(),
+        line, sizeof line, "%-14s %-16s %-12s %-10s %-16s %-9s %-7s %s\n", m.name.c_str(),
         fixed(m.plane_angle_deg.median, 3).c_str(),
         fixed(100 * m.plane_height_abs_m.median, 2).c_str(),
         beside(m.segmentation.f1(), run.ceiling.segmentation.f1(), 2).c_str(),
