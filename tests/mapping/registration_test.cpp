@@ -31,11 +31,11 @@ struct World {
   };
   std::vector<Box> boxes;
 
-  explicit World(unsigned seed) {
+  explicit World(unsigned seed, int count = 120, double min_half_m = 0.3, double max_half_m = 1.8) {
     std::mt19937 random(seed);
-    std::uniform_real_distribution<double> position(-28.0, 28.0), size(0.3, 1.8),
+    std::uniform_real_distribution<double> position(-28.0, 28.0), size(min_half_m, max_half_m),
         angle(0.0, std::numbers::pi), level(60.0, 255.0);
-    for (int k = 0; k < 120; ++k) {
+    for (int k = 0; k < count; ++k) {
       boxes.push_back({{position(random), position(random)},
                        size(random),
                        size(random),
@@ -154,28 +154,27 @@ TEST(Registration, AnInitialGuessExtendsTheSearchBeyondItsRadius) {
   }
 }
 
-TEST(Registration, ARotationSearchMatchesCornersTurnedBeyondThePapersUnrotatedCorrelation) {
-  // A corner between two stop-and-go acquisitions: the car turned 22 deg and drove on.
-  const World world(7);
+TEST(Registration, ARotationSearchMatchesTurnedCornersThatThePapersUnrotatedCorrelationMisses) {
+  // A corner between two stop-and-go acquisitions: the car turned 22 deg and drove on. The
+  // texture is dense and fine, as M_INT's is (rectangles 0.3-1.2 m across, most neighbourhoods
+  // hold several), so an unrotated neighbourhood rarely correlates best with its turned self.
+  const World world(7, 1500, 0.15, 0.6);
   const Transform2d T_previous_current{2.4, -0.6, -22.0 * std::numbers::pi / 180.0};
   const cv::Mat previous = world.render({});
   const cv::Mat current = world.render(T_previous_current);
   const Transform2d guess{2.6, 0.0, 0.0};  // the last step's motion: straight on
   const auto paper = register_intensity_images(previous, current, metres_from_cell(),
                                                RegistrationConfig{}, &guess);
-  if (paper.ok) {
-    EXPECT_GT(std::abs(degrees(
-                  wrap_angle_rad(paper.T_previous_current.yaw_rad - T_previous_current.yaw_rad))),
-              5.0);
-  }
   RegistrationConfig searching;
   searching.rotation_search_deg = 30.0;
   const auto turned =
       register_intensity_images(previous, current, metres_from_cell(), searching, &guess);
   ASSERT_TRUE(turned.ok) << turned.failure;
   expect_near(turned.T_previous_current, T_previous_current);
-  EXPECT_GE(turned.inliers, 20);
-  EXPECT_GT(turned.inliers, 3 * paper.inliers);
+  // measured: the paper's 11 consistent of 110 matches, the search's 206 of 252.
+  EXPECT_LT(paper.inliers, paper.matches / 4);
+  EXPECT_GT(turned.inliers, turned.matches / 2);
+  EXPECT_GT(turned.inliers, 5 * paper.inliers);
 }
 
 TEST(Registration, ARotationSearchKeepsAnUnturnedStep) {
