@@ -1,5 +1,6 @@
 #include "scenes/scene_loader.hpp"
 
+#include <assimp/BaseImporter.h>
 #include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "scenes/materials.hpp"
@@ -54,6 +56,29 @@ Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
   return out;
 }
 
+// When the importers for a file's extension refuse it, assimp tries every other importer on
+// the content: a .gltf holding PLY text reached the PLY importer, which loops forever on a
+// header without end_header. So a file is read by the importers of its extension only.
+void keep_only_importers_for(Assimp::Importer& importer, const std::string& dotted_ext) {
+  const std::string ext = dotted_ext.substr(1);
+  std::vector<Assimp::BaseImporter*> others;
+  for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    Assimp::BaseImporter* candidate = importer.GetImporter(i);
+    std::set<std::string> extensions;
+    candidate->GetExtensionList(extensions);
+    if (extensions.count(ext) == 0) others.push_back(candidate);
+  }
+  for (Assimp::BaseImporter* other : others) {
+    importer.UnregisterLoader(other);
+    delete other;  // unregistering hands it back: assimp no longer deletes it
+  }
+}
+
+std::string mesh_label(const aiMesh& mesh, unsigned index) {
+  if (mesh.mName.length == 0) return "mesh " + std::to_string(index);
+  return "mesh '" + std::string(mesh.mName.C_Str()) + "'";
+}
+
 bool is_y_up(const std::filesystem::path& path, UpAxis axis) {
   if (axis != UpAxis::kAuto) return axis == UpAxis::kY;
   const std::string ext = lower(path.extension().string());
@@ -68,12 +93,13 @@ class Loader {
   Scene load() {
     check_file();
     Assimp::Importer importer;
+    keep_only_importers_for(importer, lower(path_.extension().string()));
     importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);  // names, not ids
     const aiScene* ai = importer.ReadFile(path_.string(), aiProcess_ValidateDataStructure);
     if (ai == nullptr || ai->mRootNode == nullptr) {
       fail("assimp cannot read it: " + std::string(importer.GetErrorString()));
     }
-    check_finite(*ai);  // before joining vertices, which compares them
+    check_geometry(*ai);  // before post-processing, which trusts it
     ai = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
     if (ai == nullptr) fail("assimp cannot process it: " + std::string(importer.GetErrorString()));
     ai_ = ai;
@@ -116,15 +142,23 @@ class Loader {
     if (ext == ".ply") check_ply_limits(path_);
   }
 
-  void check_finite(const aiScene& ai) const {
+  // Vertices finite (joining vertices compares them) and faces not empty: assimp's PLY
+  // importer turns a face whose index count does not parse into a face of no indices, on
+  // which its triangulation aborts the process (an ai_assert, found by scene_fuzz).
+  void check_geometry(const aiScene& ai) const {
     for (unsigned m = 0; m < ai.mNumMeshes; ++m) {
       const aiMesh& mesh = *ai.mMeshes[m];
+      for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+        if (mesh.mFaces[f].mNumIndices == 0) {
+          fail(mesh_label(mesh, m) + " face " + std::to_string(f) +
+               " has no vertex indices (corrupt)");
+        }
+      }
       for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
         const aiVector3D& p = mesh.mVertices[v];
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-          fail("mesh '" + std::string(mesh.mName.C_Str()) + "' vertex " + std::to_string(v) +
-               " is not finite (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
-               std::to_string(p.z) + ")");
+          fail(mesh_label(mesh, m) + " vertex " + std::to_string(v) + " is not finite (" +
+               std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + ")");
         }
       }
     }
