@@ -157,6 +157,24 @@ void BM_Registration(benchmark::State& state) {
 }
 BENCHMARK(BM_Registration)->Unit(benchmark::kMillisecond);
 
+/// BM_Registration with the paper-rotation variant's correlation over turns of +-30 deg.
+void BM_RegistrationRotationSearch(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod::kRobust);
+  RegistrationConfig searching;
+  searching.rotation_search_deg = 30.0;
+  std::vector<LocalMaps> maps;
+  for (const auto& scan : scans()) maps.push_back(local_maps(scan, config));
+  IntensityCorners previous = detect_intensity_corners(maps.back(), searching);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    IntensityCorners current = detect_intensity_corners(maps[k++ % maps.size()], searching);
+    benchmark::DoNotOptimize(register_corners(previous, current, searching));
+    previous = std::move(current);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RegistrationRotationSearch)->Unit(benchmark::kMillisecond);
+
 /// The whole per-revolution pipeline as the mapper runs it: plane, segmentation, local maps,
 /// the corners of M_INT, registration against the previous revolution's corners.
 /// items_per_second = revolutions per second.
