@@ -28,6 +28,8 @@ if [ -z "$zenea" ]; then
 fi
 declare -A short_run=([plaza_loop]="--duration 4" [paper_zenea]="--acquisitions 4"
                       [street_canyon]="--duration 4")
+# The paper's own field test also scores the paper's named variant (docs/mapping.md).
+declare -A methods=([paper_zenea]="--method paper --method paper-rotation --method refined")
 reports=()
 for scenario in "$root"/scenarios/*.yaml; do
   name=$(basename "$scenario" .yaml)
@@ -35,7 +37,9 @@ for scenario in "$root"/scenarios/*.yaml; do
   $short && read -r -a options <<<"${short_run[$name]}"
   rm -rf "${out:?}/$name"
   "$zenea" simulate "$scenario" -o "$out/$name/run" "${options[@]}"
-  "$zenea" eval "$out/$name/run" -o "$out/$name"
+  method_options=()
+  read -r -a method_options <<<"${methods[$name]:-}"
+  "$zenea" eval "$out/$name/run" -o "$out/$name" "${method_options[@]}"
   $keep_runs || rm -rf "${out:?}/$name/run"
   reports+=("$out/$name/report/report.json")
 done
