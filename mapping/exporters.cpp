@@ -345,14 +345,22 @@ void MapExport::write_summary(const GlobalMap& map, const std::filesystem::path&
       {"half_extent_m", config_.grids.half_extent_m},
       {"tau", config_.grids.tau},
   };
-  // The changes of a named variant of the paper's registration, only where one is made (the
-  // paper's own summary stays as it was).
+  // What a variant of the paper's method changes (docs/mapping.md, "Named variants"), only where
+  // something is changed: the paper's own summary stays as it was.
+  const RegistrationConfig paper_registration;
   const auto& registration = config_.registration;
-  if (config_.method == RegistrationMethod::kHarris && registration.rotation_search_deg > 0.0) {
-    config_json["registration_variant"] = {
-        {"rotation_search_deg", registration.rotation_search_deg},
-        {"rotation_step_deg", registration.rotation_step_deg}};
+  nlohmann::json variant = nlohmann::json::object();
+  if (config_.method == RegistrationMethod::kHarris) {
+    if (registration.rotation_search_deg > 0.0) {
+      variant["rotation_search_deg"] = registration.rotation_search_deg;
+      variant["rotation_step_deg"] = registration.rotation_step_deg;
+    }
+    if (registration.inlier_tolerance_m != paper_registration.inlier_tolerance_m)
+      variant["inlier_tolerance_m"] = registration.inlier_tolerance_m;
   }
+  if (config_.grids.intensity_uses_ground_points != LocalMapConfig{}.intensity_uses_ground_points)
+    variant["intensity_points"] = config_.grids.intensity_uses_ground_points ? "all" : "obstacles";
+  if (!variant.empty()) config_json["variant"] = variant;
   const nlohmann::json totals = {{"revolutions", revolutions_},
                                  {"registered_steps", registered_steps_},
                                  {"flagged", int(flagged_)},

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "sensor_model/run_directory.hpp"
 #include "tests/test_support.hpp"
 
@@ -38,6 +40,33 @@ TEST(MapCommand, MapsTheKittiFolder) {
   EXPECT_NE(result.output.find("registration"), std::string::npos);  // the timing table
   expect_outputs(dir);
   EXPECT_TRUE(fs::is_regular_file(dir / "local" / "000005_int.png"));
+}
+
+TEST(MapCommand, TheOptionsOfThePapersVariantsReachTheMapperAndItsSummary) {
+  ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
+  const auto scans = test::shared_data("kitti_hdl64e_scans").string();
+  const auto paper = test::scratch_dir() / "paper";
+  ASSERT_EQ(test::run_cli("map '" + scans + "' -o '" + paper.string() + "'").exit_code, 0);
+  const auto paper_summary = nlohmann::json::parse(test::read_text(paper / "summary.json"));
+  EXPECT_FALSE(paper_summary.at("config").contains("variant"));  // the paper's summary as it was
+
+  const auto variant = test::scratch_dir() / "variant";
+  const auto result = test::run_cli("map '" + scans + "' -o '" + variant.string() +
+                                    "' --rotation-search 30 --rotation-step 10 --cell-size 0.25 "
+                                    "--inlier-tolerance 0.5 --intensity-points obstacles");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const auto config = nlohmann::json::parse(test::read_text(variant / "summary.json")).at("config");
+  EXPECT_DOUBLE_EQ(config.at("cell_size_m").get<double>(), 0.25);
+  EXPECT_DOUBLE_EQ(config.at("variant").at("rotation_search_deg").get<double>(), 30.0);
+  EXPECT_DOUBLE_EQ(config.at("variant").at("rotation_step_deg").get<double>(), 10.0);
+  EXPECT_DOUBLE_EQ(config.at("variant").at("inlier_tolerance_m").get<double>(), 0.5);
+  EXPECT_EQ(config.at("variant").at("intensity_points"), "obstacles");
+
+  const auto refused =
+      test::run_cli("map '" + scans + "' -o '" + (test::scratch_dir() / "refused").string() +
+                    "' --rotation-search 120");
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("--rotation-search"), std::string::npos) << refused.output;
 }
 
 TEST(MapCommand, MapsTheRealHdl32eCapture) {
