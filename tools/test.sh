@@ -95,7 +95,8 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
 # this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
 # evaluation library's tests and EvalCommand.TruthFromAShorterRunDoesNotMatchTheCapture run the
 # evaluation and `zenea eval`; the sweep's dry run its jobs; MapperClockJump and Odometry's clock
-# jump tests the clock jump; the compact truth has its own tests. What these runs add (the
+# jump tests the clock jump; the compact truth has its own tests; the registration tests the
+# paper-rotation variant's rotation search. What these runs add (the
 # process-level behaviour: killed pools, locks, output folders) the normal build tests.
 long_runs='GeneratedScenes.ShippedScenariosRunShort|BringYourOwnMesh.ObjGltfAndColladaSimulate'
 long_runs+='|PipelineClock.EvalTrajectoryTakesTheRunsOwn|Simulate.ContinuousLoopIsDeterministic'
@@ -103,7 +104,7 @@ long_runs+='|SweepCommand.RunsEveryJobAndReportsPerAxisValue|SweepCommand.Compac
 long_runs+='|SweepCommand.ResumesAfterSigkill|SweepCommand.FailedJobsAreListed'
 long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOutputFolder'
 long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
-long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory'
+long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperRotation.RegistersEveryAcquisition'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
   -E "$long_runs"
