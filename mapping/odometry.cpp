@@ -18,6 +18,8 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
+// The prior's weight along a translation no surface faces: the prediction, as good as exact.
+constexpr double kHeldPoints = 1e6;
 
 /// The normal equations of one iteration, summed over the correspondences.
 struct System {
@@ -75,6 +77,14 @@ Eigen::Matrix3d rotation_of(const Eigen::Vector3d& phi) {
   return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
 }
 
+/// The perturbation's coordinates scaled so that a rotation counts by the displacement it
+/// causes at lever_m: perturbation = lever_scale .* scaled coordinates.
+Eigen::Matrix<double, 6, 1> lever_scale(double lever_m) {
+  Eigen::Matrix<double, 6, 1> scale;
+  scale << 1.0, 1.0, 1.0, 1.0 / lever_m, 1.0 / lever_m, 1.0 / lever_m;
+  return scale;
+}
+
 /// Translation plus the rotation's displacement at `range_m` (KISS-ICP's model error).
 double pose_error_m(const Eigen::Isometry3d& delta, double range_m) {
   const double angle = Eigen::AngleAxisd(delta.rotation()).angle();
@@ -94,6 +104,8 @@ void OdometryConfig::validate() const {
   require_config(max_iterations >= 1 && max_iterations <= 1000, "odometry.max_iterations",
                  "in [1, 1000]");
   require_config(damping >= 0.0 && damping < 1.0, "odometry.damping", "in [0, 1)");
+  require_config(motion_prior_points > 0.0, "odometry.motion_prior_points", "> 0");
+  require_config(min_facing_points >= 0.0, "odometry.min_facing_points", ">= 0");
   require_config(convergence_m > 0.0 && convergence_rad > 0.0,
                  "odometry.convergence_m and convergence_rad", "> 0");
   require_config(initial_threshold_m > 0.0 && min_threshold_m > 0.0 && min_kernel_m > 0.0 &&
@@ -105,6 +117,7 @@ void OdometryConfig::validate() const {
   require_config(degenerate_lever_m > 0.0, "odometry.degenerate_lever_m", "> 0");
   require_config(degenerate_points >= 0.0 && degenerate_ratio >= 0.0 && degenerate_ratio < 1.0,
                  "odometry.degenerate_points and degenerate_ratio", ">= 0 (ratio < 1)");
+  require_config(held_velocity_window >= 1, "odometry.held_velocity_window", ">= 1");
   require_config(gap_periods > 1.0, "odometry.gap_periods", "> 1");
   require_config(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0,
                  "odometry.gap_yaw_search_deg", "in [0, 90]");
@@ -136,6 +149,7 @@ LidarOdometry::LidarOdometry(const OdometryConfig& config)
     : config_(config), map_((config.validate(), config.map)), coarse_map_([&] {
         VoxelPlaneMapConfig coarse = config.map;
         coarse.voxel_size_m = config.coarse_voxel_size_m;
+        coarse.vertical_lines = false;  // a post is no line of a 3 m voxel
         coarse.max_thickness_m = 2.0 * config.map.max_thickness_m;
         coarse.min_patch_m =
             config.map.min_patch_m * config.coarse_voxel_size_m / config.map.voxel_size_m;
@@ -170,15 +184,33 @@ System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& 
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
           const Eigen::Vector3d p = T * samples[k];
           double r = 0.0;
-          const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r);
-          if (plane == nullptr) continue;
-          const double w = kernel2 / (kernel2 + r * r);
-          const double weight = w * w;  // Geman-McClure
           const Eigen::Vector3d arm = p - sensor_world;
-          Vector6d J;
-          J << plane->normal, arm.cross(plane->normal);
-          sum.H.noalias() += weight * J * J.transpose();
-          sum.g.noalias() += weight * r * J;
+          const auto add_residual = [&](const Eigen::Vector3d& direction, double residual,
+                                        double weight) {
+            Vector6d J;
+            J << direction, arm.cross(direction);
+            sum.H.noalias() += weight * J * J.transpose();
+            sum.g.noalias() += weight * residual * J;
+          };
+          double weight = 0.0;
+          if (const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r)) {
+            const double w = kernel2 / (kernel2 + r * r);
+            weight = w * w;  // Geman-McClure
+            add_residual(plane->normal, r, weight);
+          } else {
+            // Point-to-line: the offset from the line in two directions across it.
+            Eigen::Vector3d offset;
+            const VoxelLine* line = map.nearest_line(p, threshold_m, offset);
+            if (line == nullptr) continue;
+            r = offset.norm();
+            const double w = kernel2 / (kernel2 + r * r);
+            weight = w * w;
+            const Eigen::Vector3d across =
+                line->direction.cross(Eigen::Vector3d::UnitX()).normalized();
+            const Eigen::Vector3d across2 = line->direction.cross(across);
+            add_residual(across, across.dot(offset), weight);
+            add_residual(across2, across2.dot(offset), weight);
+          }
           sum.residual2 += r * r;
           sum.weight += weight;
           sum.range2 += arm.squaredNorm();
@@ -205,72 +237,107 @@ Vector6d difference(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) 
   return step;
 }
 
-/// What the correspondences constrain, in matched points of full weight: along a translation
-/// direction u, u' H_tt u (the points whose plane faces u); about a rotation axis a,
-/// a' H_rr a / lever^2 (a rotation counted by the displacement it causes at lever_m). A
-/// direction below `floor` is free. The constrained directions span the subspace `basis`
-/// (6 x m) in which the pose is solved.
-struct Constraints {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> translation, rotation;  // ascending
-  double floor = 0.0;
-  Eigen::Matrix<double, 6, Eigen::Dynamic> basis;
+/// The robust weights of the correspondences at pose T whose plane faces the translation
+/// `direction` (|n . u| >= 0.5), or whose vertical line lies across it (a line holds every
+/// translation across it).
+double facing_points(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
+                     const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
+                     const Eigen::Vector3d& direction) {
+  const double kernel2 = kernel_m * kernel_m;
+  double sum = 0.0;
+  for (const Eigen::Vector3d& sample : samples) {
+    const Eigen::Vector3d p = T * sample;
+    double r = 0.0;
+    double facing = 0.0;
+    if (const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r)) {
+      facing = std::abs(plane->normal.dot(direction));
+    } else {
+      Eigen::Vector3d offset;
+      const VoxelLine* line = map.nearest_line(p, threshold_m, offset);
+      if (line == nullptr) continue;
+      r = offset.norm();
+      facing = std::sqrt(std::max(0.0, 1.0 - std::pow(line->direction.dot(direction), 2)));
+    }
+    if (facing < 0.5) continue;
+    const double w = kernel2 / (kernel2 + r * r);
+    sum += w * w;
+  }
+  return sum;
+}
 
-  Constraints(const System& system, double lever_m, double min_points, double ratio) {
-    translation.computeDirect(system.H.topLeftCorner<3, 3>());
-    rotation.computeDirect(system.H.bottomRightCorner<3, 3>() / (lever_m * lever_m));
-    floor = std::max(min_points, ratio * system.weight);
-    basis.setZero(6, constrained_count(translation) + constrained_count(rotation));
-    int column = 0;
-    for (int block = 0; block < 2; ++block) {
-      const auto& eigen = block == 0 ? translation : rotation;
-      for (int i = 0; i < 3; ++i) {
-        if (eigen.eigenvalues()[i] < floor) continue;
-        basis.block<3, 1>(3 * block, column++) = eigen.eigenvectors().col(i);
+/// What the correspondences constrain, in matched points of full weight, from the eigenvalues
+/// of the whole 6 x 6 system with rotations counted by the displacement they cause at lever_m:
+/// a translation direction u scores the points whose plane faces u, a rotation axis the points
+/// that rotation moves as a lever_m arm would. The whole system, not its translation and
+/// rotation blocks apart: a single object far away holds a sideways shift and a yaw each, but
+/// not the shift combined with the yaw that keeps the object in view in place. A direction
+/// below `floor` is free.
+struct Constraints {
+  Eigen::SelfAdjointEigenSolver<Matrix6d> eigen;  // of the scaled system, ascending
+  std::vector<int> free_indices;
+  // Translations that fewer than min_facing points face: what holds them is no surface facing
+  // them but the small tilts of surfaces along them (and whatever is fixed to the sensor).
+  std::vector<int> unfaced_indices;
+  // Translations below kFacingCheck x floor are checked for planes facing them.
+  static constexpr double kFacingCheck = 10.0;
+
+  /// `facing(u)`: the matched points whose plane faces the translation u (see facing_points).
+  template <typename Facing>
+  Constraints(const System& system, double lever_m, double floor, double min_facing,
+              Facing&& facing) {
+    const Vector6d scale = lever_scale(lever_m);
+    eigen.compute(scale.asDiagonal() * system.H * scale.asDiagonal());
+    for (int i = 0; i < 6; ++i) {
+      const Vector6d v = eigen.eigenvectors().col(i);
+      bool held = eigen.eigenvalues()[i] >= floor;
+      // A weak translation: many planes tilted slightly along it (the walls of a corridor, each
+      // normal a degree or two off) add up to an eigenvalue that no plane facing it supports.
+      if (eigen.eigenvalues()[i] < kFacingCheck * floor && !is_rotation(v)) {
+        const double facing_points = facing(v.head<3>().normalized());
+        held = held && facing_points >= floor;
+        if (facing_points < min_facing) unfaced_indices.push_back(i);
       }
+      if (!held) free_indices.push_back(i);
     }
   }
-  bool all_constrained() const { return basis.cols() == 6; }
-  /// The free translation directions and rotation axes.
+  /// The prior's information in the scaled coordinates: prior_points along every direction,
+  /// held_points along the unfaced translations.
+  Matrix6d prior_information(double prior_points, double held_points) const {
+    Vector6d weights = Vector6d::Constant(prior_points);
+    for (const int i : unfaced_indices) weights[i] = held_points;
+    return eigen.eigenvectors() * weights.asDiagonal() * eigen.eigenvectors().transpose();
+  }
+  static bool is_rotation(const Vector6d& v) { return v.tail<3>().norm() > v.head<3>().norm(); }
+  /// The free directions: each a translation or a rotation axis, whichever part of its
+  /// eigenvector (in displacement at the lever) is the larger.
   std::vector<DegenerateDirection> free_directions() const {
     std::vector<DegenerateDirection> free;
-    for (const bool is_rotation : {false, true}) {
-      const auto& eigen = is_rotation ? rotation : translation;
-      for (int i = 0; i < 3; ++i) {
-        if (eigen.eigenvalues()[i] >= floor) continue;
-        Eigen::Vector3d direction = eigen.eigenvectors().col(i);
-        int axis = 0;
-        direction.cwiseAbs().maxCoeff(&axis);
-        if (direction[axis] < 0.0) direction = -direction;
-        free.push_back({is_rotation, direction, eigen.eigenvalues()[i]});
-      }
+    for (const int i : free_indices) {
+      const Vector6d v = eigen.eigenvectors().col(i);
+      const bool rotation = is_rotation(v);
+      Eigen::Vector3d direction = (rotation ? v.tail<3>() : v.head<3>()).normalized();
+      int axis = 0;
+      direction.cwiseAbs().maxCoeff(&axis);
+      if (direction[axis] < 0.0) direction = -direction;
+      free.push_back({rotation, direction, eigen.eigenvalues()[i]});
     }
     return free;
   }
-  /// Gauss-Newton's step within the constrained subspace.
-  Vector6d step(const System& system) const {
-    const Eigen::MatrixXd reduced = basis.transpose() * system.H * basis;
-    return basis * reduced.ldlt().solve(-(basis.transpose() * system.g));
-  }
-  /// `step` with its components along the free directions removed.
-  Vector6d constrained_part(const Vector6d& step) const {
-    return basis * (basis.transpose() * step);
-  }
-
- private:
-  int constrained_count(const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>& eigen) const {
-    return int((eigen.eigenvalues().array() >= floor).count());
-  }
 };
 
-/// Levenberg-Marquardt's step in every direction, damped by `damping` x the largest diagonal
-/// element of the system with rotations counted at lever_m.
-Vector6d damped_step(const System& system, double lever_m, double damping) {
-  Vector6d scale;
-  scale << 1.0, 1.0, 1.0, 1.0 / lever_m, 1.0 / lever_m, 1.0 / lever_m;
-  Matrix6d H = scale.asDiagonal() * system.H * scale.asDiagonal();
-  const double largest = H.diagonal().maxCoeff();
-  H.diagonal().array() += damping * largest;
-  return scale.cwiseProduct(H.ldlt().solve(-scale.cwiseProduct(system.g)));
+/// Gauss-Newton's step from pose T with the motion model's prediction `prior` as a prior term
+/// (Tikhonov regularisation towards it) of information `prior_information` in the coordinates
+/// scaled by lever_scale(lever_m) (Constraints::prior_information), plus Levenberg-Marquardt's
+/// damping (`damping` x the largest diagonal element).
+Vector6d prior_step(const System& system, const Eigen::Isometry3d& T,
+                    const Eigen::Isometry3d& prior, const Matrix6d& prior_information,
+                    double lever_m, double damping) {
+  const Vector6d scale = lever_scale(lever_m);
+  Matrix6d H = scale.asDiagonal() * system.H * scale.asDiagonal() + prior_information;
+  const Vector6d g =
+      scale.cwiseProduct(system.g) + prior_information * difference(prior, T).cwiseQuotient(scale);
+  H.diagonal().array() += damping * H.diagonal().maxCoeff();
+  return scale.cwiseProduct(H.ldlt().solve(-g));
 }
 
 }  // namespace
@@ -278,6 +345,7 @@ Vector6d damped_step(const System& system, double lever_m, double damping) {
 LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
                                                        const std::vector<Eigen::Vector3d>& samples,
                                                        const Eigen::Isometry3d& guess,
+                                                       const Eigen::Isometry3d& hold,
                                                        double threshold_m, double kernel_m,
                                                        int max_iterations) const {
   Registration result;
@@ -294,45 +362,41 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
     return false;
   };
   const auto constraints = [&](const System& system) {
-    return Constraints(system, config_.degenerate_lever_m, config_.degenerate_points,
-                       config_.degenerate_ratio);
+    return Constraints(
+        system, config_.degenerate_lever_m,
+        std::max(config_.degenerate_points, config_.degenerate_ratio * system.weight),
+        config_.min_facing_points, [&](const Eigen::Vector3d& direction) {
+          return facing_points(map, samples, result.T_world_sensor, threshold_m, kernel_m,
+                               direction);
+        });
   };
-  // 1. Damped Gauss-Newton in every direction: far from the optimum a direction looks weak
-  // (its residuals are large, the kernel turns them down), so none is frozen yet.
+  // Gauss-Newton with the prediction as a prior (prior_step): a direction the geometry holds
+  // with many more points than motion_prior_points follows the geometry; where it is weak but
+  // not empty (a few posts on an open field) the geometry corrects the prediction as far as it
+  // outweighs the prior; a translation no surface faces (a tunnel's axis) keeps the
+  // prediction (the "solution remapping" of Zhang, Kaess and Singh, ICRA 2016).
+  System system;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
-    const System system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+    system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
     ++result.iterations;
     if (!enough(system)) return result;
-    const Vector6d step = damped_step(system, config_.degenerate_lever_m, config_.damping);
+    const Matrix6d prior =
+        constraints(system).prior_information(config_.motion_prior_points, kHeldPoints);
+    const Vector6d step = prior_step(system, result.T_world_sensor, hold, prior,
+                                     config_.degenerate_lever_m, config_.damping);
     result.T_world_sensor = perturbed(result.T_world_sensor, step);
     if (converged(step)) break;
   }
-  // 2. At the optimum: the directions the geometry leaves free keep the guess (solution
-  // remapping), then Gauss-Newton in the constrained ones alone.
-  System system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+  // The directions the geometry alone holds with fewer than the floor's points are flagged:
+  // along them the pose is the prediction's more than the geometry's.
+  system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
   if (!enough(system)) return result;
-  Constraints constrained = constraints(system);
-  if (!constrained.all_constrained()) {
-    result.T_world_sensor =
-        perturbed(guess, constrained.constrained_part(difference(guess, result.T_world_sensor)));
-    for (int polish = 0; polish < max_iterations; ++polish) {
-      system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
-      ++result.iterations;
-      if (!enough(system)) return result;
-      constrained = constraints(system);
-      const Vector6d step = constrained.step(system);
-      result.T_world_sensor = perturbed(result.T_world_sensor, step);
-      if (converged(step)) break;
-    }
-  }
+  const Constraints constrained = constraints(system);
   result.ok = true;
   result.correspondences = system.correspondences;
   result.rms_m = std::sqrt(system.residual2 / system.correspondences);
   result.weight = system.weight;
-  for (int i = 0; i < 3; ++i) {
-    result.constraint_points[i] = constrained.translation.eigenvalues()[i];
-    result.constraint_points[3 + i] = constrained.rotation.eigenvalues()[i];
-  }
+  for (int i = 0; i < 6; ++i) result.constraint_points[i] = constrained.eigen.eigenvalues()[i];
   result.degenerate = constrained.free_directions();
   return result;
 }
@@ -375,9 +439,29 @@ Eigen::Isometry3d LidarOdometry::predict(double stamp_s, double dt_s, bool acros
   return last_->T_world_sensor * velocity_->motion_over(dt_s);
 }
 
+Eigen::Isometry3d LidarOdometry::held_prediction(const Eigen::Isometry3d& predicted,
+                                                 double dt_s) const {
+  if (constrained_velocities_.empty()) return predicted;
+  // Each component's median over the window.
+  SensorVelocity median;
+  std::vector<double> values(constrained_velocities_.size());
+  for (int axis = 0; axis < 6; ++axis) {
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      const SensorVelocity& v = constrained_velocities_[k];
+      values[k] = axis < 3 ? v.linear_mps[axis] : v.angular_radps[axis - 3];
+    }
+    const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    (axis < 3 ? median.linear_mps[axis] : median.angular_radps[axis - 3]) = *middle;
+  }
+  return last_->T_world_sensor * median.motion_over(dt_s);
+}
+
 LidarOdometry::Registration LidarOdometry::register_samples(
     const std::vector<Eigen::Vector3d>& samples, const Eigen::Isometry3d& predicted,
-    bool unknown_motion, bool search_heading) const {
+    const Eigen::Isometry3d& held, bool unknown_motion, bool search_heading) const {
+  // Along the directions the geometry leaves free the pose keeps the prediction, or where the
+  // motion is unknown the coarse map's best fit.
   Eigen::Isometry3d guess = predicted;
   if (unknown_motion) {
     // First on the coarse map, from several guesses across a gap: the best supported.
@@ -385,12 +469,13 @@ LidarOdometry::Registration LidarOdometry::register_samples(
     const auto starts =
         search_heading ? gap_guesses(predicted) : std::vector<Eigen::Isometry3d>{predicted};
     for (const auto& start : starts) {
-      Registration coarse = register_to(coarse_map_, samples, start, config_.gap_threshold_m,
+      Registration coarse = register_to(coarse_map_, samples, start, start, config_.gap_threshold_m,
                                         config_.gap_threshold_m / 3.0, config_.max_iterations);
       if (coarse.ok && (!best || coarse.weight > best->weight)) best = std::move(coarse);
     }
     if (best) guess = best->T_world_sensor;
   }
+  const Eigen::Isometry3d hold = unknown_motion ? guess : held;
   // From the capture threshold (3 sigma of the motion model's recent error, as KISS-ICP sets
   // it, or the gap's) halved down to min_threshold_m: planes of other surfaces within a wide
   // threshold pull the fit, so the last iterations match only points within the noise of
@@ -400,7 +485,7 @@ LidarOdometry::Registration LidarOdometry::register_samples(
                                       : std::max(3.0 * adaptive_sigma_m(), config_.min_threshold_m);
   while (true) {
     Registration stage =
-        register_to(map_, samples, guess, threshold_m,
+        register_to(map_, samples, guess, hold, threshold_m,
                     std::max(threshold_m / 6.0, config_.min_kernel_m), config_.max_iterations);
     stage.threshold_m = threshold_m;
     if (!stage.ok) {
@@ -444,22 +529,35 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
   const auto subsample = [&](const sensor::Revolution& r, double cell_m) {
     return first_point_per_cell(r, cell_m, config_.min_range_m, config_.max_range_m, cell_keys_);
   };
-  auto samples = subsample(revolution, config_.registration_cell_m);
+  // The registration samples: the first point per registration cell, and every map point
+  // that the prediction puts near a vertical line of the map (a post gives one or two samples
+  // a revolution at the registration cell; as a line it gives one per map cell). Where the
+  // motion is unknown the prediction may be metres off: no line samples.
+  const bool unknown_motion = result.across_gap || result.new_segment || !velocity_;
+  std::vector<Eigen::Vector3d> map_points = subsample(revolution, config_.map_cell_m);
+  const auto registration_samples = [&](const Eigen::Isometry3d& T_world_guess, bool lines) {
+    std::vector<Eigen::Vector3d> kept = subsample(revolution, config_.registration_cell_m);
+    if (!lines) return kept;
+    for (const Eigen::Vector3d& p : map_points)
+      if (map_.near_line(T_world_guess * p)) kept.push_back(p);
+    return kept;
+  };
+  auto samples = registration_samples(predicted, !unknown_motion);
   result.samples = int(samples.size());
 
   if (!last_) {
     result.first = true;
     result.registered = true;
-    insert(subsample(revolution, config_.map_cell_m), result.T_world_sensor);
+    insert(map_points, result.T_world_sensor);
     last_ = Pose{stamp_s, result.T_world_sensor};
     first_ = FirstRevolution{revolution, stamp_s, period_s};
     return result;
   }
 
   // 3. Registration.
-  const bool unknown_motion = result.across_gap || result.new_segment || !velocity_;
-  Registration fit =
-      register_samples(samples, predicted, unknown_motion, result.across_gap || result.new_segment);
+  const Eigen::Isometry3d held = steady ? held_prediction(predicted, dt_s) : predicted;
+  Registration fit = register_samples(samples, predicted, held, unknown_motion,
+                                      result.across_gap || result.new_segment);
   if (fit.ok && first_ && steady) {
     // The first revolution went into the map skewed (no velocity was known yet). With the
     // first velocity, the map is rebuilt from it deskewed, and this revolution deskewed too
@@ -470,8 +568,9 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
     deskew(first_->revolution, velocity, first_->stamp_s, first_->period_s);
     insert(subsample(first_->revolution, config_.map_cell_m), last_->T_world_sensor);
     deskew(revolution, velocity, stamp_s, period_s);
-    samples = subsample(revolution, config_.registration_cell_m);
-    fit = register_samples(samples, fit.T_world_sensor, false, false);
+    map_points = subsample(revolution, config_.map_cell_m);
+    samples = registration_samples(fit.T_world_sensor, true);
+    fit = register_samples(samples, fit.T_world_sensor, fit.T_world_sensor, false, false);
   }
   if (fit.ok) first_.reset();
   result.threshold_m = fit.threshold_m;
@@ -499,13 +598,21 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
       if (int(model_errors2_.size()) > config_.threshold_window) model_errors2_.pop_front();
     }
     velocity_ = SensorVelocity::between(last_->T_world_sensor, result.T_world_sensor, dt_s);
-  } else if (result.across_gap && dt_s > 0.0) {
+    if (result.degenerate.empty()) {
+      constrained_velocities_.push_back(*velocity_);
+      if (int(constrained_velocities_.size()) > config_.held_velocity_window)
+        constrained_velocities_.pop_front();
+    }
+  } else {
+    constrained_velocities_.clear();  // the motion before a gap or a new segment is another
+  }
+  if (result.across_gap && dt_s > 0.0) {
     gap_step_ = Pose{stamp_s, step};
     gap_step_dt_s_ = dt_s;
   }
 
   // 5. The map.
-  insert(subsample(revolution, config_.map_cell_m), result.T_world_sensor);
+  insert(map_points, result.T_world_sensor);
   last_ = Pose{stamp_s, result.T_world_sensor};
   return result;
 }

@@ -6,14 +6,17 @@
 //  2. deskew the revolution point by point with that velocity (mapping/deskew.hpp);
 //  3. register a subsample of it to a local map of the recent revolutions (a voxel hash map of
 //     planes in the world frame, mapping/voxel_plane_map.hpp): Gauss-Newton on the full pose,
-//     point-to-plane residuals, a Geman-McClure robust kernel, and a correspondence threshold
-//     that adapts to the motion model's recent error (the adaptive threshold of KISS-ICP,
-//     Vizzo et al., RA-L 2023: 3 sigma of the recent prediction errors);
-//  4. detect the directions the geometry does not constrain from the eigenvalues of the
-//     system's translation and rotation blocks (a corridor leaves the translation along it, an open
-//     field also the other horizontal translation and the yaw), keep the prediction along them (the
-//     "solution remapping" of Zhang, Kaess and Singh, ICRA 2016) and report them: never silently
-//     trusted;
+//     point-to-plane residuals (point-to-line on vertical lines: posts, poles), a Geman-McClure
+//     robust kernel, a correspondence threshold that adapts to the motion model's recent error
+//     (the adaptive threshold of KISS-ICP, Vizzo et al., RA-L 2023: 3 sigma of the recent
+//     prediction errors), and the prediction as a weak prior on the pose (motion_prior_points):
+//     where the geometry is weak but not empty (a few posts and bales on an open field) it still
+//     corrects the prediction; along a translation no surface faces (a tunnel's axis) the pose
+//     keeps the prediction (the "solution remapping" of Zhang, Kaess and Singh, ICRA 2016), made
+//     with the median velocity of the last fully constrained steps;
+//  4. flag the directions the geometry alone holds weakly, from the eigenvalues of the whole
+//     system (a corridor leaves the translation along it, an open field also the other
+//     horizontal translation and the yaw): never silently trusted;
 //  5. add the revolution to the local map at its pose, and drop what lies far behind.
 //
 // Frames: world = the first revolution's sensor frame; T_world_sensor maps sensor-frame points
@@ -43,7 +46,17 @@ struct OdometryConfig {
   double registration_cell_m = 1.0;  // registration samples: the first point per cell
   double map_cell_m = 0.25;          // points added to the map: the first point per cell
   int max_iterations = 30;
-  double damping = 1e-4;        // Levenberg-Marquardt, relative to the system's largest diagonal
+  double damping = 1e-4;  // Levenberg-Marquardt, relative to the system's largest diagonal
+  // The motion model's prediction as a prior of the registration: its weight in every
+  // direction, in matched points of full weight (rotations at degenerate_lever_m; 0.05 points
+  // at the 4 cm kernel: a prior of sigma ~18 cm). A direction the geometry holds with many
+  // more points follows the geometry; one it leaves free keeps the prediction, corrected as
+  // far as the little geometry there is outweighs it (tuned on open_field: 1 point holds the
+  // pose back there, the map smears with it and the drive drifts by half its length).
+  double motion_prior_points = 0.05;
+  // ... except along a translation that fewer than min_facing_points matched points face
+  // (planes facing it, vertical lines across it): there the pose keeps the prediction.
+  double min_facing_points = 1.0;
   double convergence_m = 1e-4;  // an update smaller than this (and convergence_rad) ends it
   double convergence_rad = 1e-5;
   // The adaptive threshold: sigma = RMS of the motion model's error over the last
@@ -56,14 +69,19 @@ struct OdometryConfig {
   int threshold_window = 100;
   double gap_threshold_m = 2.0;  // across a gap, on the coarse map
   int min_correspondences = 100;
-  // Degeneracy, from the eigenvalues of the system's translation and rotation blocks counted
-  // in matched points of full weight: along a translation direction, the points whose plane
-  // faces it; about a rotation axis, the rotation's displacement at degenerate_lever_m. A
-  // direction is free when it has fewer than degenerate_points, or fewer than
-  // degenerate_ratio x all the matched points.
+  // Degeneracy, from the eigenvalues of the whole 6 x 6 system counted in matched points of
+  // full weight: along a translation direction, the points whose plane faces it (or whose
+  // vertical line lies across it); about a rotation axis, the rotation's displacement at
+  // degenerate_lever_m; a shift and a turn combined, both. A direction is free when it has
+  // fewer than degenerate_points, or fewer than degenerate_ratio x all the matched points, or
+  // (a translation) when fewer than that many points have a plane facing it.
   double degenerate_lever_m = 5.0;
   double degenerate_points = 10.0;
   double degenerate_ratio = 1e-2;
+  // The prior's centre is the prediction made with the median velocity of the last
+  // held_velocity_window steps that constrained every direction (one step's velocity
+  // carries its registration's error into every revolution held on it, e.g. along a tunnel).
+  int held_velocity_window = 10;
   // Gaps: the previous revolution lies more than gap_periods revolution periods back.
   double gap_periods = 1.5;
   // Across a gap the registration also starts from the guess turned by +- multiples of
@@ -98,8 +116,8 @@ struct OdometryResult {
   double rms_m = 0.0;          // of the final correspondences' point-to-plane residuals
   double threshold_m = 0.0;    // the correspondence threshold used
   double model_error_m = 0.0;  // |prediction - estimate| (translation + rotation x max range)
-  // What the final system constrains, in matched points (see OdometryConfig): the translation
-  // block's eigenvalues, then the rotation block's, each ascending.
+  // What the final system constrains, in matched points (see OdometryConfig): the eigenvalues
+  // of the whole system, rotations counted at degenerate_lever_m, ascending.
   std::array<double, 6> constraint_points{};
   std::vector<DegenerateDirection> degenerate;  // empty: every direction constrained
 };
@@ -127,13 +145,15 @@ class LidarOdometry {
   /// From the prediction; where the motion is unknown first on the coarse map (from the turned
   /// guesses too with search_heading), then down the threshold schedule on the fine map.
   Registration register_samples(const std::vector<Eigen::Vector3d>& samples,
-                                const Eigen::Isometry3d& predicted, bool unknown_motion,
-                                bool search_heading) const;
+                                const Eigen::Isometry3d& predicted, const Eigen::Isometry3d& held,
+                                bool unknown_motion, bool search_heading) const;
+  /// The pose the free directions keep (see held_velocity_window).
+  Eigen::Isometry3d held_prediction(const Eigen::Isometry3d& predicted, double dt_s) const;
   void insert(const std::vector<Eigen::Vector3d>& points_sensor,
               const Eigen::Isometry3d& T_world_sensor);
   Registration register_to(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
-                           const Eigen::Isometry3d& guess, double threshold_m, double kernel_m,
-                           int max_iterations) const;
+                           const Eigen::Isometry3d& guess, const Eigen::Isometry3d& hold,
+                           double threshold_m, double kernel_m, int max_iterations) const;
   std::vector<Eigen::Isometry3d> gap_guesses(const Eigen::Isometry3d& predicted) const;
   double adaptive_sigma_m() const;
 
@@ -145,7 +165,8 @@ class LidarOdometry {
     Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   };
   std::optional<Pose> last_;
-  std::optional<SensorVelocity> velocity_;  // from the last step without a gap
+  std::optional<SensorVelocity> velocity_;             // from the last step without a gap
+  std::deque<SensorVelocity> constrained_velocities_;  // the last held_velocity_window
   // The last step across a gap, as T_previous_current, with its duration and stamp: in a
   // stop-and-go capture the car drives about the same step between stops.
   std::optional<Pose> gap_step_;

@@ -1,8 +1,10 @@
 #include "mapping/voxel_plane_map.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <bit>
 #include <cmath>
+#include <numbers>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -39,10 +41,17 @@ void VoxelPlaneMapConfig::validate() const {
   require_config(min_patch_m >= 0.0 && min_patch_m < voxel_size_m, "odometry.map.min_patch_m",
                  "in [0, voxel_size_m)");
   require_config(max_distance_m > voxel_size_m, "odometry.map.max_distance_m", "> voxel_size_m");
+  require_config(min_line_radius_m >= 0.0 && max_line_radius_m > min_line_radius_m &&
+                     min_line_length_m > max_line_radius_m,
+                 "odometry.map line radii and length", "0 <= min < max radius < length");
+  require_config(max_line_tilt_deg >= 0.0 && max_line_tilt_deg < 60.0,
+                 "odometry.map.max_line_tilt_deg", "in [0, 60)");
 }
 
 VoxelPlaneMap::VoxelPlaneMap(const VoxelPlaneMapConfig& config)
-    : config_(config), inverse_size_(1.0 / config.voxel_size_m) {
+    : config_(config),
+      inverse_size_(1.0 / config.voxel_size_m),
+      min_line_cos_(std::cos(config.max_line_tilt_deg * std::numbers::pi / 180.0)) {
   config_.validate();
   slots_.resize(1024);
 }
@@ -111,6 +120,7 @@ void VoxelPlaneMap::insert(const std::vector<Eigen::Vector3d>& points_world_m) {
 void VoxelPlaneMap::fit(Voxel& voxel) const {
   voxel.changed = false;
   voxel.planar = false;
+  voxel.line = false;
   if (int(voxel.count) < config_.min_points) return;
   const double n = voxel.count;
   const Eigen::Vector3d mean = voxel.sum / n;
@@ -122,6 +132,16 @@ void VoxelPlaneMap::fit(Voxel& voxel) const {
   const double patch2 = config_.min_patch_m * config_.min_patch_m;
   if (!(lambda[0] <= thickness2 && lambda[0] <= config_.max_flatness * lambda[1] &&
         lambda[1] >= patch2)) {
+    const double radius2 = config_.max_line_radius_m * config_.max_line_radius_m;
+    const double length2 = config_.min_line_length_m * config_.min_line_length_m;
+    const Eigen::Vector3d direction = solver.eigenvectors().col(2).normalized();
+    const double min_radius2 = config_.min_line_radius_m * config_.min_line_radius_m;
+    if (config_.vertical_lines && lambda[1] <= radius2 && lambda[1] >= min_radius2 &&
+        lambda[2] >= length2 && std::abs(direction.z()) >= min_line_cos_) {
+      voxel.line = true;
+      voxel.vertical_line.centroid_m = corner_of(voxel.key) + mean;
+      voxel.vertical_line.direction = direction;
+    }
     return;
   }
   voxel.planar = true;
@@ -164,6 +184,49 @@ const VoxelPlane* VoxelPlaneMap::nearest_plane(const Eigen::Vector3d& p_world_m,
     consider(key - unit);
   }
   return best;
+}
+
+template <typename Visit>
+void VoxelPlaneMap::visit_neighbourhood(const Eigen::Vector3d& p_world_m, Visit&& visit) const {
+  const std::uint64_t key = key_of(p_world_m);
+  if (!visit(voxel_at(key))) return;
+  // The face neighbours: +-1 in one axis's 21-bit field (x is the highest field).
+  for (int a = 0; a < 3; ++a) {
+    const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
+    if (!visit(voxel_at(key + unit)) || !visit(voxel_at(key - unit))) return;
+  }
+}
+
+const VoxelLine* VoxelPlaneMap::nearest_line(const Eigen::Vector3d& p_world_m,
+                                             double max_distance_m,
+                                             Eigen::Vector3d& offset_m) const {
+  const VoxelLine* best = nullptr;
+  const double reach_m = std::min(max_distance_m, 0.5 * config_.voxel_size_m);
+  double best2 = reach_m * reach_m;
+  visit_neighbourhood(p_world_m, [&](const Voxel* voxel) {
+    if (voxel == nullptr || !voxel->line) return true;
+    const VoxelLine& line = voxel->vertical_line;
+    const Eigen::Vector3d d = p_world_m - line.centroid_m;
+    const double along_m = line.direction.dot(d);
+    const Eigen::Vector3d offset = d - along_m * line.direction;
+    // Within the line's voxel along it: not the ground at the foot of a post.
+    if (offset.squaredNorm() < best2 && std::abs(along_m) <= reach_m) {
+      best = &line;
+      best2 = offset.squaredNorm();
+      offset_m = offset;
+    }
+    return true;
+  });
+  return best;
+}
+
+bool VoxelPlaneMap::near_line(const Eigen::Vector3d& p_world_m) const {
+  bool found = false;
+  visit_neighbourhood(p_world_m, [&](const Voxel* voxel) {
+    found = voxel != nullptr && voxel->line;
+    return !found;
+  });
+  return found;
 }
 
 void VoxelPlaneMap::clear() {

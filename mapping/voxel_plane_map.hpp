@@ -8,7 +8,10 @@
 // Only planar voxels are used: a voxel's points lie on a plane when the smallest eigenvalue of
 // their scatter is small against the middle one and thin in metres, and they cover a patch (the
 // middle eigenvalue is not that of a single laser ring). A ring crossing a voxel is a line
-// fixed to the sensor: matching it point-to-line would pull the motion towards zero.
+// fixed to the sensor: matching it point-to-line would pull the motion towards zero. Vertical
+// lines are kept instead (posts, poles, thin trunks: a voxel's points thin across and long
+// along a direction within max_line_tilt_deg of the world's z): on an open field they are what
+// holds the horizontal position, and no ring on the ground is that steep.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -22,6 +25,16 @@ struct VoxelPlaneMapConfig {
   double max_thickness_m = 0.03;  // sqrt of the smallest eigenvalue (HDL-64E noise ~2 cm)
   double max_flatness = 0.05;     // smallest / middle eigenvalue
   double min_patch_m = 0.08;      // sqrt of the middle eigenvalue: a patch, not a ring's line
+  // A vertical line: sqrt of the middle eigenvalue at most max_line_radius_m (a post of 16 cm
+  // seen from one side; wider trunks would match their near side to their middle), of the
+  // largest at least min_line_length_m (0.4 m of it in the voxel).
+  double max_line_radius_m = 0.08;
+  // ... and at least min_line_radius_m: one azimuth's column of returns on a far wall is as
+  // thin as the range noise, and fixed to the sensor.
+  double min_line_radius_m = 0.03;
+  double min_line_length_m = 0.12;
+  double max_line_tilt_deg = 30.0;
+  bool vertical_lines = true;     // off: planes only
   double max_distance_m = 100.0;  // voxels farther than this from the sensor are dropped
   void validate() const;          // throws ConfigError naming the field and the allowed range
 };
@@ -30,6 +43,12 @@ struct VoxelPlaneMapConfig {
 struct VoxelPlane {
   Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+/// A voxel's vertical line: through the centroid along `direction` (unit).
+struct VoxelLine {
+  Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
 };
 
 /// The hash of a packed voxel key (3 x 21 bits), for open-addressing tables masked to their
@@ -54,6 +73,14 @@ class VoxelPlaneMap {
   /// signed distance.
   const VoxelPlane* nearest_plane(const Eigen::Vector3d& p_world_m, double max_distance_m,
                                   double& distance_m) const;
+  /// The vertical line nearest p (distance from the line at most max_distance_m and half a
+  /// voxel, and at most half a voxel from its centroid along it) among the lines of p's voxel
+  /// and its six face neighbours; null if none. `offset_m` gets
+  /// p's offset from the line, perpendicular to it.
+  const VoxelLine* nearest_line(const Eigen::Vector3d& p_world_m, double max_distance_m,
+                                Eigen::Vector3d& offset_m) const;
+  /// True when p's voxel or one of its six face neighbours holds a vertical line.
+  bool near_line(const Eigen::Vector3d& p_world_m) const;
   /// Drops the voxels whose centre is farther than max_distance_m from `sensor_world_m`.
   void remove_far_from(const Eigen::Vector3d& sensor_world_m);
 
@@ -70,7 +97,9 @@ class VoxelPlaneMap {
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();  // sum of outer products, same origin
     bool changed = false;                               // since its plane was fitted
     bool planar = false;
+    bool line = false;
     VoxelPlane plane;
+    VoxelLine vertical_line;
   };
 
   std::uint64_t key_of(const Eigen::Vector3d& p) const;
@@ -79,9 +108,13 @@ class VoxelPlaneMap {
   std::size_t slot_of(std::uint64_t key) const;  // its slot, or the empty slot to fill
   void rebuild_slots(std::size_t capacity);
   void fit(Voxel& voxel) const;
+  /// `visit(voxel)` for p's voxel, then its six face neighbours while it returns true.
+  template <typename Visit>
+  void visit_neighbourhood(const Eigen::Vector3d& p_world_m, Visit&& visit) const;
 
   VoxelPlaneMapConfig config_;
   double inverse_size_ = 1.0;
+  double min_line_cos_ = 1.0;  // cos(max_line_tilt_deg)
   std::vector<Voxel> voxels_;
   // Open addressing, the key beside the index: one cache miss per lookup.
   static constexpr std::uint64_t kEmptyKey = ~std::uint64_t(0);  // keys use 63 bits

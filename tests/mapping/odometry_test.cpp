@@ -107,7 +107,8 @@ TEST(Odometry, FlagsTheTranslationAlongACorridorAndKeepsThePredictionThere) {
     const OdometryResult result = odometry.add(revolution, truth.stamps_s[k], kPeriod);
     if (result.first) continue;
     ASSERT_TRUE(result.registered) << k << ": " << result.failure;
-    ASSERT_EQ(result.degenerate.size(), 1u) << k;
+    EXPECT_EQ(result.degenerate.size(), 1u)
+        << k << ": the weakest direction holds " << result.constraint_points[0] << " points";
     EXPECT_EQ(result.degenerate.front().name(), "x");
     EXPECT_FALSE(result.degenerate.front().rotation);
     flagged += 1;
