@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <utility>
 
 #include "sensor_model/errors.hpp"
@@ -31,6 +32,7 @@ struct ModelScratch {
   std::vector<int> region_start;         // region r holds ground[region_start[r], [r + 1])
   std::vector<int> region_of_point;
   std::vector<double> residuals;
+  std::vector<int> histogram, window;  // heights of the returns about a surface
 };
 
 ModelScratch& model_scratch() {
@@ -69,15 +71,18 @@ SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen:
     const double z = n.dot(p) + plane.height_m;
     const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
     if (std::abs(z - bend) > band_m) continue;
+    // The plane's terms fit the height above the bend; the curved surface's, the height.
     Eigen::Matrix<double, Terms, 1> row;
+    double target = z;
     if constexpr (Terms == 3) {
       row << 1.0, x, y;
+      target = z - bend;
     } else {
       row << 1.0, x, y, x * x, x * y, y * y;
     }
     normal.noalias() += row * row.transpose();
-    rhs += z * row;
-    sums.sum_z2 += z * z;
+    rhs += target * row;
+    sums.sum_z2 += target * target;
     sums.mean += Eigen::Vector2d(x, y);
     sums.spread += Eigen::Vector2d(x, y) * Eigen::Vector2d(x, y).transpose();
     ++sums.inliers;
@@ -142,12 +147,18 @@ GroundPlane wheel_plane(const GroundPlane& tangent, const Eigen::Vector3d& curva
 /// a trough the plane it stands on is the plane of its wheels on the surface (wheel_plane), not
 /// the best plane through the returns around it. `surface` gets the surface the fit ended on.
 /// Invalid when too few returns remain or they lie on a line.
+/// With `start_curvature` (a prior surface's d, e, f about `plane`) the plane's rounds fit its
+/// tangent under that bend, in a band about the bent surface (on a crest the returns within a
+/// band about a plane are not those of the surface under the car); the curved surface follows.
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
-                              const GroundModelConfig& config, VehicleSurface* surface = nullptr) {
+                              const GroundModelConfig& config, VehicleSurface* surface = nullptr,
+                              const Eigen::Vector3d* start_curvature = nullptr) {
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
+  const bool curved_start = start_curvature != nullptr && config.curved_vehicle_ground;
   int terms = 3;  // the plane first; then, converged, the curved surface in its band
-  Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  // d, e, f in the current plane's frame
+  // d, e, f in the current plane's frame
+  Eigen::Vector3d curvature = curved_start ? *start_curvature : Eigen::Vector3d::Zero();
   std::size_t last_inliers = 0;
   for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
     const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
@@ -199,24 +210,102 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
   return terms == 6 ? wheel_plane(plane, curvature, config.wheels) : plane;
 }
 
+/// The tangent plane at the sensor's foot of `surface` lowered by `lower_m` (<= 0), sensor frame.
+GroundPlane tangent_at_foot(const GroundSurface& surface, double lower_m) {
+  const auto& q = surface.coefficients;
+  const auto [x_axis, y_axis] = ground_axes(surface.plane.normal_sensor);
+  return plane_in_ground_frame(surface.plane, x_axis, y_axis, q(0) + lower_m, q(1), q(2));
+}
+
+/// The fitted surface about `target` (a plane near its tangent, the plane of the wheels or the
+/// remembered one): the target in the tangent's ground frame is z' = c0 + a x' + b y', so the
+/// surface is d x'^2 + e x'y' + f y'^2 - (c0 + a x' + b y') above it (the frames' tilt of a
+/// fraction of a degree neglected).
+GroundSurface surface_about(const GroundPlane& target, const VehicleSurface& fitted) {
+  const GroundPlane& tangent = fitted.tangent;
+  const auto [x_axis, y_axis] = ground_axes(tangent.normal_sensor);
+  const Eigen::Vector3d n(target.normal_sensor.dot(x_axis), target.normal_sensor.dot(y_axis),
+                          target.normal_sensor.dot(tangent.normal_sensor));
+  GroundSurface surface{target, {}};
+  surface.coefficients << -(tangent.height_m * n.z() - target.height_m) / n.z(), n.x() / n.z(),
+      n.y() / n.z(), fitted.curvature(0), fitted.curvature(1), fitted.curvature(2);
+  if (!surface.coefficients.allFinite()) surface.coefficients.setZero();
+  return surface;
+}
+
 /// The returns within the band of the surface and the vehicle's radius of the foot: the ground
-/// the surface under the vehicle was fitted on.
-void collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
-                             const VehicleSurface& surface, const GroundModelConfig& config,
-                             std::vector<Eigen::Vector3f>& out) {
+/// the surface under the vehicle was fitted on. Returns how many lie within the band of its
+/// tangent plane at the foot alone.
+std::size_t collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
+                                    const VehicleSurface& surface, const GroundModelConfig& config,
+                                    std::vector<Eigen::Vector3f>& out) {
   const GroundPlane& plane = surface.tangent;
   const Eigen::Vector3d& n = plane.normal_sensor;
   const auto [x_axis, y_axis] = ground_axes(n);
   const Eigen::Vector3d& d = surface.curvature;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
   out.clear();
+  std::size_t on_the_plane = 0;
   for (const Eigen::Vector3d& p : points) {
     const double x = x_axis.dot(p), y = y_axis.dot(p);
     if (x * x + y * y > radius2) continue;
+    const double above = n.dot(p) + plane.height_m;
     const double bend = d(0) * x * x + d(1) * x * y + d(2) * y * y;
-    if (std::abs(n.dot(p) + plane.height_m - bend) <= surface.band_m)
-      out.push_back(p.cast<float>());
+    if (std::abs(above - bend) <= surface.band_m) out.push_back(p.cast<float>());
+    if (std::abs(above) <= surface.band_m) ++on_the_plane;
   }
+  return on_the_plane;
+}
+
+constexpr double kLevelBinM = 0.01;
+
+/// The lowest height of a histogram of heights (kLevelBinM bins from -level_search_m) whose
+/// +-level_half_width_m window is a local maximum holding at least level_min_fraction of the
+/// fullest window's returns; none when the histogram is empty.
+std::optional<double> lowest_peak_m(const std::vector<int>& histogram, std::vector<int>& window,
+                                    const GroundModelConfig& config) {
+  const int bins = static_cast<int>(histogram.size());
+  const int half_window =
+      std::max(1, static_cast<int>(std::lround(config.level_half_width_m / kLevelBinM)));
+  window.resize(histogram.size());
+  int fullest = 0;
+  for (int b = 0; b < bins; ++b) {
+    int sum = 0;
+    for (int k = std::max(0, b - half_window); k <= std::min(bins - 1, b + half_window); ++k)
+      sum += histogram[static_cast<std::size_t>(k)];
+    window[static_cast<std::size_t>(b)] = sum;
+    fullest = std::max(fullest, sum);
+  }
+  if (fullest == 0) return std::nullopt;
+  int level = 0;
+  for (; level < bins; ++level) {
+    const int here = window[static_cast<std::size_t>(level)];
+    const bool peak = (level == 0 || here >= window[static_cast<std::size_t>(level - 1)]) &&
+                      (level == bins - 1 || here >= window[static_cast<std::size_t>(level + 1)]);
+    if (peak && here >= config.level_min_fraction * fullest) break;
+  }
+  return (level + 0.5) * kLevelBinM - config.level_search_m;
+}
+
+/// The lowest level of the returns about a curved prior surface (heights above the surface, not
+/// its plane: on a crest everything beside the car lies below its tangent plane), within the
+/// vehicle's radius: how far below the surface the lowest level lies (0 when it is the surface's).
+double lowest_surface_level_m(const std::vector<Eigen::Vector3d>& points,
+                              const GroundSurface& surface, const GroundModelConfig& config,
+                              std::vector<int>& histogram, std::vector<int>& window) {
+  const GroundPlane& plane = surface.plane;
+  const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
+  const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
+  histogram.assign(static_cast<std::size_t>(std::ceil(2.0 * config.level_search_m / kLevelBinM)),
+                   0);
+  for (const Eigen::Vector3d& p : points) {
+    const double x = x_axis.dot(p), y = y_axis.dot(p);
+    if (x * x + y * y > radius2) continue;
+    const double above = plane.signed_distance(p) - surface.height_at(x, y);
+    if (std::abs(above) >= config.level_search_m) continue;
+    ++histogram[static_cast<std::size_t>((above + config.level_search_m) / kLevelBinM)];
+  }
+  return lowest_peak_m(histogram, window, config).value_or(0.0);
 }
 
 /// The lowest level near the car: from `plane` (a rough ground plane), the returns within
@@ -227,12 +316,9 @@ void collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
 /// radius growing, so that a tilted seed's smear of the levels shrinks as the tilt is fixed.
 GroundPlane lowest_level(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
                          const GroundModelConfig& config) {
-  const double cm = 0.01;
-  const int bins = static_cast<int>(std::ceil(2.0 * config.level_search_m / cm));
-  const int half_window =
-      std::max(1, static_cast<int>(std::lround(config.level_half_width_m / cm)));
-  std::vector<int> histogram(static_cast<std::size_t>(bins));
-  std::vector<int> window(static_cast<std::size_t>(bins));
+  const std::size_t bins =
+      static_cast<std::size_t>(std::ceil(2.0 * config.level_search_m / kLevelBinM));
+  std::vector<int> histogram(bins), window(bins);
   for (const double fraction : {0.5, 0.75, 1.0}) {
     const double radius2 = std::pow(fraction * config.vehicle_radius_m, 2);
     for (int round = 0; round < 2; ++round) {
@@ -241,26 +327,11 @@ GroundPlane lowest_level(const std::vector<Eigen::Vector3d>& points, GroundPlane
         const double distance = plane.signed_distance(p);
         if (std::abs(distance) >= config.level_search_m) continue;
         if (foot_distance2(plane, p, distance) > radius2) continue;
-        ++histogram[static_cast<std::size_t>((distance + config.level_search_m) / cm)];
+        ++histogram[static_cast<std::size_t>((distance + config.level_search_m) / kLevelBinM)];
       }
-      int fullest = 0;
-      for (int b = 0; b < bins; ++b) {
-        int sum = 0;
-        for (int k = std::max(0, b - half_window); k <= std::min(bins - 1, b + half_window); ++k)
-          sum += histogram[static_cast<std::size_t>(k)];
-        window[static_cast<std::size_t>(b)] = sum;
-        fullest = std::max(fullest, sum);
-      }
-      if (fullest == 0) return plane;
-      int level = 0;
-      for (; level < bins; ++level) {
-        const int here = window[static_cast<std::size_t>(level)];
-        const bool peak =
-            (level == 0 || here >= window[static_cast<std::size_t>(level - 1)]) &&
-            (level == bins - 1 || here >= window[static_cast<std::size_t>(level + 1)]);
-        if (peak && here >= config.level_min_fraction * fullest) break;
-      }
-      const double level_m = (level + 0.5) * cm - config.level_search_m;
+      const std::optional<double> lowest = lowest_peak_m(histogram, window, config);
+      if (!lowest) return plane;
+      const double level_m = *lowest;
       // Least squares on the level's returns.
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
@@ -424,17 +495,33 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
   return continues ? plane : continued;
 }
 
-/// Every region's plane, ring by ring from the car out.
+/// The tangent plane of the surface about the car at ground-frame (x', y').
+RegionPlane tangent_of(const GroundSurface& surface, double x_m, double y_m, int points) {
+  const auto& q = surface.coefficients;
+  const double slope_x = q(1) + 2.0 * q(3) * x_m + q(4) * y_m;
+  const double slope_y = q(2) + q(4) * x_m + 2.0 * q(5) * y_m;
+  return {slope_x, slope_y, surface.height_at(x_m, y_m) - slope_x * x_m - slope_y * y_m, points,
+          true};
+}
+
+/// Every region's plane, ring by ring from the car out. Within the vehicle's radius a region
+/// continues the surface about the car (its tangent at the region's middle), beyond it the
+/// region inside it: on a crest the car hides the road within ~16 m ahead, and the road beyond
+/// continues the surface, not the plane under the car.
 void fit_regions(const GroundModelConfig& config, const PlaneLimits& limits, ModelScratch& scratch,
                  GroundModel& model) {
-  const RegionPlane vehicle_plane{0.0, 0.0, 0.0, model.under_vehicle.support, true};
   for (std::size_t ring = 0; ring < model.ring_sectors.size(); ++ring) {
     const int sectors = model.ring_sectors[ring];
     const int first = model.ring_first_region[ring];
+    const bool on_the_surface = model.ring_edges_m[ring + 1] <= config.vehicle_radius_m;
+    const double middle_m = 0.5 * (model.ring_edges_m[ring] + model.ring_edges_m[ring + 1]);
     for (int sector = 0; sector < sectors; ++sector) {
       const double angle = (sector + 0.5) * 2.0 * std::numbers::pi / sectors;
-      const RegionPlane* inner = &vehicle_plane;
-      if (ring > 0) {
+      const RegionPlane surface_plane =
+          tangent_of(model.surface, middle_m * std::cos(angle), middle_m * std::sin(angle),
+                     model.under_vehicle.support);
+      const RegionPlane* inner = &surface_plane;
+      if (!on_the_surface && ring > 0) {
         const int inner_sectors = model.ring_sectors[ring - 1];
         const int inner_sector = std::min(
             inner_sectors - 1, static_cast<int>(angle / (2.0 * std::numbers::pi / inner_sectors)));
@@ -445,6 +532,32 @@ void fit_regions(const GroundModelConfig& config, const PlaneLimits& limits, Mod
       model.regions[r] =
           fit_region(scratch.ground.data() + begin, scratch.region_start[r + 1] - begin,
                      static_cast<int>(ring), angle, *inner, config, limits, scratch.residuals);
+    }
+  }
+}
+
+/// Appends to model.vehicle_returns the returns of the fitted regions beyond the vehicle's radius
+/// and within memory.remember_radius_m that lie within min_band_m of their region's plane.
+void remember_region_returns(const GroundModelConfig& config, const ModelScratch& scratch,
+                             GroundModel& model) {
+  if (!config.memory.enabled) return;
+  const Eigen::Isometry3d T_sensor_ground = model.T_ground_sensor.inverse();
+  for (std::size_t ring = 0; ring < model.ring_sectors.size(); ++ring) {
+    if (model.ring_edges_m[ring + 1] <= config.vehicle_radius_m) continue;
+    if (model.ring_edges_m[ring] >= config.memory.remember_radius_m) break;
+    const double inner2 = config.vehicle_radius_m * config.vehicle_radius_m;
+    const double outer2 = config.memory.remember_radius_m * config.memory.remember_radius_m;
+    for (int sector = 0; sector < model.ring_sectors[ring]; ++sector) {
+      const int r = model.ring_first_region[ring] + sector;
+      const RegionPlane& plane = model.regions[static_cast<std::size_t>(r)];
+      if (!plane.fitted) continue;
+      for (int k = scratch.region_start[r]; k < scratch.region_start[r + 1]; ++k) {
+        const Eigen::Vector3d& p = scratch.ground[static_cast<std::size_t>(k)];
+        const double radius2 = p.x() * p.x() + p.y() * p.y();
+        if (radius2 <= inner2 || radius2 > outer2) continue;
+        if (std::abs(p.z() - plane.height_at(p.x(), p.y())) <= config.min_band_m)
+          model.vehicle_returns.push_back((T_sensor_ground * p).cast<float>());
+      }
     }
   }
 }
@@ -522,6 +635,8 @@ void GroundMemoryConfig::validate() const {
                 footprint_radius_m, ">= cell_m");
   require_field("GroundMemoryConfig", min_cells >= 3, "min_cells", min_cells, ">= 3");
   require_field("GroundMemoryConfig", min_extent_m >= 0.0, "min_extent_m", min_extent_m, ">= 0");
+  require_field("GroundMemoryConfig", remember_radius_m >= 0.0, "remember_radius_m",
+                remember_radius_m, ">= 0");
   require_field("GroundMemoryConfig", forget_radius_m >= footprint_radius_m, "forget_radius_m",
                 forget_radius_m, ">= footprint_radius_m");
   require_field("GroundMemoryConfig", max_age_s > 0.0, "max_age_s", max_age_s, "> 0");
@@ -552,9 +667,43 @@ double GroundModel::height_above_ground(const Eigen::Vector3d& p_ground) const {
          regions[static_cast<std::size_t>(region)].height_at(p_ground.x(), p_ground.y());
 }
 
+double GroundSurface::height_at(double x_m, double y_m) const {
+  const auto& q = coefficients;
+  return q(0) + q(1) * x_m + q(2) * y_m + q(3) * x_m * x_m + q(4) * x_m * y_m + q(5) * y_m * y_m;
+}
+
+GroundSurface moved(const GroundSurface& surface, const Eigen::Isometry3d& T_old_new) {
+  const GroundPlane& old_plane = surface.plane;
+  if (!old_plane.valid) return surface;
+  GroundSurface out;
+  out.plane = plane_from_normal(T_old_new.linear().transpose() * old_plane.normal_sensor,
+                                old_plane.signed_distance(T_old_new.translation()));
+  // New ground-frame (x', y') -> old ground-frame u = t + M (x', y'); the surface s(u) =
+  // c + g.u + u'Qu is then c + g.t + t'Qt + (M'(g + 2Qt)).(x', y') + (x', y')'(M'QM)(x', y').
+  const auto [x_old, y_old] = ground_axes(old_plane.normal_sensor);
+  const auto [x_new, y_new] = ground_axes(out.plane.normal_sensor);
+  const Eigen::Vector3d foot_old = -old_plane.height_m * old_plane.normal_sensor;
+  const Eigen::Vector3d foot_new = T_old_new * (-out.plane.height_m * out.plane.normal_sensor);
+  const Eigen::Vector3d x_new_old = T_old_new.linear() * x_new;
+  const Eigen::Vector3d y_new_old = T_old_new.linear() * y_new;
+  Eigen::Matrix2d M;
+  M << x_old.dot(x_new_old), x_old.dot(y_new_old), y_old.dot(x_new_old), y_old.dot(y_new_old);
+  const Eigen::Vector2d t(x_old.dot(foot_new - foot_old), y_old.dot(foot_new - foot_old));
+  const auto& q = surface.coefficients;
+  const Eigen::Vector2d g(q(1), q(2));
+  Eigen::Matrix2d Q;
+  Q << q(3), 0.5 * q(4), 0.5 * q(4), q(5);
+  const Eigen::Vector2d g_new = M.transpose() * (g + 2.0 * Q * t);
+  const Eigen::Matrix2d Q_new = M.transpose() * Q * M;
+  out.coefficients << surface.height_at(t.x(), t.y()), g_new.x(), g_new.y(), Q_new(0, 0),
+      2.0 * Q_new(0, 1), Q_new(1, 1);
+  return out;
+}
+
 GroundModel estimate_ground_model(const sensor::Revolution& revolution,
                                   const GroundModelConfig& config, const PlaneLimits& limits,
-                                  const GroundPlane* prior, const GroundPlane* remembered) {
+                                  const GroundPlane* prior, const GroundPlane* remembered,
+                                  const GroundSurface* prior_surface) {
   config.validate();
   limits.validate();
   ModelScratch& scratch = model_scratch();
@@ -570,15 +719,37 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   GroundModel model;
   VehicleSurface surface;
   const std::vector<Eigen::Vector3d>* fitted_on = &scratch.points;
+  if (prior_surface != nullptr && prior_surface->plane.valid) prior = &prior_surface->plane;
   if (prior != nullptr && prior->valid) {
     gather_vehicle_returns(scratch.points, *prior, config, scratch.vehicle);
     fitted_on = &scratch.vehicle;
-    model.under_vehicle = fit_vehicle_plane(scratch.vehicle, *prior, config, &surface);
+    if (prior_surface != nullptr && prior == &prior_surface->plane) {
+      // The fit starts on the prior's surface: its tangent at the foot and its bend.
+      const Eigen::Vector3d curvature = prior_surface->coefficients.tail<3>();
+      GroundPlane start = tangent_at_foot(*prior_surface, 0.0);
+      if (!start.valid) start = *prior;
+      model.under_vehicle = fit_vehicle_plane(scratch.vehicle, start, config, &surface, &curvature);
+    } else {
+      model.under_vehicle = fit_vehicle_plane(scratch.vehicle, *prior, config, &surface);
+    }
     // A level below the prior's (the road, the prior having started on a pavement) replaces it
-    // when it is as flat as the prior's fit (not terrain falling away beside a crest).
+    // when it is as flat as the prior's fit (not terrain falling away beside a crest). With a
+    // prior surface, the level is searched about the surface and the fit starts on it, lowered.
     VehicleSurface lower_surface;
-    const GroundPlane lower = fit_vehicle_plane(
-        scratch.vehicle, lowest_level(scratch.vehicle, *prior, config), config, &lower_surface);
+    GroundPlane lower;
+    if (prior_surface != nullptr && prior == &prior_surface->plane) {
+      const double level_m = lowest_surface_level_m(scratch.vehicle, *prior_surface, config,
+                                                    scratch.histogram, scratch.window);
+      if (level_m < -config.min_band_m) {
+        const Eigen::Vector3d curvature = prior_surface->coefficients.tail<3>();
+        const GroundPlane start = tangent_at_foot(*prior_surface, level_m);
+        if (start.valid)
+          lower = fit_vehicle_plane(scratch.vehicle, start, config, &lower_surface, &curvature);
+      }
+    } else {
+      lower = fit_vehicle_plane(scratch.vehicle, lowest_level(scratch.vehicle, *prior, config),
+                                config, &lower_surface);
+    }
     if (lower.valid && model.under_vehicle.valid &&
         lower.height_m > model.under_vehicle.height_m + config.min_band_m &&
         lower.residual <= model.under_vehicle.residual) {
@@ -609,7 +780,15 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     model.under_vehicle.failure = model.failure;
     return model;
   }
-  collect_vehicle_returns(*fitted_on, surface, config, model.vehicle_returns);
+  const std::size_t on_the_plane =
+      collect_vehicle_returns(*fitted_on, surface, config, model.vehicle_returns);
+  // The bend is the surface's only where the plane does not hold its returns (a crest, a
+  // trough) and the surface holds them within its band (a compromise through a road and its
+  // raised pavements does not): a bend fitted on a road between pavements is noise, and carried
+  // to the next revolution its band would take the pavements in.
+  const bool bent = static_cast<double>(model.vehicle_returns.size()) >=
+                        config.min_bend_gain * static_cast<double>(on_the_plane) &&
+                    config.band_sigmas * model.under_vehicle.residual <= config.prior_band_m;
   if (remembered != nullptr && remembered->valid &&
       angle_between(remembered->normal_sensor, model.under_vehicle.normal_sensor) <=
           config.max_prior_change_deg * kRadiansPerDegree &&
@@ -622,6 +801,8 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     model.remembered = true;
   }
   model.valid = true;
+  model.surface = surface_about(model.under_vehicle, surface);
+  if (!bent) model.surface.coefficients.setZero();
   model.T_ground_sensor = plane_from_sensor(model.under_vehicle);
 
   // The returns of every region, in the ground frame, grouped by region (counting sort).
@@ -643,6 +824,7 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     if (region >= 0) scratch.ground[next[region]++] = model.T_ground_sensor * scratch.points[k];
   }
   fit_regions(config, limits, scratch, model);
+  remember_region_returns(config, scratch, model);
   return model;
 }
 

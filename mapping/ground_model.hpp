@@ -49,9 +49,13 @@ struct GroundMemoryConfig {
   double footprint_radius_m = 2.0;  // the cells about the wheels' centre a surface is fitted on
   int min_cells = 12;               // fewer remembered there (at rest, at the start): none
   double min_extent_m = 0.3;        // the cells' RMS spread on both axes, at least
-  double forget_radius_m = 20.0;    // cells farther from the car are forgotten ...
-  double max_age_s = 5.0;           // ... and cells not seen again for this long
-  void validate() const;            // throws ConfigError naming the field and the allowed range
+  // Beyond the vehicle's radius, the returns within GroundModelConfig::min_band_m of their
+  // fitted region's plane are remembered too, out to this: on a crest or a climb the car hides
+  // the road within ~16 m ahead, so the road it drives onto was last seen farther out.
+  double remember_radius_m = 30.0;
+  double forget_radius_m = 30.0;  // cells farther from the car are forgotten ...
+  double max_age_s = 5.0;         // ... and cells not seen again for this long
+  void validate() const;          // throws ConfigError naming the field and the allowed range
 };
 
 /// Where the car's wheels are, in the ground frame of the sensor (X' the sensor's x axis on the
@@ -79,6 +83,9 @@ struct GroundModelConfig {
   int min_inliers = 200;              // fewer: no plane (the bootstrap is tried, then it fails)
   double min_extent_m = 1.0;          // inliers must spread this far (RMS) on both plane axes
   double max_prior_change_deg = 5.0;  // a fit turned farther from its prior is refused
+  // The surface's bend is carried to the next revolution (and the regions within the vehicle's
+  // radius follow it) when its band holds this many times the returns of its tangent plane's.
+  double min_bend_gain = 1.25;
   // Seeded, the fits take at most this many returns near the car, evenly strided (an HDL-64E
   // sees ~60,000 there; the plane of 20,000 is within 0.2 mm of theirs at 2 cm noise).
   int max_vehicle_returns = 20000;
@@ -111,6 +118,23 @@ struct GroundModelConfig {
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 
+/// The ground surface about the car: z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 in the
+/// ground frame of `plane` (X' the sensor's x axis on it, origin the sensor's foot). The next
+/// revolution's fit starts from it (moved by the car's motion): on a crest or a climb the
+/// returns near the car are seen only where the surface has bent away from any plane (the car
+/// hides the ground within ~4 m beside it and ~9 m ahead and behind), so a band about the prior's
+/// plane alone holds no returns of the surface under the car.
+struct GroundSurface {
+  GroundPlane plane;
+  Eigen::Matrix<double, 6, 1> coefficients = Eigen::Matrix<double, 6, 1>::Zero();  // c a b d e f
+  double height_at(double x_m, double y_m) const;
+};
+
+/// `surface` (in the sensor frame of a revolution) in the sensor frame of another revolution,
+/// the sensor at `T_old_new` (its pose in the old sensor frame): the same plane and the same
+/// surface, in the new ground frame.
+GroundSurface moved(const GroundSurface& surface, const Eigen::Isometry3d& T_old_new);
+
 /// One region's ground in the ground frame: z' = slope_x x' + slope_y y' + offset_m.
 struct RegionPlane {
   double slope_x = 0.0, slope_y = 0.0, offset_m = 0.0;
@@ -127,8 +151,10 @@ struct GroundModel {
   GroundPlane under_vehicle;  // the plane the car stands on, sensor frame
   bool from_prior = false;    // seeded by the prior (false: by the bootstrap)
   bool remembered = false;    // under_vehicle is the remembered plane (GroundMemory)
-  // The returns the surface under the vehicle was fitted on (within its last band), sensor
-  // frame: what GroundMemory remembers.
+  GroundSurface surface;      // the fitted surface about the car, about under_vehicle
+  // The returns the surface under the vehicle was fitted on (within its last band), then those
+  // of the fitted regions out to memory.remember_radius_m within min_band_m of their planes,
+  // sensor frame: what GroundMemory remembers.
   std::vector<Eigen::Vector3f> vehicle_returns;
   Eigen::Isometry3d T_ground_sensor = Eigen::Isometry3d::Identity();  // p_ground = T p_sensor
   // Regions ring by ring from the car out, each ring's sectors counter-clockwise from +X'.
@@ -147,12 +173,15 @@ struct GroundModel {
 /// The ground model of one revolution. `prior` (may be null or invalid): the plane the car stood
 /// on in the previous revolution, in this revolution's sensor frame. `remembered` (may be null
 /// or invalid): the plane under the car as GroundMemory remembers it, in the same frame; it
-/// replaces the fit of the plane under the vehicle when it is near it. Invalid with a failure
-/// message when no plane under the vehicle is found; never NaN.
+/// replaces the fit of the plane under the vehicle when it is near it. `prior_surface` (may be
+/// null; its plane is then `prior`): the previous revolution's surface about the car, moved, whose
+/// band the fit starts in. Invalid with a failure message when no plane under the vehicle is
+/// found; never NaN.
 GroundModel estimate_ground_model(const sensor::Revolution& revolution,
                                   const GroundModelConfig& config, const PlaneLimits& limits = {},
                                   const GroundPlane* prior = nullptr,
-                                  const GroundPlane* remembered = nullptr);
+                                  const GroundPlane* remembered = nullptr,
+                                  const GroundSurface* prior_surface = nullptr);
 
 class GroundMemory {
  public:

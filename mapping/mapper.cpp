@@ -222,16 +222,13 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
   // The plane and the local maps of the deskewed revolution, on the ground under it. The
   // regional model's prior is the last plane moved by the odometry's motion since (seeded by
   // the pose), else the last plane as it was in the sensor frame.
-  GroundPlane prior = ground_prior_;
-  if (prior.valid && result.registered && have_prior_pose_) {
-    const Eigen::Isometry3d T_prior_current = T_world_prior_.inverse() * result.T_world_sensor;
-    prior = plane_from_normal(T_prior_current.linear().transpose() * ground_prior_.normal_sensor,
-                              ground_prior_.signed_distance(T_prior_current.translation()));
-  }
+  GroundSurface prior{ground_prior_, ground_surface_};
+  if (prior.plane.valid && result.registered && have_prior_pose_)
+    prior = moved(prior, T_world_prior_.inverse() * result.T_world_sensor);
   std::optional<Eigen::Isometry3d> T_map_registered;  // the ground memory's pose
   if (result.registered && T_map_world_) T_map_registered = *T_map_world_ * result.T_world_sensor;
-  auto labels =
-      ground_and_labels(deskewed_, &prior, result, T_map_registered ? &*T_map_registered : nullptr);
+  auto labels = ground_and_labels(deskewed_, &prior.plane, result,
+                                  T_map_registered ? &*T_map_registered : nullptr, &prior);
   if (result.plane.valid) {
     ground_prior_ = result.plane;
     T_world_prior_ = result.T_world_sensor;
@@ -275,7 +272,8 @@ void Mapper::add_by_odometry(const sensor::Revolution& input, RevolutionResult& 
 std::vector<std::uint8_t> Mapper::ground_and_labels(const sensor::Revolution& revolution,
                                                     const GroundPlane* prior,
                                                     RevolutionResult& result,
-                                                    const Eigen::Isometry3d* T_map_sensor) {
+                                                    const Eigen::Isometry3d* T_map_sensor,
+                                                    const GroundSurface* prior_surface) {
   auto start = Clock::now();
   GroundModel ground;
   if (config_.plane.method == PlaneMethod::kRegional) {
@@ -284,7 +282,8 @@ std::vector<std::uint8_t> Mapper::ground_and_labels(const sensor::Revolution& re
     if (remember && prior != nullptr && prior->valid)
       remembered = ground_memory_->plane_under(*T_map_sensor, *prior, result.stamp_s);
     ground = estimate_ground_model(revolution, config_.plane.regional, config_.plane.limits, prior,
-                                   &remembered);
+                                   &remembered, prior_surface);
+    if (ground.valid) ground_surface_ = ground.surface.coefficients;
     if (remember && ground.valid)
       ground_memory_->add(ground.vehicle_returns, *T_map_sensor, result.stamp_s);
     result.plane = ground.under_vehicle;

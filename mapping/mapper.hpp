@@ -129,6 +129,9 @@ class Mapper {
   // kRegional: the plane the car stood on in the last revolution that had one, the next one's
   // prior (the head is fixed to the car: in the sensor frame it moves little).
   GroundPlane ground_prior_;
+  // kRegional: the surface about the car about ground_prior_ (its coefficients), the next fit's
+  // start with the odometry.
+  Eigen::Matrix<double, 6, 1> ground_surface_ = Eigen::Matrix<double, 6, 1>::Zero();
   // kOdometry: the pose of the revolution ground_prior_ came from, if registered.
   Eigen::Isometry3d T_world_prior_ = Eigen::Isometry3d::Identity();
   bool have_prior_pose_ = false;
@@ -139,10 +142,12 @@ class Mapper {
   /// The revolution's plane (the regional model seeded by `prior`, else the configured plane
   /// method) into result.plane, and its segmentation labels. With `T_map_sensor` (the
   /// odometry's registered pose) the ground memory gives the plane under the car where it
-  /// remembers it, and remembers this revolution's ground.
+  /// remembers it, and remembers this revolution's ground. `prior_surface` (may be null): the
+  /// regional model's start (its plane replaces `prior`); the fitted one goes to ground_surface_.
   std::vector<std::uint8_t> ground_and_labels(const sensor::Revolution& revolution,
                                               const GroundPlane* prior, RevolutionResult& result,
-                                              const Eigen::Isometry3d* T_map_sensor = nullptr);
+                                              const Eigen::Isometry3d* T_map_sensor = nullptr,
+                                              const GroundSurface* prior_surface = nullptr);
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;

@@ -290,6 +290,92 @@ TEST(GroundMemory, GivesThePlaneUnderTheWheelsOnACrest) {
   EXPECT_GT(std::abs(without.height_m), 0.02);  // the surface through the banks sits 5 cm off
 }
 
+// A dome like the hills' crests (radius 64 m along and across the road) with the car's body
+// hiding the ground within 12 m ahead and behind and 4 m beside it, as on the simulated hills:
+// every return near the car lies where the surface has bent away from the plane under it. Driving
+// over it, each revolution seeded by the last one's surface moved by the car's motion stays on the
+// surface; seeded by the last plane alone, the band about that plane holds almost nothing of it
+// and the fit slides onto a patch of the slope beside the road.
+TEST(GroundModel, ADomeSeededByTheLastSurfaceStaysUnderTheWheels) {
+  constexpr double kRadiusM = 64.0;
+  test::SyntheticScene scene;
+  scene.terrain = [](double x, double y) { return -(x * x + y * y) / (2.0 * kRadiusM); };
+  const auto normal_at = [](double x, double y) {
+    return Eigen::Vector3d(x / kRadiusM, y / kRadiusM, 1.0).normalized();
+  };
+  const auto pose_at_x = [&](double x) {
+    const Eigen::Vector3d n = normal_at(x, 0.0);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n).matrix();
+    T.translation() = Eigen::Vector3d(x, 0.0, scene.terrain(x, 0.0)) + 1.73 * n;
+    return T;
+  };
+  // The truth: the plane through the four wheels' contact points with their mean normal.
+  const WheelFootprint wheels;
+  const auto truth_at_x = [&](double x) {
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero(), contact = Eigen::Vector3d::Zero();
+    for (const double along : {-0.5 * wheels.wheelbase_m, 0.5 * wheels.wheelbase_m}) {
+      for (const double across : {-0.5 * wheels.track_m, 0.5 * wheels.track_m}) {
+        const double wx = x + wheels.center_x_m + along;
+        normal += normal_at(wx, across);
+        contact += Eigen::Vector3d(wx, across, scene.terrain(wx, across));
+      }
+    }
+    normal.normalize();
+    contact /= 4.0;
+    const Eigen::Isometry3d T = pose_at_x(x);
+    return std::pair{Eigen::Vector3d(T.linear().transpose() * normal),
+                     normal.dot(T.translation() - contact)};
+  };
+  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
+    std::erase_if(revolution.points, [](const sensor::Point& p) {
+      return std::abs(p.x_m) < 12.0 && std::abs(p.y_m) < 4.0;
+    });
+    return revolution;
+  };
+  const auto [n_start, h_start] = truth_at_x(-8.0);
+  // The car comes from where it knew the surface under it (its bend -1 / (2 R) both ways).
+  GroundSurface with_surface{plane_from_normal(n_start, h_start), {}};
+  GroundSurface plane_only = with_surface;
+  with_surface.coefficients << 0.0, 0.0, 0.0, -0.5 / kRadiusM, 0.0, -0.5 / kRadiusM;
+  PlaneError surface_error{}, plane_error{};
+  double worst_surface_deg = 0.0, worst_surface_m = 0.0;
+  int plane_found = 0;  // revolutions the plane-seeded fit found the plane within 0.1 deg
+  for (int step = 1; step <= 16; ++step) {
+    const double x = -8.0 + 0.5 * step;
+    test::SyntheticSensor sensor;
+    sensor.T_world_sensor = pose_at_x(x);
+    sensor.noise_m = 0.03;
+    sensor.azimuth_step_deg = 0.35;
+    sensor.seed = static_cast<unsigned>(step);
+    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const Eigen::Isometry3d T_old_new = pose_at_x(x - 0.5).inverse() * sensor.T_world_sensor;
+    const GroundSurface surface_prior = moved(with_surface, T_old_new);
+    const GroundPlane plane_prior = moved(plane_only, T_old_new).plane;
+    const GroundModel seeded =
+        estimate_ground_model(revolution, {}, {}, nullptr, nullptr, &surface_prior);
+    const GroundModel by_plane = estimate_ground_model(revolution, {}, {}, &plane_prior);
+    ASSERT_TRUE(seeded.valid) << seeded.failure;
+    with_surface = seeded.surface;
+    const auto [n_true, h_true] = truth_at_x(x);
+    surface_error = error_against(seeded.under_vehicle, n_true, h_true);
+    if (by_plane.valid) {
+      plane_only = {by_plane.under_vehicle, {}};
+      plane_error = error_against(plane_only.plane, n_true, h_true);
+    }
+    plane_found += by_plane.valid && plane_error.normal_deg < 0.1 ? 1 : 0;
+    worst_surface_deg = std::max(worst_surface_deg, surface_error.normal_deg);
+    worst_surface_m = std::max(worst_surface_m, std::abs(surface_error.height_m));
+  }
+  std::cout << "dome: seeded by the last surface, worst " << worst_surface_deg << " deg, "
+            << 1e3 * worst_surface_m
+            << " mm; seeded by the last plane, the plane within 0.1 deg in " << plane_found
+            << " of 16 revolutions\n";
+  EXPECT_LT(worst_surface_deg, 0.1);
+  EXPECT_LT(worst_surface_m, 0.005);
+  EXPECT_EQ(plane_found, 0);
+}
+
 TEST(GroundModel, KittiScansStandAtTheSensorHeight) {
   ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   for (const sensor::Revolution& scan : test::kitti_scans()) {
