@@ -237,32 +237,37 @@ Vector6d difference(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) 
   return step;
 }
 
-/// The robust weights of the correspondences at pose T whose plane faces the translation
-/// `direction` (|n . u| >= 0.5), or whose vertical line lies across it (a line holds every
-/// translation across it).
-double facing_points(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
-                     const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
-                     const Eigen::Vector3d& direction) {
+/// For each translation of `directions`, the robust weights of the correspondences at pose T
+/// whose plane faces it (|n . u| >= 0.5), or whose vertical line lies across it (a line holds
+/// every translation across it). One pass over the samples for all the directions.
+std::vector<double> facing_points(const VoxelPlaneMap& map,
+                                  const std::vector<Eigen::Vector3d>& samples,
+                                  const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
+                                  const std::vector<Eigen::Vector3d>& directions) {
   const double kernel2 = kernel_m * kernel_m;
-  double sum = 0.0;
+  std::vector<double> sums(directions.size(), 0.0);
+  if (directions.empty()) return sums;
   for (const Eigen::Vector3d& sample : samples) {
     const Eigen::Vector3d p = T * sample;
     double r = 0.0;
-    double facing = 0.0;
-    if (const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r)) {
-      facing = std::abs(plane->normal.dot(direction));
-    } else {
+    const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r);
+    const VoxelLine* line = nullptr;
+    if (plane == nullptr) {
       Eigen::Vector3d offset;
-      const VoxelLine* line = map.nearest_line(p, threshold_m, offset);
+      line = map.nearest_line(p, threshold_m, offset);
       if (line == nullptr) continue;
       r = offset.norm();
-      facing = std::sqrt(std::max(0.0, 1.0 - std::pow(line->direction.dot(direction), 2)));
     }
-    if (facing < 0.5) continue;
     const double w = kernel2 / (kernel2 + r * r);
-    sum += w * w;
+    for (std::size_t d = 0; d < directions.size(); ++d) {
+      const double facing =
+          plane != nullptr
+              ? std::abs(plane->normal.dot(directions[d]))
+              : std::sqrt(std::max(0.0, 1.0 - std::pow(line->direction.dot(directions[d]), 2)));
+      if (facing >= 0.5) sums[d] += w * w;
+    }
   }
-  return sum;
+  return sums;
 }
 
 /// What the correspondences constrain, in matched points of full weight, from the eigenvalues
@@ -281,19 +286,29 @@ struct Constraints {
   // Translations below kFacingCheck x floor are checked for planes facing them.
   static constexpr double kFacingCheck = 10.0;
 
-  /// `facing(u)`: the matched points whose plane faces the translation u (see facing_points).
+  /// `facing(directions)`: for each translation, the matched points whose plane faces it (see
+  /// facing_points).
   template <typename Facing>
   Constraints(const System& system, double lever_m, double floor, double min_facing,
               Facing&& facing) {
     const Vector6d scale = lever_scale(lever_m);
     eigen.compute(scale.asDiagonal() * system.H * scale.asDiagonal());
+    // A weak translation: many planes tilted slightly along it (the walls of a corridor, each
+    // normal a degree or two off) add up to an eigenvalue that no plane facing it supports.
+    std::vector<int> weak;
+    std::vector<Eigen::Vector3d> weak_directions;
     for (int i = 0; i < 6; ++i) {
       const Vector6d v = eigen.eigenvectors().col(i);
+      if (eigen.eigenvalues()[i] >= kFacingCheck * floor || is_rotation(v)) continue;
+      weak.push_back(i);
+      weak_directions.push_back(v.head<3>().normalized());
+    }
+    const std::vector<double> facing_sums = facing(weak_directions);
+    for (int i = 0; i < 6; ++i) {
       bool held = eigen.eigenvalues()[i] >= floor;
-      // A weak translation: many planes tilted slightly along it (the walls of a corridor, each
-      // normal a degree or two off) add up to an eigenvalue that no plane facing it supports.
-      if (eigen.eigenvalues()[i] < kFacingCheck * floor && !is_rotation(v)) {
-        const double facing_points = facing(v.head<3>().normalized());
+      const auto w = std::find(weak.begin(), weak.end(), i);
+      if (w != weak.end()) {
+        const double facing_points = facing_sums[std::size_t(w - weak.begin())];
         held = held && facing_points >= floor;
         if (facing_points < min_facing) unfaced_indices.push_back(i);
       }
@@ -365,9 +380,9 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
     return Constraints(
         system, config_.degenerate_lever_m,
         std::max(config_.degenerate_points, config_.degenerate_ratio * system.weight),
-        config_.min_facing_points, [&](const Eigen::Vector3d& direction) {
+        config_.min_facing_points, [&](const std::vector<Eigen::Vector3d>& directions) {
           return facing_points(map, samples, result.T_world_sensor, threshold_m, kernel_m,
-                               direction);
+                               directions);
         });
   };
   // Gauss-Newton with the prediction as a prior (prior_step): a direction the geometry holds
