@@ -173,9 +173,20 @@ namespace {
 
 /// The normal equations at pose T: point-to-plane residuals within threshold_m, Geman-McClure
 /// weights of scale kernel_m, Jacobians of the perturbation about the sensor's position.
+/// One sample's correspondence, kept for the facing count (facing_points): its plane's normal
+/// or its line's direction, and its robust weight (0: no correspondence).
+struct SampleMatch {
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  double weight = 0.0;
+  bool line = false;
+};
+
+/// The system of the samples at pose T; `matches` gets each sample's correspondence.
 System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
-                  const Eigen::Isometry3d& T, double threshold_m, double kernel_m) {
+                  const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
+                  std::vector<SampleMatch>& matches) {
   const double kernel2 = kernel_m * kernel_m;
+  matches.assign(samples.size(), SampleMatch{});
   const Eigen::Vector3d sensor_world = T.translation();
   // A deterministic reduction: the same sums in the same order at any thread count.
   return tbb::parallel_deterministic_reduce(
@@ -197,6 +208,7 @@ System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& 
             const double w = kernel2 / (kernel2 + r * r);
             weight = w * w;  // Geman-McClure
             add_residual(plane->normal, r, weight);
+            matches[k] = {plane->normal, weight, false};
           } else {
             // Point-to-line: the offset from the line in two directions across it.
             Eigen::Vector3d offset;
@@ -210,6 +222,7 @@ System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& 
             const Eigen::Vector3d across2 = line->direction.cross(across);
             add_residual(across, across.dot(offset), weight);
             add_residual(across2, across2.dot(offset), weight);
+            matches[k] = {line->direction, weight, true};
           }
           sum.residual2 += r * r;
           sum.weight += weight;
@@ -237,34 +250,20 @@ Vector6d difference(const Eigen::Isometry3d& from, const Eigen::Isometry3d& to) 
   return step;
 }
 
-/// For each translation of `directions`, the robust weights of the correspondences at pose T
-/// whose plane faces it (|n . u| >= 0.5), or whose vertical line lies across it (a line holds
-/// every translation across it). One pass over the samples for all the directions.
-std::vector<double> facing_points(const VoxelPlaneMap& map,
-                                  const std::vector<Eigen::Vector3d>& samples,
-                                  const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
+/// For each translation of `directions`, the robust weights of the correspondences whose plane
+/// faces it (|n . u| >= 0.5), or whose vertical line lies across it (a line holds every
+/// translation across it).
+std::vector<double> facing_points(const std::vector<SampleMatch>& matches,
                                   const std::vector<Eigen::Vector3d>& directions) {
-  const double kernel2 = kernel_m * kernel_m;
   std::vector<double> sums(directions.size(), 0.0);
   if (directions.empty()) return sums;
-  for (const Eigen::Vector3d& sample : samples) {
-    const Eigen::Vector3d p = T * sample;
-    double r = 0.0;
-    const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r);
-    const VoxelLine* line = nullptr;
-    if (plane == nullptr) {
-      Eigen::Vector3d offset;
-      line = map.nearest_line(p, threshold_m, offset);
-      if (line == nullptr) continue;
-      r = offset.norm();
-    }
-    const double w = kernel2 / (kernel2 + r * r);
+  for (const SampleMatch& match : matches) {
+    if (match.weight == 0.0) continue;
     for (std::size_t d = 0; d < directions.size(); ++d) {
       const double facing =
-          plane != nullptr
-              ? std::abs(plane->normal.dot(directions[d]))
-              : std::sqrt(std::max(0.0, 1.0 - std::pow(line->direction.dot(directions[d]), 2)));
-      if (facing >= 0.5) sums[d] += w * w;
+          match.line ? std::sqrt(std::max(0.0, 1.0 - std::pow(match.axis.dot(directions[d]), 2)))
+                     : std::abs(match.axis.dot(directions[d]));
+      if (facing >= 0.5) sums[d] += match.weight;
     }
   }
   return sums;
@@ -376,13 +375,13 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
                      std::to_string(config_.min_correspondences) + ")";
     return false;
   };
+  std::vector<SampleMatch> matches;  // of the last accumulate, at result.T_world_sensor
   const auto constraints = [&](const System& system) {
     return Constraints(
         system, config_.degenerate_lever_m,
         std::max(config_.degenerate_points, config_.degenerate_ratio * system.weight),
         config_.min_facing_points, [&](const std::vector<Eigen::Vector3d>& directions) {
-          return facing_points(map, samples, result.T_world_sensor, threshold_m, kernel_m,
-                               directions);
+          return facing_points(matches, directions);
         });
   };
   // Gauss-Newton with the prediction as a prior (prior_step): a direction the geometry holds
@@ -392,7 +391,7 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
   // prediction (the "solution remapping" of Zhang, Kaess and Singh, ICRA 2016).
   System system;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
-    system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+    system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches);
     ++result.iterations;
     if (!enough(system)) return result;
     const Matrix6d prior =
@@ -404,7 +403,7 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
   }
   // The directions the geometry alone holds with fewer than the floor's points are flagged:
   // along them the pose is the prediction's more than the geometry's.
-  system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m);
+  system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches);
   if (!enough(system)) return result;
   const Constraints constrained = constraints(system);
   result.ok = true;
