@@ -494,7 +494,8 @@ RegistrationResult register_corners(const IntensityCorners& previous,
 
   std::vector<Match> matches;
   std::vector<int> inliers;
-  if (config.rotation_search_deg > 0.0 && !current.image.empty()) {
+  const bool search_rotation = config.rotation_search_deg > 0.0 && !current.image.empty();
+  if (search_rotation) {
     // Each turn of the guess with the neighbourhoods turned as much; the most inliers win
     // (the smaller turn on a tie: the turns are tried from the guess outwards).
     const double step = config.rotation_step_deg * std::numbers::pi / 180.0;
@@ -521,7 +522,7 @@ RegistrationResult register_corners(const IntensityCorners& previous,
                       std::to_string(config.min_inliers) + ")");
   }
 
-  if (config.rotation_search_deg <= 0.0 || current.image.empty()) inliers = ransac(matches, config);
+  if (!search_rotation) inliers = ransac(matches, config);
   Transform2d T = guess;
   // Least squares on the consensus set, then once more on the inliers of the refined transform.
   for (int round = 0; round < 2 && int(inliers.size()) >= config.min_inliers; ++round) {

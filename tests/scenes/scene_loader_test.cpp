@@ -139,25 +139,25 @@ TEST(SceneLoader, PlyTrianglesKeepTheirCoordinates) {
   EXPECT_EQ(scene.warnings.size(), 2u);  // default material, unlabelled object
 }
 
+// An ASCII PLY of three vertices and one face written as `face_line`.
+std::string ascii_ply_triangle(const std::string& face_line) {
+  return "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+         "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+         "end_header\n0 0 0\n1 0 0\n0 1 0\n" +
+         face_line + "\n";
+}
+
 TEST(SceneLoader, AFileIsReadOnlyByTheImportersOfItsExtension) {
   // Assimp would hand a .gltf its glTF importers refuse to every other importer: PLY text
   // reached the PLY importer, which hangs on a header without end_header (found by scene_fuzz).
-  const auto ply_text = write(test::scratch_dir() / "triangle.gltf",
-                              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-                              "property float y\nproperty float z\nelement face 1\n"
-                              "property list uchar int vertex_indices\nend_header\n"
-                              "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const auto ply_text = write(test::scratch_dir() / "triangle.gltf", ascii_ply_triangle("3 0 1 2"));
   EXPECT_THAT(load_error(ply_text), HasSubstr("triangle.gltf: assimp cannot read it"));
 }
 
 TEST(SceneLoader, AFaceWithoutIndicesIsRefusedBeforeTriangulation) {
   // "@3" is no count: assimp's PLY importer made a face of no indices, and its triangulation
   // aborted the process on it (found by scene_fuzz).
-  const auto ply = write(test::scratch_dir() / "no_count.ply",
-                         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
-                         "property float y\nproperty float z\nelement face 1\n"
-                         "property list uchar int vertex_indices\nend_header\n"
-                         "0 0 0\n1 0 0\n0 1 0\n@3 0 1 2\n");
+  const auto ply = write(test::scratch_dir() / "no_count.ply", ascii_ply_triangle("@3 0 1 2"));
   EXPECT_THAT(load_error(ply), HasSubstr("no_count.ply: mesh 0 face 0 has no vertex indices"));
 }
 
