@@ -357,6 +357,8 @@ void MapExport::write_summary(const GlobalMap& map, const std::filesystem::path&
     }
     if (registration.inlier_tolerance_m != paper_registration.inlier_tolerance_m)
       variant["inlier_tolerance_m"] = registration.inlier_tolerance_m;
+    if (config_.reference_revolutions != MapperConfig{}.reference_revolutions)
+      variant["reference_revolutions"] = config_.reference_revolutions;
   }
   if (config_.grids.intensity_uses_ground_points != LocalMapConfig{}.intensity_uses_ground_points)
     variant["intensity_points"] = config_.grids.intensity_uses_ground_points ? "all" : "obstacles";

@@ -57,6 +57,8 @@ void MapperConfig::validate() const {
         "the odometry deskews and registers every revolution in 6-DoF itself");
   }
   if (!(nominal_period_s > 0.0)) throw ConfigError("mapper.nominal_period_s: must be > 0");
+  if (reference_revolutions < 1 || reference_revolutions > 16)
+    throw ConfigError("mapper.reference_revolutions: must be in [1, 16]");
 }
 
 Mapper::Mapper(const MapperConfig& config) : config_(config), global_(config.global) {
@@ -138,10 +140,15 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     result.times.registration_s = seconds_since(start);
   } else {
     // Section 2: correlation, consensus, least squares.
-    result.registration =
-        register_corners(reference_corners_, corners, config_.registration, &predicted);
+    std::vector<CornerMatch> inliers;
+    result.registration = register_corners(references_.back().corners, corners,
+                                           config_.registration, &predicted, &inliers);
     result.T_reference_current = result.registration.T_previous_current;
     result.registered = result.registration.ok;
+    if (result.registered && references_.size() > 1) {
+      result.T_reference_current =
+          registered_to_references(corners, result.T_reference_current, std::move(inliers));
+    }
     result.times.registration_s = seconds_since(start);
     if (config_.refine == RefineMethod::kIcp) {
       std::vector<Transform2d> seeds;
@@ -196,7 +203,8 @@ const RevolutionResult& Mapper::add(const sensor::Revolution& input) {
     reference_stamp_s_ = result.stamp_s;
     last_T_plane_sensor_ = maps.T_plane_sensor;
     reference_icp_points_ = std::move(icp_samples);
-    reference_corners_ = std::move(corners);
+    references_.push_back({std::move(corners), result.T_map_plane});
+    if (int(references_.size()) > config_.reference_revolutions) references_.pop_front();
   }
   if (config_.keep_local_maps) kept_local_maps_.push_back(maps);
   last_maps_ = std::move(maps);
@@ -306,6 +314,34 @@ Transform2d Mapper::predicted_motion(double dt_s, bool across_gap, double stamp_
   if (across_gap && have_gap_step_ && stamp_s - gap_step_stamp_s_ < 3.0 * dt_s)
     return scaled(gap_step_, dt_s / gap_step_dt_s_);
   return have_velocity_ ? scaled(velocity_, dt_s) : Transform2d{};
+}
+
+Transform2d Mapper::registered_to_references(const IntensityCorners& corners,
+                                             const Transform2d& T_reference_current,
+                                             std::vector<CornerMatch> reference_inliers) const {
+  // The older references are registered from the reference's result: the rotation is known,
+  // so a rotation search correlates only the neighbourhoods turned as the guess turns them.
+  RegistrationConfig older = config_.registration;
+  if (older.rotation_search_deg > 0.0) older.rotation_search_deg = 0.5 * older.rotation_step_deg;
+  const Transform2d T_map_current = reference_T_map_plane_ * T_reference_current;
+  std::vector<Eigen::Vector2d> current_m, map_m;
+  const auto pool = [&](const std::vector<CornerMatch>& matches, const Transform2d& T_map_plane) {
+    for (const auto& match : matches) {
+      current_m.push_back(match.current_m);
+      map_m.push_back(T_map_plane.apply(match.previous_m));
+    }
+  };
+  pool(reference_inliers, reference_T_map_plane_);
+  for (std::size_t k = 0; k + 1 < references_.size(); ++k) {
+    const Reference& reference = references_[k];
+    const Transform2d guess = reference.T_map_plane.inverse() * T_map_current;
+    if (register_corners(reference.corners, corners, older, &guess, &reference_inliers).ok)
+      pool(reference_inliers, reference.T_map_plane);
+  }
+  // The paper's least squares (step 4) over every reference's inliers, in the map frame.
+  Transform2d T_map_fitted = T_map_current;
+  if (!fit_rigid_transform(current_m, map_m, T_map_fitted)) return T_reference_current;
+  return reference_T_map_plane_.inverse() * T_map_fitted;
 }
 
 sensor::Trajectory Mapper::trajectory() const {

@@ -18,6 +18,7 @@
 // the reference's pose, and its step teaches no velocity.
 
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -50,6 +51,11 @@ struct MapperConfig {
   bool motion_compensation = false;  // kHarris: de-skew each revolution from the velocity
   OdometryConfig odometry;           // kOdometry (deskews every revolution itself)
   bool predict_motion = true;        // centre the corner search on the constant-velocity guess
+  // kHarris, beyond the paper (docs/mapping.md, "Named variants"): each revolution is
+  // registered against this many previous mapped revolutions, and its pose is one least-squares
+  // fit of its inliers with all of them, their corners in the map frame by their poses (the
+  // chain's errors averaged instead of added step by step). 1 = the paper: the previous one.
+  int reference_revolutions = 1;
   GlobalMapConfig global;
   // Stamp of a revolution whose stamps do not increase (KITTI .bin files carry none).
   double nominal_period_s = 0.1;
@@ -151,7 +157,12 @@ class Mapper {
 
   // The reference: the last revolution that had local maps.
   bool have_reference_ = false;
-  IntensityCorners reference_corners_;  // its M_INT's Harris corners, detected once
+  struct Reference {
+    IntensityCorners corners;  // its M_INT's Harris corners, detected once
+    Transform2d T_map_plane;
+  };
+  // The last config.reference_revolutions revolutions that had local maps, the reference last.
+  std::deque<Reference> references_;
   std::vector<Eigen::Vector2d> reference_icp_points_;
   Transform2d reference_T_map_plane_;
   double reference_stamp_s_ = 0.0;
@@ -169,6 +180,9 @@ class Mapper {
   sensor::Revolution deskewed_;                   // scratch: the revolution being mapped
 
   Transform2d predicted_motion(double dt_s, bool across_gap, double stamp_s) const;
+  Transform2d registered_to_references(const IntensityCorners& corners,
+                                       const Transform2d& T_reference_current,
+                                       std::vector<CornerMatch> reference_inliers) const;
   void add_by_odometry(const sensor::Revolution& input, RevolutionResult& result);
 };
 

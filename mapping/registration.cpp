@@ -262,18 +262,14 @@ std::vector<float> turned_patches(const IntensityCorners& current, double yaw_ra
   return patches;
 }
 
-struct Match {
-  Eigen::Vector2d previous_m;
-  Eigen::Vector2d current_m;
-};
-
 /// Mutual best NCC matches: each current corner is compared with the previous corners within
 /// the search radius of where the guess predicts it.
 /// `current_patches`: the current corners' neighbourhoods as correlated (current.patches, or
 /// those turned by a rotation search).
-std::vector<Match> match_corners(const IntensityCorners& previous, const IntensityCorners& current,
-                                 const float* current_patches, const Transform2d& guess,
-                                 const RegistrationConfig& config) {
+std::vector<CornerMatch> match_corners(const IntensityCorners& previous,
+                                       const IntensityCorners& current,
+                                       const float* current_patches, const Transform2d& guess,
+                                       const RegistrationConfig& config) {
   const double radius2 = config.search_radius_m * config.search_radius_m;
   const int n = current.patch_side * current.patch_side;
   std::vector<int> best_for_current(current.size(), -1);
@@ -296,7 +292,7 @@ std::vector<Match> match_corners(const IntensityCorners& previous, const Intensi
       }
     }
   }
-  std::vector<Match> matches;
+  std::vector<CornerMatch> matches;
   for (int j = 0; j < current.size(); ++j) {
     const int i = best_for_current[j];
     if (i >= 0 && best_for_previous[i] == j) {
@@ -312,12 +308,12 @@ struct RigidMotion {
       : R(Eigen::Rotation2Dd(T.yaw_rad).toRotationMatrix()), t(T.x_m, T.y_m) {}
   Eigen::Matrix2d R;
   Eigen::Vector2d t;
-  bool agrees(const Match& match, double tolerance2) const {
+  bool agrees(const CornerMatch& match, double tolerance2) const {
     return (match.previous_m - (R * match.current_m + t)).squaredNorm() <= tolerance2;
   }
 };
 
-std::vector<int> inliers_of(const std::vector<Match>& matches, const Transform2d& T,
+std::vector<int> inliers_of(const std::vector<CornerMatch>& matches, const Transform2d& T,
                             double tolerance_m) {
   std::vector<int> inliers;
   const double tolerance2 = tolerance_m * tolerance_m;
@@ -329,15 +325,15 @@ std::vector<int> inliers_of(const std::vector<Match>& matches, const Transform2d
 }
 
 /// Geometric consensus: the rigid transform of two matches that most matches agree with.
-std::vector<int> ransac(const std::vector<Match>& matches, const RegistrationConfig& config) {
+std::vector<int> ransac(const std::vector<CornerMatch>& matches, const RegistrationConfig& config) {
   std::mt19937 random(config.ransac_seed);
   std::uniform_int_distribution<std::size_t> pick(0, matches.size() - 1);
   const double tolerance2 = config.inlier_tolerance_m * config.inlier_tolerance_m;
   Transform2d best_T;
   std::size_t best_count = 0;
   for (int iteration = 0; iteration < config.ransac_iterations; ++iteration) {
-    const Match& a = matches[pick(random)];
-    const Match& b = matches[pick(random)];
+    const CornerMatch& a = matches[pick(random)];
+    const CornerMatch& b = matches[pick(random)];
     const Eigen::Vector2d d_current = b.current_m - a.current_m;
     const Eigen::Vector2d d_previous = b.previous_m - a.previous_m;
     // A rigid motion keeps distances: reject samples too short or stretched to define one.
@@ -473,7 +469,8 @@ IntensityCorners detect_intensity_corners(const LocalMaps& maps, const Registrat
 RegistrationResult register_corners(const IntensityCorners& previous,
                                     const IntensityCorners& current,
                                     const RegistrationConfig& config,
-                                    const Transform2d* initial_guess) {
+                                    const Transform2d* initial_guess,
+                                    std::vector<CornerMatch>* inlier_matches) {
   config.validate();
   if (previous.patch_side != current.patch_side) {
     throw ConfigError("registration: the two maps' corners have different neighbourhood sizes");
@@ -492,7 +489,7 @@ RegistrationResult register_corners(const IntensityCorners& previous,
                       std::to_string(config.min_inliers) + ")");
   }
 
-  std::vector<Match> matches;
+  std::vector<CornerMatch> matches;
   std::vector<int> inliers;
   const bool search_rotation = config.rotation_search_deg > 0.0 && !current.image.empty();
   if (search_rotation) {
@@ -549,6 +546,10 @@ RegistrationResult register_corners(const IntensityCorners& previous,
   }
   result.rms_m = std::sqrt(sum2 / double(inliers.size()));
   result.T_previous_current = T;
+  if (inlier_matches != nullptr) {
+    inlier_matches->clear();
+    for (int k : inliers) inlier_matches->push_back(matches[k]);
+  }
   result.ok = true;
   return result;
 }

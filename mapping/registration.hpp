@@ -71,6 +71,12 @@ struct IntensityCorners {
   int size() const { return int(cells.size()); }
 };
 
+/// A correspondence: a previous corner and the current corner it matches (plane frames).
+struct CornerMatch {
+  Eigen::Vector2d previous_m;
+  Eigen::Vector2d current_m;
+};
+
 /// Harris corners of `intensity` (any single-channel type; blurred by smoothing_sigma_cells).
 IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
                                           const Eigen::Affine2d& metres_from_cell,
@@ -80,10 +86,12 @@ IntensityCorners detect_intensity_corners(const cv::Mat& intensity,
 IntensityCorners detect_intensity_corners(const LocalMaps& maps, const RegistrationConfig& config);
 
 /// Correlation, consensus and least squares between the corners of two maps (same config).
+/// `inliers` (may be null): the matches of the final transform, when ok.
 RegistrationResult register_corners(const IntensityCorners& previous,
                                     const IntensityCorners& current,
                                     const RegistrationConfig& config,
-                                    const Transform2d* initial_guess = nullptr);
+                                    const Transform2d* initial_guess = nullptr,
+                                    std::vector<CornerMatch>* inliers = nullptr);
 
 /// Registers two intensity images of identical geometry. `metres_from_cell` maps a cell
 /// position (column, row; cell centres at integers) to plane-frame metres. On failure `ok` is

@@ -104,7 +104,7 @@ long_runs+='|SweepCommand.RunsEveryJobAndReportsPerAxisValue|SweepCommand.Compac
 long_runs+='|SweepCommand.ResumesAfterSigkill|SweepCommand.FailedJobsAreListed'
 long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOutputFolder'
 long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
-long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperRotation.RegistersEveryAcquisition'
+long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperVariants.RegisterEveryAcquisition'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
   -E "$long_runs"

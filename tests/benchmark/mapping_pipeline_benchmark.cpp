@@ -175,6 +175,31 @@ void BM_RegistrationRotationSearch(benchmark::State& state) {
 }
 BENCHMARK(BM_RegistrationRotationSearch)->Unit(benchmark::kMillisecond);
 
+/// What each older reference adds to a revolution of the paper-rotation-window variant: the
+/// registration with the neighbourhoods turned by the guess's turn only (the rotation is known
+/// from the reference's registration). The revolution's corners are detected once, with the
+/// reference's registration.
+void BM_RegistrationOlderReference(benchmark::State& state) {
+  const auto config = plane_config(PlaneMethod::kRobust);
+  RegistrationConfig searching;
+  searching.rotation_search_deg = 30.0;
+  RegistrationConfig older = searching;
+  older.rotation_search_deg = 0.5 * older.rotation_step_deg;
+  std::vector<IntensityCorners> corners;
+  for (const auto& scan : scans())
+    corners.push_back(detect_intensity_corners(local_maps(scan, config), searching));
+  std::size_t k = 0;
+  std::vector<CornerMatch> inliers;
+  for (auto _ : state) {
+    const std::size_t i = k++ % (corners.size() - 1);  // consecutive scans
+    const auto& previous = corners[i];
+    const auto& current = corners[i + 1];
+    benchmark::DoNotOptimize(register_corners(previous, current, older, nullptr, &inliers));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_RegistrationOlderReference)->Unit(benchmark::kMillisecond);
+
 /// The whole per-revolution pipeline as the mapper runs it: plane, segmentation, local maps,
 /// the corners of M_INT, registration against the previous revolution's corners.
 /// items_per_second = revolutions per second.

@@ -87,30 +87,46 @@ TEST(PipelineClock, EvalTrajectoryTakesTheRunsOwnMappedAndTrueTrajectories) {
 
 // The paper's field test turns 15-26 deg between two stops in each corner of the plaza; its
 // unrotated correlation does not match corners turned that much, the paper-rotation variant
-// does (docs/mapping.md, "Named variants of the paper's method"). The first 25 acquisitions of
-// paper_zenea drive through the first corner (acquisitions 18-23).
-TEST(PaperRotation, RegistersEveryAcquisitionThroughTheFirstCornerWhereThePaperFails) {
+// does, and paper-rotation-window, which fits each pose to its matches with the last 8 mapped
+// revolutions, averages the chain's errors (docs/mapping.md, "Named variants of the paper's
+// method"). The first 25 acquisitions of paper_zenea drive through the first corner
+// (acquisitions 18-23).
+TEST(PaperVariants, RegisterEveryAcquisitionThroughTheFirstCornerWhereThePaperFails) {
   const auto run_dir = test::scratch_dir() / "run";
   const auto scenario = test::source_dir("scenarios/paper_zenea.yaml");
   const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
                                       run_dir.string() + "' --acquisitions 25");
   ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
-  const auto eval =
-      test::run_cli("eval '" + run_dir.string() + "' --method paper --method paper-rotation");
+  const auto eval = test::run_cli("eval '" + run_dir.string() +
+                                  "' --method paper --method paper-rotation "
+                                  "--method paper-rotation-window");
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
   const auto& paper = report.at("methods")[0];
   const auto& rotation = report.at("methods")[1];
+  const auto& window = report.at("methods")[2];
   ASSERT_EQ(rotation.at("name"), "paper-rotation");
-  // measured: paper 4 failures, ATE 3.98 m; paper-rotation 0 failures, ATE 0.355 m.
+  ASSERT_EQ(window.at("name"), "paper-rotation-window");
+  const auto ate_m = [](const nlohmann::json& method) {
+    return method.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>();
+  };
+  // measured: paper 4 failures, ATE 3.98 m; paper-rotation 0 failures, ATE 0.355 m;
+  // paper-rotation-window 0 failures, ATE 0.262 m.
   EXPECT_GE(paper.at("registration_failures").get<int>(), 1);
-  EXPECT_EQ(rotation.at("registration_failures").get<int>(), 0);
-  EXPECT_LT(rotation.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(), 0.5);
-  EXPECT_NEAR(rotation.at("trajectory").at("step_scale").at("median").get<double>(), 1.0, 0.02);
+  for (const auto* variant : {&rotation, &window}) {
+    EXPECT_EQ(variant->at("registration_failures").get<int>(), 0) << variant->at("name");
+    EXPECT_NEAR(variant->at("trajectory").at("step_scale").at("median").get<double>(), 1.0, 0.02)
+        << variant->at("name");
+  }
+  EXPECT_LT(ate_m(rotation), 0.5);
+  EXPECT_LT(ate_m(window), 0.9 * ate_m(rotation));
   // Figure 11 in the report: the positions over the global map.
-  EXPECT_TRUE(std::filesystem::exists(run_dir / "report/figure11_paper-rotation.png"));
-  EXPECT_NE(test::read_text(run_dir / "report/report.md").find("(figure11_paper-rotation.png)"),
-            std::string::npos);
+  for (const std::string name : {"paper-rotation", "paper-rotation-window"}) {
+    EXPECT_TRUE(std::filesystem::exists(run_dir / ("report/figure11_" + name + ".png"))) << name;
+    EXPECT_NE(test::read_text(run_dir / "report/report.md").find("(figure11_" + name + ".png)"),
+              std::string::npos)
+        << name;
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,

@@ -64,9 +64,9 @@ TEST(EvalCommand, MethodOptionPicksTheMethodsAndNamesAnUnknownOne) {
             0);
   const auto unknown = test::run_cli("eval '" + (dir / "run").string() + "' --method magic");
   EXPECT_NE(unknown.exit_code, 0);
-  EXPECT_NE(
-      unknown.output.find("unknown method 'magic' (known: paper, refined, robust, paper-rotation)"),
-      std::string::npos)
+  EXPECT_NE(unknown.output.find("unknown method 'magic' (known: paper, refined, robust, "
+                                "paper-rotation, paper-rotation-window)"),
+            std::string::npos)
       << unknown.output;
   const auto robust = test::run_cli("eval '" + (dir / "run").string() + "' -o '" +
                                     (dir / "out").string() + "' --method robust");

@@ -53,7 +53,8 @@ TEST(MapCommand, TheOptionsOfThePapersVariantsReachTheMapperAndItsSummary) {
   const auto variant = test::scratch_dir() / "variant";
   const auto result = test::run_cli("map '" + scans + "' -o '" + variant.string() +
                                     "' --rotation-search 30 --rotation-step 10 --cell-size 0.25 "
-                                    "--inlier-tolerance 0.5 --intensity-points obstacles");
+                                    "--inlier-tolerance 0.5 --intensity-points obstacles "
+                                    "--reference-revolutions 3");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const auto config = nlohmann::json::parse(test::read_text(variant / "summary.json")).at("config");
   EXPECT_DOUBLE_EQ(config.at("cell_size_m").get<double>(), 0.25);
@@ -61,12 +62,19 @@ TEST(MapCommand, TheOptionsOfThePapersVariantsReachTheMapperAndItsSummary) {
   EXPECT_DOUBLE_EQ(config.at("variant").at("rotation_step_deg").get<double>(), 10.0);
   EXPECT_DOUBLE_EQ(config.at("variant").at("inlier_tolerance_m").get<double>(), 0.5);
   EXPECT_EQ(config.at("variant").at("intensity_points"), "obstacles");
+  EXPECT_EQ(config.at("variant").at("reference_revolutions").get<int>(), 3);
 
   const auto refused =
       test::run_cli("map '" + scans + "' -o '" + (test::scratch_dir() / "refused").string() +
                     "' --rotation-search 120");
   EXPECT_NE(refused.exit_code, 0);
   EXPECT_NE(refused.output.find("--rotation-search"), std::string::npos) << refused.output;
+  const auto no_reference =
+      test::run_cli("map '" + scans + "' -o '" + (test::scratch_dir() / "refused").string() +
+                    "' --reference-revolutions 0");
+  EXPECT_NE(no_reference.exit_code, 0);
+  EXPECT_NE(no_reference.output.find("--reference-revolutions"), std::string::npos)
+      << no_reference.output;
 }
 
 TEST(MapCommand, MapsTheRealHdl32eCapture) {

@@ -74,7 +74,7 @@ const CommandRegistration eval_registration("eval", [](CLI::App& app) {
                       "(report.md, report.json, the plots); default RUN_DIR");
   command->add_option("--method", options->methods,
                       "A method to evaluate (repeat for several): paper, refined, robust, "
-                      "paper-rotation (default: paper and refined)");
+                      "paper-rotation, paper-rotation-window (default: paper and refined)");
   command
       ->add_option("--truth-min-returns", options->config.occupancy.min_obstacle_returns,
                    "Obstacle returns a cell needs in one revolution to be occupied in the "

@@ -150,6 +150,13 @@ const CommandRegistration map_registration("map", [](CLI::App& app) {
       ->check(CLI::Range(0.0, 90.0))
       ->capture_default_str();
   command
+      ->add_option("--reference-revolutions", options->config.reference_revolutions,
+                   "beyond the paper: register each revolution against this many previous "
+                   "mapped revolutions and fit its pose to all their inliers at once (1 = the "
+                   "paper: the previous one)")
+      ->check(CLI::Range(1, 16))
+      ->capture_default_str();
+  command
       ->add_option("--inlier-tolerance", options->config.registration.inlier_tolerance_m,
                    "registration: a match is consistent within this many metres of the "
                    "consensus transform")

@@ -52,6 +52,14 @@ std::vector<EvaluationMethod> available_evaluation_methods() {
       methods.front().mapper};
   rotation.mapper.registration.rotation_search_deg = 30.0;
   methods.push_back(rotation);
+  // And the chain's random walk averaged: each revolution's pose fitted to its matches with the
+  // last 8 mapped revolutions at once.
+  EvaluationMethod window{"paper-rotation-window",
+                          "paper-rotation, each pose fitted to its matches with the last 8 "
+                          "mapped revolutions at once (beyond the paper)",
+                          rotation.mapper};
+  window.mapper.reference_revolutions = 8;
+  methods.push_back(window);
   return methods;
 }
 
