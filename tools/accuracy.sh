@@ -28,8 +28,8 @@ if [ -z "$zenea" ]; then
 fi
 declare -A short_run=([plaza_loop]="--duration 4" [paper_zenea]="--acquisitions 4"
                       [street_canyon]="--duration 4")
-# The paper's own field test also scores the paper's named variant (docs/mapping.md).
-declare -A methods=([paper_zenea]="--method paper --method paper-rotation --method refined")
+# The paper's own field test also scores the paper's named variants (docs/mapping.md).
+declare -A methods=([paper_zenea]="--method paper --method paper-rotation --method paper-rotation-window --method refined")
 reports=()
 for scenario in "$root"/scenarios/*.yaml; do
   name=$(basename "$scenario" .yaml)

@@ -1,4 +1,4 @@
-# Held out (not used to tune the paper-rotation variant, docs/mapping.md): the street canyon,
+# Held out (not used to tune the paper-rotation variants, docs/mapping.md): the street canyon,
 # stop-and-go every 2.5 m, level mount.
 name: canyon_stops
 seed: 11

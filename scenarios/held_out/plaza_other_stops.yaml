@@ -1,4 +1,4 @@
-# Held out (not used to tune the paper-rotation variant, docs/mapping.md): another plaza (its
+# Held out (not used to tune the paper-rotation variants, docs/mapping.md): another plaza (its
 # own seed, 140 m x 50 m), stop-and-go every 2.2 m, the head tilted 10 deg towards azimuth 45 deg.
 name: plaza_other_stops
 seed: 77
