@@ -204,25 +204,26 @@ System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& 
             sum.g.noalias() += weight * residual * J;
           };
           double weight = 0.0;
-          if (const VoxelPlane* plane = map.nearest_plane(p, threshold_m, r)) {
+          const VoxelMatch match = map.match(p, threshold_m);
+          if (match.plane != nullptr) {
+            r = match.distance_m;
             const double w = kernel2 / (kernel2 + r * r);
             weight = w * w;  // Geman-McClure
-            add_residual(plane->normal, r, weight);
-            matches[k] = {plane->normal, weight, false};
+            add_residual(match.plane->normal, r, weight);
+            matches[k] = {match.plane->normal, weight, false};
           } else {
             // Point-to-line: the offset from the line in two directions across it.
-            Eigen::Vector3d offset;
-            const VoxelLine* line = map.nearest_line(p, threshold_m, offset);
-            if (line == nullptr) continue;
+            if (match.line == nullptr) continue;
+            const Eigen::Vector3d& offset = match.offset_m;
             r = offset.norm();
             const double w = kernel2 / (kernel2 + r * r);
             weight = w * w;
             const Eigen::Vector3d across =
-                line->direction.cross(Eigen::Vector3d::UnitX()).normalized();
-            const Eigen::Vector3d across2 = line->direction.cross(across);
+                match.line->direction.cross(Eigen::Vector3d::UnitX()).normalized();
+            const Eigen::Vector3d across2 = match.line->direction.cross(across);
             add_residual(across, across.dot(offset), weight);
             add_residual(across2, across2.dot(offset), weight);
-            matches[k] = {line->direction, weight, true};
+            matches[k] = {match.line->direction, weight, true};
           }
           sum.residual2 += r * r;
           sum.weight += weight;

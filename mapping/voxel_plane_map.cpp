@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <numbers>
@@ -19,17 +20,6 @@ constexpr std::int64_t kAxisOffset = std::int64_t(1) << (kAxisBits - 1);
 constexpr std::uint64_t kAxisMask = (std::uint64_t(1) << kAxisBits) - 1;
 
 }  // namespace
-
-std::size_t voxel_hash(std::uint64_t key) {
-  // splitmix64's finaliser: every bit of the key reaches the low bits the table uses (the
-  // ground's voxels share their z field).
-  key ^= key >> 30;
-  key *= 0xBF58476D1CE4E5B9ull;
-  key ^= key >> 27;
-  key *= 0x94D049BB133111EBull;
-  key ^= key >> 31;
-  return std::size_t(key);
-}
 
 void VoxelPlaneMapConfig::validate() const {
   require_config(voxel_size_m >= 0.05 && voxel_size_m <= 10.0, "odometry.map.voxel_size_m",
@@ -56,7 +46,7 @@ VoxelPlaneMap::VoxelPlaneMap(const VoxelPlaneMapConfig& config)
   slots_.resize(1024);
 }
 
-std::uint64_t VoxelPlaneMap::key_of(const Eigen::Vector3d& p) const {
+inline std::uint64_t VoxelPlaneMap::key_of(const Eigen::Vector3d& p) const {
   std::uint64_t key = 0;
   for (int a = 0; a < 3; ++a) {
     const auto index = std::int64_t(std::floor(p[a] * inverse_size_)) + kAxisOffset;
@@ -74,7 +64,7 @@ Eigen::Vector3d VoxelPlaneMap::corner_of(std::uint64_t key) const {
   return corner;
 }
 
-std::size_t VoxelPlaneMap::slot_of(std::uint64_t key) const {
+inline std::size_t VoxelPlaneMap::slot_of(std::uint64_t key) const {
   const std::size_t mask = slots_.size() - 1;
   std::size_t slot = voxel_hash(key) & mask;
   while (slots_[slot].key != key && slots_[slot].key != kEmptyKey) slot = (slot + 1) & mask;
@@ -149,7 +139,7 @@ void VoxelPlaneMap::fit(Voxel& voxel) const {
   voxel.plane.normal = solver.eigenvectors().col(0).normalized();
 }
 
-const VoxelPlaneMap::Voxel* VoxelPlaneMap::voxel_at(std::uint64_t key) const {
+inline const VoxelPlaneMap::Voxel* VoxelPlaneMap::voxel_at(std::uint64_t key) const {
   const Slot& slot = slots_[slot_of(key)];
   return slot.key == kEmptyKey ? nullptr : &voxels_[slot.voxel];
 }
@@ -159,31 +149,47 @@ const VoxelPlane* VoxelPlaneMap::plane_at(const Eigen::Vector3d& p_world_m) cons
   return voxel != nullptr && voxel->planar ? &voxel->plane : nullptr;
 }
 
-const VoxelPlane* VoxelPlaneMap::nearest_plane(const Eigen::Vector3d& p_world_m,
-                                               double max_distance_m, double& distance_m) const {
-  const VoxelPlane* best = nullptr;
+VoxelMatch VoxelPlaneMap::match(const Eigen::Vector3d& p_world_m, double max_distance_m) const {
+  VoxelMatch match;
   double best_abs = max_distance_m;
   const double along2 = config_.voxel_size_m * config_.voxel_size_m;
-  const auto consider = [&](std::uint64_t key) {
-    const Voxel* voxel = voxel_at(key);
+  const auto consider_plane = [&](const Voxel* voxel) {
     if (voxel == nullptr || !voxel->planar) return;
     const Eigen::Vector3d d = p_world_m - voxel->plane.centroid_m;
     const double distance = voxel->plane.normal.dot(d);
     if (std::abs(distance) >= best_abs || d.squaredNorm() - distance * distance > along2) return;
-    best = &voxel->plane;
+    match.plane = &voxel->plane;
     best_abs = std::abs(distance);
-    distance_m = distance;
+    match.distance_m = distance;
   };
+  // p's voxel, then its face neighbours: +-1 in one axis's 21-bit field (x is the highest).
   const std::uint64_t key = key_of(p_world_m);
-  consider(key);
-  if (best != nullptr) return best;
-  // The face neighbours: +-1 in one axis's 21-bit field (x is the highest field).
+  std::array<const Voxel*, 7> neighbourhood{voxel_at(key)};
+  consider_plane(neighbourhood[0]);
+  if (match.plane != nullptr) return match;
   for (int a = 0; a < 3; ++a) {
     const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
-    consider(key + unit);
-    consider(key - unit);
+    neighbourhood[std::size_t(1 + 2 * a)] = voxel_at(key + unit);
+    neighbourhood[std::size_t(2 + 2 * a)] = voxel_at(key - unit);
   }
-  return best;
+  for (std::size_t k = 1; k < neighbourhood.size(); ++k) consider_plane(neighbourhood[k]);
+  if (match.plane != nullptr) return match;
+  const double reach_m = std::min(max_distance_m, 0.5 * config_.voxel_size_m);
+  double best2 = reach_m * reach_m;
+  for (const Voxel* voxel : neighbourhood) {
+    if (voxel == nullptr || !voxel->line) continue;
+    const VoxelLine& line = voxel->vertical_line;
+    const Eigen::Vector3d d = p_world_m - line.centroid_m;
+    const double along_m = line.direction.dot(d);
+    const Eigen::Vector3d offset = d - along_m * line.direction;
+    // Within the line's voxel along it: not the ground at the foot of a post.
+    if (offset.squaredNorm() < best2 && std::abs(along_m) <= reach_m) {
+      match.line = &line;
+      best2 = offset.squaredNorm();
+      match.offset_m = offset;
+    }
+  }
+  return match;
 }
 
 template <typename Visit>
@@ -195,29 +201,6 @@ void VoxelPlaneMap::visit_neighbourhood(const Eigen::Vector3d& p_world_m, Visit&
     const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
     if (!visit(voxel_at(key + unit)) || !visit(voxel_at(key - unit))) return;
   }
-}
-
-const VoxelLine* VoxelPlaneMap::nearest_line(const Eigen::Vector3d& p_world_m,
-                                             double max_distance_m,
-                                             Eigen::Vector3d& offset_m) const {
-  const VoxelLine* best = nullptr;
-  const double reach_m = std::min(max_distance_m, 0.5 * config_.voxel_size_m);
-  double best2 = reach_m * reach_m;
-  visit_neighbourhood(p_world_m, [&](const Voxel* voxel) {
-    if (voxel == nullptr || !voxel->line) return true;
-    const VoxelLine& line = voxel->vertical_line;
-    const Eigen::Vector3d d = p_world_m - line.centroid_m;
-    const double along_m = line.direction.dot(d);
-    const Eigen::Vector3d offset = d - along_m * line.direction;
-    // Within the line's voxel along it: not the ground at the foot of a post.
-    if (offset.squaredNorm() < best2 && std::abs(along_m) <= reach_m) {
-      best = &line;
-      best2 = offset.squaredNorm();
-      offset_m = offset;
-    }
-    return true;
-  });
-  return best;
 }
 
 bool VoxelPlaneMap::near_line(const Eigen::Vector3d& p_world_m) const {

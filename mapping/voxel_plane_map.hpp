@@ -51,9 +51,27 @@ struct VoxelLine {
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();
 };
 
+/// What a point matches in the map (VoxelPlaneMap::match): a plane, else a vertical line, else
+/// nothing (both null).
+struct VoxelMatch {
+  const VoxelPlane* plane = nullptr;
+  double distance_m = 0.0;  // signed, along the plane's normal
+  const VoxelLine* line = nullptr;
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();  // from the line, perpendicular to it
+};
+
 /// The hash of a packed voxel key (3 x 21 bits), for open-addressing tables masked to their
 /// low bits.
-std::size_t voxel_hash(std::uint64_t key);
+inline std::size_t voxel_hash(std::uint64_t key) {
+  // splitmix64's finaliser: every bit of the key reaches the low bits the table uses (the
+  // ground's voxels share their z field).
+  key ^= key >> 30;
+  key *= 0xBF58476D1CE4E5B9ull;
+  key ^= key >> 27;
+  key *= 0x94D049BB133111EBull;
+  key ^= key >> 31;
+  return std::size_t(key);
+}
 
 class VoxelPlaneMap {
  public:
@@ -66,19 +84,14 @@ class VoxelPlaneMap {
   /// The plane of the voxel that holds p, or null if that voxel is empty or not planar.
   /// Read-only: safe to call from several threads.
   const VoxelPlane* plane_at(const Eigen::Vector3d& p_world_m) const;
-  /// The plane nearest p: the smallest |n . (p - centroid)|, at most max_distance_m, among the
-  /// planes of p's voxel and, if that has none so near, of its six face neighbours (a point
-  /// off its surface by a fraction of a voxel falls in the voxel next to it). Only planes whose
-  /// centroid is within a voxel of p along the plane count. Null if none; `distance_m` gets the
-  /// signed distance.
-  const VoxelPlane* nearest_plane(const Eigen::Vector3d& p_world_m, double max_distance_m,
-                                  double& distance_m) const;
-  /// The vertical line nearest p (distance from the line at most max_distance_m and half a
-  /// voxel, and at most half a voxel from its centroid along it) among the lines of p's voxel
-  /// and its six face neighbours; null if none. `offset_m` gets
-  /// p's offset from the line, perpendicular to it.
-  const VoxelLine* nearest_line(const Eigen::Vector3d& p_world_m, double max_distance_m,
-                                Eigen::Vector3d& offset_m) const;
+  /// What p matches: the plane nearest p (the smallest |n . (p - centroid)|, below
+  /// max_distance_m) among the planes of p's voxel and, if that has none so near, of its six
+  /// face neighbours (a point off its surface by a fraction of a voxel falls in the voxel next
+  /// to it); only planes whose centroid is within a voxel of p along the plane count. Where no
+  /// plane is that near, the vertical line nearest p (distance from the line below
+  /// max_distance_m and half a voxel, and at most half a voxel from its centroid along it)
+  /// among the lines of the same seven voxels. Each voxel is looked up once.
+  VoxelMatch match(const Eigen::Vector3d& p_world_m, double max_distance_m) const;
   /// True when p's voxel or one of its six face neighbours holds a vertical line.
   bool near_line(const Eigen::Vector3d& p_world_m) const;
   /// Drops the voxels whose centre is farther than max_distance_m from `sensor_world_m`.
