@@ -286,6 +286,19 @@ class PathResolver {
   std::filesystem::path file_;
 };
 
+// The waypoints, speeds and stops of route.file into `route`; errors name that file.
+void read_route_file(RouteSpec& route) {
+  const scenes::Route file_route = scenes::load_route(route.file);
+  route.waypoints_m.clear();
+  route.speeds_mps.clear();
+  for (const auto& w : file_route.waypoints) {
+    route.waypoints_m.emplace_back(w.x_m, w.y_m);
+    route.speeds_mps.push_back(w.speed_mps);
+  }
+  route.closed = file_route.closed;
+  route.file_stop_and_go = file_route.stop_and_go;
+}
+
 }  // namespace
 
 Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::path& file) {
@@ -320,17 +333,8 @@ Scenario parse_scenario(const std::string& yaml_text, const std::filesystem::pat
   for (auto& speed : s.route.speeds_mps)
     if (speed < 0) speed = s.route.speed_mps;
   s.sensor.seed = s.seed;
-  if (s.route.source == "file" && scenario_internals::is_file(s.route.file)) {
-    const scenes::Route route = scenes::load_route(s.route.file);  // errors name that file
-    s.route.waypoints_m.clear();
-    s.route.speeds_mps.clear();
-    for (const auto& w : route.waypoints) {
-      s.route.waypoints_m.emplace_back(w.x_m, w.y_m);
-      s.route.speeds_mps.push_back(w.speed_mps);
-    }
-    s.route.closed = route.closed;
-    s.route.file_stop_and_go = route.stop_and_go;
-  }
+  if (s.route.source == "file" && scenario_internals::is_file(s.route.file))
+    read_route_file(s.route);
   s.validate();
   return s;
 }
@@ -367,6 +371,14 @@ void ScenarioOverrides::apply(Scenario& scenario) const {
     scenario.sensor.seed = *seed;
   }
   if (threads) scenario.sensor.threads = *threads;
+  if (scene_file) scenario.scene.file = std::filesystem::absolute(*scene_file).lexically_normal();
+  if (route_file) {
+    scenario.route.source = "file";
+    scenario.route.file = std::filesystem::absolute(*route_file).lexically_normal();
+    if (!scenario_internals::is_file(scenario.route.file))
+      throw ConfigError("--route: no such file: " + route_file->string());
+    read_route_file(scenario.route);
+  }
 }
 
 Scenario load_scenario(const std::filesystem::path& path) {

@@ -105,12 +105,14 @@ struct Scenario {
 
 /// What `zenea simulate`'s options (and the Python package's simulate()) change in a loaded
 /// scenario: a duration or a revolution count replaces the other as the end of the run; a seed is
-/// the scenario's and its sensor's.
+/// the scenario's and its sensor's; a scene file replaces the scene (the generator and its
+/// settings stay, unused), a route file the route (read as the scenario reads one).
 struct ScenarioOverrides {
   std::optional<double> duration_s;
   std::optional<std::size_t> revolutions, acquisitions, laps;
   std::optional<std::uint64_t> seed;
   std::optional<int> threads;
+  std::optional<std::filesystem::path> scene_file, route_file;
   void apply(Scenario& scenario) const;  // then scenario.validate() again
 };
 

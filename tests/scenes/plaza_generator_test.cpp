@@ -7,7 +7,7 @@
 #include <map>
 #include <set>
 
-#include "scenes/gltf_writer.hpp"
+#include "scenes/scene_writer.hpp"
 #include "scenes/top_view.hpp"
 #include "sensor_model/errors.hpp"
 #include "tests/test_support.hpp"
@@ -44,7 +44,7 @@ std::set<std::string> materials_of(const Scene& scene, const std::string& object
 
 std::string glb_bytes(const Scene& scene, const std::string& name) {
   const auto path = test::scratch_dir() / name;
-  write_gltf(scene, path);
+  write_scene(scene, path);
   return test::read_text(path);
 }
 

@@ -171,6 +171,29 @@ TEST(EvalCommand, TheMapsFrameInTheWorldOverlaysTheRunsOccupancyRaster) {
 
 // Finding 4: a run directory mixed with another run's files (one changed since its manifest was
 // written) is refused, naming the file, before anything is mapped or written.
+// The 3D map at the true poses lies on the scene the run was simulated in, not on the one its
+// scenario file describes: `simulate --scene` put the plaza scenario's car in a street canyon
+// (written as OBJ), and `--seed` would move the props of a generated scene.
+TEST(EvalCommand, MeasuresTheSceneTheRunWasSimulatedIn) {
+  const auto dir = test::scratch_dir();
+  ASSERT_EQ(test::run_cli("scene generate street -o '" + (dir / "street.obj").string() +
+                          "' --route '" + (dir / "street_route.yaml").string() + "'")
+                .exit_code,
+            0);
+  const auto scenario = test::source_dir("scenarios/plaza_loop.yaml").string();
+  ASSERT_EQ(test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                          "' --revolutions 3 --seed 5 --scene '" + (dir / "street.obj").string() +
+                          "' --route '" + (dir / "street_route.yaml").string() + "'")
+                .exit_code,
+            0);
+  const auto result = test::run_cli("eval '" + (dir / "run").string() + "' -o '" +
+                                    (dir / "out").string() + "' --method paper");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const auto report = nlohmann::json::parse(test::read_text(dir / "out/report/report.json"));
+  // 1.6 cm here (the voxel map at the true poses); 2.6 m measured against the plaza.
+  EXPECT_LT(report.at("ceiling").at("map_to_surface_m").at("p95").get<double>(), 0.05);
+}
+
 TEST(EvalCommand, RefusesARunWhoseFilesDifferFromItsManifest) {
   const auto dir = test::scratch_dir() / "run";
   {

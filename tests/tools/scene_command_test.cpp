@@ -42,6 +42,34 @@ TEST(SceneCommand, GenerateAndInfoSummariseTheFileAlike) {
   EXPECT_THAT(info.output, HasSubstr(" vertices), instances: "));
 }
 
+// A scenario's tunnel of 450 m (the generator's default 300): its route runs 15 m beyond each
+// portal, 480 m, and the COLLADA file simulates as the scenario's scene.
+TEST(SceneCommand, GeneratesTheSceneOfAScenarioAsAFileToSimulate) {
+  const auto dir = test::scratch_dir();
+  const auto dae = dir / "tunnel.dae", route = dir / "route.yaml";
+  const auto scenario = (dir / "tunnel.yaml").string();
+  std::ofstream(scenario) << "scene: {generator: tunnel, tunnel: {length_m: 450}}\n";
+  auto result = test::run_cli("scene generate --scenario '" + scenario + "' -o '" + dae.string() +
+                              "' --route '" + route.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr(" waypoints, 480.0 m)"));
+  result = test::run_cli("simulate '" + scenario + "' -o '" + (dir / "run").string() +
+                         "' --revolutions 2 --scene '" + dae.string() + "' --route '" +
+                         route.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(test::read_text(dir / "run/manifest.json"), HasSubstr(dae.string()));
+
+  std::ofstream(dir / "from_file.yaml") << "scene: {file: tunnel.dae}\nroute: {file: route.yaml}\n";
+  result = test::run_cli("scene generate --scenario '" + (dir / "from_file.yaml").string() +
+                         "' -o '" + (dir / "x.glb").string() + "'");
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_THAT(result.output, HasSubstr("from_file.yaml: scene: the scenario reads a scene file"));
+  result = test::run_cli("scene generate -o '" + (dir / "x.glb").string() + "'");
+  EXPECT_NE(result.exit_code, 0);
+  EXPECT_THAT(result.output, HasSubstr("give a KIND or --scenario FILE"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
+}
+
 TEST(SceneCommand, InfoPrintsFallbackWarningsAndFailsOnBadFiles) {
   const auto dir = test::scratch_dir();
   const auto obj = dir / "odd.obj";

@@ -1,6 +1,6 @@
-// `zenea scene generate plaza|street|hills|tunnel|open_field|interchange -o FILE.glb` and `zenea
-// scene info FILE`: procedural scenes written as binary glTF, and a summary of any scene file
-// assimp reads (docs/scenes.md).
+// `zenea scene generate plaza|street|hills|tunnel|open_field|interchange -o
+// FILE.glb|.gltf|.obj|.dae` and `zenea scene info FILE`: procedural scenes written as mesh files
+// other tools open, and a summary of any scene file assimp reads (docs/scenes.md).
 
 #include <iomanip>
 #include <iostream>
@@ -10,11 +10,11 @@
 #include <sstream>
 
 #include "scenes/drivable_ground.hpp"
-#include "scenes/gltf_writer.hpp"
 #include "scenes/plaza_generator.hpp"
 #include "scenes/route.hpp"
 #include "scenes/scene_loader.hpp"
 #include "scenes/scene_rules.hpp"
+#include "scenes/scene_writer.hpp"
 #include "sensor_model/errors.hpp"
 #include "sim/scenario.hpp"
 #include "tools/command.hpp"
@@ -24,6 +24,7 @@ namespace {
 
 struct GenerateOptions {
   std::string kind;
+  std::filesystem::path scenario;
   std::filesystem::path output;
   std::filesystem::path route;
   std::uint64_t seed = 1;
@@ -126,14 +127,21 @@ Eigen::Vector2d parse_point(const std::string& text) {
 
 void setup_generate(CLI::App& parent) {
   auto options = std::make_shared<GenerateOptions>();
-  auto* cmd = parent.add_subcommand("generate", "Write a procedural scene as binary glTF (.glb)");
+  auto* cmd = parent.add_subcommand(
+      "generate", "Write a procedural scene as a mesh file (.glb, .gltf, .obj or .dae)");
   cmd->add_option("kind", options->kind,
                   "plaza (the Zenea-like garden square), street (the street canyon), hills, "
                   "tunnel, open_field or interchange (docs/scenes.md)")
-      ->required()
       ->check(CLI::IsMember(
           {"plaza", "street", "street_canyon", "hills", "tunnel", "open_field", "interchange"}));
-  cmd->add_option("-o,--output", options->output, "Output .glb file")->required();
+  cmd->add_option("--scenario", options->scenario,
+                  "Instead of KIND and the options below: the scene a scenario generates (its "
+                  "generator, its settings and its seed), to edit or simulate as a file")
+      ->check(CLI::ExistingFile)
+      ->excludes(cmd->get_option("kind"));
+  cmd->add_option("-o,--output", options->output,
+                  "Output file: .glb, .gltf (with its .bin), .obj (with its .mtl) or .dae")
+      ->required();
   cmd->add_option("--route", options->route, "Also write the scene's default route (YAML)");
   cmd->add_option("--seed", options->seed, "Random seed")->capture_default_str();
   cmd->add_option("--trees", options->plaza.tree_count, "plaza: number of trees")
@@ -153,12 +161,26 @@ void setup_generate(CLI::App& parent) {
       ->capture_default_str();
   cmd->callback([options] {
     sim::SceneSpec spec;
-    spec.generator = options->kind == "street" ? "street_canyon" : options->kind;
-    spec.plaza = options->plaza;
-    spec.street_canyon = options->street;
-    spec.street_canyon.ground_cell_m = options->plaza.ground_cell_m;
-    auto [scene, route] = sim::generated_scene(spec, options->seed);
-    scenes::write_gltf(scene, options->output);
+    std::uint64_t seed = options->seed;
+    if (!options->scenario.empty()) {
+      const sim::Scenario scenario = sim::load_scenario(options->scenario);
+      if (scenario.scene.generator.empty())
+        throw ConfigError(options->scenario.string() +
+                          ": scene: the scenario reads a scene file (" +
+                          scenario.scene.file.string() + "), it generates none");
+      spec = scenario.scene;
+      spec.file.clear();
+      seed = scenario.seed;
+    } else if (options->kind.empty()) {
+      throw ConfigError("scene generate: give a KIND or --scenario FILE");
+    } else {
+      spec.generator = options->kind == "street" ? "street_canyon" : options->kind;
+      spec.plaza = options->plaza;
+      spec.street_canyon = options->street;
+      spec.street_canyon.ground_cell_m = options->plaza.ground_cell_m;
+    }
+    auto [scene, route] = sim::generated_scene(spec, seed);
+    scenes::write_scene(scene, options->output);
     std::cout << "wrote " << options->output.string() << " ("
               << std::filesystem::file_size(options->output) << " bytes)\n";
     if (!options->route.empty()) {

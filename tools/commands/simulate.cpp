@@ -108,6 +108,12 @@ const CommandRegistration simulate_registration("simulate", [](CLI::App& app) {
   cmd->add_option("--laps", options->overrides.laps, "Override run.laps");
   cmd->add_option("--seed", options->overrides.seed, "Override the scenario's seed");
   cmd->add_option("--threads", options->overrides.threads, "Ray-casting threads (0 = all)");
+  cmd->add_option("--scene", options->overrides.scene_file,
+                  "Override scene.file: ray-cast this mesh (any assimp format) instead")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--route", options->overrides.route_file,
+                  "Override the route with a route file (docs/scenes.md)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--bag", options->bag,
                 "Also write capture.bag: a sensor_msgs/PointCloud2 per revolution, the ground "
                 "truth as nav_msgs/Odometry and /tf (docs/rosbag.md)");

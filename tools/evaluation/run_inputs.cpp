@@ -44,8 +44,16 @@ RunInputs read_run_inputs(const std::filesystem::path& run_dir) {
   }
   const std::filesystem::path scenario_file = manifest.value("scenario_file", std::string());
   if (!scenario_file.empty() && std::filesystem::is_regular_file(scenario_file)) {
-    const auto scenario = sim::load_scenario(scenario_file);
+    sim::Scenario scenario = sim::load_scenario(scenario_file);
     inputs.scenario_name = scenario.name;
+    // The scene as the run built it: `zenea simulate --seed` and `--scene` change it, and the
+    // manifest records the seed and scene file the run used, the scenario file does not.
+    sim::ScenarioOverrides as_run;
+    if (manifest.contains("seed")) as_run.seed = manifest.at("seed").get<std::uint64_t>();
+    const std::string scene_file =
+        manifest.value(nlohmann::json::json_pointer("/config/scene/file"), std::string());
+    if (!scene_file.empty()) as_run.scene_file = scene_file;
+    as_run.apply(scenario);
     const scenes::Scene scene = sim::build_scene(scenario);
     inputs.surface = std::make_unique<sim::SurfaceDistance>(scene);
     inputs.rays = std::make_unique<sim::EmbreeScene>(scene);

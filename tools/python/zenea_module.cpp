@@ -217,19 +217,23 @@ PYBIND11_MODULE(_zenea, m) {
       "simulate",
       [](const fs::path& scenario, const fs::path& output, std::optional<std::size_t> revolutions,
          std::optional<double> duration_s, std::optional<std::uint64_t> seed,
-         std::optional<int> threads, bool force) {
+         std::optional<int> threads, std::optional<fs::path> scene, std::optional<fs::path> route,
+         bool force) {
         return simulate(scenario, output,
                         {.duration_s = duration_s,
                          .revolutions = revolutions,
                          .acquisitions = std::nullopt,
                          .laps = std::nullopt,
                          .seed = seed,
-                         .threads = threads},
+                         .threads = threads,
+                         .scene_file = scene,
+                         .route_file = route},
                         force);
       },
       arg("scenario"), arg("output"), arg("revolutions") = py::none(),
       arg("duration_s") = py::none(), arg("seed") = py::none(), arg("threads") = py::none(),
-      arg("force") = false, "Run a scenario file as `zenea simulate` does.");
+      arg("scene") = py::none(), arg("route") = py::none(), arg("force") = false,
+      "Run a scenario file as `zenea simulate` does.");
   m.def("evaluate", &evaluate, arg("run_dir"), arg("output") = py::none(),
         "Evaluate a simulated run as `zenea eval RUN_DIR -o OUTPUT` does "
         "(OUTPUT defaults to "

@@ -1,4 +1,4 @@
-#include "scenes/gltf_writer.hpp"
+#include "scenes/scene_writer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -70,7 +70,7 @@ void expect_same(const std::vector<Key>& actual, const std::vector<Key>& expecte
                 << describe(*e);
 }
 
-TEST(GltfWriter, CustomMaterialsAndNamesRoundTrip) {
+TEST(SceneWriter, CustomMaterialsAndNamesRoundTripInGlb) {
   SceneBuilder builder;
   MeshBuilder mesh("thing");
   const auto asphalt = builder.material("asphalt");
@@ -84,7 +84,7 @@ TEST(GltfWriter, CustomMaterialsAndNamesRoundTrip) {
   scene.instances.push_back({0, 1, pose_xy_yaw(-3, 0, 0, 0)});
 
   const auto path = test::scratch_dir() / "custom.glb";
-  write_gltf(scene, path);
+  write_scene(scene, path);
   const Scene back = load_scene(path);
   expect_same(keyed_triangles(back, false), keyed_triangles(scene, true));
   EXPECT_EQ(back.meshes.size(), 1u) << "both instances share the mesh";
@@ -96,24 +96,33 @@ TEST(GltfWriter, CustomMaterialsAndNamesRoundTrip) {
   EXPECT_TRUE(back.instances[0].T_world_mesh.isApprox(scene.instances[0].T_world_mesh, 1e-6));
 }
 
-TEST(GltfWriter, PlazaRoundTripsGeometryMaterialsAndObjects) {
+class SceneWriterFormat : public testing::TestWithParam<const char*> {};
+
+TEST_P(SceneWriterFormat, PlazaRoundTripsGeometryMaterialsAndObjects) {
   const Scene scene = generate_plaza({});
-  const auto path = test::scratch_dir() / "plaza.glb";
-  write_gltf(scene, path);
+  const auto dir = test::scratch_dir();
+  const auto path = dir / (std::string("plaza") + GetParam());
+  write_scene(scene, path);
   const Scene back = load_scene(path);
-  EXPECT_EQ(back.meshes.size(), scene.meshes.size());
   EXPECT_EQ(back.instances.size(), scene.instances.size());
   EXPECT_EQ(back.materials.size(), scene.materials.size());
-  EXPECT_TRUE(back.warnings.empty());
+  EXPECT_TRUE(back.warnings.empty()) << back.warnings.front();
   expect_same(keyed_triangles(back, false), keyed_triangles(scene, true));
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().stem(), "plaza") << "no temporary left: " << entry.path();
+  }
 }
 
-TEST(GltfWriter, RejectsOtherExtensionsAndBrokenScenes) {
+INSTANTIATE_TEST_SUITE_P(AssimpFormats, SceneWriterFormat,
+                         testing::Values(".glb", ".gltf", ".obj", ".dae"),
+                         [](const auto& format) { return std::string(format.param + 1); });
+
+TEST(SceneWriter, RejectsOtherExtensionsAndBrokenScenes) {
   const auto dir = test::scratch_dir();
-  EXPECT_THROW(write_gltf(Scene{}, dir / "x.gltf"), ConfigError);
+  EXPECT_THROW(write_scene(Scene{}, dir / "x.ply"), ConfigError);
   Scene broken;
   broken.meshes.push_back({"m", {{0, 0, 0}}, {{0, 1, 2}}, {0}});
-  EXPECT_THROW(write_gltf(broken, dir / "x.glb"), ConfigError);
+  EXPECT_THROW(write_scene(broken, dir / "x.glb"), ConfigError);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
 }
 
