@@ -84,7 +84,7 @@ const CommandRegistration eval_registration("eval", [](CLI::App& app) {
 });
 
 struct AccuracyOptions {
-  std::vector<std::string> reports;
+  std::vector<std::string> reports, held_out;
   std::string output;
   std::string command = "tools/accuracy.sh";
 };
@@ -96,11 +96,18 @@ const CommandRegistration accuracy_registration("accuracy", [](CLI::App& app) {
   command->add_option("reports", options->reports, "report.json files")
       ->required()
       ->check(CLI::ExistingFile);
+  command
+      ->add_option("--held-out", options->held_out,
+                   "report.json files of held-out scenarios: a table of their own")
+      ->check(CLI::ExistingFile);
   command->add_option("-o,--output", options->output, "Markdown file to write")->required();
   command->add_option("--command", options->command, "The command to name as the table's source");
   command->callback([options] {
-    std::vector<std::filesystem::path> reports(options->reports.begin(), options->reports.end());
-    const auto markdown = evaluation::accuracy_markdown(reports, options->command);
+    const std::vector<std::filesystem::path> reports(options->reports.begin(),
+                                                     options->reports.end());
+    const std::vector<std::filesystem::path> held_out(options->held_out.begin(),
+                                                      options->held_out.end());
+    const auto markdown = evaluation::accuracy_markdown(reports, held_out, options->command);
     sensor::write_file_atomically(options->output, [&](std::ostream& out) { out << markdown; });
   });
 });

@@ -369,18 +369,12 @@ std::string headline_table(const RunEvaluation& run) {
   return table.str();
 }
 
-std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_jsons,
-                              const std::string& command) {
-  std::ostringstream md;
-  md << "# Accuracy of the mapper on the shipped scenarios\n\nMade by `" << command
-     << "` (simulate each scenario, `zenea eval` it, tabulate the report.json files; `--short` "
-        "runs the CI scenario tests' short versions). Definitions: docs/evaluation.md. Figures "
-        "in parentheses are the ceiling, the oracle's (true poses and true labels through the "
-        "mapper's own grid and map code) under the same metric. Plane errors are medians over "
-        "revolutions; grids are scored on the cells the observable truth knows; ATE after the "
-        "first-pose alignment the paper's chaining implies; the 3D map's ceiling is the cloud at "
-        "the true poses.\n\n"
-     << "| scenario | method | revolutions | plane angle err [deg] | height err [cm] | ground F1 "
+namespace {
+
+// The table of every figure, a row per method of each report.json.
+void write_accuracy_table(const std::vector<std::filesystem::path>& report_jsons,
+                          std::ostream& md) {
+  md << "| scenario | method | revolutions | plane angle err [deg] | height err [cm] | ground F1 "
         "| local M_BI IoU | local ±1 cell | global M_BI IoU | global ±1 cell | coverage | ATE "
         "RMSE [m] | RPE [m] | drift [%] | drift [deg/100 m] | flags P / R | 3D map mean / p95 "
         "[m] | rev/s |\n"
@@ -441,6 +435,30 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
     } catch (const nlohmann::json::exception& e) {
       throw InputError(path.string() + ": not a report.json of this zenea eval (" + e.what() + ")");
     }
+  }
+}
+
+}  // namespace
+
+std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_jsons,
+                              const std::vector<std::filesystem::path>& held_out_report_jsons,
+                              const std::string& command) {
+  std::ostringstream md;
+  md << "# Accuracy of the mapper on the shipped scenarios\n\nMade by `" << command
+     << "` (simulate each scenario, `zenea eval` it, tabulate the report.json files; `--short` "
+        "runs the CI scenario tests' short versions). Definitions: docs/evaluation.md. Figures "
+        "in parentheses are the ceiling, the oracle's (true poses and true labels through the "
+        "mapper's own grid and map code) under the same metric. Plane errors are medians over "
+        "revolutions; grids are scored on the cells the observable truth knows; ATE after the "
+        "first-pose alignment the paper's chaining implies; the 3D map's ceiling is the cloud at "
+        "the true poses.\n\n";
+  write_accuracy_table(report_jsons, md);
+  if (!held_out_report_jsons.empty()) {
+    md << "\n## Held out\n\nScenarios no method was tuned on (scenarios/held_out/: other "
+          "terrain, layouts, mounts and stops), most of them simulated from their scene written "
+          "as OBJ, glTF or COLLADA and read back through the scene loader as a foreign mesh "
+          "(the format is in the scenario's comment), the same figures:\n\n";
+    write_accuracy_table(held_out_report_jsons, md);
   }
   md << "\nflags P / R: precision and recall of the per-revolution health flags against the "
         "steps the truth finds wrong (\"-\": none flagged, or none wrong).\n";

@@ -27,8 +27,10 @@ RunEvaluation evaluate_and_report(const std::filesystem::path& run_dir,
 std::string headline_table(const RunEvaluation& evaluation);
 
 /// docs/accuracy.md: one table of every figure, for every scenario and method, with the
-/// ceilings beside, from the report.json files of `zenea eval` (`command` made them).
+/// ceilings beside, from the report.json files of `zenea eval` (`command` made them); a second
+/// table of the same for the held-out scenarios' reports, when there are any.
 std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_jsons,
+                              const std::vector<std::filesystem::path>& held_out_report_jsons,
                               const std::string& command);
 
 }  // namespace zenea::evaluation
