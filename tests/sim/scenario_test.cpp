@@ -187,6 +187,22 @@ TEST(Scenario, FileNamesTheSystemRefusesAreNoSuchFile) {
   }
 }
 
+// Every scenario shipped or held out (scenarios/held_out/, run by tools/accuracy.sh) is valid,
+// and its name is its file's stem, as docs/accuracy.md's rows name them.
+TEST(Scenario, EveryShippedAndHeldOutScenarioLoads) {
+  std::size_t loaded = 0;
+  for (const char* folder : {"scenarios", "scenarios/held_out"}) {
+    for (const auto& entry : std::filesystem::directory_iterator(test::source_dir(folder))) {
+      if (entry.path().extension() != ".yaml") continue;
+      SCOPED_TRACE(entry.path().string());
+      const Scenario scenario = load_scenario(entry.path());
+      EXPECT_EQ(scenario.name, entry.path().stem().string());
+      ++loaded;
+    }
+  }
+  EXPECT_GE(loaded, 14u);
+}
+
 TEST(Scenario, PaperRouteSpreads133StopsOverOneLap) {
   const auto s = load_scenario(test::source_dir("scenarios/paper_zenea.yaml"));
   const DrivePath path = build_drive_path(s);
