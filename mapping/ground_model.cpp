@@ -40,14 +40,23 @@ ModelScratch& model_scratch() {
   return scratch;
 }
 
-/// A surface z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 in a plane's ground frame.
+/// A surface z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 in a plane's ground frame (the
+/// ground memory's, about the wheels).
 using Surface = Eigen::Matrix<double, 6, 1>;
+
+/// The bend of a surface about its tangent plane at the sensor's foot: d, e, f, g of
+/// d x'^2 + e x'y' + f y'^2 + g x'^3 (GroundSurface).
+using Bend = Eigen::Vector4d;
+
+double bend_at(const Bend& bend, double x, double y) {
+  return bend(0) * x * x + bend(1) * x * y + bend(2) * y * y + bend(3) * x * x * x;
+}
 
 /// The least-squares sums of the returns on a surface: its normal equations (the first Terms
 /// rows and columns filled), sum z'^2, and the inliers' mean and scatter on the plane.
 struct SurfaceSums {
-  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
-  Surface rhs = Surface::Zero();
+  Eigen::Matrix<double, 7, 7> normal = Eigen::Matrix<double, 7, 7>::Zero();
+  SurfaceCoefficients rhs = SurfaceCoefficients::Zero();
   double sum_z2 = 0.0;
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();  // sums, not yet divided
   Eigen::Matrix2d spread = Eigen::Matrix2d::Zero();
@@ -55,12 +64,12 @@ struct SurfaceSums {
 };
 
 /// The sums over the returns within `radius2` of the sensor's foot on `plane` (in its ground
-/// frame X', Y') and within `band_m` of the surface bent by `curvature` (d, e, f) about it; one
-/// pass, the fit's first Terms terms (3: the plane, 6: the curved surface).
+/// frame X', Y') and within `band_m` of the surface bent by `bend` about it; one pass, the
+/// fit's first Terms terms (3: the plane, 7: the curved surface).
 template <int Terms>
 SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& x_axis,
-                        const Eigen::Vector3d& y_axis, const GroundPlane& plane,
-                        const Eigen::Vector3d& curvature, double radius2, double band_m) {
+                        const Eigen::Vector3d& y_axis, const GroundPlane& plane, const Bend& bend,
+                        double radius2, double band_m) {
   Eigen::Matrix<double, Terms, Terms> normal = Eigen::Matrix<double, Terms, Terms>::Zero();
   Eigen::Matrix<double, Terms, 1> rhs = Eigen::Matrix<double, Terms, 1>::Zero();
   SurfaceSums sums;
@@ -69,16 +78,16 @@ SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen:
     const double x = x_axis.dot(p), y = y_axis.dot(p);
     if (x * x + y * y > radius2) continue;
     const double z = n.dot(p) + plane.height_m;
-    const double bend = curvature(0) * x * x + curvature(1) * x * y + curvature(2) * y * y;
-    if (std::abs(z - bend) > band_m) continue;
+    const double bent = bend_at(bend, x, y);
+    if (std::abs(z - bent) > band_m) continue;
     // The plane's terms fit the height above the bend; the curved surface's, the height.
     Eigen::Matrix<double, Terms, 1> row;
     double target = z;
     if constexpr (Terms == 3) {
       row << 1.0, x, y;
-      target = z - bend;
+      target = z - bent;
     } else {
-      row << 1.0, x, y, x * x, x * y, y * y;
+      row << 1.0, x, y, x * x, x * y, y * y, x * x * x;
     }
     normal.noalias() += row * row.transpose();
     rhs += target * row;
@@ -92,11 +101,11 @@ SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen:
   return sums;
 }
 
-/// The surface a fit ended on: z' = d x'^2 + e x'y' + f y'^2 in the ground frame of its tangent
-/// plane at the sensor's foot, and the band its returns lie in.
+/// The surface a fit ended on: z' = d x'^2 + e x'y' + f y'^2 + g x'^3 in the ground frame of its
+/// tangent plane at the sensor's foot, and the band its returns lie in.
 struct VehicleSurface {
   GroundPlane tangent;
-  Eigen::Vector3d curvature = Eigen::Vector3d::Zero();  // d, e, f
+  Bend bend = Bend::Zero();
   double band_m = 0.0;
 };
 
@@ -120,17 +129,17 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> ground_axes(const Eigen::Vector3d& n
 }
 
 /// The plane of the four wheels' contact points on the surface z' = q(x', y') = d x'^2 +
-/// e x'y' + f y'^2 about `tangent`: the mean of q at the wheels (q at their centre c plus
-/// d l^2 + f w^2, l and w half the wheelbase and the track) with q's gradient at c (the mean
-/// of its normals at the wheels, q being quadratic), as the simulator defines the ground under
-/// the vehicle.
-GroundPlane wheel_plane(const GroundPlane& tangent, const Eigen::Vector3d& curvature,
+/// e x'y' + f y'^2 + g x'^3 about `tangent`, as the simulator defines the ground under the
+/// vehicle: the mean of q's gradients (its normals) at the wheels, through the mean of q there.
+/// At the wheels (c_x +- l, c_y +- w), l and w half the wheelbase and the track, the means are
+/// q(c) + d l^2 + f w^2 + 3 g c_x l^2 and q's gradient at c plus (3 g l^2, 0).
+GroundPlane wheel_plane(const GroundPlane& tangent, const Bend& bend,
                         const WheelFootprint& wheels) {
-  const double d = curvature(0), e = curvature(1), f = curvature(2);
+  const double d = bend(0), e = bend(1), f = bend(2), g = bend(3);
   const double cx = wheels.center_x_m, cy = wheels.center_y_m;
   const double l = 0.5 * wheels.wheelbase_m, w = 0.5 * wheels.track_m;
-  const double a = 2.0 * d * cx + e * cy, b = e * cx + 2.0 * f * cy;
-  const double at_wheels = d * cx * cx + e * cx * cy + f * cy * cy + d * l * l + f * w * w;
+  const double a = 2.0 * d * cx + e * cy + 3.0 * g * (cx * cx + l * l), b = e * cx + 2.0 * f * cy;
+  const double at_wheels = bend_at(bend, cx, cy) + d * l * l + f * w * w + 3.0 * g * cx * l * l;
   const auto [x_axis, y_axis] = ground_axes(tangent.normal_sensor);
   GroundPlane plane =
       plane_in_ground_frame(tangent, x_axis, y_axis, at_wheels - a * cx - b * cy, a, b);
@@ -142,29 +151,29 @@ GroundPlane wheel_plane(const GroundPlane& tangent, const Eigen::Vector3d& curva
 /// The plane under the vehicle from the returns within `band_m` of the ground surface about
 /// `plane` and within `radius_m` of the sensor's foot on it, repeated with the band shrunk to a
 /// few times the residual spread. The surface is, in the plane's ground frame (x', y', z'),
-/// z' = c + a x' + b y' (+ d x'^2 + e x'y' + f y'^2 with config.curved_vehicle_ground): the car
+/// z' = c + a x' + b y' (+ d x'^2 + e x'y' + f y'^2 + g x'^3 with config.curved_vehicle_ground,
+/// GroundSurface): the car
 /// stands about x' = y' = 0 and its own body hides the ground there, so on a hill's crest or in
 /// a trough the plane it stands on is the plane of its wheels on the surface (wheel_plane), not
 /// the best plane through the returns around it. `surface` gets the surface the fit ended on.
 /// Invalid when too few returns remain or they lie on a line.
-/// With `start_curvature` (a prior surface's d, e, f about `plane`) the plane's rounds fit its
+/// With `start_bend` (a prior surface's bend about `plane`) the plane's rounds fit its
 /// tangent under that bend, in a band about the bent surface (on a crest the returns within a
 /// band about a plane are not those of the surface under the car); the curved surface follows.
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
                               const GroundModelConfig& config, VehicleSurface* surface = nullptr,
-                              const Eigen::Vector3d* start_curvature = nullptr) {
+                              const Bend* start_bend = nullptr) {
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
-  const bool curved_start = start_curvature != nullptr && config.curved_vehicle_ground;
+  const bool curved_start = start_bend != nullptr && config.curved_vehicle_ground;
   int terms = 3;  // the plane first; then, converged, the curved surface in its band
-  // d, e, f in the current plane's frame
-  Eigen::Vector3d curvature = curved_start ? *start_curvature : Eigen::Vector3d::Zero();
+  Bend bend = curved_start ? *start_bend : Bend::Zero();  // in the current plane's frame
   std::size_t last_inliers = 0;
   for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
     const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
     const SurfaceSums sums =
-        terms == 3 ? sum_surface<3>(points, x_axis, y_axis, plane, curvature, radius2, band_m)
-                   : sum_surface<6>(points, x_axis, y_axis, plane, curvature, radius2, band_m);
+        terms == 3 ? sum_surface<3>(points, x_axis, y_axis, plane, bend, radius2, band_m)
+                   : sum_surface<7>(points, x_axis, y_axis, plane, bend, radius2, band_m);
     const std::size_t inliers = sums.inliers;
     if (inliers < static_cast<std::size_t>(config.min_inliers)) {
       return invalid_plane("ground model: " + std::to_string(inliers) + " returns within " +
@@ -178,7 +187,7 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
     if (!(std::sqrt(std::max(0.0, extent.eigenvalues()(0))) >= config.min_extent_m)) {
       return invalid_plane("ground model: the returns under the vehicle lie on a line");
     }
-    Surface coefficients = Surface::Zero();
+    SurfaceCoefficients coefficients = SurfaceCoefficients::Zero();
     if (terms == 3) {
       coefficients.head<3>() =
           sums.normal.topLeftCorner<3, 3>().ldlt().solve(Eigen::Vector3d(sums.rhs.head<3>()));
@@ -192,7 +201,7 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
     GroundPlane tangent = plane_in_ground_frame(plane, x_axis, y_axis, coefficients(0),
                                                 coefficients(1), coefficients(2));
     if (!tangent.valid) return tangent;
-    if (terms == 6) curvature = coefficients.tail<3>();
+    if (terms == 7) bend = coefficients.tail<4>();
     plane = std::move(tangent);
     plane.residual = rms_m;
     plane.support = static_cast<int>(inliers);
@@ -202,12 +211,12 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
     last_inliers = inliers;
     if (terms == 3) band_m = next_band_m;
     if (converged || iteration + 2 == config.fit_iterations) {
-      if (terms == 6 || !config.curved_vehicle_ground) break;
-      terms = 6;
+      if (terms == 7 || !config.curved_vehicle_ground) break;
+      terms = 7;
     }
   }
-  if (surface != nullptr) *surface = {plane, curvature, band_m};
-  return terms == 6 ? wheel_plane(plane, curvature, config.wheels) : plane;
+  if (surface != nullptr) *surface = {plane, bend, band_m};
+  return terms == 7 ? wheel_plane(plane, bend, config.wheels) : plane;
 }
 
 /// The tangent plane at the sensor's foot of `surface` lowered by `lower_m` (<= 0), sensor frame.
@@ -219,8 +228,8 @@ GroundPlane tangent_at_foot(const GroundSurface& surface, double lower_m) {
 
 /// The fitted surface about `target` (a plane near its tangent, the plane of the wheels or the
 /// remembered one): the target in the tangent's ground frame is z' = c0 + a x' + b y', so the
-/// surface is d x'^2 + e x'y' + f y'^2 - (c0 + a x' + b y') above it (the frames' tilt of a
-/// fraction of a degree neglected).
+/// surface is its bend - (c0 + a x' + b y') above it (the frames' tilt of a fraction of a degree
+/// neglected).
 GroundSurface surface_about(const GroundPlane& target, const VehicleSurface& fitted) {
   const GroundPlane& tangent = fitted.tangent;
   const auto [x_axis, y_axis] = ground_axes(tangent.normal_sensor);
@@ -228,7 +237,7 @@ GroundSurface surface_about(const GroundPlane& target, const VehicleSurface& fit
                           target.normal_sensor.dot(tangent.normal_sensor));
   GroundSurface surface{target, {}};
   surface.coefficients << -(tangent.height_m * n.z() - target.height_m) / n.z(), n.x() / n.z(),
-      n.y() / n.z(), fitted.curvature(0), fitted.curvature(1), fitted.curvature(2);
+      n.y() / n.z(), fitted.bend(0), fitted.bend(1), fitted.bend(2), fitted.bend(3);
   if (!surface.coefficients.allFinite()) surface.coefficients.setZero();
   return surface;
 }
@@ -242,7 +251,6 @@ std::size_t collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
   const GroundPlane& plane = surface.tangent;
   const Eigen::Vector3d& n = plane.normal_sensor;
   const auto [x_axis, y_axis] = ground_axes(n);
-  const Eigen::Vector3d& d = surface.curvature;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
   out.clear();
   std::size_t on_the_plane = 0;
@@ -250,8 +258,8 @@ std::size_t collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
     const double x = x_axis.dot(p), y = y_axis.dot(p);
     if (x * x + y * y > radius2) continue;
     const double above = n.dot(p) + plane.height_m;
-    const double bend = d(0) * x * x + d(1) * x * y + d(2) * y * y;
-    if (std::abs(above - bend) <= surface.band_m) out.push_back(p.cast<float>());
+    if (std::abs(above - bend_at(surface.bend, x, y)) <= surface.band_m)
+      out.push_back(p.cast<float>());
     if (std::abs(above) <= surface.band_m) ++on_the_plane;
   }
   return on_the_plane;
@@ -498,7 +506,7 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
 /// The tangent plane of the surface about the car at ground-frame (x', y').
 RegionPlane tangent_of(const GroundSurface& surface, double x_m, double y_m, int points) {
   const auto& q = surface.coefficients;
-  const double slope_x = q(1) + 2.0 * q(3) * x_m + q(4) * y_m;
+  const double slope_x = q(1) + 2.0 * q(3) * x_m + q(4) * y_m + 3.0 * q(6) * x_m * x_m;
   const double slope_y = q(2) + q(4) * x_m + 2.0 * q(5) * y_m;
   return {slope_x, slope_y, surface.height_at(x_m, y_m) - slope_x * x_m - slope_y * y_m, points,
           true};
@@ -669,7 +677,8 @@ double GroundModel::height_above_ground(const Eigen::Vector3d& p_ground) const {
 
 double GroundSurface::height_at(double x_m, double y_m) const {
   const auto& q = coefficients;
-  return q(0) + q(1) * x_m + q(2) * y_m + q(3) * x_m * x_m + q(4) * x_m * y_m + q(5) * y_m * y_m;
+  return q(0) + q(1) * x_m + q(2) * y_m + q(3) * x_m * x_m + q(4) * x_m * y_m + q(5) * y_m * y_m +
+         q(6) * x_m * x_m * x_m;
 }
 
 GroundSurface moved(const GroundSurface& surface, const Eigen::Isometry3d& T_old_new) {
@@ -678,8 +687,10 @@ GroundSurface moved(const GroundSurface& surface, const Eigen::Isometry3d& T_old
   GroundSurface out;
   out.plane = plane_from_normal(T_old_new.linear().transpose() * old_plane.normal_sensor,
                                 old_plane.signed_distance(T_old_new.translation()));
-  // New ground-frame (x', y') -> old ground-frame u = t + M (x', y'); the surface s(u) =
-  // c + g.u + u'Qu is then c + g.t + t'Qt + (M'(g + 2Qt)).(x', y') + (x', y')'(M'QM)(x', y').
+  // New ground-frame v = (x', y') -> old ground-frame u = t + M v; the surface s(u) =
+  // c + g.u + u'Qu + k u_x^3 is then s(t) + (M'(g + 2Qt) + 3 k t_x^2 m).v + v'(M'QM +
+  // 3 k t_x m m')v + k (m.v)^3, m = M's first row; of (m.v)^3 the x'^3 term is kept (the others
+  // are the yaw's sine since the last revolution times the cubic term, a few mm at 12 m).
   const auto [x_old, y_old] = ground_axes(old_plane.normal_sensor);
   const auto [x_new, y_new] = ground_axes(out.plane.normal_sensor);
   const Eigen::Vector3d foot_old = -old_plane.height_m * old_plane.normal_sensor;
@@ -693,10 +704,12 @@ GroundSurface moved(const GroundSurface& surface, const Eigen::Isometry3d& T_old
   const Eigen::Vector2d g(q(1), q(2));
   Eigen::Matrix2d Q;
   Q << q(3), 0.5 * q(4), 0.5 * q(4), q(5);
-  const Eigen::Vector2d g_new = M.transpose() * (g + 2.0 * Q * t);
-  const Eigen::Matrix2d Q_new = M.transpose() * Q * M;
+  const double k = q(6);
+  const Eigen::Vector2d m = M.row(0).transpose();
+  const Eigen::Vector2d g_new = M.transpose() * (g + 2.0 * Q * t) + 3.0 * k * t.x() * t.x() * m;
+  const Eigen::Matrix2d Q_new = M.transpose() * Q * M + 3.0 * k * t.x() * m * m.transpose();
   out.coefficients << surface.height_at(t.x(), t.y()), g_new.x(), g_new.y(), Q_new(0, 0),
-      2.0 * Q_new(0, 1), Q_new(1, 1);
+      2.0 * Q_new(0, 1), Q_new(1, 1), k * m.x() * m.x() * m.x();
   return out;
 }
 
@@ -725,10 +738,10 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
     fitted_on = &scratch.vehicle;
     if (prior_surface != nullptr && prior == &prior_surface->plane) {
       // The fit starts on the prior's surface: its tangent at the foot and its bend.
-      const Eigen::Vector3d curvature = prior_surface->coefficients.tail<3>();
+      const Bend bend = prior_surface->coefficients.tail<4>();
       GroundPlane start = tangent_at_foot(*prior_surface, 0.0);
       if (!start.valid) start = *prior;
-      model.under_vehicle = fit_vehicle_plane(scratch.vehicle, start, config, &surface, &curvature);
+      model.under_vehicle = fit_vehicle_plane(scratch.vehicle, start, config, &surface, &bend);
     } else {
       model.under_vehicle = fit_vehicle_plane(scratch.vehicle, *prior, config, &surface);
     }
@@ -741,10 +754,10 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
       const double level_m = lowest_surface_level_m(scratch.vehicle, *prior_surface, config,
                                                     scratch.histogram, scratch.window);
       if (level_m < -config.min_band_m) {
-        const Eigen::Vector3d curvature = prior_surface->coefficients.tail<3>();
+        const Bend bend = prior_surface->coefficients.tail<4>();
         const GroundPlane start = tangent_at_foot(*prior_surface, level_m);
         if (start.valid)
-          lower = fit_vehicle_plane(scratch.vehicle, start, config, &lower_surface, &curvature);
+          lower = fit_vehicle_plane(scratch.vehicle, start, config, &lower_surface, &bend);
       }
     } else {
       lower = fit_vehicle_plane(scratch.vehicle, lowest_level(scratch.vehicle, *prior, config),

@@ -118,15 +118,21 @@ struct GroundModelConfig {
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 
-/// The ground surface about the car: z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 in the
-/// ground frame of `plane` (X' the sensor's x axis on it, origin the sensor's foot). The next
+/// c a b d e f g of a GroundSurface.
+using SurfaceCoefficients = Eigen::Matrix<double, 7, 1>;
+
+/// The ground surface about the car: z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 + g x'^3 in
+/// the ground frame of `plane` (X' the sensor's x axis on it, origin the sensor's foot). The next
 /// revolution's fit starts from it (moved by the car's motion): on a crest or a climb the
 /// returns near the car are seen only where the surface has bent away from any plane (the car
 /// hides the ground within ~4 m beside it and ~9 m ahead and behind), so a band about the prior's
-/// plane alone holds no returns of the surface under the car.
+/// plane alone holds no returns of the surface under the car. The cubic term is the road's
+/// profile along the heading changing its bend (from a crest into a descent): with the returns
+/// seen only 9-12 m ahead and behind, a quadratic took it into its slope at the car (the hills'
+/// 20 % grades over 80 m: 0.35 m at 12 m, 0.3 deg).
 struct GroundSurface {
   GroundPlane plane;
-  Eigen::Matrix<double, 6, 1> coefficients = Eigen::Matrix<double, 6, 1>::Zero();  // c a b d e f
+  SurfaceCoefficients coefficients = SurfaceCoefficients::Zero();
   double height_at(double x_m, double y_m) const;
 };
 

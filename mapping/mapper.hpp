@@ -137,7 +137,7 @@ class Mapper {
   GroundPlane ground_prior_;
   // kRegional: the surface about the car about ground_prior_ (its coefficients), the next fit's
   // start with the odometry.
-  Eigen::Matrix<double, 6, 1> ground_surface_ = Eigen::Matrix<double, 6, 1>::Zero();
+  SurfaceCoefficients ground_surface_ = SurfaceCoefficients::Zero();
   // kOdometry: the pose of the revolution ground_prior_ came from, if registered.
   Eigen::Isometry3d T_world_prior_ = Eigen::Isometry3d::Identity();
   bool have_prior_pose_ = false;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <numbers>
 
 #include "mapping/kitti_scan.hpp"
 #include "mapping/paper_plane.hpp"
@@ -337,7 +338,7 @@ TEST(GroundModel, ADomeSeededByTheLastSurfaceStaysUnderTheWheels) {
   // The car comes from where it knew the surface under it (its bend -1 / (2 R) both ways).
   GroundSurface with_surface{plane_from_normal(n_start, h_start), {}};
   GroundSurface plane_only = with_surface;
-  with_surface.coefficients << 0.0, 0.0, 0.0, -0.5 / kRadiusM, 0.0, -0.5 / kRadiusM;
+  with_surface.coefficients << 0.0, 0.0, 0.0, -0.5 / kRadiusM, 0.0, -0.5 / kRadiusM, 0.0;
   PlaneError surface_error{}, plane_error{};
   double worst_surface_deg = 0.0, worst_surface_m = 0.0;
   int plane_found = 0;  // revolutions the plane-seeded fit found the plane within 0.1 deg
@@ -374,6 +375,78 @@ TEST(GroundModel, ADomeSeededByTheLastSurfaceStaysUnderTheWheels) {
   EXPECT_LT(worst_surface_deg, 0.1);
   EXPECT_LT(worst_surface_m, 0.005);
   EXPECT_EQ(plane_found, 0);
+}
+
+// The hills' road profile along the heading, z = A cos(2 pi x / 80 m) with 20 % grades, from
+// its crest down to the steepest grade, the car's body hiding the ground within 12 m ahead and
+// behind and 4 m beside it. Past the crest the returns lie 9-12 m ahead, where the road falls
+// more steeply, and behind, where it falls less: its bend changes along the heading (the cubic
+// term), and a quadratic surface took that into its slope at the car (0.25-0.3 deg on the
+// simulated hills' descents).
+TEST(GroundModel, ARoadFromACrestIntoItsDescentKeepsItsSlopeAtTheWheels) {
+  constexpr double kAmplitudeM = 0.20 * 80.0 / (2.0 * std::numbers::pi);
+  constexpr double kWavenumber = 2.0 * std::numbers::pi / 80.0;
+  test::SyntheticScene scene;
+  scene.terrain = [](double x, double) { return kAmplitudeM * std::cos(kWavenumber * x); };
+  const auto normal_at = [](double x) {
+    return Eigen::Vector3d(kAmplitudeM * kWavenumber * std::sin(kWavenumber * x), 0.0, 1.0)
+        .normalized();
+  };
+  const auto pose_at_x = [&](double x) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() =
+        Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), normal_at(x)).matrix();
+    T.translation() = Eigen::Vector3d(x, 0.0, scene.terrain(x, 0.0)) + 1.73 * normal_at(x);
+    return T;
+  };
+  const WheelFootprint wheels;
+  const auto truth_at_x = [&](double x) {  // the wheels' mean normal, through their contacts
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero(), contact = Eigen::Vector3d::Zero();
+    for (const double along : {-0.5 * wheels.wheelbase_m, 0.5 * wheels.wheelbase_m}) {
+      const double wx = x + wheels.center_x_m + along;
+      normal += normal_at(wx);
+      contact += Eigen::Vector3d(wx, 0.0, scene.terrain(wx, 0.0));
+    }
+    normal.normalize();
+    contact /= 2.0;
+    const Eigen::Isometry3d T = pose_at_x(x);
+    return std::pair{Eigen::Vector3d(T.linear().transpose() * normal),
+                     normal.dot(T.translation() - contact)};
+  };
+  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
+    std::erase_if(revolution.points, [](const sensor::Point& p) {
+      return std::abs(p.x_m) < 12.0 && std::abs(p.y_m) < 4.0;
+    });
+    return revolution;
+  };
+  // The car comes over the crest knowing the surface under it there.
+  const auto [n_start, h_start] = truth_at_x(0.0);
+  GroundSurface surface{plane_from_normal(n_start, h_start), {}};
+  surface.coefficients(3) = -0.5 * kAmplitudeM * kWavenumber * kWavenumber;
+  double worst_deg = 0.0, worst_m = 0.0;
+  constexpr double kStepM = 1.5;
+  for (int step = 1; step <= 12; ++step) {
+    const double x = kStepM * step;
+    test::SyntheticSensor sensor;
+    sensor.T_world_sensor = pose_at_x(x);
+    sensor.noise_m = 0.02;
+    sensor.azimuth_step_deg = 0.35;
+    sensor.seed = static_cast<unsigned>(step);
+    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const GroundSurface prior =
+        moved(surface, pose_at_x(x - kStepM).inverse() * sensor.T_world_sensor);
+    const GroundModel model = estimate_ground_model(revolution, {}, {}, nullptr, nullptr, &prior);
+    ASSERT_TRUE(model.valid) << model.failure;
+    surface = model.surface;
+    const auto [n_true, h_true] = truth_at_x(x);
+    const PlaneError error = error_against(model.under_vehicle, n_true, h_true);
+    worst_deg = std::max(worst_deg, error.normal_deg);
+    worst_m = std::max(worst_m, std::abs(error.height_m));
+  }
+  std::cout << "crest into its descent: worst " << worst_deg << " deg, " << 1e3 * worst_m
+            << " mm over 18 m\n";
+  EXPECT_LT(worst_deg, 0.05);
+  EXPECT_LT(worst_m, 0.005);
 }
 
 TEST(GroundModel, KittiScansStandAtTheSensorHeight) {
