@@ -96,10 +96,11 @@ Route loop_route(double a, double b, double r, const P2& start, double corner_mp
 
 /// A road along `centre` (closed if `closed`): asphalt with white edge lines and, if
 /// `centre_dash_m` > 0, a dashed centre line (dash and gap of that length; 0: continuous),
-/// the asphalt split into strips at most 1 m wide so that it follows curved ground. `z_of(c, p)`
-/// is the surface's height at p on the cross-section through the centre sample c.
+/// the asphalt split into strips at most `max_strip_m` wide so that it follows curved ground.
+/// `z_of(c, p)` is the surface's height at p on the cross-section through the centre sample c.
 struct RoadStyle {
   double centre_dash_m = 4.0;  // < 0: no centre line
+  double max_strip_m = 1.0;
 };
 
 void road(MeshBuilder& mesh, SceneBuilder& builder, const std::vector<Sample>& centre, bool closed,
@@ -109,7 +110,7 @@ void road(MeshBuilder& mesh, SceneBuilder& builder, const std::vector<Sample>& c
   std::vector<double> offsets = {-w, -w + kLineWidthM};
   const auto fill = [&](double to) {
     const double from = offsets.back();
-    const int n = std::max(1, static_cast<int>(std::ceil((to - from) / 1.0)));
+    const int n = std::max(1, static_cast<int>(std::ceil((to - from) / style.max_strip_m)));
     for (int k = 1; k <= n; ++k) offsets.push_back(from + (to - from) * k / n);
   };
   const bool centre_line = style.centre_dash_m >= 0;
@@ -181,6 +182,7 @@ double hills_z(const HillsConfig& c, double x, double y) {
 
 constexpr double kHillsCornerM = 12.0;
 constexpr double kRoadAboveTerrainM = 0.03;
+constexpr double kHillsRoadFacetM = 0.25;
 
 Scene hills(const HillsConfig& config) {
   config.validate();
@@ -191,7 +193,12 @@ Scene hills(const HillsConfig& config) {
   const double ra = a - kLaneOffsetM, rb = b - kLaneOffsetM, rr = kHillsCornerM - kLaneOffsetM;
   const auto z = [&](double x, double y) { return hills_z(config, x, y); };
   MeshBuilder road_mesh("road");
-  road(road_mesh, builder, rounded_loop(ra, rb, rr, 1.0, 24), true, {},
+  // Facets of kHillsRoadFacetM: the truth under the car is the mean of the facets' normals under
+  // its wheels (docs/ground-truth-format.md), which on the 64 m crests of 1 m facets stepped by
+  // 0.3-0.4 deg as a wheel crossed an edge (0.09 deg median from the smooth road's plane).
+  road(road_mesh, builder,
+       rounded_loop(ra, rb, rr, kHillsRoadFacetM, static_cast<int>(24 / kHillsRoadFacetM)), true,
+       {.max_strip_m = kHillsRoadFacetM},
        [&](const Sample&, const P2& p) { return z(p.x(), p.y()) + kRoadAboveTerrainM; });
   place_at_identity(builder, road_mesh, {"ground.road.drivable", SemanticClass::kGround, true});
   const Eigen::AlignedBox2d extent(P2(-a - 30, -b - 30), P2(a + 30, b + 30));
