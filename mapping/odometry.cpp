@@ -57,11 +57,7 @@ std::vector<Eigen::Vector3d> first_point_per_cell(const sensor::Revolution& revo
     const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
     const double r2 = p.squaredNorm();
     if (r2 < min2 || r2 > max2) continue;
-    std::uint64_t key = 0;
-    for (int a = 0; a < 3; ++a) {
-      const auto index = std::int64_t(std::floor(p[a] * inverse)) + (std::int64_t(1) << 20);
-      key = (key << 21) | (std::uint64_t(index) & 0x1FFFFF);
-    }
+    const std::uint64_t key = voxel_key(p, inverse);
     std::size_t slot = voxel_hash(key) & mask;
     while (keys[slot] != kEmpty && keys[slot] != key) slot = (slot + 1) & mask;
     if (keys[slot] == key) continue;
@@ -122,6 +118,8 @@ void OdometryConfig::validate() const {
   require_config(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0,
                  "odometry.gap_yaw_search_deg", "in [0, 90]");
   require_config(gap_yaw_step_deg > 0.0, "odometry.gap_yaw_step_deg", "> 0");
+  require_config(gap_screen_iterations >= 1 && gap_screen_iterations <= max_iterations,
+                 "odometry.gap_screen_iterations", "in [1, max_iterations]");
 }
 
 std::string DegenerateDirection::name() const {
@@ -138,6 +136,7 @@ struct LidarOdometry::Registration {
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   int correspondences = 0;
   int iterations = 0;
+  bool converged = false;  // the last step was below the convergence thresholds
   double rms_m = 0.0;
   double weight = 0.0;  // sum of robust weights: the support of the fit
   double threshold_m = 0.0;
@@ -400,7 +399,8 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
     const Vector6d step = prior_step(system, result.T_world_sensor, hold, prior,
                                      config_.degenerate_lever_m, config_.damping);
     result.T_world_sensor = perturbed(result.T_world_sensor, step);
-    if (converged(step)) break;
+    result.converged = converged(step);
+    if (result.converged) break;
   }
   // The directions the geometry alone holds with fewer than the floor's points are flagged:
   // along them the pose is the prediction's more than the geometry's.
@@ -479,13 +479,27 @@ LidarOdometry::Registration LidarOdometry::register_samples(
   // motion is unknown the coarse map's best fit.
   Eigen::Isometry3d guess = predicted;
   if (unknown_motion) {
-    // First on the coarse map, from several guesses across a gap: the best supported.
-    std::optional<Registration> best;
+    // First on the coarse map, from several guesses across a gap, keeping the best supported.
+    // A start still on its way after gap_screen_iterations goes on only if it is already
+    // better supported than the best so far (one in another basin runs to max_iterations
+    // without converging: most of the work across a gap).
     const auto starts =
         search_heading ? gap_guesses(predicted) : std::vector<Eigen::Isometry3d>{predicted};
-    for (const auto& start : starts) {
-      Registration coarse = register_to(coarse_map_, samples, start, start, config_.gap_threshold_m,
-                                        config_.gap_threshold_m / 3.0, config_.max_iterations);
+    const auto coarse_from = [&](const Eigen::Isometry3d& from, const Eigen::Isometry3d& start,
+                                 int iterations) {
+      return register_to(coarse_map_, samples, from, start, config_.gap_threshold_m,
+                         config_.gap_threshold_m / 3.0, iterations);
+    };
+    const int screen = std::min(config_.gap_screen_iterations, config_.max_iterations);
+    std::optional<Registration> best;
+    for (const Eigen::Isometry3d& start : starts) {
+      Registration coarse = coarse_from(start, start, screen);
+      if (!coarse.ok) continue;
+      if (!coarse.converged && screen < config_.max_iterations) {
+        if (best && coarse.weight <= best->weight) continue;
+        // The rest of its iterations (the prior stays centred on its start).
+        coarse = coarse_from(coarse.T_world_sensor, start, config_.max_iterations - screen);
+      }
       if (coarse.ok && (!best || coarse.weight > best->weight)) best = std::move(coarse);
     }
     if (best) guess = best->T_world_sensor;

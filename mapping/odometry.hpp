@@ -89,6 +89,9 @@ struct OdometryConfig {
   // acquisitions 2-3 m apart turn up to ~26 deg in a corner).
   double gap_yaw_search_deg = 24.0;
   double gap_yaw_step_deg = 6.0;
+  // A start still on its way after gap_screen_iterations on the coarse map goes on only if it
+  // is already better supported than the best start so far.
+  int gap_screen_iterations = 10;
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 

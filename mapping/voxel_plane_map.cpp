@@ -15,7 +15,7 @@
 namespace zenea::mapping {
 namespace {
 
-constexpr int kAxisBits = 21;  // +-2^20 voxels per axis
+constexpr int kAxisBits = kVoxelKeyAxisBits;
 constexpr std::int64_t kAxisOffset = std::int64_t(1) << (kAxisBits - 1);
 constexpr std::uint64_t kAxisMask = (std::uint64_t(1) << kAxisBits) - 1;
 
@@ -47,12 +47,7 @@ VoxelPlaneMap::VoxelPlaneMap(const VoxelPlaneMapConfig& config)
 }
 
 inline std::uint64_t VoxelPlaneMap::key_of(const Eigen::Vector3d& p) const {
-  std::uint64_t key = 0;
-  for (int a = 0; a < 3; ++a) {
-    const auto index = std::int64_t(std::floor(p[a] * inverse_size_)) + kAxisOffset;
-    key = (key << kAxisBits) | (std::uint64_t(index) & kAxisMask);
-  }
-  return key;
+  return voxel_key(p, inverse_size_);
 }
 
 Eigen::Vector3d VoxelPlaneMap::corner_of(std::uint64_t key) const {

@@ -60,6 +60,23 @@ struct VoxelMatch {
   Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();  // from the line, perpendicular to it
 };
 
+/// The packed key of the cell of size 1 / inverse_size_m holding p: 3 x 21 bits, x highest,
+/// +-2^20 cells per axis.
+constexpr int kVoxelKeyAxisBits = 21;
+inline std::uint64_t voxel_key(const Eigen::Vector3d& p, double inverse_size_m) {
+  constexpr std::int64_t kOffset = std::int64_t(1) << (kVoxelKeyAxisBits - 1);
+  constexpr std::uint64_t kMask = (std::uint64_t(1) << kVoxelKeyAxisBits) - 1;
+  std::uint64_t key = 0;
+  for (int a = 0; a < 3; ++a) {
+    // floor(), without the call to libm's (x86-64 before SSE4.1 has no instruction for it).
+    const double scaled = p[a] * inverse_size_m;
+    auto index = std::int64_t(scaled);
+    if (double(index) > scaled) --index;
+    key = (key << kVoxelKeyAxisBits) | (std::uint64_t(index + kOffset) & kMask);
+  }
+  return key;
+}
+
 /// The hash of a packed voxel key (3 x 21 bits), for open-addressing tables masked to their
 /// low bits.
 inline std::size_t voxel_hash(std::uint64_t key) {

@@ -274,6 +274,9 @@ TEST(OdometryConfig, RejectsNonsense) {
   config = {};
   config.map.voxel_size_m = 0.0;
   EXPECT_THROW(LidarOdometry{config}, ConfigError);
+  config = {};
+  config.gap_screen_iterations = config.max_iterations + 1;
+  EXPECT_THROW(config.validate(), ConfigError);
 }
 
 }  // namespace
