@@ -107,7 +107,9 @@ TEST(SimulateCommand, ForceReplacesTheDirectoryAsAWhole) {
 // Finding 5: a second simulate into a directory being written is refused at once.
 TEST(SimulateCommand, ASecondRunIntoTheSameDirectoryIsRefused) {
   const auto dir = test::scratch_dir() / "run";
-  test::CliProcess first({"simulate", kScenario, "-o", dir.string(), "--duration", "1.5"});
+  // Long enough (about 3 s) that the first still holds the lock when the second, started on a
+  // loaded machine, reaches it: 1.5 s of drive (0.8 s) let the first finish first under load.
+  test::CliProcess first({"simulate", kScenario, "-o", dir.string(), "--duration", "8"});
   ASSERT_TRUE(test::eventually([&] { return !leftovers(dir).empty(); })) << first.output();
   const auto second = test::run_cli("simulate '" + kScenario + "' -o '" + dir.string() +
                                     "' --duration 0.2 --force");
@@ -115,7 +117,7 @@ TEST(SimulateCommand, ASecondRunIntoTheSameDirectoryIsRefused) {
   EXPECT_THAT(second.output,
               HasSubstr("another zenea process (pid " + std::to_string(first.pid()) + ")"));
   EXPECT_EQ(first.wait(), 0) << first.output();
-  EXPECT_DOUBLE_EQ(sensor::verify_manifest(dir)["config"]["run"]["duration_s"].get<double>(), 1.5);
+  EXPECT_DOUBLE_EQ(sensor::verify_manifest(dir)["config"]["run"]["duration_s"].get<double>(), 8.0);
 }
 
 // Finding 7: SIGINT or SIGTERM in the middle of the ray casting stops the run, exit 130, with
