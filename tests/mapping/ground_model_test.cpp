@@ -52,6 +52,15 @@ sensor::Revolution revolution_over(const test::SyntheticScene& scene, const Eige
   return test::make_revolution(scene, sensor);
 }
 
+// The returns the car's own body hides (a box about the sensor), removed.
+sensor::Revolution without_returns_near_the_car(sensor::Revolution revolution, double half_length_m,
+                                                double half_width_m) {
+  std::erase_if(revolution.points, [&](const sensor::Point& p) {
+    return std::abs(p.x_m) < half_length_m && std::abs(p.y_m) < half_width_m;
+  });
+  return revolution;
+}
+
 struct PlaneError {
   double normal_deg, height_m;
 };
@@ -240,12 +249,6 @@ TEST(GroundMemory, GivesThePlaneUnderTheWheelsOnACrest) {
     T.translation() = Eigen::Vector3d(x, 0.0, road(x)) + 1.73 * n;
     return T;
   };
-  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
-    std::erase_if(revolution.points, [](const sensor::Point& p) {
-      return std::abs(p.x_m) < 9.0 && std::abs(p.y_m) < 3.5;
-    });
-    return revolution;
-  };
   GroundMemory memory;
   // The car comes from where it knew its plane (the first revolution's prior is the truth).
   const Eigen::Isometry3d T_start = pose_at_x(-12.0);
@@ -259,7 +262,8 @@ TEST(GroundMemory, GivesThePlaneUnderTheWheelsOnACrest) {
     sensor.T_world_sensor = pose_at_x(x);
     sensor.noise_m = 0.03;
     sensor.azimuth_step_deg = 0.35;
-    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const sensor::Revolution revolution =
+        without_returns_near_the_car(test::make_revolution(scene, sensor), 9.0, 3.5);
     const double stamp_s = 0.1 * step;
     const GroundPlane from_memory = memory.plane_under(sensor.T_world_sensor, prior, stamp_s);
     remembered = estimate_ground_model(revolution, {}, {}, &prior, &from_memory);
@@ -328,12 +332,6 @@ TEST(GroundModel, ADomeSeededByTheLastSurfaceStaysUnderTheWheels) {
     return std::pair{Eigen::Vector3d(T.linear().transpose() * normal),
                      normal.dot(T.translation() - contact)};
   };
-  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
-    std::erase_if(revolution.points, [](const sensor::Point& p) {
-      return std::abs(p.x_m) < 12.0 && std::abs(p.y_m) < 4.0;
-    });
-    return revolution;
-  };
   const auto [n_start, h_start] = truth_at_x(-8.0);
   // The car comes from where it knew the surface under it (its bend -1 / (2 R) both ways).
   GroundSurface with_surface{plane_from_normal(n_start, h_start), {}};
@@ -349,7 +347,8 @@ TEST(GroundModel, ADomeSeededByTheLastSurfaceStaysUnderTheWheels) {
     sensor.noise_m = 0.03;
     sensor.azimuth_step_deg = 0.35;
     sensor.seed = static_cast<unsigned>(step);
-    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const sensor::Revolution revolution =
+        without_returns_near_the_car(test::make_revolution(scene, sensor), 12.0, 4.0);
     const Eigen::Isometry3d T_old_new = pose_at_x(x - 0.5).inverse() * sensor.T_world_sensor;
     const GroundSurface surface_prior = moved(with_surface, T_old_new);
     const GroundPlane plane_prior = moved(plane_only, T_old_new).plane;
@@ -413,12 +412,6 @@ TEST(GroundModel, ARoadFromACrestIntoItsDescentKeepsItsSlopeAtTheWheels) {
     return std::pair{Eigen::Vector3d(T.linear().transpose() * normal),
                      normal.dot(T.translation() - contact)};
   };
-  const auto hidden_by_the_car = [](sensor::Revolution revolution) {
-    std::erase_if(revolution.points, [](const sensor::Point& p) {
-      return std::abs(p.x_m) < 12.0 && std::abs(p.y_m) < 4.0;
-    });
-    return revolution;
-  };
   // The car comes over the crest knowing the surface under it there.
   const auto [n_start, h_start] = truth_at_x(0.0);
   GroundSurface surface{plane_from_normal(n_start, h_start), {}};
@@ -432,7 +425,8 @@ TEST(GroundModel, ARoadFromACrestIntoItsDescentKeepsItsSlopeAtTheWheels) {
     sensor.noise_m = 0.02;
     sensor.azimuth_step_deg = 0.35;
     sensor.seed = static_cast<unsigned>(step);
-    const sensor::Revolution revolution = hidden_by_the_car(test::make_revolution(scene, sensor));
+    const sensor::Revolution revolution =
+        without_returns_near_the_car(test::make_revolution(scene, sensor), 12.0, 4.0);
     const GroundSurface prior =
         moved(surface, pose_at_x(x - kStepM).inverse() * sensor.T_world_sensor);
     const GroundModel model = estimate_ground_model(revolution, {}, {}, nullptr, nullptr, &prior);
