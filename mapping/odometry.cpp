@@ -118,6 +118,10 @@ void OdometryConfig::validate() const {
   require_config(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0,
                  "odometry.gap_yaw_search_deg", "in [0, 90]");
   require_config(gap_yaw_step_deg > 0.0, "odometry.gap_yaw_step_deg", "> 0");
+  require_config(gap_search_m >= 0.0 && gap_search_m <= 100.0, "odometry.gap_search_m",
+                 "in [0, 100]");
+  require_config(gap_search_step_m > 0.0, "odometry.gap_search_step_m", "> 0");
+  require_config(gap_max_speed_mps > 0.0, "odometry.gap_max_speed_mps", "> 0");
   require_config(gap_screen_iterations >= 1 && gap_screen_iterations <= max_iterations,
                  "odometry.gap_screen_iterations", "in [1, max_iterations]");
 }
@@ -474,7 +478,7 @@ Eigen::Isometry3d LidarOdometry::held_prediction(const Eigen::Isometry3d& predic
 
 LidarOdometry::Registration LidarOdometry::register_samples(
     const std::vector<Eigen::Vector3d>& samples, const Eigen::Isometry3d& predicted,
-    const Eigen::Isometry3d& held, bool unknown_motion, bool search_heading) const {
+    const Eigen::Isometry3d& held, bool unknown_motion, bool search_heading, double dt_s) const {
   // Along the directions the geometry leaves free the pose keeps the prediction, or where the
   // motion is unknown the coarse map's best fit.
   Eigen::Isometry3d guess = predicted;
@@ -504,14 +508,46 @@ LidarOdometry::Registration LidarOdometry::register_samples(
     }
     if (best) guess = best->T_world_sensor;
   }
-  const Eigen::Isometry3d hold = unknown_motion ? guess : held;
+  if (!unknown_motion) {
+    return register_fine(samples, guess, held,
+                         std::max(3.0 * adaptive_sigma_m(), config_.min_threshold_m));
+  }
+  Registration fine = register_fine(samples, guess, guess, config_.gap_threshold_m / 2.0);
+  if (!search_heading || !fine.ok) return fine;
+  // Across a gap a translation the geometry leaves nearly free (along a street canyon) is
+  // searched: the coarse map's 3 m voxels keep the facades along it, not the few surfaces that
+  // face it, so from a guess farther off than the fine map's threshold nothing pulls the pose
+  // along it. Starts every gap_search_step_m along it, as far as the car can have driven
+  // (gap_max_speed_mps x the gap, at most gap_search_m), each down the fine schedule; the fit
+  // whose weakest direction is held by the most points wins (off along the street, the
+  // surfaces facing along it match nothing; the facades match anywhere).
+  const double reach_m = std::min(config_.gap_search_m, config_.gap_max_speed_mps * dt_s);
+  const std::vector<DegenerateDirection> free_directions = fine.degenerate;
+  const Eigen::Isometry3d centre = fine.T_world_sensor;
+  for (const DegenerateDirection& free : free_directions) {
+    if (free.rotation) continue;
+    for (double offset = config_.gap_search_step_m; offset <= reach_m + 1e-9;
+         offset += config_.gap_search_step_m) {
+      for (const double sign : {-1.0, 1.0}) {
+        Eigen::Isometry3d start = centre;
+        start.translation() += sign * offset * free.direction_world;
+        Registration shifted = register_fine(samples, start, start, config_.gap_threshold_m / 2.0);
+        if (shifted.ok && shifted.constraint_points[0] > fine.constraint_points[0])
+          fine = std::move(shifted);
+      }
+    }
+  }
+  return fine;
+}
+
+LidarOdometry::Registration LidarOdometry::register_fine(
+    const std::vector<Eigen::Vector3d>& samples, Eigen::Isometry3d guess,
+    const Eigen::Isometry3d& hold, double threshold_m) const {
   // From the capture threshold (3 sigma of the motion model's recent error, as KISS-ICP sets
   // it, or the gap's) halved down to min_threshold_m: planes of other surfaces within a wide
   // threshold pull the fit, so the last iterations match only points within the noise of
   // their plane. A stage that fails leaves the previous stage's result.
   Registration fine;
-  double threshold_m = unknown_motion ? config_.gap_threshold_m / 2.0
-                                      : std::max(3.0 * adaptive_sigma_m(), config_.min_threshold_m);
   while (true) {
     Registration stage =
         register_to(map_, samples, guess, hold, threshold_m,
@@ -586,7 +622,7 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
   // 3. Registration.
   const Eigen::Isometry3d held = steady ? held_prediction(predicted, dt_s) : predicted;
   Registration fit = register_samples(samples, predicted, held, unknown_motion,
-                                      result.across_gap || result.new_segment);
+                                      result.across_gap || result.new_segment, dt_s);
   if (fit.ok && first_ && steady) {
     // The first revolution went into the map skewed (no velocity was known yet). With the
     // first velocity, the map is rebuilt from it deskewed, and this revolution deskewed too
@@ -599,7 +635,7 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
     deskew(revolution, velocity, stamp_s, period_s);
     map_points = subsample(revolution, config_.map_cell_m);
     samples = registration_samples(fit.T_world_sensor, true);
-    fit = register_samples(samples, fit.T_world_sensor, fit.T_world_sensor, false, false);
+    fit = register_samples(samples, fit.T_world_sensor, fit.T_world_sensor, false, false, dt_s);
   }
   if (fit.ok) first_.reset();
   result.threshold_m = fit.threshold_m;

@@ -92,6 +92,12 @@ struct OdometryConfig {
   // A start still on its way after gap_screen_iterations on the coarse map goes on only if it
   // is already better supported than the best start so far.
   int gap_screen_iterations = 10;
+  // Across a gap, a translation the fit leaves free (along a street canyon) is searched from
+  // starts every gap_search_step_m along it, as far as the car can have driven in the gap at
+  // gap_max_speed_mps, at most gap_search_m either way.
+  double gap_search_m = 8.0;
+  double gap_search_step_m = 1.0;
+  double gap_max_speed_mps = 10.0;
   void validate() const;  // throws ConfigError naming the field and the allowed range
 };
 
@@ -149,7 +155,10 @@ class LidarOdometry {
   /// guesses too with search_heading), then down the threshold schedule on the fine map.
   Registration register_samples(const std::vector<Eigen::Vector3d>& samples,
                                 const Eigen::Isometry3d& predicted, const Eigen::Isometry3d& held,
-                                bool unknown_motion, bool search_heading) const;
+                                bool unknown_motion, bool search_heading, double dt_s) const;
+  /// Down the threshold schedule on the fine map, from threshold_m to min_threshold_m.
+  Registration register_fine(const std::vector<Eigen::Vector3d>& samples, Eigen::Isometry3d guess,
+                             const Eigen::Isometry3d& hold, double threshold_m) const;
   /// The pose the free directions keep (see held_velocity_window).
   Eigen::Isometry3d held_prediction(const Eigen::Isometry3d& predicted, double dt_s) const;
   void insert(const std::vector<Eigen::Vector3d>& points_sensor,

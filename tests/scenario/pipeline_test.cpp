@@ -129,6 +129,29 @@ TEST(PaperVariants, RegisterEveryAcquisitionThroughTheFirstCornerWhereThePaperFa
   }
 }
 
+// Across the gaps of a stop-and-go capture in a street canyon the facades hold everything but
+// the translation along the street; with stops 4 m apart (the coarse map's search reaches 2 m)
+// the refined odometry searches that translation and places every stop (docs/mapping.md,
+// "6-DoF odometry"). scenarios/tuning/canyon_wide_stops.yaml is a tuning case of its own
+// (canyon_stops, held out, is only reported on). Measured on its first 10 acquisitions: ATE
+// 0.005 m, step scale 1.001; without the search 23.0 m and 0.009 (the pose stays at the first
+// stop).
+TEST(OdometryStopAndGo, PlacesEveryStopAlongAStreetCanyon) {
+  const auto run_dir = test::scratch_dir() / "run";
+  const auto scenario = test::source_dir("scenarios/tuning/canyon_wide_stops.yaml");
+  const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
+                                      run_dir.string() + "' --acquisitions 10");
+  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
+  const auto eval = test::run_cli("eval '" + run_dir.string() + "' --method refined");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
+  const auto& refined = report.at("methods")[0];
+  ASSERT_EQ(refined.at("name"), "refined");
+  EXPECT_EQ(refined.at("registration_failures").get<int>(), 0);
+  EXPECT_NEAR(refined.at("trajectory").at("step_scale").at("median").get<double>(), 1.0, 0.01);
+  EXPECT_LT(refined.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(), 0.05);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,
                          ::testing::ValuesIn(kScenarioThresholds),
                          [](const auto& test_info) { return test_info.param.scenario; });

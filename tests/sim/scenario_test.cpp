@@ -187,11 +187,12 @@ TEST(Scenario, FileNamesTheSystemRefusesAreNoSuchFile) {
   }
 }
 
-// Every scenario shipped or held out (scenarios/held_out/, run by tools/accuracy.sh) is valid,
-// and its name is its file's stem, as docs/accuracy.md's rows name them.
+// Every scenario shipped, held out (scenarios/held_out/, run by tools/accuracy.sh) or kept to
+// tune on (scenarios/tuning/) is valid, and its name is its file's stem, as docs/accuracy.md's
+// rows name them.
 TEST(Scenario, EveryShippedAndHeldOutScenarioLoads) {
   std::size_t loaded = 0;
-  for (const char* folder : {"scenarios", "scenarios/held_out"}) {
+  for (const char* folder : {"scenarios", "scenarios/held_out", "scenarios/tuning"}) {
     for (const auto& entry : std::filesystem::directory_iterator(test::source_dir(folder))) {
       if (entry.path().extension() != ".yaml") continue;
       SCOPED_TRACE(entry.path().string());
