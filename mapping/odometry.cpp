@@ -120,6 +120,8 @@ void OdometryConfig::validate() const {
   require_config(gap_yaw_step_deg > 0.0, "odometry.gap_yaw_step_deg", "> 0");
   require_config(gap_search_m >= 0.0 && gap_search_m <= 100.0, "odometry.gap_search_m",
                  "in [0, 100]");
+  require_config(gap_sample_stride >= 1 && gap_sample_stride <= 16, "odometry.gap_sample_stride",
+                 "in [1, 16]");
   require_config(gap_search_step_m > 0.0, "odometry.gap_search_step_m", "> 0");
   require_config(gap_max_speed_mps > 0.0, "odometry.gap_max_speed_mps", "> 0");
   require_config(gap_screen_iterations >= 1 && gap_screen_iterations <= max_iterations,
@@ -489,9 +491,15 @@ LidarOdometry::Registration LidarOdometry::register_samples(
     // without converging: most of the work across a gap).
     const auto starts =
         search_heading ? gap_guesses(predicted) : std::vector<Eigen::Isometry3d>{predicted};
+    // The starts across a gap screen every gap_sample_stride-th sample (the coarse map holds a
+    // plane per 3 m voxel; the fine stages then take every sample): most of the work of a gap.
+    const std::size_t stride = search_heading ? std::size_t(config_.gap_sample_stride) : 1;
+    std::vector<Eigen::Vector3d> coarse_samples;
+    coarse_samples.reserve(samples.size() / stride + 1);
+    for (std::size_t k = 0; k < samples.size(); k += stride) coarse_samples.push_back(samples[k]);
     const auto coarse_from = [&](const Eigen::Isometry3d& from, const Eigen::Isometry3d& start,
                                  int iterations) {
-      return register_to(coarse_map_, samples, from, start, config_.gap_threshold_m,
+      return register_to(coarse_map_, coarse_samples, from, start, config_.gap_threshold_m,
                          config_.gap_threshold_m / 3.0, iterations);
     };
     const int screen = std::min(config_.gap_screen_iterations, config_.max_iterations);

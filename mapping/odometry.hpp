@@ -92,6 +92,9 @@ struct OdometryConfig {
   // A start still on its way after gap_screen_iterations on the coarse map goes on only if it
   // is already better supported than the best start so far.
   int gap_screen_iterations = 10;
+  // ... and the starts on the coarse map take every gap_sample_stride-th registration sample
+  // (the fine map's stages all of them).
+  int gap_sample_stride = 2;
   // Across a gap, a translation the fit leaves free (along a street canyon) is searched from
   // starts every gap_search_step_m along it, as far as the car can have driven in the gap at
   // gap_max_speed_mps, at most gap_search_m either way.
