@@ -6,4 +6,5 @@ target_link_libraries(zenea_scenes PUBLIC zenea::sensor Eigen3::Eigen PRIVATE as
                       # texture images (scenes/texture_reflectivity.cpp) only
                       ZeneaOpenCV::core ZeneaOpenCV::imgproc ZeneaOpenCV::imgcodecs)
 zenea_parser_sources(${CMAKE_CURRENT_SOURCE_DIR}/route.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scene_loader.cpp
-                     ${CMAKE_CURRENT_SOURCE_DIR}/ply_limits.cpp ${CMAKE_CURRENT_SOURCE_DIR}/materials.cpp)
+                     ${CMAKE_CURRENT_SOURCE_DIR}/ply_limits.cpp ${CMAKE_CURRENT_SOURCE_DIR}/materials.cpp
+                     ${CMAKE_CURRENT_SOURCE_DIR}/assimp_import.cpp)

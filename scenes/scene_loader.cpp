@@ -1,7 +1,5 @@
 #include "scenes/scene_loader.hpp"
 
-#include <assimp/BaseImporter.h>
-#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
@@ -11,9 +9,9 @@
 #include <cstdio>
 #include <map>
 #include <optional>
-#include <set>
 #include <sstream>
 
+#include "scenes/assimp_import.hpp"
 #include "scenes/materials.hpp"
 #include "scenes/ply_limits.hpp"
 #include "scenes/texture_reflectivity.hpp"
@@ -56,24 +54,6 @@ Eigen::Matrix4d to_eigen(const aiMatrix4x4& m) {
   return out;
 }
 
-// When the importers for a file's extension refuse it, assimp tries every other importer on
-// the content: a .gltf holding PLY text reached the PLY importer, which loops forever on a
-// header without end_header. So a file is read by the importers of its extension only.
-void keep_only_importers_for(Assimp::Importer& importer, const std::string& dotted_ext) {
-  const std::string ext = dotted_ext.substr(1);
-  std::vector<Assimp::BaseImporter*> others;
-  for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
-    Assimp::BaseImporter* candidate = importer.GetImporter(i);
-    std::set<std::string> extensions;
-    candidate->GetExtensionList(extensions);
-    if (extensions.count(ext) == 0) others.push_back(candidate);
-  }
-  for (Assimp::BaseImporter* other : others) {
-    importer.UnregisterLoader(other);
-    delete other;  // unregistering hands it back: assimp no longer deletes it
-  }
-}
-
 std::string mesh_label(const aiMesh& mesh, unsigned index) {
   if (mesh.mName.length == 0) return "mesh " + std::to_string(index);
   return "mesh '" + std::string(mesh.mName.C_Str()) + "'";
@@ -93,23 +73,23 @@ class Loader {
   Scene load() {
     check_file();
     Assimp::Importer importer;
-    keep_only_importers_for(importer, lower(path_.extension().string()));
-    importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_USE_COLLADA_NAMES, true);  // names, not ids
-    const aiScene* ai = importer.ReadFile(path_.string(), aiProcess_ValidateDataStructure);
-    if (ai == nullptr || ai->mRootNode == nullptr) {
-      fail("assimp cannot read it: " + std::string(importer.GetErrorString()));
-    }
-    check_geometry(*ai);  // before post-processing, which trusts it
-    ai = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
-    if (ai == nullptr) fail("assimp cannot process it: " + std::string(importer.GetErrorString()));
-    ai_ = ai;
+    ai_ = &import_in_child_process(
+        importer, path_, [this](Assimp::Importer& child, const aiScene& read) -> const aiScene& {
+          check_geometry(read);  // before post-processing, which trusts it
+          const aiScene* processed =
+              child.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+          if (processed == nullptr) {
+            fail("assimp cannot process it: " + std::string(child.GetErrorString()));
+          }
+          return *processed;
+        });
     Eigen::Matrix4d T_world_file = Eigen::Matrix4d::Identity();
     if (is_y_up(path_, config_.up_axis)) {
       // y up -> z up: (x, y, z) -> (x, -z, y).
       T_world_file.topLeftCorner<3, 3>() << 1, 0, 0, 0, 0, -1, 0, 1, 0;
     }
     T_world_file.topLeftCorner<3, 3>() *= config_.scale_to_m;
-    visit(*ai->mRootNode, T_world_file);
+    visit(*ai_->mRootNode, T_world_file);
 
     std::size_t triangles = 0;
     for (const auto& instance : scene_.instances) {

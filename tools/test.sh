@@ -147,8 +147,7 @@ run_fuzzer() {
   work=$(mktemp -d)
   mkdir "$work/corpus"
   cp "$root/tests/fuzz/corpus/$name"/* "$work/corpus"/
-  TMPDIR="$work" LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan_suppressions.txt" \
-    "$root/build-asan/tests/fuzz/$name" -max_total_time="$fuzz_seconds" \
+  TMPDIR="$work" "$root/build-asan/tests/fuzz/$name" -max_total_time="$fuzz_seconds" \
       -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 "$work/corpus" >"$log" 2>&1 || status=$?
   rm -rf "$work"
   return $status

@@ -235,6 +235,22 @@ TEST(SceneLoader, BadFilesNameTheFileAndTheProblem) {
               HasSubstr("'asphalt@1.5': the suffix after '@' must be a reflectivity in [0, 1]"));
 }
 
+TEST(SceneLoader, AFileOnWhichAssimpCrashesIsAnErrorNamingIt) {
+  // Debian's assimp parses glTF's JSON recursively: nesting this deep overflows its stack (the
+  // process died of SIGSEGV before the import ran in a child process of its own). Under the
+  // sanitizers the child reports the overflow and exits instead.
+  const auto deep =
+      write(test::scratch_dir() / "deep.gltf",
+            "{\"asset\":" + std::string(300'000, '[') + std::string(300'000, ']') + "}");
+  const std::string error = load_error(deep);
+  EXPECT_THAT(error, HasSubstr("deep.gltf: assimp cannot read it: its importer"));
+  EXPECT_THAT(error, HasSubstr("the file is malformed"));
+  // The process that asked is whole: the next file loads.
+  EXPECT_EQ(load_scene(write(test::scratch_dir() / "t.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"))
+                .instances.size(),
+            1u);
+}
+
 TEST(SceneLoader, PlyHeadersAndCountsTheFileCannotHoldAreRefusedBeforeAssimpTrustsThem) {
   // Assimp 5.2 loops over every instance a PLY header announces, past the end of the file, and
   // sizes a list by its count before reading it: each of these would keep it busy for minutes
