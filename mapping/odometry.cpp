@@ -521,30 +521,47 @@ LidarOdometry::Registration LidarOdometry::register_samples(
                          std::max(3.0 * adaptive_sigma_m(), config_.min_threshold_m));
   }
   Registration fine = register_fine(samples, guess, guess, config_.gap_threshold_m / 2.0);
-  if (!search_heading || !fine.ok) return fine;
+  const auto free_translation = [](const DegenerateDirection& free) { return !free.rotation; };
+  if (!search_heading || !fine.ok ||
+      std::none_of(fine.degenerate.begin(), fine.degenerate.end(), free_translation))
+    return fine;
   // Across a gap a translation the geometry leaves nearly free (along a street canyon) is
   // searched: the coarse map's 3 m voxels keep the facades along it, not the few surfaces that
   // face it, so from a guess farther off than the fine map's threshold nothing pulls the pose
   // along it. Starts every gap_search_step_m along it, as far as the car can have driven
-  // (gap_max_speed_mps x the gap, at most gap_search_m), each down the fine schedule; the fit
-  // whose weakest direction is held by the most points wins (off along the street, the
-  // surfaces facing along it match nothing; the facades match anywhere).
+  // (gap_max_speed_mps x the gap, at most gap_search_m), each screened by the fine schedule's
+  // first stage (gap_screen_iterations); the fit whose weakest direction is held by the most
+  // points wins (off along the street, the surfaces facing along it match nothing; the facades
+  // match anywhere), and the screen's best goes down the rest of the schedule.
   const double reach_m = std::min(config_.gap_search_m, config_.gap_max_speed_mps * dt_s);
-  const std::vector<DegenerateDirection> free_directions = fine.degenerate;
+  const double first_threshold_m = config_.gap_threshold_m / 2.0;
+  const auto screen = [&](const Eigen::Isometry3d& start) {
+    return register_to(map_, samples, start, start, first_threshold_m,
+                       std::max(first_threshold_m / 6.0, config_.min_kernel_m),
+                       std::min(config_.gap_screen_iterations, config_.max_iterations));
+  };
   const Eigen::Isometry3d centre = fine.T_world_sensor;
-  for (const DegenerateDirection& free : free_directions) {
+  double best_points = screen(centre).constraint_points[0];
+  std::optional<Eigen::Isometry3d> best_start;
+  for (const DegenerateDirection& free : fine.degenerate) {
     if (free.rotation) continue;
     for (double offset = config_.gap_search_step_m; offset <= reach_m + 1e-9;
          offset += config_.gap_search_step_m) {
       for (const double sign : {-1.0, 1.0}) {
         Eigen::Isometry3d start = centre;
         start.translation() += sign * offset * free.direction_world;
-        Registration shifted = register_fine(samples, start, start, config_.gap_threshold_m / 2.0);
-        if (shifted.ok && shifted.constraint_points[0] > fine.constraint_points[0])
-          fine = std::move(shifted);
+        const Registration screened = screen(start);
+        if (screened.ok && screened.constraint_points[0] > best_points) {
+          best_points = screened.constraint_points[0];
+          best_start = start;
+        }
       }
     }
   }
+  if (!best_start) return fine;
+  Registration shifted = register_fine(samples, *best_start, *best_start, first_threshold_m);
+  if (shifted.ok && shifted.constraint_points[0] > fine.constraint_points[0])
+    fine = std::move(shifted);
   return fine;
 }
 
