@@ -79,9 +79,11 @@ struct GroundModelConfig {
   double prior_band_m = 0.10;         // the first band about the prior plane: below a 15 cm kerb
   double min_band_m = 0.04;           // the last band: max(min_band_m, band_sigmas x RMS residual)
   double band_sigmas = 3.0;
-  int fit_iterations = 8;             // least-squares refits, each in the band of the last
-  int min_inliers = 200;              // fewer: no plane (the bootstrap is tried, then it fails)
-  double min_extent_m = 1.0;          // inliers must spread this far (RMS) on both plane axes
+  int fit_iterations = 8;  // least-squares refits, each in the band of the last
+  int min_inliers = 200;   // fewer: no plane (the bootstrap is tried, then it fails)
+  // Inliers must spread this far (RMS) on both plane axes: on a ramp one lane wide the car hides
+  // the ramp beside it and within 9 m ahead and behind, leaving two strips 0.9 m RMS across.
+  double min_extent_m = 0.5;
   double max_prior_change_deg = 5.0;  // a fit turned farther from its prior is refused
   // The surface's bend is carried to the next revolution (and the regions within the vehicle's
   // radius follow it) when its band holds this many times the returns of its tangent plane's.

@@ -227,6 +227,27 @@ TEST(GroundModel, UnderAndOnABridgeDeckTheGroundIsTheLevelTheCarIsOn) {
     EXPECT_GT(region.offset_m, -1.0) << "a region on the road below the deck";
 }
 
+// A ramp one lane wide (3.2 m) with the road 5 m below it, the car's body hiding the ramp within
+// 9 m ahead and behind: the returns of the ramp are two strips 0.9 m RMS across (the simulated
+// interchange's ramp down from its deck, where a fit that wanted 1 m lost the plane and the
+// bootstrap then took a slope beside the ramp, 12 deg off, for 70 revolutions).
+TEST(GroundModel, ANarrowRampSeenOnlyAheadAndBehindKeepsItsPlane) {
+  test::SyntheticScene scene;
+  scene.boxes = {{{-60.0, -1.6, 4.5}, {60.0, 1.6, 5.0}, 90.0f}};
+  Eigen::Isometry3d on = Eigen::Isometry3d::Identity();
+  on.translation() = Eigen::Vector3d(0.0, 0.0, 5.0 + 1.73);
+  const sensor::Revolution revolution =
+      without_returns_near_the_car(revolution_over(scene, on), 9.0, 2.0);
+  GroundPlane prior = plane_from_normal(
+      Eigen::AngleAxisd(0.3 * kDeg, Eigen::Vector3d::UnitX()) * Eigen::Vector3d::UnitZ(), 1.76);
+  const GroundModel model = estimate_ground_model(revolution, {}, {}, &prior);
+  ASSERT_TRUE(model.valid) << model.failure;
+  EXPECT_TRUE(model.from_prior);
+  const PlaneError error = error_against(model.under_vehicle, Eigen::Vector3d::UnitZ(), 1.73);
+  EXPECT_LT(error.normal_deg, 0.05);
+  EXPECT_LT(std::abs(error.height_m), 0.005);
+}
+
 // A crest across the road (radius 60 m, the hills' sharpest 64 m) with the terrain beside the
 // road falling away (a 3 deg bank beyond 3.5 m), and the car's own body hiding the road within 9 m
 // ahead and behind it, as on the simulated hills: the returns around the car are the banks and the
