@@ -38,21 +38,30 @@ void expect_earlier_run(const fs::path& dir) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 4);
 }
 
-// Whatever a run into `dir` leaves beside it besides its lock file.
+// Whatever a run into `dir` leaves beside it besides its lock file (a staging directory), and
+// any temporary file in `dir` itself (`capture.pcap.tmp-PID`, where runs wrote before staging).
 std::vector<std::string> leftovers(const fs::path& dir) {
   std::vector<std::string> names;
   for (const auto& entry : fs::directory_iterator(dir.parent_path())) {
     const std::string name = entry.path().filename().string();
     if (name.find(".staging-") != std::string::npos) names.push_back(name);
   }
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(dir, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find(".tmp-") != std::string::npos) names.push_back(name);
+  }
   return names;
 }
 
-// True once the staging directory of `dir` holds a capture of at least `bytes`.
+// True once a run into `dir` writes a capture of at least `bytes`: in its staging directory
+// (or in `dir` itself, which the test then fails on).
 bool capture_in_progress(const fs::path& dir, std::uintmax_t bytes) {
   std::error_code error;
   for (const auto& entry : fs::directory_iterator(dir.parent_path(), error)) {
-    if (entry.path().filename().string().find(".staging-") == std::string::npos) continue;
+    if (entry.path().filename().string().find(".staging-") == std::string::npos &&
+        entry.path() != dir)
+      continue;
     for (const auto& file : fs::directory_iterator(entry.path(), error))
       if (file.path().filename().string().rfind("capture.pcap", 0) == 0 &&
           file.file_size(error) >= bytes)
@@ -104,15 +113,17 @@ TEST(SimulateCommand, ForceReplacesTheDirectoryAsAWhole) {
   EXPECT_THAT(leftovers(dir), testing::IsEmpty());
 }
 
-// Finding 5: a second simulate into a directory being written is refused at once.
+// Finding 5: a second simulate into a directory being written is refused at once (the same
+// command twice, as a user would start it: both exited 0 and left a mix).
 TEST(SimulateCommand, ASecondRunIntoTheSameDirectoryIsRefused) {
   const auto dir = test::scratch_dir() / "run";
   // Long enough (about 3 s) that the first still holds the lock when the second, started on a
   // loaded machine, reaches it: 1.5 s of drive (0.8 s) let the first finish first under load.
   test::CliProcess first({"simulate", kScenario, "-o", dir.string(), "--duration", "8"});
-  ASSERT_TRUE(test::eventually([&] { return !leftovers(dir).empty(); })) << first.output();
-  const auto second = test::run_cli("simulate '" + kScenario + "' -o '" + dir.string() +
-                                    "' --duration 0.2 --force");
+  ASSERT_TRUE(test::eventually([&] { return !leftovers(dir).empty() || fs::exists(dir); }))
+      << first.output();
+  const auto second =
+      test::run_cli("simulate '" + kScenario + "' -o '" + dir.string() + "' --duration 0.2");
   EXPECT_EQ(second.exit_code, 1) << second.output;
   EXPECT_THAT(second.output,
               HasSubstr("another zenea process (pid " + std::to_string(first.pid()) + ")"));
@@ -121,8 +132,18 @@ TEST(SimulateCommand, ASecondRunIntoTheSameDirectoryIsRefused) {
 }
 
 // Finding 7: SIGINT or SIGTERM in the middle of the ray casting stops the run, exit 130, with
-// no temporary left and the earlier run untouched.
+// no temporary left: nothing written into a new directory, an earlier run untouched.
 TEST(SimulateCommand, SigintAndSigtermStopTheRunAndRemoveItsTemporaries) {
+  for (const int signal : {SIGINT, SIGTERM}) {
+    const auto fresh = test::scratch_dir() / "fresh";
+    test::CliProcess into_fresh({"simulate", kScenario, "-o", fresh.string(), "--duration", "4"});
+    ASSERT_TRUE(test::eventually([&] { return capture_in_progress(fresh, 100000); }))
+        << into_fresh.output();
+    into_fresh.send(signal);
+    EXPECT_EQ(into_fresh.wait(), 130) << into_fresh.output();
+    EXPECT_THAT(leftovers(fresh), testing::IsEmpty());
+    EXPECT_FALSE(fs::exists(fresh));
+  }
   for (const int signal : {SIGINT, SIGTERM}) {
     const auto dir = test::scratch_dir() / "run";
     write_earlier_run(dir);
