@@ -19,6 +19,8 @@ static_assert(sizeof(VoxelStore::Voxel) == 48 && std::is_trivially_copyable_v<Vo
 constexpr std::uint64_t kEmptySlot = ~std::uint64_t(0);  // voxel keys use 63 bits
 constexpr int kTileBits = 6;                             // kTileVoxels = 1 << kTileBits
 constexpr std::size_t kMergeBlockVoxels = 256;           // read per spilled tile in for_each
+// Spilled tiles' bytes, after which the heap is trimmed (end_revolution).
+constexpr std::size_t kTrimBytes = std::size_t(32) << 20;
 
 // splitmix64's finaliser: the key's bits mixed for open addressing.
 std::size_t mixed(std::uint64_t key) {
@@ -116,7 +118,7 @@ void VoxelStore::count_resident(std::size_t bytes_before, std::size_t bytes_afte
 }
 
 void VoxelStore::end_revolution() {
-  bool spilled = false;
+  const std::size_t held_before = resident_bytes_;
   if (spill_.is_open()) {
     for (Tile& tile : tiles_) {
       if (tile.slots.empty()) continue;
@@ -126,11 +128,16 @@ void VoxelStore::end_revolution() {
                        std::uint64_t(config_.max_resident_revolutions);
       if (!idle && !old) continue;
       spill(tile);
-      spilled = true;
     }
   }
   // Freed tiles lie all over the heap; glibc returns their pages to the system only when asked.
-  if (spilled) ::malloc_trim(0);
+  // Asking walks the whole heap (~3 ms) and hands back the other components' free scratch too,
+  // which then faults back in: asked once the spilled tiles add up to kTrimBytes.
+  if (resident_bytes_ < held_before) released_since_trim_ += held_before - resident_bytes_;
+  if (released_since_trim_ >= kTrimBytes) {
+    ::malloc_trim(0);
+    released_since_trim_ = 0;
+  }
   ++revolution_;
 }
 

@@ -108,6 +108,7 @@ class VoxelStore {
   std::uint32_t created_ = 0;  // voxel parts made so far (the next one's order)
   std::uint64_t revolution_ = 0;
   std::size_t resident_bytes_ = 0, peak_resident_bytes_ = 0;
+  std::size_t released_since_trim_ = 0;  // bytes spilled since the heap was last trimmed
   SpillFile spill_;
 };
 
