@@ -45,7 +45,11 @@ void VoxelStore::spill_into(const std::filesystem::path& directory) {
 
 void VoxelStore::add(double x_m, double y_m, double z_m, float intensity) {
   const auto index = [&](double v) {
-    return std::uint64_t(std::int64_t(std::floor(v / config_.voxel_size_m)) + (1 << 20)) & 0x1FFFFF;
+    // floor(), without the call to libm's (x86-64 before SSE4.1 has no instruction for it).
+    const double scaled = v / config_.voxel_size_m;
+    auto floored = std::int64_t(scaled);
+    if (double(floored) > scaled) --floored;
+    return std::uint64_t(floored + (1 << 20)) & 0x1FFFFF;
   };
   const std::uint64_t ix = index(x_m), iy = index(y_m);
   const auto tile_key = std::uint32_t(((ix >> kTileBits) << (21 - kTileBits)) | (iy >> kTileBits));
