@@ -177,17 +177,23 @@ TEST(SimulateCommand, TheNextRunRemovesWhatAKilledRunLeft) {
   sensor::verify_manifest(dir);
 }
 
-// A write that fails (RLIMIT_FSIZE: EFBIG, as ENOSPC on a full disk) names the file, and the
-// earlier run stays.
+// Finding 4: a write that fails (RLIMIT_FSIZE: EFBIG, as ENOSPC on a full disk) leaves the
+// earlier run as it was. Without --force the run is refused before it writes (it overwrote the
+// trajectories and vehicle_state.csv, then failed); with it, the failure names the file.
 TEST(SimulateCommand, AFailedWriteLeavesTheEarlierRunAsItWas) {
-  const auto dir = test::scratch_dir() / "run";
-  write_earlier_run(dir);
-  test::CliProcess run({"simulate", kScenario, "-o", dir.string(), "--duration", "1", "--force"},
-                       {.file_size_bytes = 1 << 20});
-  EXPECT_EQ(run.wait(), 1) << run.output();
-  EXPECT_THAT(run.output(), ContainsRegex("(capture.pcap|ground_truth.bin).*write failed"));
-  expect_earlier_run(dir);
-  EXPECT_THAT(leftovers(dir), testing::IsEmpty());
+  for (const bool force : {false, true}) {
+    const auto dir = test::scratch_dir() / "run";
+    write_earlier_run(dir);
+    std::vector<std::string> arguments{"simulate",   kScenario,    "-o",
+                                       dir.string(), "--duration", "1"};
+    if (force) arguments.emplace_back("--force");
+    test::CliProcess run(arguments, {.file_size_bytes = 1 << 20});
+    EXPECT_EQ(run.wait(), 1) << run.output();
+    EXPECT_THAT(run.output(), ContainsRegex(force ? "(capture.pcap|ground_truth.bin).*write failed"
+                                                  : "earlier run; pass --force"));
+    expect_earlier_run(dir);
+    EXPECT_THAT(leftovers(dir), testing::IsEmpty());
+  }
 }
 
 // The same on a really full file system: a 16 MB tmpfs in a mount namespace of its own.
