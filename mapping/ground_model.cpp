@@ -864,12 +864,20 @@ GroundPlane GroundMemory::plane_under(const Eigen::Isometry3d& T_frame_sensor,
                                                    wheels_.center_y_m * y_sensor);
   const Eigen::Vector2d heading = (T_frame_sensor.linear() * x_sensor).head<2>().normalized();
   const Eigen::Vector2d left(-heading.y(), heading.x());
-  const double radius_m = config_.footprint_radius_m;
+  // The footprint: an ellipse about the centre, footprint_radius_m across and sqrt(6) l along
+  // the heading (l half the wheelbase). Where the road's bend changes (a cubic g u^3 along it:
+  // the hills' climbs into a crest) the wheels' mean slope is the slope at their centre plus
+  // 3 g l^2; a quadratic fitted on cells spread evenly to +-A along the heading takes g E[u^4] /
+  // E[u^2] = g A^2 / 2 of it, so with A = sqrt(6) l all of it (a 2 m disc took 2 g of 5.5 g:
+  // 0.04 deg on the hills' 20 % grades).
+  const double l = 0.5 * wheels_.wheelbase_m, w = 0.5 * wheels_.track_m;
+  const double across_m = config_.footprint_radius_m;
+  const double along_m = std::max(across_m, std::sqrt(6.0) * l);
   const auto first = [&](double v) {
-    return static_cast<std::int64_t>(std::floor((v - radius_m) / config_.cell_m));
+    return static_cast<std::int64_t>(std::floor((v - along_m) / config_.cell_m));
   };
   const auto last = [&](double v) {
-    return static_cast<std::int64_t>(std::floor((v + radius_m) / config_.cell_m));
+    return static_cast<std::int64_t>(std::floor((v + along_m) / config_.cell_m));
   };
   // z = c + a x + b y + d x^2 + e x y + f y^2 about the centre, by least squares on the cells'
   // mean points, in the grid's order (the same sums at every run).
@@ -884,7 +892,9 @@ GroundPlane GroundMemory::plane_under(const Eigen::Isometry3d& T_frame_sensor,
       if (found == cells_.end() || stamp_s - found->second.stamp_s > config_.max_age_s) continue;
       const Eigen::Vector3d mean = found->second.sum / found->second.count;
       const double x = mean.x() - center.x(), y = mean.y() - center.y();
-      if (x * x + y * y > radius_m * radius_m) continue;
+      const double along = (heading.x() * x + heading.y() * y) / along_m;
+      const double across = (left.x() * x + left.y() * y) / across_m;
+      if (along * along + across * across > 1.0) continue;
       Surface row;
       row << 1.0, x, y, x * x, x * y, y * y;
       normal.noalias() += row * row.transpose();
@@ -912,7 +922,6 @@ GroundPlane GroundMemory::plane_under(const Eigen::Isometry3d& T_frame_sensor,
   const auto quadratic = [&](const Eigen::Vector2d& u) {
     return q(3) * u.x() * u.x() + q(4) * u.x() * u.y() + q(5) * u.y() * u.y();
   };
-  const double l = 0.5 * wheels_.wheelbase_m, w = 0.5 * wheels_.track_m;
   const double at_wheels = q(0) + l * l * quadratic(heading) + w * w * quadratic(left);
   const Eigen::Vector3d normal_frame = Eigen::Vector3d(-q(1), -q(2), 1.0).normalized();
   const Eigen::Vector3d normal_sensor = T_frame_sensor.linear().transpose() * normal_frame;

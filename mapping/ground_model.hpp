@@ -46,9 +46,11 @@ namespace zenea::mapping {
 struct GroundMemoryConfig {
   bool enabled = true;
   double cell_m = 0.5;
-  double footprint_radius_m = 2.0;  // the cells about the wheels' centre a surface is fitted on
-  int min_cells = 12;               // fewer remembered there (at rest, at the start): none
-  double min_extent_m = 0.3;        // the cells' RMS spread on both axes, at least
+  // The cells about the wheels' centre a surface is fitted on: this far across the heading,
+  // and along it sqrt(6) x half the wheelbase when that is farther (GroundMemory::plane_under).
+  double footprint_radius_m = 2.0;
+  int min_cells = 12;         // fewer remembered there (at rest, at the start): none
+  double min_extent_m = 0.3;  // the cells' RMS spread on both axes, at least
   // Beyond the vehicle's radius, the returns within GroundModelConfig::min_band_m of their
   // fitted region's plane are remembered too, out to this: on a crest or a climb the car hides
   // the road within ~16 m ahead, so the road it drives onto was last seen farther out.

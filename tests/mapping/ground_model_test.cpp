@@ -316,6 +316,46 @@ TEST(GroundMemory, GivesThePlaneUnderTheWheelsOnACrest) {
   EXPECT_GT(std::abs(without.height_m), 0.02);  // the surface through the banks sits 5 cm off
 }
 
+// The hills' steepest climb (z = A cos(2 pi x / 80 m), a 20 % grade at its inflection), where the
+// road's bend changes fastest: remembered exactly, the wheels' mean slope differs from the slope
+// at their centre by the cubic term's 3 g l^2 (0.064 deg); a quadratic through a 2 m disc about
+// the centre held 2 g of it (0.037 deg off), through the footprint sqrt(6) l long all of it.
+TEST(GroundMemory, TakesTheRoadsChangingBendIntoThePlaneOfTheWheels) {
+  const double k = 2.0 * std::numbers::pi / 80.0, amplitude_m = 0.2 / k;
+  const auto road = [&](double x) { return amplitude_m * std::cos(k * x); };
+  const auto road_normal = [&](double x) {
+    return Eigen::Vector3d(amplitude_m * k * std::sin(k * x), 0.0, 1.0).normalized();
+  };
+  const WheelFootprint wheels;
+  const double center_x = -20.0;  // the inflection
+  const double sensor_x = center_x - wheels.center_x_m * std::cos(std::atan(0.2));
+  Eigen::Isometry3d T_frame_sensor = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d n_sensor_foot = road_normal(sensor_x);
+  T_frame_sensor.linear() =
+      Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n_sensor_foot).matrix();
+  T_frame_sensor.translation() =
+      Eigen::Vector3d(sensor_x, 0.0, road(sensor_x)) + 1.73 * n_sensor_foot;
+  std::vector<Eigen::Vector3f> ground_sensor;
+  for (double x = center_x - 5.0; x <= center_x + 5.0; x += 0.1)
+    for (double y = -3.0; y <= 3.0; y += 0.1)
+      ground_sensor.push_back(
+          (T_frame_sensor.inverse() * Eigen::Vector3d(x, y, road(x))).cast<float>());
+  GroundMemory memory;
+  memory.add(ground_sensor, T_frame_sensor, 0.0);
+  // The truth as the memory places the wheels: the centre's x +- l, the road level across.
+  const double l = 0.5 * wheels.wheelbase_m;
+  const Eigen::Vector3d n_true =
+      T_frame_sensor.linear().transpose() *
+      (road_normal(center_x - l) + road_normal(center_x + l)).normalized();
+  const GroundPlane plane =
+      memory.plane_under(T_frame_sensor, plane_from_normal(Eigen::Vector3d::UnitZ(), 1.73), 0.0);
+  ASSERT_TRUE(plane.valid) << plane.failure;
+  const double error_deg = angle_between(plane.normal_sensor, n_true) / kDeg;
+  std::cout << "the climb's inflection: the memory's plane " << error_deg
+            << " deg from the wheels'\n";
+  EXPECT_LT(error_deg, 0.005);
+}
+
 // A dome like the hills' crests (radius 64 m along and across the road) with the car's body
 // hiding the ground within 12 m ahead and behind and 4 m beside it, as on the simulated hills:
 // every return near the car lies where the surface has bent away from the plane under it. Driving
