@@ -360,6 +360,19 @@ Vector6d prior_step(const System& system, const Eigen::Isometry3d& T,
   return scale.cwiseProduct(H.ldlt().solve(-g));
 }
 
+/// Each component's median over the window (not empty).
+Eigen::Vector3d component_median(const std::deque<Eigen::Vector3d>& window) {
+  Eigen::Vector3d median;
+  std::vector<double> values(window.size());
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::size_t k = 0; k < values.size(); ++k) values[k] = window[k][axis];
+    const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
+    std::nth_element(values.begin(), middle, values.end());
+    median[axis] = *middle;
+  }
+  return median;
+}
+
 }  // namespace
 
 LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
@@ -462,20 +475,15 @@ Eigen::Isometry3d LidarOdometry::predict(double stamp_s, double dt_s, bool acros
 
 Eigen::Isometry3d LidarOdometry::held_prediction(const Eigen::Isometry3d& predicted,
                                                  double dt_s) const {
-  if (constrained_velocities_.empty()) return predicted;
-  // Each component's median over the window.
-  SensorVelocity median;
-  std::vector<double> values(constrained_velocities_.size());
-  for (int axis = 0; axis < 6; ++axis) {
-    for (std::size_t k = 0; k < values.size(); ++k) {
-      const SensorVelocity& v = constrained_velocities_[k];
-      values[k] = axis < 3 ? v.linear_mps[axis] : v.angular_radps[axis - 3];
-    }
-    const auto middle = values.begin() + std::ptrdiff_t(values.size() / 2);
-    std::nth_element(values.begin(), middle, values.end());
-    (axis < 3 ? median.linear_mps[axis] : median.angular_radps[axis - 3]) = *middle;
-  }
-  return last_->T_world_sensor * median.motion_over(dt_s);
+  if (!velocity_) return predicted;
+  // The translation from the steps that held every translation, the turn from the last step
+  // that held every rotation: an open field's posts may hold the turn and leave the
+  // translations free for a minute, from one corner to the next, and a turn taken with the
+  // translation from the last steps that held it turns the straights after it.
+  SensorVelocity held = *velocity_;
+  if (!held_linear_mps_.empty()) held.linear_mps = component_median(held_linear_mps_);
+  if (held_angular_radps_) held.angular_radps = *held_angular_radps_;
+  return last_->T_world_sensor * held.motion_over(dt_s);
 }
 
 LidarOdometry::Registration LidarOdometry::register_samples(
@@ -688,13 +696,21 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
       if (int(model_errors2_.size()) > config_.threshold_window) model_errors2_.pop_front();
     }
     velocity_ = SensorVelocity::between(last_->T_world_sensor, result.T_world_sensor, dt_s);
-    if (result.degenerate.empty()) {
-      constrained_velocities_.push_back(*velocity_);
-      if (int(constrained_velocities_.size()) > config_.held_velocity_window)
-        constrained_velocities_.pop_front();
-    }
+    const auto holds_every = [&](bool rotation) {
+      return std::none_of(
+          result.degenerate.begin(), result.degenerate.end(),
+          [&](const DegenerateDirection& free) { return free.rotation == rotation; });
+    };
+    const auto keep = [&](std::deque<Eigen::Vector3d>& window, const Eigen::Vector3d& value) {
+      window.push_back(value);
+      if (int(window.size()) > config_.held_velocity_window) window.pop_front();
+    };
+    if (holds_every(false)) keep(held_linear_mps_, velocity_->linear_mps);
+    if (holds_every(true)) held_angular_radps_ = velocity_->angular_radps;
   } else {
-    constrained_velocities_.clear();  // the motion before a gap or a new segment is another
+    // The motion before a gap or a new segment is another.
+    held_linear_mps_.clear();
+    held_angular_radps_.reset();
   }
   if (result.across_gap && dt_s > 0.0) {
     gap_step_ = Pose{stamp_s, step};

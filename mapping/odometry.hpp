@@ -13,7 +13,8 @@
 //     where the geometry is weak but not empty (a few posts and bales on an open field) it still
 //     corrects the prediction; along a translation no surface faces (a tunnel's axis) the pose
 //     keeps the prediction (the "solution remapping" of Zhang, Kaess and Singh, ICRA 2016), made
-//     with the median velocity of the last fully constrained steps;
+//     with the median translation of the last steps that held every translation and the turn
+//     of the last step that held every rotation;
 //  4. flag the directions the geometry alone holds weakly, from the eigenvalues of the whole
 //     system (a corridor leaves the translation along it, an open field also the other
 //     horizontal translation and the yaw): never silently trusted;
@@ -78,9 +79,10 @@ struct OdometryConfig {
   double degenerate_lever_m = 5.0;
   double degenerate_points = 10.0;
   double degenerate_ratio = 1e-2;
-  // The prior's centre is the prediction made with the median velocity of the last
-  // held_velocity_window steps that constrained every direction (one step's velocity
-  // carries its registration's error into every revolution held on it, e.g. along a tunnel).
+  // The prior's centre is the prediction made with the median translation velocity of the last
+  // held_velocity_window steps that held every translation (one step's velocity carries its
+  // registration's error into every revolution held on it, e.g. along a tunnel), turning as the
+  // last step that held every rotation.
   int held_velocity_window = 10;
   // Gaps: the previous revolution lies more than gap_periods revolution periods back.
   double gap_periods = 1.5;
@@ -180,8 +182,11 @@ class LidarOdometry {
     Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
   };
   std::optional<Pose> last_;
-  std::optional<SensorVelocity> velocity_;             // from the last step without a gap
-  std::deque<SensorVelocity> constrained_velocities_;  // the last held_velocity_window
+  std::optional<SensorVelocity> velocity_;  // from the last step without a gap
+  // The last held_velocity_window velocities of the steps that held every translation, and the
+  // turn of the last step that held every rotation.
+  std::deque<Eigen::Vector3d> held_linear_mps_;
+  std::optional<Eigen::Vector3d> held_angular_radps_;
   // The last step across a gap, as T_previous_current, with its duration and stamp: in a
   // stop-and-go capture the car drives about the same step between stops.
   std::optional<Pose> gap_step_;

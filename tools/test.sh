@@ -96,7 +96,8 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
 # evaluation library's tests and EvalCommand.TruthFromAShorterRunDoesNotMatchTheCapture run the
 # evaluation and `zenea eval`; the sweep's dry run its jobs; MapperClockJump and Odometry's clock
 # jump tests the clock jump; the compact truth has its own tests; the registration tests the
-# paper-rotation variant's rotation search; the scenario thresholds run sanitised on paper_zenea
+# paper-rotation variant's rotation search; the odometry's other synthetic drives its held
+# prediction (the straight after a corner: normal build only); the scenario thresholds run sanitised on paper_zenea
 # and the street canyon's stops (simulate, both methods, eval end to end), the plaza's and the
 # street canyon's continuous drives in the normal build only. What these runs add
 # (the process-level behaviour: killed pools, locks, output folders) the normal build tests.
@@ -108,6 +109,7 @@ long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOut
 long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
 long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperVariants.RegisterEveryAcquisition'
 long_runs+='|MeetsItsThresholds/plaza_loop|MeetsItsThresholds/street_canyon'
+long_runs+='|Odometry.AStraightWhereOnlyTheTranslationsAreFreeKeepsItsOwnTurn'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
   -E "$long_runs"

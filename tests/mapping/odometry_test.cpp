@@ -30,8 +30,16 @@ struct Drive {
   std::vector<double> stamps_s;
 };
 
-Drive drive(const test::SyntheticScene& scene, int revolutions, double speed_mps,
-            double yaw_rate_radps, double start_stamp_s = 100.0) {
+/// A leg of a drive: `revolutions` revolutions through `scene`, turning at `yaw_rate_radps`.
+struct Leg {
+  const test::SyntheticScene& scene;
+  int revolutions;
+  double yaw_rate_radps;
+};
+
+/// A drive of legs one after the other at `speed_mps`, each revolution timed (and moving) as
+/// the HDL-64E's.
+Drive drive(const std::vector<Leg>& legs, double speed_mps, double start_stamp_s = 100.0) {
   Drive result;
   test::SyntheticSensor sensor;
   sensor.T_world_sensor = test::sensor_pose_over_ground({0.0, 0.0, 1.0}, 1.73, -10.0, 0.3, 0.0);
@@ -39,17 +47,27 @@ Drive drive(const test::SyntheticScene& scene, int revolutions, double speed_mps
   sensor.noise_m = 0.03;  // uniform: sigma 1.7 cm, the HDL-64E's
   sensor.period_s = kPeriod;
   sensor.linear_mps = {speed_mps, 0.0, 0.0};
-  sensor.angular_radps = {0.0, 0.0, yaw_rate_radps};
-  for (int k = 0; k < revolutions; ++k) {
-    sensor.start_stamp_s = start_stamp_s + k * kPeriod;
-    sensor.seed = 100 + k;
-    result.revolutions.push_back(test::make_revolution(scene, sensor));
-    result.T_world_sensor.push_back(sensor.T_world_sensor);
-    const auto& r = result.revolutions.back();
-    result.stamps_s.push_back(0.5 * (r.start_stamp_s + r.end_stamp_s));
-    sensor.T_world_sensor = test::pose_at(sensor, kPeriod);
+  int k = 0;
+  for (const Leg& leg : legs) {
+    sensor.angular_radps = {0.0, 0.0, leg.yaw_rate_radps};
+    for (int n = 0; n < leg.revolutions; ++n, ++k) {
+      sensor.start_stamp_s = start_stamp_s + k * kPeriod;
+      sensor.seed = 100 + unsigned(k);
+      result.revolutions.push_back(test::make_revolution(leg.scene, sensor));
+      result.T_world_sensor.push_back(sensor.T_world_sensor);
+      const auto& r = result.revolutions.back();
+      result.stamps_s.push_back(0.5 * (r.start_stamp_s + r.end_stamp_s));
+      sensor.T_world_sensor = test::pose_at(sensor, kPeriod);
+    }
   }
   return result;
+}
+
+/// A drive of `revolutions` revolutions through `scene` at `speed_mps`, turning at
+/// `yaw_rate_radps`.
+Drive drive(const test::SyntheticScene& scene, int revolutions, double speed_mps,
+            double yaw_rate_radps, double start_stamp_s = 100.0) {
+  return drive({{scene, revolutions, yaw_rate_radps}}, speed_mps, start_stamp_s);
 }
 
 /// The true T_first_k against the estimated one: translation and rotation errors.
@@ -136,6 +154,32 @@ TEST(Odometry, FlagsBothHorizontalTranslationsAndTheYawOnAnOpenField) {
         << k;
     EXPECT_NEAR(result.T_world_sensor.translation().z(), 0.0, 0.01) << k;
   }
+}
+
+// Where the geometry holds the turn but not the translations (a field's few posts), the pose
+// keeps the translation of the last steps that held it and the turn of the last step that held
+// the turn: a car that finished a corner in a town and drives on straight where only the posts
+// are left (revolutions of the scene without the town) is not turned by the corner.
+TEST(Odometry, AStraightWhereOnlyTheTranslationsAreFreeKeepsItsOwnTurn) {
+  test::SyntheticScene field;
+  for (const Eigen::Vector2d& post : {Eigen::Vector2d(25.0, 18.0), Eigen::Vector2d(-15.0, -22.0),
+                                      Eigen::Vector2d(30.0, -20.0), Eigen::Vector2d(-20.0, 16.0)})
+    field.poles.push_back({post, 0.08, 2.0, 200.0f});
+  test::SyntheticScene town_and_field = town();
+  town_and_field.poles.insert(town_and_field.poles.end(), field.poles.begin(), field.poles.end());
+  const Drive truth =
+      drive({{town_and_field, 8, 0.2}, {town_and_field, 2, 0.0}, {field, 17, 0.0}}, 5.0);
+  LidarOdometry odometry;
+  int translations_free = 0;
+  for (std::size_t k = 0; k < truth.revolutions.size(); ++k) {
+    auto revolution = truth.revolutions[k];
+    const OdometryResult result = odometry.add(revolution, truth.stamps_s[k], kPeriod);
+    ASSERT_TRUE(result.registered) << k << ": " << result.failure;
+    if (has_direction(result, "x") || has_direction(result, "y")) ++translations_free;
+    // The corner's turn (0.2 rad/s) held from the town turned the straight by 1.4 deg.
+    EXPECT_LT(error_of(truth, k, result.T_world_sensor).rotation_deg, 1.0) << k;
+  }
+  EXPECT_EQ(translations_free, 17);
 }
 
 TEST(Odometry, NeverExtrapolatesAcrossAClockJump) {
