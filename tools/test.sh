@@ -97,10 +97,11 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
 # evaluation and `zenea eval`; the sweep's dry run its jobs; MapperClockJump and Odometry's clock
 # jump tests the clock jump; the compact truth has its own tests; the registration tests the
 # paper-rotation variant's rotation search; the odometry's other synthetic drives its held
-# prediction (the straight after a corner: normal build only); the scenario thresholds run sanitised on paper_zenea
-# and the street canyon's stops (simulate, both methods, eval end to end), the plaza's and the
-# street canyon's continuous drives in the normal build only. What these runs add
-# (the process-level behaviour: killed pools, locks, output folders) the normal build tests.
+# prediction (the straight after a corner runs in the normal build only); the scenario
+# thresholds run sanitised on paper_zenea and the street canyon's stops (simulate, both methods,
+# eval end to end), the plaza's and the street canyon's continuous drives in the normal build
+# only. What these runs add (the process-level behaviour: killed pools, locks, output folders)
+# the normal build tests.
 long_runs='GeneratedScenes.ShippedScenariosRunShort|BringYourOwnMesh.ObjGltfAndColladaSimulate'
 long_runs+='|PipelineClock.EvalTrajectoryTakesTheRunsOwn|Simulate.ContinuousLoopIsDeterministic'
 long_runs+='|SweepCommand.RunsEveryJobAndReportsPerAxisValue|SweepCommand.CompactTruthLeaves'
