@@ -43,7 +43,7 @@ void VoxelStore::spill_into(const std::filesystem::path& directory) {
   config_.spill_directory = directory;
 }
 
-void VoxelStore::add(double x_m, double y_m, double z_m, float intensity) {
+VoxelStore::Keys VoxelStore::keys_of(double x_m, double y_m, double z_m) const {
   const auto index = [&](double v) {
     // floor(), without the call to libm's (x86-64 before SSE4.1 has no instruction for it).
     const double scaled = v / config_.voxel_size_m;
@@ -52,19 +52,53 @@ void VoxelStore::add(double x_m, double y_m, double z_m, float intensity) {
     return std::uint64_t(floored + (1 << 20)) & 0x1FFFFF;
   };
   const std::uint64_t ix = index(x_m), iy = index(y_m);
-  const auto tile_key = std::uint32_t(((ix >> kTileBits) << (21 - kTileBits)) | (iy >> kTileBits));
-  Tile& tile = tile_of(tile_key);
-  Voxel& voxel = voxel_at(tile, (ix << 42) | (iy << 21) | index(z_m));
-  voxel.sum_x += x_m;
-  voxel.sum_y += y_m;
-  voxel.sum_z += z_m;
-  voxel.intensity_sum += intensity;
+  return {(ix << 42) | (iy << 21) | index(z_m),
+          std::uint32_t(((ix >> kTileBits) << (21 - kTileBits)) | (iy >> kTileBits))};
+}
+
+void VoxelStore::add(double x_m, double y_m, double z_m, float intensity) {
+  const Keys keys = keys_of(x_m, y_m, z_m);
+  Pending& oldest = pending_[queued_ % kPrefetchPoints];
+  if (queued_ >= kPrefetchPoints) put(oldest);
+  if (queued_ == 0 || keys.voxel != pending_[(queued_ - 1) % kPrefetchPoints].keys.voxel)
+    prefetch(keys);
+  oldest = {keys, x_m, y_m, z_m, intensity};
+  ++queued_;
+}
+
+void VoxelStore::prefetch(const Keys& keys) const {
+  const auto& cached = tile_cache_[cache_entry(keys.tile)];
+  if (cached.first != keys.tile) return;  // a tile not in the cache: no table to look into
+  const std::vector<Slot>& slots = tiles_[cached.second].slots;
+  if (!slots.empty()) __builtin_prefetch(&slots[mixed(keys.voxel) & (slots.size() - 1)]);
+}
+
+void VoxelStore::put_pending() {
+  const std::size_t first = queued_ > kPrefetchPoints ? queued_ - kPrefetchPoints : 0;
+  for (std::size_t k = first; k < queued_; ++k) put(pending_[k % kPrefetchPoints]);
+  queued_ = 0;
+}
+
+void VoxelStore::put(const Pending& point) {
+  const Keys& keys = point.keys;
+  // Consecutive returns of a laser often fall in one voxel (half of KITTI's at 0.1 m).
+  if (keys.voxel != last_.key) {
+    Tile& tile = tile_of(keys.tile);
+    const Voxel& found = voxel_at(tile, keys.voxel);
+    last_ = {keys.voxel, std::size_t(&tile - tiles_.data()),
+             std::size_t(&found - tile.voxels.data())};
+  }
+  Voxel& voxel = tiles_[last_.tile].voxels[last_.voxel];
+  voxel.sum_x += point.x_m;
+  voxel.sum_y += point.y_m;
+  voxel.sum_z += point.z_m;
+  voxel.intensity_sum += point.intensity;
   ++voxel.count;
 }
 
 VoxelStore::Tile& VoxelStore::tile_of(std::uint32_t tile_key) {
   // Consecutive points fall in a few tiles: a small direct-mapped cache before the hash map.
-  auto& cached = tile_cache_[(tile_key * 0x9E3779B1u) >> (32 - kTileCacheBits)];
+  auto& cached = tile_cache_[cache_entry(tile_key)];
   if (cached.first != tile_key) {
     const auto [it, inserted] = tile_index_.try_emplace(tile_key, std::uint32_t(tiles_.size()));
     if (inserted) tiles_.emplace_back();
@@ -122,6 +156,8 @@ void VoxelStore::count_resident(std::size_t bytes_before, std::size_t bytes_afte
 }
 
 void VoxelStore::end_revolution() {
+  put_pending();
+  last_ = LastVoxel{};  // a tile touched next revolution is marked so (tile_of), and may spill
   const std::size_t held_before = resident_bytes_;
   if (spill_.is_open()) {
     for (Tile& tile : tiles_) {
@@ -213,6 +249,8 @@ void VoxelStore::merge(Tile& tile) {
 }
 
 void VoxelStore::merge_all() {
+  put_pending();
+  last_ = LastVoxel{};
   for (Tile& tile : tiles_)
     if (tile.runs.size() > 1 || (!tile.runs.empty() && !tile.voxels.empty())) merge(tile);
 }

@@ -55,7 +55,9 @@ class VoxelStore {
   /// From now on, spills into `directory` (config.spill_directory, given later: the output's
   /// staging directory is made after the mapper). Throws std::logic_error if it spills already.
   void spill_into(const std::filesystem::path& directory);
-  /// Adds a point (world frame, metres) to its voxel, created on first use.
+  /// Adds a point (world frame, metres) to its voxel, created on first use. The point goes
+  /// in kPrefetchPoints points later, its voxel's slot fetched into the cache meanwhile (a
+  /// cache miss each otherwise); end_revolution() and the readers put in the rest first.
   void add(double x_m, double y_m, double z_m, float intensity);
   /// Ends a revolution: spills the tiles' voxels that it and the resident_revolutions - 1
   /// before it did not touch, or that are max_resident_revolutions old (nothing without a
@@ -64,7 +66,8 @@ class VoxelStore {
 
   /// The number of voxels (merges the tiles' runs first).
   std::size_t voxels();
-  /// Bytes the store holds in memory now, and the most it held (merges included).
+  /// Bytes the store holds in memory now, and the most it held (merges included), as of the
+  /// last end_revolution() or reader.
   std::size_t resident_bytes() const { return resident_bytes_; }
   std::size_t peak_resident_bytes() const { return peak_resident_bytes_; }
   /// Every voxel once, in the order of creation, `order` numbered 0, 1, 2, ... (merges the
@@ -88,6 +91,23 @@ class VoxelStore {
     std::uint64_t last_revolution = 0;   // the last revolution that touched it
   };
 
+  struct Keys {
+    std::uint64_t voxel;
+    std::uint32_t tile;
+  };
+  struct Pending {
+    Keys keys;
+    double x_m, y_m, z_m;
+    float intensity;
+  };
+  static constexpr std::size_t kPrefetchPoints = 8;
+  Keys keys_of(double x_m, double y_m, double z_m) const;
+  void prefetch(const Keys& keys) const;
+  void put(const Pending& point);
+  void put_pending();
+  static std::size_t cache_entry(std::uint32_t tile_key) {
+    return (tile_key * 0x9E3779B1u) >> (32 - kTileCacheBits);
+  }
   Tile& tile_of(std::uint32_t tile_key);
   Voxel& voxel_at(Tile& tile, std::uint64_t key);
   static std::size_t find_slot(const std::vector<Slot>& slots, std::uint64_t key);
@@ -105,6 +125,15 @@ class VoxelStore {
   std::unordered_map<std::uint32_t, std::uint32_t> tile_index_;  // tile key -> index in tiles_
   static constexpr int kTileCacheBits = 8;
   std::array<std::pair<std::uint32_t, std::uint32_t>, 1 << kTileCacheBits> tile_cache_;  // ditto
+  // The voxel the last point went to, by index (tiles_ and a tile's voxels grow): forgotten at
+  // the end of a revolution and when tiles are merged.
+  struct LastVoxel {
+    std::uint64_t key = ~std::uint64_t(0);  // voxel keys use 63 bits
+    std::size_t tile = 0, voxel = 0;
+  };
+  LastVoxel last_;
+  std::array<Pending, kPrefetchPoints> pending_{};  // a ring: the points add() holds back
+  std::size_t queued_ = 0;                          // points add() took since put_pending()
   std::uint32_t created_ = 0;  // voxel parts made so far (the next one's order)
   std::uint64_t revolution_ = 0;
   std::size_t resident_bytes_ = 0, peak_resident_bytes_ = 0;
