@@ -5,7 +5,6 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -41,28 +40,48 @@ struct System {
   }
 };
 
+/// Inserts `key` into the open-addressing set `keys` (a power of two, kEmptyCell for empty):
+/// false if it was there already.
+constexpr std::uint64_t kEmptyCell = ~std::uint64_t(0);  // voxel keys use 63 bits
+bool insert_cell(std::vector<std::uint64_t>& keys, std::uint64_t key) {
+  const std::size_t mask = keys.size() - 1;
+  std::size_t slot = voxel_hash(key) & mask;
+  while (keys[slot] != kEmptyCell && keys[slot] != key) slot = (slot + 1) & mask;
+  if (keys[slot] == key) return false;
+  keys[slot] = key;
+  return true;
+}
+
 /// The first point of each cell of `cell_m`, among the points with min <= range <= max.
 /// `keys` is the hash set's storage, kept between calls.
 std::vector<Eigen::Vector3d> first_point_per_cell(const sensor::Revolution& revolution,
                                                   double cell_m, double min_range_m,
                                                   double max_range_m,
                                                   std::vector<std::uint64_t>& keys) {
-  constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
-  keys.assign(std::bit_ceil(2 * revolution.points.size() + 16), kEmpty);
-  const std::size_t mask = keys.size() - 1;
+  // The set is sized by the cells found, at most half full, not by the points: a revolution
+  // holds a few thousand 1 m cells, whose set then stays in cache (one sized for every point
+  // is 2 MB, cleared at each call).
+  constexpr std::size_t kFirstSlots = 4096;
+  keys.assign(kFirstSlots, kEmptyCell);
   const double inverse = 1.0 / cell_m;
   const double min2 = min_range_m * min_range_m, max2 = max_range_m * max_range_m;
   std::vector<Eigen::Vector3d> kept;
+  std::uint64_t last_key = kEmptyCell;  // consecutive returns of a laser often share a cell
   for (const auto& point : revolution.points) {
     const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
     const double r2 = p.squaredNorm();
     if (r2 < min2 || r2 > max2) continue;
     const std::uint64_t key = voxel_key(p, inverse);
-    std::size_t slot = voxel_hash(key) & mask;
-    while (keys[slot] != kEmpty && keys[slot] != key) slot = (slot + 1) & mask;
-    if (keys[slot] == key) continue;
-    keys[slot] = key;
+    if (key == last_key) continue;
+    last_key = key;
+    if (!insert_cell(keys, key)) continue;
     kept.push_back(p);
+    if (2 * kept.size() > keys.size()) {
+      std::vector<std::uint64_t> grown(2 * keys.size(), kEmptyCell);
+      for (const std::uint64_t held : keys)
+        if (held != kEmptyCell) insert_cell(grown, held);
+      keys.swap(grown);
+    }
   }
   return kept;
 }
@@ -186,10 +205,12 @@ struct SampleMatch {
   bool line = false;
 };
 
-/// The system of the samples at pose T; `matches` gets each sample's correspondence.
+/// The system of the samples at pose T; `matches` gets each sample's correspondence,
+/// `neighbourhoods` (one per sample, kept between calls on the same map) what its match found.
 System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& samples,
                   const Eigen::Isometry3d& T, double threshold_m, double kernel_m,
-                  std::vector<SampleMatch>& matches) {
+                  std::vector<SampleMatch>& matches,
+                  std::vector<VoxelPlaneMap::Neighbourhood>& neighbourhoods) {
   const double kernel2 = kernel_m * kernel_m;
   matches.assign(samples.size(), SampleMatch{});
   const Eigen::Vector3d sensor_world = T.translation();
@@ -209,7 +230,7 @@ System accumulate(const VoxelPlaneMap& map, const std::vector<Eigen::Vector3d>& 
             sum.g.noalias() += weight * residual * J;
           };
           double weight = 0.0;
-          const VoxelMatch match = map.match(p, threshold_m);
+          const VoxelMatch match = map.match(p, threshold_m, neighbourhoods[k]);
           if (match.plane != nullptr) {
             r = match.distance_m;
             const double w = kernel2 / (kernel2 + r * r);
@@ -395,6 +416,7 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
     return false;
   };
   std::vector<SampleMatch> matches;  // of the last accumulate, at result.T_world_sensor
+  std::vector<VoxelPlaneMap::Neighbourhood> neighbourhoods(samples.size());
   const auto constraints = [&](const System& system) {
     return Constraints(
         system, config_.degenerate_lever_m,
@@ -410,7 +432,8 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
   // prediction (the "solution remapping" of Zhang, Kaess and Singh, ICRA 2016).
   System system;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
-    system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches);
+    system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches,
+                        neighbourhoods);
     ++result.iterations;
     if (!enough(system)) return result;
     const Matrix6d prior =
@@ -423,7 +446,8 @@ LidarOdometry::Registration LidarOdometry::register_to(const VoxelPlaneMap& map,
   }
   // The directions the geometry alone holds with fewer than the floor's points are flagged:
   // along them the pose is the prediction's more than the geometry's.
-  system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches);
+  system = accumulate(map, samples, result.T_world_sensor, threshold_m, kernel_m, matches,
+                      neighbourhoods);
   if (!enough(system)) return result;
   const Constraints constrained = constraints(system);
   result.ok = true;

@@ -3,7 +3,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <numbers>
 
@@ -68,45 +67,53 @@ inline std::size_t VoxelPlaneMap::slot_of(std::uint64_t key) const {
 
 void VoxelPlaneMap::rebuild_slots(std::size_t capacity) {
   slots_.assign(capacity, Slot{});
-  for (std::size_t k = 0; k < voxels_.size(); ++k) {
-    slots_[slot_of(voxels_[k].key)] = {voxels_[k].key, std::uint32_t(k)};
-  }
+  for (std::size_t k = 0; k < voxels_.size(); ++k)
+    slots_[slot_of(voxels_[k].key)] = {voxels_[k].key, std::uint32_t(k), voxels_[k].fit};
 }
 
 void VoxelPlaneMap::insert(const std::vector<Eigen::Vector3d>& points_world_m) {
-  // At most half full even if every point opened a voxel.
-  const std::size_t needed = std::bit_ceil(2 * (voxels_.size() + points_world_m.size()));
-  if (needed > slots_.size()) rebuild_slots(needed);
   changed_.clear();
   for (const Eigen::Vector3d& p : points_world_m) {
     const std::uint64_t key = key_of(p);
     const std::size_t slot = slot_of(key);
+    auto v = slots_[slot].voxel;
     if (slots_[slot].key == kEmptyKey) {
-      slots_[slot] = {key, std::uint32_t(voxels_.size())};
+      v = std::uint32_t(voxels_.size());
       voxels_.push_back(Voxel{});
       voxels_.back().key = key;
+      planes_.emplace_back();
+      lines_.emplace_back();
+      // At most half full, grown as voxels open (not by the points: a table sized for every
+      // point is several times larger and misses the cache on each lookup).
+      if (2 * voxels_.size() > slots_.size()) {
+        rebuild_slots(2 * slots_.size());
+      } else {
+        slots_[slot] = {key, v};
+      }
     }
-    Voxel& voxel = voxels_[slots_[slot].voxel];
+    Voxel& voxel = voxels_[v];
     const Eigen::Vector3d q = p - corner_of(key);
     ++voxel.count;
     voxel.sum += q;
     voxel.scatter.noalias() += q * q.transpose();
-    if (!voxel.changed) changed_.push_back(slots_[slot].voxel);
+    if (!voxel.changed) changed_.push_back(v);
     voxel.changed = true;
   }
   // Each voxel's fit is independent of the others': the same planes at any thread count.
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, changed_.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t k = range.begin(); k != range.end(); ++k)
-                        fit(voxels_[changed_[k]]);
+                      for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                        const std::uint32_t v = changed_[k];
+                        voxels_[v].changed = false;
+                        voxels_[v].fit = fit(voxels_[v], planes_[v], lines_[v]);
+                      }
                     });
+  for (const std::uint32_t v : changed_) slots_[slot_of(voxels_[v].key)].fit = voxels_[v].fit;
 }
 
-void VoxelPlaneMap::fit(Voxel& voxel) const {
-  voxel.changed = false;
-  voxel.planar = false;
-  voxel.line = false;
-  if (int(voxel.count) < config_.min_points) return;
+VoxelPlaneMap::Fit VoxelPlaneMap::fit(const Voxel& voxel, VoxelPlane& plane,
+                                      VoxelLine& line) const {
+  if (int(voxel.count) < config_.min_points) return Fit::kNone;
   const double n = voxel.count;
   const Eigen::Vector3d mean = voxel.sum / n;
   const Eigen::Matrix3d covariance = voxel.scatter / n - mean * mean.transpose();
@@ -123,57 +130,66 @@ void VoxelPlaneMap::fit(Voxel& voxel) const {
     const double min_radius2 = config_.min_line_radius_m * config_.min_line_radius_m;
     if (config_.vertical_lines && lambda[1] <= radius2 && lambda[1] >= min_radius2 &&
         lambda[2] >= length2 && std::abs(direction.z()) >= min_line_cos_) {
-      voxel.line = true;
-      voxel.vertical_line.centroid_m = corner_of(voxel.key) + mean;
-      voxel.vertical_line.direction = direction;
+      line.centroid_m = corner_of(voxel.key) + mean;
+      line.direction = direction;
+      return Fit::kLine;
     }
-    return;
+    return Fit::kNone;
   }
-  voxel.planar = true;
-  voxel.plane.centroid_m = corner_of(voxel.key) + mean;
-  voxel.plane.normal = solver.eigenvectors().col(0).normalized();
-}
-
-inline const VoxelPlaneMap::Voxel* VoxelPlaneMap::voxel_at(std::uint64_t key) const {
-  const Slot& slot = slots_[slot_of(key)];
-  return slot.key == kEmptyKey ? nullptr : &voxels_[slot.voxel];
+  plane.centroid_m = corner_of(voxel.key) + mean;
+  plane.normal = solver.eigenvectors().col(0).normalized();
+  return Fit::kPlane;
 }
 
 const VoxelPlane* VoxelPlaneMap::plane_at(const Eigen::Vector3d& p_world_m) const {
-  const Voxel* voxel = voxel_at(key_of(p_world_m));
-  return voxel != nullptr && voxel->planar ? &voxel->plane : nullptr;
+  const Slot& slot = slot_at(key_of(p_world_m));
+  return slot.fit == Fit::kPlane ? &planes_[slot.voxel] : nullptr;
 }
 
-VoxelMatch VoxelPlaneMap::match(const Eigen::Vector3d& p_world_m, double max_distance_m) const {
+VoxelMatch VoxelPlaneMap::match(const Eigen::Vector3d& p_world_m, double max_distance_m,
+                                Neighbourhood& known) const {
   VoxelMatch match;
   double best_abs = max_distance_m;
   const double along2 = config_.voxel_size_m * config_.voxel_size_m;
-  const auto consider_plane = [&](const Voxel* voxel) {
-    if (voxel == nullptr || !voxel->planar) return;
-    const Eigen::Vector3d d = p_world_m - voxel->plane.centroid_m;
-    const double distance = voxel->plane.normal.dot(d);
+  const auto consider_plane = [&](std::size_t k) {
+    if (known.fits[k] != Fit::kPlane) return;
+    const VoxelPlane& plane = planes_[known.voxels[k]];
+    const Eigen::Vector3d d = p_world_m - plane.centroid_m;
+    const double distance = plane.normal.dot(d);
     if (std::abs(distance) >= best_abs || d.squaredNorm() - distance * distance > along2) return;
-    match.plane = &voxel->plane;
+    match.plane = &plane;
     best_abs = std::abs(distance);
     match.distance_m = distance;
   };
+  const auto look_up = [&](std::size_t k, std::uint64_t key) {
+    const Slot& slot = slot_at(key);
+    known.voxels[k] = slot.voxel;
+    known.fits[k] = slot.fit;
+  };
   // p's voxel, then its face neighbours: +-1 in one axis's 21-bit field (x is the highest).
   const std::uint64_t key = key_of(p_world_m);
-  std::array<const Voxel*, 7> neighbourhood{voxel_at(key)};
-  consider_plane(neighbourhood[0]);
-  if (match.plane != nullptr) return match;
-  for (int a = 0; a < 3; ++a) {
-    const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
-    neighbourhood[std::size_t(1 + 2 * a)] = voxel_at(key + unit);
-    neighbourhood[std::size_t(2 + 2 * a)] = voxel_at(key - unit);
+  if (key != known.key) {
+    known.key = key;
+    known.neighbours = false;
+    look_up(0, key);
   }
-  for (std::size_t k = 1; k < neighbourhood.size(); ++k) consider_plane(neighbourhood[k]);
+  consider_plane(0);
+  if (match.plane != nullptr) return match;
+  if (!known.neighbours) {
+    for (int a = 0; a < 3; ++a) {
+      const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
+      look_up(std::size_t(1 + 2 * a), key + unit);
+      look_up(std::size_t(2 + 2 * a), key - unit);
+    }
+    known.neighbours = true;
+  }
+  for (std::size_t k = 1; k < known.fits.size(); ++k) consider_plane(k);
   if (match.plane != nullptr) return match;
   const double reach_m = std::min(max_distance_m, 0.5 * config_.voxel_size_m);
   double best2 = reach_m * reach_m;
-  for (const Voxel* voxel : neighbourhood) {
-    if (voxel == nullptr || !voxel->line) continue;
-    const VoxelLine& line = voxel->vertical_line;
+  for (std::size_t k = 0; k < known.fits.size(); ++k) {
+    if (known.fits[k] != Fit::kLine) continue;
+    const VoxelLine& line = lines_[known.voxels[k]];
     const Eigen::Vector3d d = p_world_m - line.centroid_m;
     const double along_m = line.direction.dot(d);
     const Eigen::Vector3d offset = d - along_m * line.direction;
@@ -190,18 +206,18 @@ VoxelMatch VoxelPlaneMap::match(const Eigen::Vector3d& p_world_m, double max_dis
 template <typename Visit>
 void VoxelPlaneMap::visit_neighbourhood(const Eigen::Vector3d& p_world_m, Visit&& visit) const {
   const std::uint64_t key = key_of(p_world_m);
-  if (!visit(voxel_at(key))) return;
+  if (!visit(slot_at(key))) return;
   // The face neighbours: +-1 in one axis's 21-bit field (x is the highest field).
   for (int a = 0; a < 3; ++a) {
     const std::uint64_t unit = std::uint64_t(1) << (kAxisBits * (2 - a));
-    if (!visit(voxel_at(key + unit)) || !visit(voxel_at(key - unit))) return;
+    if (!visit(slot_at(key + unit)) || !visit(slot_at(key - unit))) return;
   }
 }
 
 bool VoxelPlaneMap::near_line(const Eigen::Vector3d& p_world_m) const {
   bool found = false;
-  visit_neighbourhood(p_world_m, [&](const Voxel* voxel) {
-    found = voxel != nullptr && voxel->line;
+  visit_neighbourhood(p_world_m, [&](const Slot& slot) {
+    found = slot.fit == Fit::kLine;
     return !found;
   });
   return found;
@@ -209,6 +225,8 @@ bool VoxelPlaneMap::near_line(const Eigen::Vector3d& p_world_m) const {
 
 void VoxelPlaneMap::clear() {
   voxels_.clear();
+  planes_.clear();
+  lines_.clear();
   slots_.assign(1024, Slot{});
 }
 
@@ -218,11 +236,17 @@ void VoxelPlaneMap::remove_far_from(const Eigen::Vector3d& sensor_world_m) {
   std::size_t kept = 0;
   for (std::size_t k = 0; k < voxels_.size(); ++k) {
     if ((corner_of(voxels_[k].key) + half - sensor_world_m).squaredNorm() > max2) continue;
-    if (kept != k) voxels_[kept] = std::move(voxels_[k]);
+    if (kept != k) {
+      voxels_[kept] = voxels_[k];
+      planes_[kept] = planes_[k];
+      lines_[kept] = lines_[k];
+    }
     ++kept;
   }
   if (kept == voxels_.size()) return;
   voxels_.resize(kept);
+  planes_.resize(kept);
+  lines_.resize(kept);
   rebuild_slots(slots_.size());
 }
 

@@ -14,6 +14,7 @@
 // holds the horizontal position, and no ring on the ground is that steep.
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -94,6 +95,16 @@ class VoxelPlaneMap {
  public:
   explicit VoxelPlaneMap(const VoxelPlaneMapConfig& config = {});
 
+  /// What a voxel's points fit.
+  enum class Fit : std::uint8_t { kNone, kPlane, kLine };
+  /// What match() found of a point's voxel and its six face neighbours.
+  struct Neighbourhood {
+    std::uint64_t key = ~std::uint64_t(0);  // the voxel it was found for (keys use 63 bits)
+    bool neighbours = false;                // the six face neighbours found too
+    std::array<Fit, 7> fits{};              // the voxel's, then the neighbours'
+    std::array<std::uint32_t, 7> voxels{};
+  };
+
   /// Sums the world-frame points into their voxels and fits the planes of the voxels that
   /// changed. Every point counts: a voxel at the foot of a wall whose first points were all
   /// ground must stop being a plane once the wall's points arrive.
@@ -108,7 +119,11 @@ class VoxelPlaneMap {
   /// plane is that near, the vertical line nearest p (distance from the line below
   /// max_distance_m and half a voxel, and at most half a voxel from its centroid along it)
   /// among the lines of the same seven voxels. Each voxel is looked up once.
-  VoxelMatch match(const Eigen::Vector3d& p_world_m, double max_distance_m) const;
+  /// `known`: what the last match of a point found of these voxels, kept by the caller per
+  /// point between matches against the unchanged map (a registration's iterations move a point
+  /// by centimetres, mostly within its voxel: the lookups are spared); default for none.
+  VoxelMatch match(const Eigen::Vector3d& p_world_m, double max_distance_m,
+                   Neighbourhood& known) const;
   /// True when p's voxel or one of its six face neighbours holds a vertical line.
   bool near_line(const Eigen::Vector3d& p_world_m) const;
   /// Drops the voxels whose centre is farther than max_distance_m from `sensor_world_m`.
@@ -120,25 +135,31 @@ class VoxelPlaneMap {
   const VoxelPlaneMapConfig& config() const { return config_; }
 
  private:
+  // A voxel's sums: read only when points are added, apart from the fits that lookups read.
   struct Voxel {
     std::uint64_t key = 0;
     std::uint32_t count = 0;
+    bool changed = false;  // since it was fitted
+    Fit fit = Fit::kNone;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();      // relative to the voxel's corner
     Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();  // sum of outer products, same origin
-    bool changed = false;                               // since its plane was fitted
-    bool planar = false;
-    bool line = false;
-    VoxelPlane plane;
-    VoxelLine vertical_line;
+  };
+  // Open addressing, the key and the voxel's fit beside the index: a lookup reads the slot,
+  // and the plane or line only where there is one.
+  static constexpr std::uint64_t kEmptyKey = ~std::uint64_t(0);  // keys use 63 bits
+  struct Slot {
+    std::uint64_t key = kEmptyKey;
+    std::uint32_t voxel = 0;  // index into voxels_, planes_, lines_
+    Fit fit = Fit::kNone;
   };
 
   std::uint64_t key_of(const Eigen::Vector3d& p) const;
-  const Voxel* voxel_at(std::uint64_t key) const;
+  const Slot& slot_at(std::uint64_t key) const { return slots_[slot_of(key)]; }
   Eigen::Vector3d corner_of(std::uint64_t key) const;
   std::size_t slot_of(std::uint64_t key) const;  // its slot, or the empty slot to fill
   void rebuild_slots(std::size_t capacity);
-  void fit(Voxel& voxel) const;
-  /// `visit(voxel)` for p's voxel, then its six face neighbours while it returns true.
+  Fit fit(const Voxel& voxel, VoxelPlane& plane, VoxelLine& line) const;
+  /// `visit(slot)` for p's voxel, then its six face neighbours while it returns true.
   template <typename Visit>
   void visit_neighbourhood(const Eigen::Vector3d& p_world_m, Visit&& visit) const;
 
@@ -146,12 +167,8 @@ class VoxelPlaneMap {
   double inverse_size_ = 1.0;
   double min_line_cos_ = 1.0;  // cos(max_line_tilt_deg)
   std::vector<Voxel> voxels_;
-  // Open addressing, the key beside the index: one cache miss per lookup.
-  static constexpr std::uint64_t kEmptyKey = ~std::uint64_t(0);  // keys use 63 bits
-  struct Slot {
-    std::uint64_t key = kEmptyKey;
-    std::uint32_t voxel = 0;  // index into voxels_
-  };
+  std::vector<VoxelPlane> planes_;      // per voxel, where its fit is a plane
+  std::vector<VoxelLine> lines_;        // per voxel, where its fit is a vertical line
   std::vector<Slot> slots_;             // a power of two, at most half full
   std::vector<std::uint32_t> changed_;  // scratch of insert(): the voxels to refit
 };
