@@ -114,5 +114,20 @@ TEST(VoxelStore, AVehicleAtRestIsSpilledByAgeAndItsRunsMerged) {
   expect_same_voxels(spilling, in_memory);
 }
 
+// add() holds the last few points back (their voxels' slots are prefetched meanwhile): the
+// readers put them in first, so the map holds every point added, however few.
+TEST(VoxelStore, ReadersHoldEveryPointAddedSinceTheLastRevolution) {
+  for (const int points : {1, 5, 8, 9, 30}) {
+    VoxelStore store(VoxelStoreConfig{});  // 0.1 m voxels, in memory
+    // Pairs of points in one voxel, the pairs 0.5 m apart: points / 2 + points % 2 voxels.
+    for (int k = 0; k < points; ++k)
+      store.add(0.5 * (k / 2) + 0.02 + 0.01 * (k % 2), 0.05, 0.05, 10.0f);
+    EXPECT_EQ(store.voxels(), std::size_t(points / 2 + points % 2)) << points << " points";
+    std::uint32_t counted = 0;
+    store.for_each([&](const VoxelStore::Voxel& voxel) { counted += voxel.count; });
+    EXPECT_EQ(counted, std::uint32_t(points)) << points << " points";
+  }
+}
+
 }  // namespace
 }  // namespace zenea::mapping
