@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 
@@ -52,38 +53,56 @@ bool insert_cell(std::vector<std::uint64_t>& keys, std::uint64_t key) {
   return true;
 }
 
-/// The first point of each cell of `cell_m`, among the points with min <= range <= max.
-/// `keys` is the hash set's storage, kept between calls.
-std::vector<Eigen::Vector3d> first_point_per_cell(const sensor::Revolution& revolution,
-                                                  double cell_m, double min_range_m,
-                                                  double max_range_m,
-                                                  std::vector<std::uint64_t>& keys) {
-  // The set is sized by the cells found, at most half full, not by the points: a revolution
-  // holds a few thousand 1 m cells, whose set then stays in cache (one sized for every point
-  // is 2 MB, cleared at each call).
-  constexpr std::size_t kFirstSlots = 4096;
-  keys.assign(kFirstSlots, kEmptyCell);
-  const double inverse = 1.0 / cell_m;
-  const double min2 = min_range_m * min_range_m, max2 = max_range_m * max_range_m;
+/// The first point of each cell of one size, offered the points in order. The cells' set is
+/// sized by the cells found, at most half full, not by the points: a revolution holds a few
+/// thousand 1 m cells, whose set then stays in cache (one sized for every point is 2 MB,
+/// cleared at each call).
+class FirstPointPerCell {
+ public:
+  FirstPointPerCell(double cell_m, std::vector<std::uint64_t>& keys)
+      : inverse_(1.0 / cell_m), keys_(keys) {
+    keys_.assign(4096, kEmptyCell);
+  }
+  void offer(const Eigen::Vector3d& p) {
+    const std::uint64_t key = voxel_key(p, inverse_);
+    if (key == last_key_) return;  // consecutive returns of a laser often share a cell
+    last_key_ = key;
+    if (!insert_cell(keys_, key)) return;
+    kept.push_back(p);
+    if (2 * kept.size() > keys_.size()) {
+      std::vector<std::uint64_t> grown(2 * keys_.size(), kEmptyCell);
+      for (const std::uint64_t held : keys_)
+        if (held != kEmptyCell) insert_cell(grown, held);
+      keys_.swap(grown);
+    }
+  }
   std::vector<Eigen::Vector3d> kept;
-  std::uint64_t last_key = kEmptyCell;  // consecutive returns of a laser often share a cell
+
+ private:
+  double inverse_;
+  std::vector<std::uint64_t>& keys_;
+  std::uint64_t last_key_ = kEmptyCell;
+};
+
+/// The first point of each map cell and of each registration cell, among the points with
+/// min <= range <= max, in one pass over the revolution. `keys` are the sets' storage, kept
+/// between calls.
+struct CellSamples {
+  std::vector<Eigen::Vector3d> map, registration;
+};
+CellSamples first_point_per_cell(const sensor::Revolution& revolution, double map_cell_m,
+                                 double registration_cell_m, double min_range_m, double max_range_m,
+                                 std::array<std::vector<std::uint64_t>, 2>& keys) {
+  const double min2 = min_range_m * min_range_m, max2 = max_range_m * max_range_m;
+  FirstPointPerCell map(map_cell_m, keys[0]), registration(registration_cell_m, keys[1]);
   for (const auto& point : revolution.points) {
     const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
     const double r2 = p.squaredNorm();
     if (r2 < min2 || r2 > max2) continue;
-    const std::uint64_t key = voxel_key(p, inverse);
-    if (key == last_key) continue;
-    last_key = key;
-    if (!insert_cell(keys, key)) continue;
-    kept.push_back(p);
-    if (2 * kept.size() > keys.size()) {
-      std::vector<std::uint64_t> grown(2 * keys.size(), kEmptyCell);
-      for (const std::uint64_t held : keys)
-        if (held != kEmptyCell) insert_cell(grown, held);
-      keys.swap(grown);
-    }
+    map.offer(p);
+    registration.offer(p);
   }
-  return kept;
+  return {std::move(map.kept), std::move(registration.kept)};
 }
 
 Eigen::Matrix3d rotation_of(const Eigen::Vector3d& phi) {
@@ -648,19 +667,20 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
   // 2. Deskew with the velocity of the last step without a gap (within a revolution the
   // motion is continuous even where the capture has a gap before it).
   if (velocity_) deskew(revolution, *velocity_, stamp_s, period_s);
-  const auto subsample = [&](const sensor::Revolution& r, double cell_m) {
-    return first_point_per_cell(r, cell_m, config_.min_range_m, config_.max_range_m, cell_keys_);
+  const auto subsample = [&](const sensor::Revolution& r) {
+    return first_point_per_cell(r, config_.map_cell_m, config_.registration_cell_m,
+                                config_.min_range_m, config_.max_range_m, cell_keys_);
   };
   // The registration samples: the first point per registration cell, and every map point
   // that the prediction puts near a vertical line of the map (a post gives one or two samples
   // a revolution at the registration cell; as a line it gives one per map cell). Where the
   // motion is unknown the prediction may be metres off: no line samples.
   const bool unknown_motion = result.across_gap || result.new_segment || !velocity_;
-  std::vector<Eigen::Vector3d> map_points = subsample(revolution, config_.map_cell_m);
+  CellSamples cells = subsample(revolution);
   const auto registration_samples = [&](const Eigen::Isometry3d& T_world_guess, bool lines) {
-    std::vector<Eigen::Vector3d> kept = subsample(revolution, config_.registration_cell_m);
+    std::vector<Eigen::Vector3d> kept = cells.registration;
     if (!lines) return kept;
-    for (const Eigen::Vector3d& p : map_points)
+    for (const Eigen::Vector3d& p : cells.map)
       if (map_.near_line(T_world_guess * p)) kept.push_back(p);
     return kept;
   };
@@ -670,7 +690,7 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
   if (!last_) {
     result.first = true;
     result.registered = true;
-    insert(map_points, result.T_world_sensor);
+    insert(cells.map, result.T_world_sensor);
     last_ = Pose{stamp_s, result.T_world_sensor};
     first_ = FirstRevolution{revolution, stamp_s, period_s};
     return result;
@@ -688,9 +708,9 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
     map_.clear();
     coarse_map_.clear();
     deskew(first_->revolution, velocity, first_->stamp_s, first_->period_s);
-    insert(subsample(first_->revolution, config_.map_cell_m), last_->T_world_sensor);
+    insert(subsample(first_->revolution).map, last_->T_world_sensor);
     deskew(revolution, velocity, stamp_s, period_s);
-    map_points = subsample(revolution, config_.map_cell_m);
+    cells = subsample(revolution);
     samples = registration_samples(fit.T_world_sensor, true);
     fit = register_samples(samples, fit.T_world_sensor, fit.T_world_sensor, false, false, dt_s);
   }
@@ -742,7 +762,7 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
   }
 
   // 5. The map.
-  insert(map_points, result.T_world_sensor);
+  insert(cells.map, result.T_world_sensor);
   last_ = Pose{stamp_s, result.T_world_sensor};
   return result;
 }

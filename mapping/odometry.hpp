@@ -198,7 +198,8 @@ class LidarOdometry {
     double stamp_s = 0.0, period_s = 0.0;
   };
   std::optional<FirstRevolution> first_;
-  std::vector<std::uint64_t> cell_keys_;  // the subsampling's hash set, kept between revolutions
+  // The subsampling's hash sets (map cells, registration cells), kept between revolutions.
+  std::array<std::vector<std::uint64_t>, 2> cell_keys_;
 };
 
 }  // namespace zenea::mapping
