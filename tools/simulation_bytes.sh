@@ -10,9 +10,12 @@
 #
 # The variants: as shipped (one sub-ray: the lane path), dual return, last return with 3 sub-rays
 # (the general path), dual return with 4 sub-rays and 1 % dropouts (echoes merged and chosen).
+# Only the two checked outputs are written: the occupancy grid and the top view (a third of a short
+# run's CPU, and the same in every variant) are not, unless --every-output.
 # Options: --zenea BIN (default build/tools/zenea), --duration S (continuous scenarios, default
 # 0.3 s), --acquisitions N (stop-and-go scenarios, default 2), --threads "1 2", --variants "shipped
-# dual ..." (default all four; --check then compares those lines of FILE only), --check FILE.
+# dual ..." (default all four; --check then compares those lines of FILE only), --every-output
+# (also the scenario's occupancy grid and top view, as in a user's run), --check FILE.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 zenea=$root/build/tools/zenea
@@ -20,6 +23,7 @@ duration=0.3
 acquisitions=2
 thread_counts="1 2"
 only_variants=""
+every_output=false
 check=""
 while [ $# -gt 0 ]; do
   case $1 in
@@ -28,6 +32,7 @@ while [ $# -gt 0 ]; do
     --acquisitions) acquisitions=$2; shift 2 ;;
     --threads) thread_counts=$2; shift 2 ;;
     --variants) only_variants=$2; shift 2 ;;
+    --every-output) every_output=true; shift ;;
     --check) check=$2; shift 2 ;;
     *) echo "simulation_bytes.sh: unknown option '$1' (see the comment at its top)" >&2; exit 2 ;;
   esac
@@ -85,6 +90,8 @@ variants=(
   "last-3-sub-rays|sensor.return_mode=last sensor.sub_rays=3"
   "dual-4-sub-rays-dropouts|sensor.return_mode=dual sensor.sub_rays=4 intensity.dropout_probability=0.01"
 )
+unchecked_outputs="outputs.occupancy=false outputs.top_view=false"
+$every_output && unchecked_outputs=""
 for wanted in $only_variants; do
   printf '%s\n' "${variants[@]}" | grep -q "^$wanted|" ||
     { echo "simulation_bytes.sh: no variant '$wanted' (${variants[*]%%|*})" >&2; exit 2; }
@@ -101,9 +108,9 @@ listing() {
       length=(--duration "$duration")
     fi
     for variant in "${variants[@]}"; do
-      local label=${variant%%|*} overrides=${variant#*|} file=$scenario
+      local label=${variant%%|*} overrides="${variant#*|} $unchecked_outputs" file=$scenario
       [ -z "$only_variants" ] || [[ " $only_variants " == *" $label "* ]] || continue
-      if [ -n "$overrides" ]; then
+      if [ -n "${overrides// /}" ]; then
         # Beside the original: relative paths in it resolve against its folder.
         file=$(dirname "$scenario")/.simulation-bytes-$$-$name-$label.yaml
         variant_files+=("$file")
