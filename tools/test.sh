@@ -120,8 +120,9 @@ timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stac
 # AVX-512) and from the sanitizer build: the compiler (GCC, clang), the instruction set and the
 # optimisation level must not change them.
 same_simulation_bytes() {
-  local listing isas=(portable)
+  local listing logs isas=(portable)
   listing=$(mktemp)
+  logs=$(mktemp -d)
   grep -qw avx2 /proc/cpuinfo && isas+=(avx2)
   # x86-64-v4's AVX-512 subsets, as the simulator checks them (sim/pulse_isa.cpp)
   [ "$(grep -m1 -ow -E 'avx512(f|bw|cd|dq|vl)' /proc/cpuinfo | sort -u | wc -l)" -eq 5 ] &&
@@ -129,16 +130,35 @@ same_simulation_bytes() {
   local bytes=("$root/tools/simulation_bytes.sh" --duration 0.1 --threads 2)
   # The portable copy's bytes are the reference; the run-time choice is one of the copies checked.
   ZENEA_PULSE_ISA=portable "${bytes[@]}" --zenea "$root/build/tools/zenea" >"$listing"
+  # The checks side by side: a short run is mostly one thread's work (the scene, the drive).
+  local checks=() pids=()
   for isa in "${isas[@]:1}"; do
-    ZENEA_PULSE_ISA=$isa "${bytes[@]}" --zenea "$root/build/tools/zenea" --check "$listing" ||
-      { echo "the $isa copy of the per-pulse path simulates different bytes"; exit 1; }
+    checks+=("the $isa copy of the per-pulse path")
+    ZENEA_PULSE_ISA=$isa "${bytes[@]}" --zenea "$root/build/tools/zenea" --check "$listing" \
+      >"$logs/${#checks[@]}.log" 2>&1 &
+    pids+=($!)
   done
   # The sanitizer build, four times slower, in the shipped variant and the one that takes the
-  # general path through every echo model (dual return, sub-rays, dropouts).
+  # general path through every echo model (dual return, sub-rays, dropouts); the shipped one
+  # writes every output, so that every scenario's scene, occupancy grid and top view are made
+  # under the sanitizers too (the sanitised tests leave the longer runs of the terrain scenes out).
+  checks+=("the sanitizer build (shipped)")
+  "${bytes[@]}" --zenea "$root/build-asan/tools/zenea" --check "$listing" --variants shipped \
+    --every-output >"$logs/${#checks[@]}.log" 2>&1 &
+  pids+=($!)
+  checks+=("the sanitizer build (dual-4-sub-rays-dropouts)")
   "${bytes[@]}" --zenea "$root/build-asan/tools/zenea" --check "$listing" \
-    --variants "shipped dual-4-sub-rays-dropouts" ||
-    { echo "the sanitizer build simulates different bytes"; exit 1; }
-  rm -f "$listing"
+    --variants dual-4-sub-rays-dropouts >"$logs/${#checks[@]}.log" 2>&1 &
+  pids+=($!)
+  local failed=0
+  for k in "${!pids[@]}"; do
+    wait "${pids[k]}" && continue
+    cat "$logs/$((k + 1)).log"
+    echo "${checks[k]} simulates different bytes"
+    failed=1
+  done
+  rm -rf "$listing" "$logs"
+  [ $failed -eq 0 ] || exit 1
   echo "the same bytes from GCC's ${isas[*]} copies and clang's portable sanitizer build"
 }
 timed "same bytes from every copy and build" same_simulation_bytes
