@@ -35,8 +35,31 @@ function(zenea_add_test_suite module)
   elseif(module STREQUAL "tools")
     set(cost 10)
   endif()
-  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 900 LABELS ${name} COST ${cost})
+  if(ZENEA_TEST_SHARDS GREATER 0 AND NOT module STREQUAL "tools" AND NOT module STREQUAL "scenario")
+    zenea_add_test_shards(${target} ${name})
+  else()
+    gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
+                         PROPERTIES TIMEOUT 900 LABELS ${name} COST ${cost})
+  endif()
+endfunction()
+
+# ZENEA_TEST_SHARDS: 0 (the default) registers each gtest test as a ctest test of its own, so that
+# `ctest -R` picks one. N > 0 registers each unit-test suite (not the tools and scenario suites:
+# end-to-end runs of the command line, left out of the sanitised run by name) as N ctest tests,
+# each one gtest shard (GTEST_TOTAL_SHARDS, GTEST_SHARD_INDEX) run in one process: a test
+# process starts in 0.15 s of CPU (0.3 s under the sanitizers, the libraries' relocations and the
+# sanitizers' set-up), more than most unit tests take. tools/test.sh sets it.
+set(ZENEA_TEST_SHARDS 0 CACHE STRING "ctest tests per unit-test suite, one gtest shard each (0: one per gtest test)")
+function(zenea_add_test_shards target name)
+  foreach(shard RANGE 1 ${ZENEA_TEST_SHARDS})
+    math(EXPR index "${shard} - 1")
+    set(test ${target}.shard${shard}of${ZENEA_TEST_SHARDS})
+    add_test(NAME ${test} COMMAND ${target})
+    # COST: started after the scenario suite's long runs, before the tools suite's short ones.
+    set_tests_properties(${test} PROPERTIES
+      ENVIRONMENT "GTEST_TOTAL_SHARDS=${ZENEA_TEST_SHARDS};GTEST_SHARD_INDEX=${index}"
+      TIMEOUT 900 LABELS ${name} COST 50)
+  endforeach()
 endfunction()
 
 zenea_add_test_suite(sensor_model zenea::sensor)

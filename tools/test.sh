@@ -53,10 +53,13 @@ echo "== formatting (clang-format)"
 timed formatting check_formatting
 
 # -g1 (line tables only) in both builds: stack traces and sanitizer reports keep file:line, and
-# the compile is about a third faster than with -g's full debug information.
+# the compile is about a third faster than with -g's full debug information. ZENEA_TEST_SHARDS in
+# both builds: each unit-test suite runs as 4 processes instead of one per test (a process's
+# start costs more CPU than most unit tests; tests/CMakeLists.txt).
+shards=-DZENEA_TEST_SHARDS=4
 echo "== build and test (RelWithDebInfo)"
 timed build configure_and_build "$root/build" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
-  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON $shards
 # clang-tidy needs only the build's compile database, so it runs beside the tests: they leave part
 # of the two cores idle (child processes waited for, files polled), and it fills that time. In a
 # process group of its own (setsid), so that a failed test step stops it whole.
@@ -89,7 +92,7 @@ echo "== build and test under AddressSanitizer + UndefinedBehaviorSanitizer (cla
 CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-asan" \
   -DCMAKE_BUILD_TYPE=Debug \
   -DCMAKE_CXX_FLAGS_DEBUG="-g1 -O1 -DEIGEN_NO_DEBUG" -DZENEA_SANITIZE=ON -DZENEA_FUZZ=ON \
-  -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF
+  -DZENEA_BUILD_BENCHMARKS=OFF -DZENEA_PULSE_DISPATCH=OFF $shards
 # Left out of the sanitised run, to keep the suite short: end-to-end runs of 6-35 s under the
 # sanitisers whose code shorter sanitised tests run too. Every shipped scenario is simulated by
 # this build in the same-bytes step below; scene_loader_test loads OBJ, glTF and COLLADA; the
@@ -110,8 +113,11 @@ long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOut
 long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
 long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperVariants.RegisterEveryAcquisition'
 long_runs+='|MeetsItsThresholds/plaza_loop|MeetsItsThresholds/street_canyon'
-long_runs+='|Odometry.AStraightWhereOnlyTheTranslationsAreFreeKeepsItsOwnTurn'
+# The unit-test suites run as gtest shards: their long run is left out by gtest's filter (the
+# environment's; the tests registered one by one name theirs on the command line, which wins).
+unit_long_runs='-Odometry.AStraightWhereOnlyTheTranslationsAreFreeKeepsItsOwnTurn'
 timed "sanitizer tests" env ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  GTEST_FILTER="$unit_long_runs" \
   ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -LE 'consumer|slurm' \
   -E "$long_runs"
 
