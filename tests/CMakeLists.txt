@@ -47,8 +47,9 @@ endfunction()
 # `ctest -R` picks one. N > 0 registers each unit-test suite (not the tools and scenario suites:
 # end-to-end runs of the command line, left out of the sanitised run by name) as N ctest tests,
 # each one gtest shard (GTEST_TOTAL_SHARDS, GTEST_SHARD_INDEX) run in one process: a test
-# process starts in 0.15 s of CPU (0.3 s under the sanitizers, the libraries' relocations and the
-# sanitizers' set-up), more than most unit tests take. tools/test.sh sets it.
+# process that links the scenes starts in up to 0.15 s of CPU (0.3 s under the sanitizers: about
+# 150 shared libraries' relocations, the sanitizers' set-up), more than most unit tests take.
+# tools/test.sh sets it.
 set(ZENEA_TEST_SHARDS 0 CACHE STRING "ctest tests per unit-test suite, one gtest shard each (0: one per gtest test)")
 function(zenea_add_test_shards target name)
   foreach(shard RANGE 1 ${ZENEA_TEST_SHARDS})
