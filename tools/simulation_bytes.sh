@@ -10,8 +10,8 @@
 #
 # The variants: as shipped (one sub-ray: the lane path), dual return, last return with 3 sub-rays
 # (the general path), dual return with 4 sub-rays and 1 % dropouts (echoes merged and chosen).
-# Only the two checked outputs are written: the occupancy grid and the top view (a third of a short
-# run's CPU, and the same in every variant) are not, unless --every-output.
+# Only the two checked outputs are written: the occupancy grid and the top view (a quarter of a
+# short run's CPU, and the same in every variant) are not, unless --every-output.
 # Options: --zenea BIN (default build/tools/zenea), --duration S (continuous scenarios, default
 # 0.3 s), --acquisitions N (stop-and-go scenarios, default 2), --threads "1 2", --variants "shipped
 # dual ..." (default all four; --check then compares those lines of FILE only), --every-output
