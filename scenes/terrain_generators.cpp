@@ -287,11 +287,15 @@ Scene tunnel(const TunnelConfig& config) {
   SceneBuilder builder;
   const double hl = config.length_m / 2, x_end = hl + config.approach_m;
   const double w = kRoadHalfWidthM, wall_y = w + config.walkway_width_m, h = config.height_m;
+  // Road segments of one dash each when dashed (a segment is all paint or all asphalt).
+  const double step_m = config.centre_dash_m > 0 ? config.centre_dash_m : 10.0;
   std::vector<Sample> centre;
-  for (double x = -x_end; x <= x_end + 1e-9; x += 10.0)
+  for (double x = -x_end; x <= x_end + 1e-9; x += step_m)
     centre.push_back({P2(x, 0), x + x_end, P2(0, 1), false});
+  if (centre.back().p.x() < x_end - 1e-9)
+    centre.push_back({P2(x_end, 0), 2 * x_end, P2(0, 1), false});
   MeshBuilder road_mesh("road");
-  road(road_mesh, builder, centre, false, {.centre_dash_m = 0},
+  road(road_mesh, builder, centre, false, {.centre_dash_m = config.centre_dash_m},
        [](const Sample&, const P2&) { return 0.0; });
   place_at_identity(builder, road_mesh, {"ground.road.drivable", SemanticClass::kGround, true});
 
@@ -574,6 +578,7 @@ void TunnelConfig::validate() const {
   terrain::check_range("tunnel", "walkway_width_m", walkway_width_m, 0.5, 3);
   terrain::check_range("tunnel", "height_m", height_m, 4, 12);
   terrain::check_range("tunnel", "approach_m", approach_m, 20, 200);
+  if (centre_dash_m != 0) terrain::check_range("tunnel", "centre_dash_m", centre_dash_m, 0.5, 10);
 }
 
 Scene generate_tunnel(const TunnelConfig& config) { return terrain::tunnel(config); }

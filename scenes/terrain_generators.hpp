@@ -35,12 +35,14 @@ double hills_height_m(const HillsConfig& config, double x_m, double y_m);
 /// starting on the steepest climb (20 % by default) at 5 m/s, 3 m/s in the corners.
 Route default_hills_route(const HillsConfig& config);
 
-/// A straight tunnel: a two-lane road (7.5 m) with continuous edge and centre lines, raised
-/// walkways, vertical walls and a flat ceiling, the same all along its length (registration along
-/// the axis is unconstrained inside); short approaches with portals at both ends.
+/// A straight tunnel: a two-lane road (7.5 m) with continuous edge lines and a centre line,
+/// raised walkways, vertical walls and a flat ceiling, the same all along its length
+/// (registration along the axis is unconstrained inside, unless the centre line is dashed);
+/// short approaches with portals at both ends.
 struct TunnelConfig {
   std::uint64_t seed = 1;
   double length_m = 300.0;
+  double centre_dash_m = 0.0;  // the centre line's dash and gap length; 0: continuous
   double walkway_width_m = 1.0;
   double height_m = 5.5;
   double approach_m = 25.0;  // open road before and after the portals

@@ -92,6 +92,7 @@ void visit(V& v, Scenario& s) {
       p.field("walkway_width_m", q.walkway_width_m);
       p.field("height_m", q.height_m);
       p.field("approach_m", q.approach_m);
+      p.field("centre_dash_m", q.centre_dash_m);
     });
     c.section("open_field", [&](auto& p) {
       auto& q = s.scene.open_field;

@@ -7,6 +7,7 @@
 
 #include "scenes/drivable_ground.hpp"
 #include "scenes/surface_index.hpp"
+#include "sensor_model/errors.hpp"
 
 namespace zenea::scenes {
 namespace {
@@ -68,6 +69,33 @@ TEST(TerrainGenerators, TunnelIsUniformAlongItsAxis) {
     EXPECT_LT(std::abs((t[1] - t[0]).cross(t[2] - t[0]).normalized().x()), 1e-6);
   }
   EXPECT_GT(inside, 100u);
+}
+
+// The painted length of the road's centre line (|y| < 0.1 m), from its triangles' areas.
+double centre_line_paint_m(const Scene& scene) {
+  double area_m2 = 0;
+  for (const auto& mesh : scene.meshes)
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+      if (scene.materials[mesh.material_of_triangle[k]].name != "white_paint") continue;
+      const auto& t = mesh.triangles[k];
+      const Eigen::Vector3d a = mesh.vertices_m[t[0]].cast<double>();
+      const Eigen::Vector3d b = mesh.vertices_m[t[1]].cast<double>();
+      const Eigen::Vector3d c = mesh.vertices_m[t[2]].cast<double>();
+      if (std::abs((a + b + c).y() / 3) > 0.1) continue;
+      area_m2 += 0.5 * (b - a).cross(c - a).norm();
+    }
+  return area_m2 / 0.15;  // the line is 0.15 m wide
+}
+
+// The centre line is continuous by default; dashed, half of it is paint.
+TEST(TerrainGenerators, TunnelCentreLineIsDashedWhenAsked) {
+  TunnelConfig config;
+  const double road_m = config.length_m + 2 * config.approach_m;
+  EXPECT_NEAR(centre_line_paint_m(generate_tunnel(config)), road_m, 1e-3);
+  config.centre_dash_m = 3.0;
+  EXPECT_NEAR(centre_line_paint_m(generate_tunnel(config)), road_m / 2, config.centre_dash_m);
+  config.centre_dash_m = 0.2;
+  EXPECT_THROW(config.validate(), ConfigError);
 }
 
 // Two drivable levels over the through road: the road itself and the deck 6 m above it, joined
