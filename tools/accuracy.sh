@@ -34,7 +34,8 @@ declare -A methods=([paper_zenea]="--method paper --method paper-rotation --meth
 # The held-out scenes simulated from a file in another format, as a user's mesh would be: the
 # scenario's generated scene written by `zenea scene generate --scenario`, read back by the loader.
 declare -A mesh_format=([hills_other]=obj [open_field_sparse]=obj [plaza_large]=dae
-                        [tunnel_long]=dae [interchange_high]=gltf [open_field_other]=gltf)
+                        [tunnel_long]=dae [interchange_high]=gltf [open_field_other]=gltf
+                        [tunnel_dashed_other]=gltf)
 # The held-out stop-and-go drives score the paper's named variants too.
 methods[plaza_other_stops]=${methods[paper_zenea]}
 methods[canyon_stops]=${methods[paper_zenea]}
