@@ -30,8 +30,8 @@ struct ModelScratch {
   std::vector<Eigen::Vector3d> vehicle;  // what a fit seeded by a prior can take (sensor frame)
   std::vector<Eigen::Vector3d> ground;   // ground frame, grouped by region
   std::vector<int> region_start;         // region r holds ground[region_start[r], [r + 1])
-  std::vector<int> region_of_point;
   std::vector<double> residuals;
+  std::vector<double> above_inner;     // a region's returns' heights above its inner plane
   std::vector<int> histogram, window;  // heights of the returns about a surface
 };
 
@@ -426,13 +426,38 @@ void lay_out_regions(const GroundModelConfig& config, GroundModel& model) {
     regions += sectors;
   }
   model.regions.assign(static_cast<std::size_t>(regions), RegionPlane{});
+
+  GroundModel::RegionLookup& lookup = model.lookup;
+  lookup.edges2_m2.clear();
+  for (const double edge_m : config.ring_edges_m) lookup.edges2_m2.push_back(edge_m * edge_m);
+  lookup.sectors_per_rad.clear();
+  for (const int sectors : config.ring_sectors)
+    lookup.sectors_per_rad.push_back(sectors / (2.0 * std::numbers::pi));
+  // Bins no wider than the narrowest ring (in squared radius): a return's ring is its bin's or
+  // the next; at most kMaxBins.
+  constexpr double kMaxBins = 1024.0;
+  double narrowest_m2 = lookup.edges2_m2.back();
+  for (std::size_t k = 0; k + 1 < lookup.edges2_m2.size(); ++k)
+    narrowest_m2 = std::min(narrowest_m2, lookup.edges2_m2[k + 1] - lookup.edges2_m2[k]);
+  const double bins = std::min(kMaxBins, std::ceil(lookup.edges2_m2.back() / narrowest_m2));
+  lookup.bins_per_m2 = bins / lookup.edges2_m2.back();
+  lookup.ring_of_bin.assign(static_cast<std::size_t>(bins) + 1, 0);  // + 1: rounding at the end
+  int ring = 0;
+  for (std::size_t bin = 0; bin < lookup.ring_of_bin.size(); ++bin) {
+    const double start_m2 = static_cast<double>(bin) / lookup.bins_per_m2;
+    while (ring + 2 < static_cast<int>(lookup.edges2_m2.size()) &&
+           start_m2 >= lookup.edges2_m2[static_cast<std::size_t>(ring) + 1])
+      ++ring;
+    lookup.ring_of_bin[bin] = ring;
+  }
 }
 
 /// Fits region `r` (ring `ring`, sector centre angle `angle_rad`) on its ground-frame points,
 /// continuing `inner` (the region towards the car, or the vehicle's plane).
 RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, double angle_rad,
                        const RegionPlane& inner, const GroundModelConfig& config,
-                       const PlaneLimits& limits, std::vector<double>& residuals) {
+                       const PlaneLimits& limits, std::vector<double>& residuals,
+                       std::vector<double>& above_inner) {
   RegionPlane continued = inner;
   continued.fitted = false;
   continued.points = 0;
@@ -444,9 +469,11 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
 
   // The region's returns near the inner plane, by their height above it; the seed level is the
   // mean of the lowest (the ground under cars, kerbs' feet and walls' feet).
+  above_inner.resize(static_cast<std::size_t>(count));
   residuals.clear();
   for (int k = 0; k < count; ++k) {
     const double above = points[k].z() - inner.height_at(points[k].x(), points[k].y());
+    above_inner[static_cast<std::size_t>(k)] = above;
     if (std::abs(above) <= search_m) residuals.push_back(above);
   }
   if (static_cast<int>(residuals.size()) < config.min_region_points) return continued;
@@ -461,26 +488,35 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
   // fixes only its height.
   constexpr double kSlopePriorM = 0.3;
   RegionPlane plane = inner;
-  const auto in_band = [&](const Eigen::Vector3d& p, int round) {
+  const auto in_band = [&](int k, int round) {
     if (round == 0) {
-      const double above = p.z() - inner.height_at(p.x(), p.y());
+      const double above = above_inner[static_cast<std::size_t>(k)];
       return std::abs(above) <= search_m && above <= seed_level + config.seed_band_m;
     }
+    const Eigen::Vector3d& p = points[k];
     return std::abs(p.z() - plane.height_at(p.x(), p.y())) <= config.region_inlier_m;
   };
   for (int round = 0; round <= config.region_iterations; ++round) {
-    Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    // The sums of the rows (x, y, 1) and z: the normal equations' six distinct terms.
+    double xx = 0.0, xy = 0.0, x = 0.0, yy = 0.0, y = 0.0, xz = 0.0, yz = 0.0, z = 0.0;
     int used = 0;
     for (int k = 0; k < count; ++k) {
+      if (!in_band(k, round)) continue;
       const Eigen::Vector3d& p = points[k];
-      if (!in_band(p, round)) continue;
-      const Eigen::Vector3d row(p.x(), p.y(), 1.0);
-      normal += row * row.transpose();
-      rhs += row * p.z();
+      xx += p.x() * p.x();
+      xy += p.x() * p.y();
+      x += p.x();
+      yy += p.y() * p.y();
+      y += p.y();
+      xz += p.x() * p.z();
+      yz += p.y() * p.z();
+      z += p.z();
       ++used;
     }
     if (used < config.min_region_points) return continued;
+    Eigen::Matrix3d normal;
+    normal << xx, xy, x, xy, yy, y, x, y, used;
+    Eigen::Vector3d rhs(xz, yz, z);
     const double weight = used * kSlopePriorM * kSlopePriorM;
     normal(0, 0) += weight;
     normal(1, 1) += weight;
@@ -539,7 +575,8 @@ void fit_regions(const GroundModelConfig& config, const PlaneLimits& limits, Mod
       const int begin = scratch.region_start[r];
       model.regions[r] =
           fit_region(scratch.ground.data() + begin, scratch.region_start[r + 1] - begin,
-                     static_cast<int>(ring), angle, *inner, config, limits, scratch.residuals);
+                     static_cast<int>(ring), angle, *inner, config, limits, scratch.residuals,
+                     scratch.above_inner);
     }
   }
 }
@@ -651,25 +688,28 @@ void GroundMemoryConfig::validate() const {
 }
 
 int GroundModel::region_of(double x_m, double y_m) const {
-  // Called for every return twice a revolution (the regions, the segmentation): squared radii
-  // and the polynomial atan2 (libm's atan2 and hypot were most of the model's time).
-  if (ring_edges_m.size() < 2) return -1;
+  // Called for every return of a revolution: squared radii, the ring from a table and the
+  // polynomial atan2 (libm's atan2 and hypot were most of the model's time).
+  const std::vector<double>& edges2 = lookup.edges2_m2;
+  if (edges2.size() < 2) return -1;
   const double radius2 = x_m * x_m + y_m * y_m;
-  const auto squared = [](double edge_m) { return edge_m * edge_m; };
-  if (radius2 < squared(ring_edges_m.front()) || !(radius2 < squared(ring_edges_m.back())))
-    return -1;
-  std::size_t ring = 0;
-  while (radius2 >= squared(ring_edges_m[ring + 1])) ++ring;
+  if (radius2 < edges2.front() || !(radius2 < edges2.back())) return -1;
+  std::size_t ring = static_cast<std::size_t>(
+      lookup.ring_of_bin[static_cast<std::size_t>(radius2 * lookup.bins_per_m2)]);
+  while (ring > 0 && radius2 < edges2[ring]) --ring;  // the bin's ring, whatever the rounding
+  while (radius2 >= edges2[ring + 1]) ++ring;
   double angle = fast_atan2(y_m, x_m);
   if (angle < 0.0) angle += 2.0 * std::numbers::pi;
   const int sectors = ring_sectors[ring];
-  const int sector =
-      std::min(sectors - 1, static_cast<int>(angle * (sectors / (2.0 * std::numbers::pi))));
+  const int sector = std::min(sectors - 1, static_cast<int>(angle * lookup.sectors_per_rad[ring]));
   return ring_first_region[ring] + sector;
 }
 
 double GroundModel::height_above_ground(const Eigen::Vector3d& p_ground) const {
-  const int region = region_of(p_ground.x(), p_ground.y());
+  return height_above_ground(p_ground, region_of(p_ground.x(), p_ground.y()));
+}
+
+double GroundModel::height_above_ground(const Eigen::Vector3d& p_ground, int region) const {
   if (region < 0) return p_ground.z();
   return p_ground.z() -
          regions[static_cast<std::size_t>(region)].height_at(p_ground.x(), p_ground.y());
@@ -723,10 +763,13 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   scratch.points.clear();
   const double min_range2 = limits.min_range_m * limits.min_range_m;
   const double max_range2 = limits.max_range_m * limits.max_range_m;
+  const auto in_range = [&](const Eigen::Vector3d& q) {
+    const double r2 = q.squaredNorm();
+    return r2 >= min_range2 && r2 <= max_range2;
+  };
   for (const sensor::Point& p : revolution.points) {
     const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
-    const double r2 = q.squaredNorm();
-    if (r2 >= min_range2 && r2 <= max_range2) scratch.points.push_back(q);
+    if (in_range(q)) scratch.points.push_back(q);
   }
 
   GroundModel model;
@@ -818,23 +861,28 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   if (!bent) model.surface.coefficients.setZero();
   model.T_ground_sensor = plane_from_sensor(model.under_vehicle);
 
-  // The returns of every region, in the ground frame, grouped by region (counting sort).
+  // The region of every return (the segmentation's too), and the returns in range of every
+  // region in the ground frame, grouped by region (counting sort).
   lay_out_regions(config, model);
   const std::size_t regions = model.regions.size();
-  scratch.region_of_point.resize(scratch.points.size());
+  model.return_regions.resize(revolution.points.size());
   scratch.region_start.assign(regions + 1, 0);
-  for (std::size_t k = 0; k < scratch.points.size(); ++k) {
-    const Eigen::Vector3d p = model.T_ground_sensor * scratch.points[k];
-    const int region = model.region_of(p.x(), p.y());
-    scratch.region_of_point[k] = region;
-    if (region >= 0) ++scratch.region_start[region + 1];
+  for (std::size_t k = 0; k < revolution.points.size(); ++k) {
+    const sensor::Point& p = revolution.points[k];
+    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
+    const Eigen::Vector3d p_ground = model.T_ground_sensor * q;
+    const int region = model.region_of(p_ground.x(), p_ground.y());
+    model.return_regions[k] = region;
+    if (region >= 0 && in_range(q)) ++scratch.region_start[region + 1];
   }
   for (std::size_t r = 0; r < regions; ++r) scratch.region_start[r + 1] += scratch.region_start[r];
   scratch.ground.resize(static_cast<std::size_t>(scratch.region_start[regions]));
   std::vector<int> next(scratch.region_start.begin(), scratch.region_start.end() - 1);
-  for (std::size_t k = 0; k < scratch.points.size(); ++k) {
-    const int region = scratch.region_of_point[k];
-    if (region >= 0) scratch.ground[next[region]++] = model.T_ground_sensor * scratch.points[k];
+  for (std::size_t k = 0; k < revolution.points.size(); ++k) {
+    const int region = model.return_regions[k];
+    const sensor::Point& p = revolution.points[k];
+    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
+    if (region >= 0 && in_range(q)) scratch.ground[next[region]++] = model.T_ground_sensor * q;
   }
   fit_regions(config, limits, scratch, model);
   remember_region_returns(config, scratch, model);

@@ -171,6 +171,9 @@ struct GroundModel {
   std::vector<RegionPlane> regions;
   std::vector<double> ring_edges_m;
   std::vector<int> ring_sectors, ring_first_region;
+  // The region of each of the revolution's returns (-1: none), by its ground-frame (x', y'):
+  // what the segmentation looks up instead of finding it again.
+  std::vector<int> return_regions;
 
   /// The region holding ground-frame (x', y'), or -1 inside the first ring (the vehicle's plane
   /// holds there) and beyond the last.
@@ -178,6 +181,19 @@ struct GroundModel {
   /// Height of a ground-frame point above the ground under it (its region's, else the
   /// vehicle's plane).
   double height_above_ground(const Eigen::Vector3d& p_ground) const;
+  /// The same, its region (region_of) known.
+  double height_above_ground(const Eigen::Vector3d& p_ground, int region) const;
+
+  /// region_of's tables, from the ring fields: the squared edges, each ring's sectors per
+  /// radian, and the ring at the start of each of equal bins of the squared radius (each return
+  /// is looked up: a search through the edges mispredicted).
+  struct RegionLookup {
+    std::vector<double> edges2_m2;
+    std::vector<double> sectors_per_rad;
+    std::vector<int> ring_of_bin;
+    double bins_per_m2 = 0.0;
+  };
+  RegionLookup lookup;
 };
 
 /// The ground model of one revolution. `prior` (may be null or invalid): the plane the car stood

@@ -49,11 +49,15 @@ std::vector<std::uint8_t> segment_ground(const sensor::Revolution& revolution,
   config.validate();
   std::vector<std::uint8_t> labels(revolution.points.size(), kOtherLabel);
   const double own_range2 = config.own_vehicle_range_m * config.own_vehicle_range_m;
+  // The model's regions of the returns when it is this revolution's.
+  const bool regions_known = model.return_regions.size() == labels.size();
   for (std::size_t k = 0; k < labels.size(); ++k) {
     const sensor::Point& p = revolution.points[k];
     const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
-    if (std::abs(model.height_above_ground(model.T_ground_sensor * q)) <=
-        config.ground_threshold_m) {
+    const Eigen::Vector3d p_ground = model.T_ground_sensor * q;
+    const int region =
+        regions_known ? model.return_regions[k] : model.region_of(p_ground.x(), p_ground.y());
+    if (std::abs(model.height_above_ground(p_ground, region)) <= config.ground_threshold_m) {
       labels[k] = kGroundLabel;
     } else if (q.squaredNorm() < own_range2) {
       labels[k] = kOwnVehicleLabel;
