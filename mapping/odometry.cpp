@@ -63,11 +63,12 @@ class FirstPointPerCell {
       : inverse_(1.0 / cell_m), keys_(keys) {
     keys_.assign(4096, kEmptyCell);
   }
-  void offer(const Eigen::Vector3d& p) {
+  /// Whether `p` is the first of its cell.
+  bool offer(const Eigen::Vector3d& p) {
     const std::uint64_t key = voxel_key(p, inverse_);
-    if (key == last_key_) return;  // consecutive returns of a laser often share a cell
+    if (key == last_key_) return false;  // consecutive returns of a laser often share a cell
     last_key_ = key;
-    if (!insert_cell(keys_, key)) return;
+    if (!insert_cell(keys_, key)) return false;
     kept.push_back(p);
     if (2 * kept.size() > keys_.size()) {
       std::vector<std::uint64_t> grown(2 * keys_.size(), kEmptyCell);
@@ -75,6 +76,15 @@ class FirstPointPerCell {
         if (held != kEmptyCell) insert_cell(grown, held);
       keys_.swap(grown);
     }
+    return true;
+  }
+  /// Whether each cell of `coarser` holds whole cells of this one: the inverse sizes differ by
+  /// a power of two, so a point's scaled coordinates differ by it exactly, and so their floors.
+  bool nests_in(const FirstPointPerCell& coarser) const {
+    int exponent = 0;
+    const double ratio = inverse_ / coarser.inverse_;
+    return ratio >= 1.0 && coarser.inverse_ * ratio == inverse_ &&
+           std::frexp(ratio, &exponent) == 0.5;
   }
   std::vector<Eigen::Vector3d> kept;
 
@@ -95,12 +105,14 @@ CellSamples first_point_per_cell(const sensor::Revolution& revolution, double ma
                                  std::array<std::vector<std::uint64_t>, 2>& keys) {
   const double min2 = min_range_m * min_range_m, max2 = max_range_m * max_range_m;
   FirstPointPerCell map(map_cell_m, keys[0]), registration(registration_cell_m, keys[1]);
+  // A point in a map cell seen before is in a registration cell seen before when those hold
+  // whole map cells (the default 0.25 m in 1 m): only a map cell's first point is offered.
+  const bool nested = map.nests_in(registration);
   for (const auto& point : revolution.points) {
     const Eigen::Vector3d p(point.x_m, point.y_m, point.z_m);
     const double r2 = p.squaredNorm();
     if (r2 < min2 || r2 > max2) continue;
-    map.offer(p);
-    registration.offer(p);
+    if (map.offer(p) || !nested) registration.offer(p);
   }
   return {std::move(map.kept), std::move(registration.kept)};
 }
