@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "mapping/plane.hpp"
+
 namespace zenea::mapping {
 namespace {
 
@@ -69,10 +71,12 @@ std::vector<float> point_time_offsets(const sensor::Revolution& revolution,
     return offsets;
   }
   // Clockwise from facing backwards: the fraction of the turn is 0.5 - atan2(y, x) / (2 pi).
+  // The polynomial atan2's 1e-5 rad are 0.16 us of a 0.1 s turn (libm's atan2 was 3 % of the
+  // refined revolution on KITTI's scans).
   const double seconds_per_rad = period_s / (2.0 * std::numbers::pi);
   for (std::size_t i = 0; i < offsets.size(); ++i) {
     const auto& p = revolution.points[i];
-    offsets[i] = float(-std::atan2(double(p.y_m), double(p.x_m)) * seconds_per_rad);
+    offsets[i] = float(-fast_atan2(double(p.y_m), double(p.x_m)) * seconds_per_rad);
   }
   return offsets;
 }
