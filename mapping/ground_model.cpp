@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -25,11 +26,12 @@ double foot_distance2(const GroundPlane& plane, const Eigen::Vector3d& p, double
 /// The model's point buffers, kept per thread between calls (an HDL-64E revolution is ~3 MB of
 /// points: freeing them every call let glibc trim its heap and the next call fault them back).
 struct ModelScratch {
-  std::vector<Eigen::Vector3d> points;   // in range, sensor frame
+  std::vector<Eigen::Vector3d> points;   // in range, sensor frame (for the regions, ground frame)
   std::vector<sensor::Point> near;       // the bootstrap's input
   std::vector<Eigen::Vector3d> vehicle;  // what a fit seeded by a prior can take (sensor frame)
   std::vector<Eigen::Vector3d> ground;   // ground frame, grouped by region
   std::vector<int> region_start;         // region r holds ground[region_start[r], [r + 1])
+  std::vector<int> region_of_point;      // of each of `points`
   std::vector<double> residuals;
   std::vector<double> above_inner;     // a region's returns' heights above its inner plane
   std::vector<int> histogram, window;  // heights of the returns about a surface
@@ -496,6 +498,7 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
     const Eigen::Vector3d& p = points[k];
     return std::abs(p.z() - plane.height_at(p.x(), p.y())) <= config.region_inlier_m;
   };
+  std::array<double, 8> last_sums{};
   for (int round = 0; round <= config.region_iterations; ++round) {
     // The sums of the rows (x, y, 1) and z: the normal equations' six distinct terms.
     double xx = 0.0, xy = 0.0, x = 0.0, yy = 0.0, y = 0.0, xz = 0.0, yz = 0.0, z = 0.0;
@@ -514,6 +517,10 @@ RegionPlane fit_region(const Eigen::Vector3d* points, int count, int ring, doubl
       ++used;
     }
     if (used < config.min_region_points) return continued;
+    // The last round's sums again: its plane is this round's, and so every later round's.
+    const std::array<double, 8> sums{xx, xy, x, yy, y, xz, yz, z};
+    if (round > 0 && used == plane.points && sums == last_sums) break;
+    last_sums = sums;
     Eigen::Matrix3d normal;
     normal << xx, xy, x, xy, yy, y, x, y, used;
     Eigen::Vector3d rhs(xz, yz, z);
@@ -865,24 +872,28 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
   // region in the ground frame, grouped by region (counting sort).
   lay_out_regions(config, model);
   const std::size_t regions = model.regions.size();
+  // The fits are done with scratch.points: it takes the returns in range in the ground frame.
   model.return_regions.resize(revolution.points.size());
+  scratch.region_of_point.resize(scratch.points.size());
   scratch.region_start.assign(regions + 1, 0);
+  std::size_t in_range_index = 0;
   for (std::size_t k = 0; k < revolution.points.size(); ++k) {
     const sensor::Point& p = revolution.points[k];
     const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
     const Eigen::Vector3d p_ground = model.T_ground_sensor * q;
     const int region = model.region_of(p_ground.x(), p_ground.y());
     model.return_regions[k] = region;
-    if (region >= 0 && in_range(q)) ++scratch.region_start[region + 1];
+    if (!in_range(q)) continue;
+    scratch.points[in_range_index] = p_ground;
+    scratch.region_of_point[in_range_index++] = region;
+    if (region >= 0) ++scratch.region_start[region + 1];
   }
   for (std::size_t r = 0; r < regions; ++r) scratch.region_start[r + 1] += scratch.region_start[r];
   scratch.ground.resize(static_cast<std::size_t>(scratch.region_start[regions]));
   std::vector<int> next(scratch.region_start.begin(), scratch.region_start.end() - 1);
-  for (std::size_t k = 0; k < revolution.points.size(); ++k) {
-    const int region = model.return_regions[k];
-    const sensor::Point& p = revolution.points[k];
-    const Eigen::Vector3d q(p.x_m, p.y_m, p.z_m);
-    if (region >= 0 && in_range(q)) scratch.ground[next[region]++] = model.T_ground_sensor * q;
+  for (std::size_t k = 0; k < scratch.points.size(); ++k) {
+    const int region = scratch.region_of_point[k];
+    if (region >= 0) scratch.ground[next[region]++] = scratch.points[k];
   }
   fit_regions(config, limits, scratch, model);
   remember_region_returns(config, scratch, model);
