@@ -517,6 +517,59 @@ TEST(GroundModel, KittiScansStandAtTheSensorHeight) {
   }
 }
 
+// region_of's table of squared radii gives the ring a search through the edges gives, at the
+// edges themselves and just either side, also with rings narrower than the table's bins, and
+// each return's region the model keeps for the segmentation is its ground-frame point's.
+TEST(GroundModel, RegionOfIsTheRingAndSectorOfASearchThroughTheEdges) {
+  const test::SyntheticScene scene = street_with_levels();
+  const Eigen::Isometry3d T = test::sensor_pose_over_ground(Eigen::Vector3d::UnitZ(), 1.73);
+  const sensor::Revolution revolution = revolution_over(scene, T);
+  GroundModelConfig narrow;
+  narrow.ring_edges_m = {4.0, 4.001, 4.002, 8.0, 60.0};
+  narrow.ring_sectors = {8, 8, 16, 32};
+  for (const GroundModelConfig& config : {GroundModelConfig{}, narrow}) {
+    const GroundModel model = estimate_ground_model(revolution, config);
+    ASSERT_TRUE(model.valid) << model.failure;
+    const auto searched = [&](double x_m, double y_m) {
+      const double radius2 = x_m * x_m + y_m * y_m;
+      const auto& edges = config.ring_edges_m;
+      if (!(radius2 >= edges.front() * edges.front() && radius2 < edges.back() * edges.back()))
+        return -1;
+      std::size_t ring = 0;
+      while (radius2 >= edges[ring + 1] * edges[ring + 1]) ++ring;
+      double angle = fast_atan2(y_m, x_m);
+      if (angle < 0.0) angle += 2.0 * std::numbers::pi;
+      const int sectors = config.ring_sectors[ring];
+      return model.ring_first_region[ring] +
+             std::min(sectors - 1, static_cast<int>(angle * (sectors / (2.0 * std::numbers::pi))));
+    };
+    int checked = 0;
+    for (const double edge_m : config.ring_edges_m) {
+      for (const double radius_m :
+           {std::nextafter(edge_m, 0.0), edge_m, std::nextafter(edge_m, 100.0), edge_m + 0.0005}) {
+        for (int step = 0; step < 360; ++step) {
+          const double angle = step * std::numbers::pi / 180.0;
+          const double x = radius_m * std::cos(angle), y = radius_m * std::sin(angle);
+          ASSERT_EQ(model.region_of(x, y), searched(x, y)) << "r " << radius_m << " at " << step;
+          ++checked;
+        }
+      }
+    }
+    for (double radius_m = 0.0; radius_m < 70.0; radius_m += 0.01) {
+      const double x = radius_m * std::cos(radius_m), y = radius_m * std::sin(radius_m);
+      ASSERT_EQ(model.region_of(x, y), searched(x, y)) << "r " << radius_m;
+      ++checked;
+    }
+    EXPECT_GT(checked, 7000);
+    ASSERT_EQ(model.return_regions.size(), revolution.points.size());
+    for (std::size_t k = 0; k < revolution.points.size(); ++k) {
+      const sensor::Point& p = revolution.points[k];
+      const Eigen::Vector3d g = model.T_ground_sensor * Eigen::Vector3d(p.x_m, p.y_m, p.z_m);
+      ASSERT_EQ(model.return_regions[k], model.region_of(g.x(), g.y())) << "return " << k;
+    }
+  }
+}
+
 TEST(GroundModel, NoGroundGivesAReasonNotNaN) {
   const GroundModel empty = estimate_ground_model(sensor::Revolution{}, {});
   EXPECT_FALSE(empty.valid);
