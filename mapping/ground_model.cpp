@@ -23,6 +23,15 @@ double foot_distance2(const GroundPlane& plane, const Eigen::Vector3d& p, double
   return (p - (distance_m - plane.height_m) * plane.normal_sensor).squaredNorm();
 }
 
+// The bins of the returns' heights when their levels are searched (1 cm).
+constexpr double kLevelBinM = 0.01;
+
+/// A return within the band of a fitted surface: ground-frame x', y', z' and its height above
+/// the surface (fit_two_levels).
+struct BandReturn {
+  double x, y, z, above;
+};
+
 /// The model's point buffers, kept per thread between calls (an HDL-64E revolution is ~3 MB of
 /// points: freeing them every call let glibc trim its heap and the next call fault them back).
 struct ModelScratch {
@@ -35,6 +44,7 @@ struct ModelScratch {
   std::vector<double> residuals;
   std::vector<double> above_inner;     // a region's returns' heights above its inner plane
   std::vector<int> histogram, window;  // heights of the returns about a surface
+  std::vector<BandReturn> band;        // the returns in a fitted surface's band
 };
 
 ModelScratch& model_scratch() {
@@ -150,6 +160,109 @@ GroundPlane wheel_plane(const GroundPlane& tangent, const Bend& bend,
   return plane;
 }
 
+/// The returns' heights split at `threshold_m`: the two sides' means, and whether fewer returns
+/// lie at the middle between them (within +-half a level bin) than at either mean, a valley
+/// between two levels (one level split in two has its peak at the middle).
+struct LevelSplit {
+  double lower_m = 0.0, upper_m = 0.0;
+  std::size_t lower = 0, upper = 0;
+  bool valley = false;
+};
+
+LevelSplit split_at(const std::vector<BandReturn>& returns, double threshold_m) {
+  LevelSplit split;
+  for (const BandReturn& r : returns) {
+    if (r.above > threshold_m) {
+      split.upper_m += r.above;
+      ++split.upper;
+    } else {
+      split.lower_m += r.above;
+      ++split.lower;
+    }
+  }
+  if (split.lower == 0 || split.upper == 0) return split;
+  split.lower_m /= static_cast<double>(split.lower);
+  split.upper_m /= static_cast<double>(split.upper);
+  const double half_bin_m = 0.5 * kLevelBinM;
+  const double middle_m = 0.5 * (split.lower_m + split.upper_m);
+  std::size_t at_lower = 0, at_upper = 0, at_middle = 0;
+  for (const BandReturn& r : returns) {
+    at_lower += std::abs(r.above - split.lower_m) < half_bin_m ? 1 : 0;
+    at_upper += std::abs(r.above - split.upper_m) < half_bin_m ? 1 : 0;
+    at_middle += std::abs(r.above - middle_m) < half_bin_m ? 1 : 0;
+  }
+  split.valley = at_middle < std::min(at_lower, at_upper);
+  return split;
+}
+
+/// Two levels a step apart within the band of the fitted surface `plane` + `bend` (the hills'
+/// road, a slab 3 cm above the terrain beside it, both ~0.5 cm sharp near the car): one surface
+/// through both lies between them, tilted towards the side where more of the upper level is seen
+/// (on the hills the far lane, the car hiding its own). The surface is refitted with a step for
+/// the returns above the middle of the two levels, split again about the new surface, until the
+/// split holds; when the heights then have a valley between two levels of at least min_inliers
+/// returns each, `plane` and `bend` become the surface at the level nearer `start`'s (the plane
+/// the fit started on: the level the car stood on). A single level stays as it was.
+void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlane& start,
+                    const GroundModelConfig& config, double radius2, double band_m,
+                    GroundPlane& plane, Bend& bend) {
+  const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
+  std::vector<BandReturn>& returns = model_scratch().band;
+  returns.clear();
+  double sum_above = 0.0;
+  for (const Eigen::Vector3d& p : points) {
+    const double x = x_axis.dot(p), y = y_axis.dot(p);
+    if (x * x + y * y > radius2) continue;
+    const double z = plane.normal_sensor.dot(p) + plane.height_m;
+    const double above = z - bend_at(bend, x, y);
+    if (std::abs(above) > band_m) continue;
+    returns.push_back({x, y, z, above});
+    sum_above += above;
+  }
+  const std::size_t min_level = static_cast<std::size_t>(config.min_inliers);
+  if (returns.size() < 2 * min_level) return;
+  LevelSplit split = split_at(returns, sum_above / static_cast<double>(returns.size()));
+  // z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 + g x'^3 + step (above the middle).
+  Eigen::Matrix<double, 8, 1> q = Eigen::Matrix<double, 8, 1>::Zero();
+  bool fitted = false;
+  for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
+    if (split.lower < min_level || split.upper < min_level) return;
+    const double threshold_m = 0.5 * (split.lower_m + split.upper_m);
+    Eigen::Matrix<double, 8, 8> normal = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> rhs = Eigen::Matrix<double, 8, 1>::Zero();
+    for (const BandReturn& r : returns) {
+      Eigen::Matrix<double, 8, 1> row;
+      row << 1.0, r.x, r.y, r.x * r.x, r.x * r.y, r.y * r.y, r.x * r.x * r.x,
+          r.above > threshold_m ? 1.0 : 0.0;
+      normal.noalias() += row * row.transpose();
+      rhs += r.z * row;
+    }
+    q = normal.ldlt().solve(rhs);
+    if (!q.allFinite()) return;
+    fitted = true;
+    for (BandReturn& r : returns) {  // the heights above the new lower level
+      r.above = r.z - (q(0) + q(1) * r.x + q(2) * r.y + q(3) * r.x * r.x + q(4) * r.x * r.y +
+                       q(5) * r.y * r.y + q(6) * r.x * r.x * r.x);
+    }
+    const LevelSplit next = split_at(returns, 0.5 * q(7));
+    const bool settled = next.lower == split.lower;
+    split = next;
+    if (settled) break;
+  }
+  if (!fitted || !split.valley || split.lower < min_level || split.upper < min_level) return;
+  const GroundPlane lower = plane_in_ground_frame(plane, x_axis, y_axis, q(0), q(1), q(2));
+  const GroundPlane upper = plane_in_ground_frame(plane, x_axis, y_axis, q(0) + q(7), q(1), q(2));
+  if (!lower.valid || !upper.valid) return;
+  const bool on_upper =
+      std::abs(upper.height_m - start.height_m) < std::abs(lower.height_m - start.height_m);
+  const double residual_m = plane.residual;
+  const int support = plane.support;
+  plane = on_upper ? upper : lower;
+  plane.residual = residual_m;
+  plane.support = support;
+  bend = q.segment<4>(3);
+}
+
 /// The plane under the vehicle from the returns within `band_m` of the ground surface about
 /// `plane` and within `radius_m` of the sensor's foot on it, repeated with the band shrunk to a
 /// few times the residual spread. The surface is, in the plane's ground frame (x', y', z'),
@@ -165,6 +278,7 @@ GroundPlane wheel_plane(const GroundPlane& tangent, const Bend& bend,
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
                               const GroundModelConfig& config, VehicleSurface* surface = nullptr,
                               const Bend* start_bend = nullptr) {
+  const GroundPlane start = plane;
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
   const bool curved_start = start_bend != nullptr && config.curved_vehicle_ground;
@@ -217,6 +331,7 @@ GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, Ground
       terms = 7;
     }
   }
+  if (terms == 7) fit_two_levels(points, start, config, radius2, band_m, plane, bend);
   if (surface != nullptr) *surface = {plane, bend, band_m};
   return terms == 7 ? wheel_plane(plane, bend, config.wheels) : plane;
 }
@@ -266,8 +381,6 @@ std::size_t collect_vehicle_returns(const std::vector<Eigen::Vector3d>& points,
   }
   return on_the_plane;
 }
-
-constexpr double kLevelBinM = 0.01;
 
 /// The lowest height of a histogram of heights (kLevelBinM bins from -level_search_m) whose
 /// +-level_half_width_m window is a local maximum holding at least level_min_fraction of the

@@ -504,6 +504,52 @@ TEST(GroundModel, ARoadFromACrestIntoItsDescentKeepsItsSlopeAtTheWheels) {
   EXPECT_LT(worst_m, 0.005);
 }
 
+// The hills' straights across: the car's lane on a crosswise crest (radius 64 m), its road a
+// slab 3 cm above the terrain, 7.5 m wide with the lane 1.75 m right of its middle; the car's
+// body hides the ground within 9 m ahead and behind and 4 m beside it. Near the car the returns
+// are then the terrain beside the road and, on the left only, the far lane's strip 4-5.5 m out:
+// one surface through both lay between them and leaned towards the far lane (the simulated
+// hills' fits 0.06 deg in roll and 3 cm below the road where the ground memory had no cells).
+TEST(GroundModel, ARoadSlabAboveTheTerrainBesideItKeepsItsLevelAndRoll) {
+  constexpr double kRadiusM = 64.0, kSlabM = 0.03;
+  test::SyntheticScene scene;
+  scene.terrain = [](double, double y) {
+    const bool on_road = y > -2.0 && y < 5.5;
+    return -y * y / (2.0 * kRadiusM) + (on_road ? kSlabM : 0.0);
+  };
+  // The wheels' plane: level (the crest's line under the lane), through their contacts.
+  const WheelFootprint wheels;
+  const double contact_z = scene.terrain(0.0, 0.5 * wheels.track_m);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = Eigen::Vector3d(0.0, 0.0, scene.terrain(0.0, 0.0) + 1.73);
+  const Eigen::Vector3d n_true = Eigen::Vector3d::UnitZ();
+  const double h_true = T.translation().z() - contact_z;
+  // The last revolution's surface about the car: the road's plane under the wheels, its bend
+  // across the crest.
+  GroundSurface prior{plane_from_normal(n_true, h_true), {}};
+  prior.coefficients(5) = -0.5 / kRadiusM;
+  double worst_deg = 0.0, worst_m = 0.0;
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    test::SyntheticSensor sensor;
+    sensor.T_world_sensor = T;
+    sensor.noise_m = 0.03;  // uniform: sd 1.7 cm, the simulator's range noise
+    sensor.azimuth_step_deg = 0.35;
+    sensor.seed = seed;
+    const sensor::Revolution revolution =
+        without_returns_near_the_car(test::make_revolution(scene, sensor), 9.0, 4.0);
+    const GroundModel model = estimate_ground_model(revolution, {}, {}, nullptr, nullptr, &prior);
+    ASSERT_TRUE(model.valid) << model.failure;
+    const PlaneError error = error_against(model.under_vehicle, n_true, h_true);
+    worst_deg = std::max(worst_deg, error.normal_deg);
+    worst_m = std::max(worst_m, std::abs(error.height_m));
+  }
+  std::cout << "road slab over the terrain: worst " << worst_deg << " deg, " << 1e3 * worst_m
+            << " mm\n";
+  // One surface through both levels: 0.055 deg and 13 mm.
+  EXPECT_LT(worst_deg, 0.03);
+  EXPECT_LT(worst_m, 0.005);
+}
+
 TEST(GroundModel, KittiScansStandAtTheSensorHeight) {
   ZENEA_SKIP_WITHOUT_SHARED_DATA("kitti_hdl64e_scans");
   for (const sensor::Revolution& scan : test::kitti_scans()) {
