@@ -201,9 +201,10 @@ LevelSplit split_at(const std::vector<BandReturn>& returns, double threshold_m) 
 /// (on the hills the far lane, the car hiding its own). The surface is refitted with a step for
 /// the returns above the middle of the two levels, split again about the new surface, until the
 /// split holds; when the heights then have a valley between two levels of at least min_inliers
-/// returns each, `plane` and `bend` become the surface at the level nearer `start`'s (the plane
-/// the fit started on: the level the car stood on). A single level stays as it was.
-void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlane& start,
+/// returns each, `plane` and `bend` become the surface at the level whose plane of the wheels is
+/// nearer `stood_on` (the plane the car stood on in the last revolution, which the ground memory
+/// placed on the road). A single level stays as it was.
+void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlane& stood_on,
                     const GroundModelConfig& config, double radius2, double band_m,
                     GroundPlane& plane, Bend& bend) {
   const auto [x_axis, y_axis] = ground_axes(plane.normal_sensor);
@@ -253,14 +254,17 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
   const GroundPlane lower = plane_in_ground_frame(plane, x_axis, y_axis, q(0), q(1), q(2));
   const GroundPlane upper = plane_in_ground_frame(plane, x_axis, y_axis, q(0) + q(7), q(1), q(2));
   if (!lower.valid || !upper.valid) return;
-  const bool on_upper =
-      std::abs(upper.height_m - start.height_m) < std::abs(lower.height_m - start.height_m);
+  const Bend level_bend = q.segment<4>(3);
+  const auto off_m = [&](const GroundPlane& level) {
+    return std::abs(wheel_plane(level, level_bend, config.wheels).height_m - stood_on.height_m);
+  };
+  const bool on_upper = off_m(upper) < off_m(lower);
   const double residual_m = plane.residual;
   const int support = plane.support;
   plane = on_upper ? upper : lower;
   plane.residual = residual_m;
   plane.support = support;
-  bend = q.segment<4>(3);
+  bend = level_bend;
 }
 
 /// The plane under the vehicle from the returns within `band_m` of the ground surface about
@@ -275,10 +279,12 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
 /// With `start_bend` (a prior surface's bend about `plane`) the plane's rounds fit its
 /// tangent under that bend, in a band about the bent surface (on a crest the returns within a
 /// band about a plane are not those of the surface under the car); the curved surface follows.
+/// Two levels in its band (fit_two_levels) give the one nearer `stood_on` (default: `plane`).
 GroundPlane fit_vehicle_plane(const std::vector<Eigen::Vector3d>& points, GroundPlane plane,
                               const GroundModelConfig& config, VehicleSurface* surface = nullptr,
-                              const Bend* start_bend = nullptr) {
-  const GroundPlane start = plane;
+                              const Bend* start_bend = nullptr,
+                              const GroundPlane* stood_on = nullptr) {
+  const GroundPlane start = stood_on != nullptr ? *stood_on : plane;
   double band_m = config.prior_band_m;
   const double radius2 = config.vehicle_radius_m * config.vehicle_radius_m;
   const bool curved_start = start_bend != nullptr && config.curved_vehicle_ground;
@@ -904,7 +910,8 @@ GroundModel estimate_ground_model(const sensor::Revolution& revolution,
       const Bend bend = prior_surface->coefficients.tail<4>();
       GroundPlane start = tangent_at_foot(*prior_surface, 0.0);
       if (!start.valid) start = *prior;
-      model.under_vehicle = fit_vehicle_plane(scratch.vehicle, start, config, &surface, &bend);
+      model.under_vehicle =
+          fit_vehicle_plane(scratch.vehicle, start, config, &surface, &bend, prior);
     } else {
       model.under_vehicle = fit_vehicle_plane(scratch.vehicle, *prior, config, &surface);
     }
