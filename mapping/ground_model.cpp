@@ -32,6 +32,13 @@ struct BandReturn {
   double x, y, z, above;
 };
 
+/// The terms of the curved surface z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 + g x'^3.
+Eigen::Matrix<double, 7, 1> surface_row(double x, double y) {
+  Eigen::Matrix<double, 7, 1> row;
+  row << 1.0, x, y, x * x, x * y, y * y, x * x * x;
+  return row;
+}
+
 /// The model's point buffers, kept per thread between calls (an HDL-64E revolution is ~3 MB of
 /// points: freeing them every call let glibc trim its heap and the next call fault them back).
 struct ModelScratch {
@@ -211,6 +218,9 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
   std::vector<BandReturn>& returns = model_scratch().band;
   returns.clear();
   double sum_above = 0.0;
+  // The surface's normal equations, the same in every round; the step's terms are added.
+  Eigen::Matrix<double, 8, 8> surface_normal = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 8, 1> surface_rhs = Eigen::Matrix<double, 8, 1>::Zero();
   for (const Eigen::Vector3d& p : points) {
     const double x = x_axis.dot(p), y = y_axis.dot(p);
     if (x * x + y * y > radius2) continue;
@@ -219,6 +229,9 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
     if (std::abs(above) > band_m) continue;
     returns.push_back({x, y, z, above});
     sum_above += above;
+    const Eigen::Matrix<double, 7, 1> row = surface_row(x, y);
+    surface_normal.topLeftCorner<7, 7>().noalias() += row * row.transpose();
+    surface_rhs.head<7>() += z * row;
   }
   const std::size_t min_level = static_cast<std::size_t>(config.min_inliers);
   if (returns.size() < 2 * min_level) return;
@@ -229,22 +242,25 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
   for (int iteration = 0; iteration < config.fit_iterations; ++iteration) {
     if (split.lower < min_level || split.upper < min_level) return;
     const double threshold_m = 0.5 * (split.lower_m + split.upper_m);
-    Eigen::Matrix<double, 8, 8> normal = Eigen::Matrix<double, 8, 8>::Zero();
-    Eigen::Matrix<double, 8, 1> rhs = Eigen::Matrix<double, 8, 1>::Zero();
+    Eigen::Matrix<double, 7, 1> upper_terms = Eigen::Matrix<double, 7, 1>::Zero();
+    double upper_z = 0.0, upper_count = 0.0;
     for (const BandReturn& r : returns) {
-      Eigen::Matrix<double, 8, 1> row;
-      row << 1.0, r.x, r.y, r.x * r.x, r.x * r.y, r.y * r.y, r.x * r.x * r.x,
-          r.above > threshold_m ? 1.0 : 0.0;
-      normal.noalias() += row * row.transpose();
-      rhs += r.z * row;
+      if (r.above <= threshold_m) continue;
+      upper_terms += surface_row(r.x, r.y);
+      upper_z += r.z;
+      upper_count += 1.0;
     }
+    Eigen::Matrix<double, 8, 8> normal = surface_normal;
+    normal.col(7).head<7>() = upper_terms;
+    normal.row(7).head<7>() = upper_terms.transpose();
+    normal(7, 7) = upper_count;
+    Eigen::Matrix<double, 8, 1> rhs = surface_rhs;
+    rhs(7) = upper_z;
     q = normal.ldlt().solve(rhs);
     if (!q.allFinite()) return;
     fitted = true;
-    for (BandReturn& r : returns) {  // the heights above the new lower level
-      r.above = r.z - (q(0) + q(1) * r.x + q(2) * r.y + q(3) * r.x * r.x + q(4) * r.x * r.y +
-                       q(5) * r.y * r.y + q(6) * r.x * r.x * r.x);
-    }
+    for (BandReturn& r : returns)  // the heights above the new lower level
+      r.above = r.z - surface_row(r.x, r.y).dot(q.head<7>());
     const LevelSplit next = split_at(returns, 0.5 * q(7));
     const bool settled = next.lower == split.lower;
     split = next;
