@@ -26,18 +26,20 @@ double foot_distance2(const GroundPlane& plane, const Eigen::Vector3d& p, double
 // The bins of the returns' heights when their levels are searched (1 cm).
 constexpr double kLevelBinM = 0.01;
 
-/// A return within the band of a fitted surface: ground-frame x', y', z' and its height above
-/// the surface (fit_two_levels).
-struct BandReturn {
-  double x, y, z, above;
-};
-
 /// The terms of the curved surface z' = c + a x' + b y' + d x'^2 + e x'y' + f y'^2 + g x'^3.
 Eigen::Matrix<double, 7, 1> surface_row(double x, double y) {
   Eigen::Matrix<double, 7, 1> row;
   row << 1.0, x, y, x * x, x * y, y * y, x * x * x;
   return row;
 }
+
+/// A return within the band of a fitted surface (fit_two_levels): its surface terms at
+/// ground-frame x', y' (kept: every round of the fit reads them), its z' and its height above
+/// the surface.
+struct BandReturn {
+  Eigen::Matrix<double, 7, 1> row;
+  double z, above;
+};
 
 /// The model's point buffers, kept per thread between calls (an HDL-64E revolution is ~3 MB of
 /// points: freeing them every call let glibc trim its heap and the next call fault them back).
@@ -167,29 +169,50 @@ GroundPlane wheel_plane(const GroundPlane& tangent, const Bend& bend,
   return plane;
 }
 
-/// The returns' heights split at `threshold_m`: the two sides' means, and whether fewer returns
-/// lie at the middle between them (within +-half a level bin) than at either mean, a valley
-/// between two levels (one level split in two has its peak at the middle).
+/// The returns' heights split at a threshold: the two sides' sums, then (means()) their means.
 struct LevelSplit {
   double lower_m = 0.0, upper_m = 0.0;
   std::size_t lower = 0, upper = 0;
-  bool valley = false;
+  void add(double above_m, double threshold_m) {
+    if (above_m > threshold_m) {
+      upper_m += above_m;
+      ++upper;
+    } else {
+      lower_m += above_m;
+      ++lower;
+    }
+  }
+  LevelSplit& means() {
+    if (lower == 0 || upper == 0) return *this;
+    lower_m /= static_cast<double>(lower);
+    upper_m /= static_cast<double>(upper);
+    return *this;
+  }
 };
 
 LevelSplit split_at(const std::vector<BandReturn>& returns, double threshold_m) {
   LevelSplit split;
-  for (const BandReturn& r : returns) {
-    if (r.above > threshold_m) {
-      split.upper_m += r.above;
-      ++split.upper;
-    } else {
-      split.lower_m += r.above;
-      ++split.lower;
-    }
+  for (const BandReturn& r : returns) split.add(r.above, threshold_m);
+  return split.means();
+}
+
+/// The returns' heights above the surface `q` (the lower level's terms), split at `threshold_m`
+/// in the same pass.
+LevelSplit refit_heights(std::vector<BandReturn>& returns, const Eigen::Matrix<double, 7, 1>& q,
+                         double threshold_m) {
+  LevelSplit split;
+  for (BandReturn& r : returns) {
+    r.above = r.z - r.row.dot(q);
+    split.add(r.above, threshold_m);
   }
-  if (split.lower == 0 || split.upper == 0) return split;
-  split.lower_m /= static_cast<double>(split.lower);
-  split.upper_m /= static_cast<double>(split.upper);
+  return split.means();
+}
+
+/// Whether fewer returns lie at the middle between the split's means (within +-half a level
+/// bin) than at either mean: a valley between two levels (one level split in two has its peak
+/// at the middle).
+bool has_valley(const std::vector<BandReturn>& returns, const LevelSplit& split) {
+  if (split.lower == 0 || split.upper == 0) return false;
   const double half_bin_m = 0.5 * kLevelBinM;
   const double middle_m = 0.5 * (split.lower_m + split.upper_m);
   std::size_t at_lower = 0, at_upper = 0, at_middle = 0;
@@ -198,8 +221,7 @@ LevelSplit split_at(const std::vector<BandReturn>& returns, double threshold_m) 
     at_upper += std::abs(r.above - split.upper_m) < half_bin_m ? 1 : 0;
     at_middle += std::abs(r.above - middle_m) < half_bin_m ? 1 : 0;
   }
-  split.valley = at_middle < std::min(at_lower, at_upper);
-  return split;
+  return at_middle < std::min(at_lower, at_upper);
 }
 
 /// Two levels a step apart within the band of the fitted surface `plane` + `bend` (the hills'
@@ -227,9 +249,9 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
     const double z = plane.normal_sensor.dot(p) + plane.height_m;
     const double above = z - bend_at(bend, x, y);
     if (std::abs(above) > band_m) continue;
-    returns.push_back({x, y, z, above});
-    sum_above += above;
     const Eigen::Matrix<double, 7, 1> row = surface_row(x, y);
+    returns.push_back({row, z, above});
+    sum_above += above;
     surface_normal.topLeftCorner<7, 7>().noalias() += row * row.transpose();
     surface_rhs.head<7>() += z * row;
   }
@@ -246,7 +268,7 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
     double upper_z = 0.0, upper_count = 0.0;
     for (const BandReturn& r : returns) {
       if (r.above <= threshold_m) continue;
-      upper_terms += surface_row(r.x, r.y);
+      upper_terms += r.row;
       upper_z += r.z;
       upper_count += 1.0;
     }
@@ -259,14 +281,14 @@ void fit_two_levels(const std::vector<Eigen::Vector3d>& points, const GroundPlan
     q = normal.ldlt().solve(rhs);
     if (!q.allFinite()) return;
     fitted = true;
-    for (BandReturn& r : returns)  // the heights above the new lower level
-      r.above = r.z - surface_row(r.x, r.y).dot(q.head<7>());
-    const LevelSplit next = split_at(returns, 0.5 * q(7));
+    // The heights above the new lower level, split at the middle of the step.
+    const LevelSplit next = refit_heights(returns, q.head<7>(), 0.5 * q(7));
     const bool settled = next.lower == split.lower;
     split = next;
     if (settled) break;
   }
-  if (!fitted || !split.valley || split.lower < min_level || split.upper < min_level) return;
+  if (!fitted || split.lower < min_level || split.upper < min_level) return;
+  if (!has_valley(returns, split)) return;
   const GroundPlane lower = plane_in_ground_frame(plane, x_axis, y_axis, q(0), q(1), q(2));
   const GroundPlane upper = plane_in_ground_frame(plane, x_axis, y_axis, q(0) + q(7), q(1), q(2));
   if (!lower.valid || !upper.valid) return;
