@@ -108,7 +108,7 @@ SurfaceSums sum_surface(const std::vector<Eigen::Vector3d>& points, const Eigen:
       row << 1.0, x, y;
       target = z - bent;
     } else {
-      row << 1.0, x, y, x * x, x * y, y * y, x * x * x;
+      row = surface_row(x, y);
     }
     normal.noalias() += row * row.transpose();
     rhs += target * row;
