@@ -164,6 +164,7 @@ void OdometryConfig::validate() const {
   require_config(degenerate_points >= 0.0 && degenerate_ratio >= 0.0 && degenerate_ratio < 1.0,
                  "odometry.degenerate_points and degenerate_ratio", ">= 0 (ratio < 1)");
   require_config(held_velocity_window >= 1, "odometry.held_velocity_window", ">= 1");
+  require_config(held_displacement_steps >= 1, "odometry.held_displacement_steps", ">= 1");
   require_config(gap_periods > 1.0, "odometry.gap_periods", "> 1");
   require_config(gap_yaw_search_deg >= 0.0 && gap_yaw_search_deg <= 90.0,
                  "odometry.gap_yaw_search_deg", "in [0, 90]");
@@ -536,9 +537,23 @@ Eigen::Isometry3d LidarOdometry::held_prediction(const Eigen::Isometry3d& predic
   // translations free for a minute, from one corner to the next, and a turn taken with the
   // translation from the last steps that held it turns the straights after it.
   SensorVelocity held = *velocity_;
-  if (!held_linear_mps_.empty()) held.linear_mps = component_median(held_linear_mps_);
+  if (held_run_.steps >= std::max(config_.held_velocity_window, config_.held_displacement_steps)) {
+    const Pose &from = held_run_.poses.front(), &to = held_run_.poses.back();
+    held.linear_mps =
+        SensorVelocity::between(from.T_world_sensor, to.T_world_sensor, to.stamp_s - from.stamp_s)
+            .linear_mps;
+  } else if (!held_linear_mps_.empty()) {
+    held.linear_mps = component_median(held_linear_mps_);
+  }
   if (held_angular_radps_) held.angular_radps = *held_angular_radps_;
   return last_->T_world_sensor * held.motion_over(dt_s);
+}
+
+void LidarOdometry::HeldRun::extend(const Pose& from, const Pose& to, int kept_steps) {
+  if (!open) *this = {{from}, 0, true};
+  poses.push_back(to);
+  ++steps;
+  while (int(poses.size()) > kept_steps + 1) poses.pop_front();
 }
 
 LidarOdometry::Registration LidarOdometry::register_samples(
@@ -761,11 +776,18 @@ OdometryResult LidarOdometry::add(sensor::Revolution& revolution, double stamp_s
       window.push_back(value);
       if (int(window.size()) > config_.held_velocity_window) window.pop_front();
     };
-    if (holds_every(false)) keep(held_linear_mps_, velocity_->linear_mps);
+    if (holds_every(false)) {
+      keep(held_linear_mps_, velocity_->linear_mps);
+      held_run_.extend(*last_, Pose{stamp_s, result.T_world_sensor},
+                       config_.held_displacement_steps);
+    } else {
+      held_run_.open = false;
+    }
     if (holds_every(true)) held_angular_radps_ = velocity_->angular_radps;
   } else {
     // The motion before a gap or a new segment is another.
     held_linear_mps_.clear();
+    held_run_ = {};
     held_angular_radps_.reset();
   }
   if (result.across_gap && dt_s > 0.0) {

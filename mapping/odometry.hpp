@@ -79,11 +79,16 @@ struct OdometryConfig {
   double degenerate_lever_m = 5.0;
   double degenerate_points = 10.0;
   double degenerate_ratio = 1e-2;
-  // The prior's centre is the prediction made with the median translation velocity of the last
-  // held_velocity_window steps that held every translation (one step's velocity carries its
-  // registration's error into every revolution held on it, e.g. along a tunnel), turning as the
-  // last step that held every rotation.
+  // The prior's centre is the prediction made with the held translation velocity, turning as
+  // the last step that held every rotation. Held: at the end of an unbroken run of at least
+  // held_velocity_window steps that held every translation (a tunnel's approach), the
+  // displacement over the run's last held_displacement_steps steps divided by their time (the
+  // errors of consecutive poses cancel in it but for its two ends', and a few steps follow a car
+  // still speeding up: 3 steps lag it by 0.15 s); else the median velocity of the last
+  // held_velocity_window steps that held every translation (on an open field they come one or
+  // two at a time, each with its own registration's error).
   int held_velocity_window = 10;
+  int held_displacement_steps = 3;
   // Gaps: the previous revolution lies more than gap_periods revolution periods back.
   double gap_periods = 1.5;
   // Across a gap the registration also starts from the guess turned by +- multiples of
@@ -186,6 +191,15 @@ class LidarOdometry {
   // The last held_velocity_window velocities of the steps that held every translation, and the
   // turn of the last step that held every rotation.
   std::deque<Eigen::Vector3d> held_linear_mps_;
+  // The last unbroken run of steps that held every translation: its last
+  // held_displacement_steps + 1 poses, its length, and whether the last step extended it.
+  struct HeldRun {
+    std::deque<Pose> poses;
+    int steps = 0;
+    bool open = false;
+    void extend(const Pose& from, const Pose& to, int kept_steps);
+  };
+  HeldRun held_run_;
   std::optional<Eigen::Vector3d> held_angular_radps_;
   // The last step across a gap, as T_previous_current, with its duration and stamp: in a
   // stop-and-go capture the car drives about the same step between stops.

@@ -30,11 +30,13 @@ struct Drive {
   std::vector<double> stamps_s;
 };
 
-/// A leg of a drive: `revolutions` revolutions through `scene`, turning at `yaw_rate_radps`.
+/// A leg of a drive: `revolutions` revolutions through `scene`, turning at `yaw_rate_radps`,
+/// the speed rising by `acceleration_mps2` from one revolution to the next.
 struct Leg {
   const test::SyntheticScene& scene;
   int revolutions;
   double yaw_rate_radps;
+  double acceleration_mps2 = 0.0;
 };
 
 /// A drive of legs one after the other at `speed_mps`, each revolution timed (and moving) as
@@ -51,6 +53,7 @@ Drive drive(const std::vector<Leg>& legs, double speed_mps, double start_stamp_s
   for (const Leg& leg : legs) {
     sensor.angular_radps = {0.0, 0.0, leg.yaw_rate_radps};
     for (int n = 0; n < leg.revolutions; ++n, ++k) {
+      if (n > 0) sensor.linear_mps.x() += leg.acceleration_mps2 * kPeriod;
       sensor.start_stamp_s = start_stamp_s + k * kPeriod;
       sensor.seed = 100 + unsigned(k);
       result.revolutions.push_back(test::make_revolution(leg.scene, sensor));
@@ -153,6 +156,36 @@ TEST(Odometry, FlagsBothHorizontalTranslationsAndTheYawOnAnOpenField) {
                 has_direction(result, "yaw"))
         << k;
     EXPECT_NEAR(result.T_world_sensor.translation().z(), 0.0, 0.01) << k;
+  }
+}
+
+// A car still speeding up (1 m/s^2) as it enters a tunnel: along the axis the pose keeps the
+// velocity of the last steps before the portal (the displacement over the last three of the run
+// of steps that held the axis: 0.19 m/s slow, 0.17 m behind a second in), not the median of the
+// last ten steps' velocities, which lags such a car by half a second (0.57 m/s: 0.55 m).
+TEST(Odometry, ATunnelEnteredSpeedingUpKeepsTheSpeedAtThePortal) {
+  test::SyntheticScene tunnel;
+  tunnel.boxes = {{{-300.0, 4.0, 0.0}, {300.0, 4.3, 3.0}, 120.0f},
+                  {{-300.0, -4.3, 0.0}, {300.0, -4.0, 3.0}, 120.0f}};
+  test::SyntheticScene approach = tunnel;  // pillars along the walls hold the axis
+  for (double x = -30.0; x < 60.0; x += 7.0)
+    for (const double side : {-1.0, 1.0})
+      approach.boxes.push_back(
+          {{x, side > 0 ? 3.6 : -4.0, 0.0}, {x + 0.5, side > 0 ? 4.0 : -3.6, 3.0}, 160.0f});
+  const int approach_revolutions = 15;
+  const Drive truth = drive({{approach, approach_revolutions, 0.0, 1.0}, {tunnel, 10, 0.0}}, 3.0);
+  LidarOdometry odometry;
+  for (std::size_t k = 0; k < truth.revolutions.size(); ++k) {
+    auto revolution = truth.revolutions[k];
+    const OdometryResult result = odometry.add(revolution, truth.stamps_s[k], kPeriod);
+    ASSERT_TRUE(result.registered) << k << ": " << result.failure;
+    const bool inside = int(k) >= approach_revolutions;
+    EXPECT_EQ(has_direction(result, "x"), inside) << k;
+    const Eigen::Isometry3d T_true =
+        truth.T_world_sensor.front().inverse() * truth.T_world_sensor[k];
+    EXPECT_NEAR(result.T_world_sensor.translation().x(), T_true.translation().x(),
+                inside ? 0.3 : 0.05)
+        << k;
   }
 }
 
