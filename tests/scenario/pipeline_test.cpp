@@ -152,6 +152,25 @@ TEST(OdometryStopAndGo, PlacesEveryStopAlongAStreetCanyon) {
   EXPECT_LT(refined.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(), 0.05);
 }
 
+// Inside the shipped tunnel nothing faces the car along the axis for 50 s: the pose keeps the
+// velocity held at the portal, where the car is still speeding up (docs/mapping.md, "The motion
+// prior and degeneracy"). Measured on its first 35 s (162 m, 30 s inside): drift 0.11 %; with the
+// median velocity of the last 10 held steps, 1.16 %.
+TEST(OdometryTunnel, TheAxisHeldFromThePortalDriftsUnderHalfAPercent) {
+  const auto run_dir = test::scratch_dir() / "run";
+  const auto scenario = test::source_dir("scenarios/tunnel.yaml");
+  const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
+                                      run_dir.string() + "' --duration 35");
+  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
+  const auto eval = test::run_cli("eval '" + run_dir.string() + "' --method refined");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
+  const auto& refined = report.at("methods")[0];
+  ASSERT_EQ(refined.at("name"), "refined");
+  EXPECT_EQ(refined.at("registration_failures").get<int>(), 0);
+  EXPECT_LT(refined.at("trajectory").at("drift_translation_percent").get<double>(), 0.5);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,
                          ::testing::ValuesIn(kScenarioThresholds),
                          [](const auto& test_info) { return test_info.param.scenario; });
