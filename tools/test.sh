@@ -100,7 +100,8 @@ CXX=clang++ CC=clang timed "sanitizer build" configure_and_build "$root/build-as
 # evaluation and `zenea eval`; the sweep's dry run its jobs; MapperClockJump and Odometry's clock
 # jump tests the clock jump; the compact truth has its own tests; the registration tests the
 # paper-rotation variant's rotation search; the odometry's other synthetic drives its held
-# prediction (the straight after a corner runs in the normal build only); the scenario
+# prediction (the straight after a corner runs in the normal build only), a synthetic tunnel
+# entered speeding up the held axis of the shipped tunnel's 35 s (OdometryTunnel); the scenario
 # thresholds run sanitised on paper_zenea and the street canyon's stops (simulate, both methods,
 # eval end to end), the plaza's and the street canyon's continuous drives in the normal build
 # only. What these runs add (the process-level behaviour: killed pools, locks, output folders)
@@ -113,6 +114,7 @@ long_runs+='|EvalCommand.TheMapsFrameInTheWorld|EvalCommand.WritesOnlyIntoItsOut
 long_runs+='|EvalCommand.MethodOptionPicksTheMethods|MapCommand.ASensorClockJump'
 long_runs+='|SimulateCommand.ASecondRunIntoTheSameDirectory|PaperVariants.RegisterEveryAcquisition'
 long_runs+='|MeetsItsThresholds/plaza_loop|MeetsItsThresholds/street_canyon'
+long_runs+='|OdometryTunnel.TheAxisHeldFromThePortal'
 # The unit-test suites run as gtest shards: their long run is left out by gtest's filter (the
 # environment's; the tests registered one by one name theirs on the command line, which wins).
 unit_long_runs='-Odometry.AStraightWhereOnlyTheTranslationsAreFreeKeepsItsOwnTurn'
