@@ -461,7 +461,9 @@ std::string accuracy_markdown(const std::vector<std::filesystem::path>& report_j
     write_accuracy_table(held_out_report_jsons, md);
   }
   md << "\nflags P / R: precision and recall of the per-revolution health flags against the "
-        "steps the truth finds wrong (\"-\": none flagged, or none wrong).\n";
+        "steps the truth finds wrong (\"-\": none flagged, or none wrong). rev/s: `zenea "
+        "eval`'s wall-clock mapping speed, on the machine and under the load the table was made "
+        "with; the speed targets are the benchmarks' (docs/performance.md).\n";
   return md.str();
 }
 
