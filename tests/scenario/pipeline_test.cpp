@@ -129,6 +129,22 @@ TEST(PaperVariants, RegisterEveryAcquisitionThroughTheFirstCornerWhereThePaperFa
   }
 }
 
+// `zenea simulate SCENARIO -o RUN SIMULATE_OPTIONS`, then `zenea eval RUN --method refined`:
+// the refined method's figures of report.json into `refined` (scenario relative to the source
+// tree).
+void simulate_and_evaluate_refined(const std::string& scenario, const std::string& simulate_options,
+                                   nlohmann::json& refined) {
+  const auto run_dir = test::scratch_dir() / "run";
+  const auto simulate = test::run_cli("simulate '" + test::source_dir(scenario).string() +
+                                      "' -o '" + run_dir.string() + "' " + simulate_options);
+  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
+  const auto eval = test::run_cli("eval '" + run_dir.string() + "' --method refined");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
+  refined = report.at("methods")[0];
+  ASSERT_EQ(refined.at("name"), "refined");
+}
+
 // Across the gaps of a stop-and-go capture in a street canyon the facades hold everything but
 // the translation along the street; with stops 4 m apart (the coarse map's search reaches 2 m)
 // the refined odometry searches that translation and places every stop (docs/mapping.md,
@@ -137,16 +153,9 @@ TEST(PaperVariants, RegisterEveryAcquisitionThroughTheFirstCornerWhereThePaperFa
 // 0.005 m, step scale 1.001; without the search 23.0 m and 0.009 (the pose stays at the first
 // stop).
 TEST(OdometryStopAndGo, PlacesEveryStopAlongAStreetCanyon) {
-  const auto run_dir = test::scratch_dir() / "run";
-  const auto scenario = test::source_dir("scenarios/tuning/canyon_wide_stops.yaml");
-  const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
-                                      run_dir.string() + "' --acquisitions 10");
-  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
-  const auto eval = test::run_cli("eval '" + run_dir.string() + "' --method refined");
-  ASSERT_EQ(eval.exit_code, 0) << eval.output;
-  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
-  const auto& refined = report.at("methods")[0];
-  ASSERT_EQ(refined.at("name"), "refined");
+  nlohmann::json refined;
+  ASSERT_NO_FATAL_FAILURE(simulate_and_evaluate_refined("scenarios/tuning/canyon_wide_stops.yaml",
+                                                        "--acquisitions 10", refined));
   EXPECT_EQ(refined.at("registration_failures").get<int>(), 0);
   EXPECT_NEAR(refined.at("trajectory").at("step_scale").at("median").get<double>(), 1.0, 0.01);
   EXPECT_LT(refined.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(), 0.05);
@@ -157,16 +166,9 @@ TEST(OdometryStopAndGo, PlacesEveryStopAlongAStreetCanyon) {
 // prior and degeneracy"). Measured on its first 35 s (162 m, 30 s inside): drift 0.11 %; with the
 // median velocity of the last 10 held steps, 1.16 %.
 TEST(OdometryTunnel, TheAxisHeldFromThePortalDriftsUnderHalfAPercent) {
-  const auto run_dir = test::scratch_dir() / "run";
-  const auto scenario = test::source_dir("scenarios/tunnel.yaml");
-  const auto simulate = test::run_cli("simulate '" + scenario.string() + "' -o '" +
-                                      run_dir.string() + "' --duration 35");
-  ASSERT_EQ(simulate.exit_code, 0) << simulate.output;
-  const auto eval = test::run_cli("eval '" + run_dir.string() + "' --method refined");
-  ASSERT_EQ(eval.exit_code, 0) << eval.output;
-  const auto report = nlohmann::json::parse(test::read_text(run_dir / "report/report.json"));
-  const auto& refined = report.at("methods")[0];
-  ASSERT_EQ(refined.at("name"), "refined");
+  nlohmann::json refined;
+  ASSERT_NO_FATAL_FAILURE(
+      simulate_and_evaluate_refined("scenarios/tunnel.yaml", "--duration 35", refined));
   EXPECT_EQ(refined.at("registration_failures").get<int>(), 0);
   EXPECT_LT(refined.at("trajectory").at("drift_translation_percent").get<double>(), 0.5);
 }
