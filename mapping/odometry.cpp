@@ -413,6 +413,19 @@ Vector6d prior_step(const System& system, const Eigen::Isometry3d& T,
   return scale.cwiseProduct(H.ldlt().solve(-g));
 }
 
+/// `fitted` moved from `start` only along the directions its fit holds (Registration::degenerate
+/// lists the free ones): along a free direction nothing held the fit, and its move there is
+/// what a few wrong matches pulled it by.
+Eigen::Isometry3d moved_along_held(const Eigen::Isometry3d& start, const Eigen::Isometry3d& fitted,
+                                   const std::vector<DegenerateDirection>& free) {
+  Vector6d step = difference(start, fitted);
+  for (const DegenerateDirection& direction : free) {
+    auto part = direction.rotation ? step.tail<3>() : step.head<3>();
+    part -= part.dot(direction.direction_world) * direction.direction_world;
+  }
+  return perturbed(start, step);
+}
+
 /// Each component's median over the window (not empty).
 Eigen::Vector3d component_median(const std::deque<Eigen::Vector3d>& window) {
   Eigen::Vector3d median;
@@ -582,6 +595,7 @@ LidarOdometry::Registration LidarOdometry::register_samples(
     };
     const int screen = std::min(config_.gap_screen_iterations, config_.max_iterations);
     std::optional<Registration> best;
+    Eigen::Isometry3d best_start = predicted;
     for (const Eigen::Isometry3d& start : starts) {
       Registration coarse = coarse_from(start, start, screen);
       if (!coarse.ok) continue;
@@ -590,9 +604,15 @@ LidarOdometry::Registration LidarOdometry::register_samples(
         // The rest of its iterations (the prior stays centred on its start).
         coarse = coarse_from(coarse.T_world_sensor, start, config_.max_iterations - screen);
       }
-      if (coarse.ok && (!best || coarse.weight > best->weight)) best = std::move(coarse);
+      if (coarse.ok && (!best || coarse.weight > best->weight)) {
+        best = std::move(coarse);
+        best_start = start;
+      }
     }
-    if (best) guess = best->T_world_sensor;
+    // Along what the coarse fit leaves free the guess stays at its start: on an open field the
+    // coarse fit of a car standing still moved 1.6 m along the two free translations (the
+    // open field of seed 108), and the next revolutions drove on at that velocity.
+    if (best) guess = moved_along_held(best_start, best->T_world_sensor, best->degenerate);
   }
   if (!unknown_motion) {
     return register_fine(samples, guess, held,

@@ -173,6 +173,19 @@ TEST(OdometryTunnel, TheAxisHeldFromThePortalDriftsUnderHalfAPercent) {
   EXPECT_LT(refined.at("trajectory").at("drift_translation_percent").get<double>(), 0.5);
 }
 
+// The car stands for its first second on an open field whose few features hold neither
+// horizontal translation. Its second revolution, the first registered (no velocity known yet,
+// so on the coarse map), keeps the first one's position along what that fit leaves free.
+// Measured on its first 3 s: ATE 0.026 m; with the coarse fit's move along the free directions
+// kept, 14.3 m (the pose jumped 1.6 m and drove on at that velocity).
+TEST(OdometryOpenField, ACarStandingAtTheStartStaysWhereItStands) {
+  nlohmann::json refined;
+  ASSERT_NO_FATAL_FAILURE(simulate_and_evaluate_refined("scenarios/tuning/open_field_seed108.yaml",
+                                                        "--duration 3", refined));
+  EXPECT_EQ(refined.at("registration_failures").get<int>(), 0);
+  EXPECT_LT(refined.at("trajectory").at("ate_first_pose_m").at("rmse").get<double>(), 0.1);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedScenarios, PipelineScenario,
                          ::testing::ValuesIn(kScenarioThresholds),
                          [](const auto& test_info) { return test_info.param.scenario; });
