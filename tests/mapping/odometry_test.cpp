@@ -161,17 +161,20 @@ TEST(Odometry, FlagsBothHorizontalTranslationsAndTheYawOnAnOpenField) {
 
 // A car still speeding up (1 m/s^2) as it enters a tunnel: along the axis the pose keeps the
 // velocity of the last steps before the portal (the displacement over the last three of the run
-// of steps that held the axis: 0.19 m/s slow, 0.17 m behind a second in), not the median of the
-// last ten steps' velocities, which lags such a car by half a second (0.57 m/s: 0.55 m).
+// of steps that held the axis: 0.19 m/s slow, 0.19 m behind a second in), not the median of the
+// last ten steps' velocities, which lags such a car by half a second (0.51 m/s: 0.51 m). The
+// walls and the buttresses' faces lie off the 1 m voxels' faces, and the buttresses are deep
+// enough for a voxel of their side faces alone: 0.5 m pillars on the voxel grid held the axis
+// only through where they sat on it.
 TEST(Odometry, ATunnelEnteredSpeedingUpKeepsTheSpeedAtThePortal) {
   test::SyntheticScene tunnel;
-  tunnel.boxes = {{{-300.0, 4.0, 0.0}, {300.0, 4.3, 3.0}, 120.0f},
-                  {{-300.0, -4.3, 0.0}, {300.0, -4.0, 3.0}, 120.0f}};
-  test::SyntheticScene approach = tunnel;  // pillars along the walls hold the axis
-  for (double x = -30.0; x < 60.0; x += 7.0)
+  tunnel.boxes = {{{-300.0, 4.35, 0.0}, {300.0, 4.65, 3.0}, 120.0f},
+                  {{-300.0, -4.65, 0.0}, {300.0, -4.35, 3.0}, 120.0f}};
+  test::SyntheticScene approach = tunnel;  // buttresses along the walls hold the axis
+  for (double x = -29.7; x < 60.0; x += 7.0)
     for (const double side : {-1.0, 1.0})
       approach.boxes.push_back(
-          {{x, side > 0 ? 3.6 : -4.0, 0.0}, {x + 0.5, side > 0 ? 4.0 : -3.6, 3.0}, 160.0f});
+          {{x, side > 0 ? 2.65 : -4.35, 0.0}, {x + 2.2, side > 0 ? 4.35 : -2.65, 3.0}, 160.0f});
   const int approach_revolutions = 15;
   const Drive truth = drive({{approach, approach_revolutions, 0.0, 1.0}, {tunnel, 10, 0.0}}, 3.0);
   LidarOdometry odometry;
