@@ -1,6 +1,6 @@
 # For tuning (the odometry's first registration, before any velocity is known): the shipped open
-# field's generator with another seed, whose car standing at the start is left alone by nothing
-# that holds the horizontal position (tests/scenario/pipeline_test.cpp, OdometryOpenField).
+# field's generator with another seed. Its car stands for its first second where nothing holds
+# the horizontal position (tests/scenario/pipeline_test.cpp, OdometryOpenField).
 name: open_field_seed108
 seed: 108
 scene:
